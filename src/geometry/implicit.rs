@@ -1,0 +1,226 @@
+//! Implicit functions of star-shaped boundaries (see the module documentation of
+//! [`crate::geometry`]).
+
+use crate::scalar::{Scalar, vec};
+
+/// A smooth positive function on unit directions, `r̂(u) = Σ_α c_α u^α`, summed over the
+/// monomials `u^α = u_0^{α_0} ⋯ u_{D-1}^{α_{D-1}}` of total degree `L − 1` and `L`.
+///
+/// Restricted to the unit circle (D = 2) these `2L + 1` monomials span exactly the
+/// trigonometric polynomials of degree ≤ L (a truncated Fourier series); on the unit sphere
+/// (D = 3) the `(L + 1)²` monomials span exactly the spherical harmonics of degree ≤ L.
+/// Neither basis is redundant, so a least-squares fit is well posed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RadialFn<const D: usize> {
+    /// The degree `L` (≥ 1).
+    pub degree: usize,
+    /// Exponents `α` of each basis monomial, in the order of `coeffs`.
+    pub exponents: Vec<[u8; D]>,
+    /// The coefficients `c_α`.
+    pub coeffs: Vec<f64>,
+}
+
+impl<const D: usize> RadialFn<D> {
+    /// The basis monomials' exponents for degree `L`: total degree `L − 1` and `L`.
+    pub fn basis(degree: usize) -> Vec<[u8; D]> {
+        assert!(degree >= 1, "radial degree must be at least 1");
+        let mut out = Vec::new();
+        for total in [degree - 1, degree] {
+            let mut alpha = [0u8; D];
+            push_compositions(total, 0, &mut alpha, &mut out);
+        }
+        out
+    }
+
+    /// A radial function with the given degree and coefficients (in the order of
+    /// [`RadialFn::basis`]).
+    pub fn new(degree: usize, coeffs: Vec<f64>) -> Self {
+        let exponents = Self::basis(degree);
+        assert_eq!(exponents.len(), coeffs.len(), "coefficient count");
+        RadialFn {
+            degree,
+            exponents,
+            coeffs,
+        }
+    }
+
+    /// The values of every basis monomial at the unit direction `u`.
+    pub fn basis_values(&self, u: &[f64; D]) -> Vec<f64> {
+        self.exponents
+            .iter()
+            .map(|a| (0..D).map(|i| u[i].powi(a[i] as i32)).product())
+            .collect()
+    }
+
+    /// `r̂(u)` for a direction `u` given as scalars (need not be exactly unit for jets).
+    #[inline]
+    pub fn eval<T: Scalar>(&self, u: &[T; D]) -> T {
+        // powers[i][p] = u_i^p, p = 0..=L
+        let l = self.degree;
+        let mut powers = [[T::cst(1.0); 33]; D];
+        debug_assert!(l <= 32);
+        for i in 0..D {
+            for p in 1..=l {
+                powers[i][p] = powers[i][p - 1] * u[i];
+            }
+        }
+        let mut sum = T::cst(0.0);
+        for (a, &c) in self.exponents.iter().zip(&self.coeffs) {
+            let mut m = powers[0][a[0] as usize];
+            for i in 1..D {
+                m = m * powers[i][a[i] as usize];
+            }
+            sum = sum + m * c;
+        }
+        sum
+    }
+}
+
+fn push_compositions<const D: usize>(
+    remaining: usize,
+    i: usize,
+    alpha: &mut [u8; D],
+    out: &mut Vec<[u8; D]>,
+) {
+    if i == D - 1 {
+        alpha[i] = remaining as u8;
+        out.push(*alpha);
+        return;
+    }
+    for p in (0..=remaining).rev() {
+        alpha[i] = p as u8;
+        push_compositions(remaining - p, i + 1, alpha, out);
+    }
+}
+
+/// The implicit function `β` of one star-shaped boundary: negative inside, zero on the
+/// boundary, positive outside, `1 + β = ‖q − c‖² / r̂(u)²`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Implicit<const D: usize> {
+    /// `β = ‖q − c‖²/r² − 1`.
+    Ball {
+        /// Centre `c`.
+        center: [f64; D],
+        /// Radius `r > 0`.
+        radius: f64,
+    },
+    /// `β = (q − c)ᵀ A (q − c) − 1`, `A` symmetric positive definite (ellipse, ellipsoid):
+    /// `r̂(u) = (uᵀ A u)^{-1/2}`.
+    Quadric {
+        /// Centre `c`.
+        center: [f64; D],
+        /// The matrix `A` (rows).
+        a: [[f64; D]; D],
+    },
+    /// `β = ‖q − c‖²/r̂(u)² − 1` with a fitted [`RadialFn`].
+    Radial {
+        /// Centre `c` (a point of the shape's kernel).
+        center: [f64; D],
+        /// The fitted radial function, already inflated to contain the true shape.
+        radial: RadialFn<D>,
+    },
+}
+
+impl<const D: usize> Implicit<D> {
+    /// The star centre `c`.
+    pub fn center(&self) -> [f64; D] {
+        match self {
+            Implicit::Ball { center, .. }
+            | Implicit::Quadric { center, .. }
+            | Implicit::Radial { center, .. } => *center,
+        }
+    }
+
+    /// `β(q)`, with whatever derivatives `T` carries. Undefined at the centre for
+    /// [`Implicit::Radial`] (which lies inside the obstacle, never in free space).
+    #[inline]
+    pub fn beta<T: Scalar>(&self, q: &[T; D]) -> T {
+        match self {
+            Implicit::Ball { center, radius } => {
+                let d = vec::sub_c(q, center);
+                vec::norm2(&d) / (radius * radius) - 1.0
+            }
+            Implicit::Quadric { center, a } => {
+                let d = vec::sub_c(q, center);
+                let mut s = T::cst(0.0);
+                for i in 0..D {
+                    let mut row = d[0] * a[i][0];
+                    for (j, dj) in d.iter().enumerate().skip(1) {
+                        row = row + *dj * a[i][j];
+                    }
+                    s = s + d[i] * row;
+                }
+                s - 1.0
+            }
+            Implicit::Radial { center, radial } => {
+                let d = vec::sub_c(q, center);
+                let n2 = vec::norm2(&d);
+                let inv = n2.sqrt().recip();
+                let u: [T; D] = std::array::from_fn(|i| d[i] * inv);
+                let r = radial.eval(&u);
+                n2 / (r * r) - 1.0
+            }
+        }
+    }
+
+    /// `√(1 + β(q)) / ‖q − c‖ = 1/r̂(u)`: the factor of the purging map's radial scaling,
+    /// smooth away from the centre.
+    #[inline]
+    pub fn inv_radius_at<T: Scalar>(&self, q: &[T; D]) -> T {
+        match self {
+            Implicit::Ball { radius, .. } => T::cst(1.0 / radius),
+            Implicit::Quadric { center, .. } | Implicit::Radial { center, .. } => {
+                let d = vec::sub_c(q, center);
+                let n2 = vec::norm2(&d);
+                ((self.beta(q) + 1.0) / n2).sqrt()
+            }
+        }
+    }
+
+    /// `r̂(u)` for a unit direction `u`: the distance from the centre to the boundary along `u`.
+    pub fn radius(&self, u: &[f64; D]) -> f64 {
+        match self {
+            Implicit::Ball { radius, .. } => *radius,
+            Implicit::Quadric { a, .. } => {
+                let mut s = 0.0;
+                for i in 0..D {
+                    for j in 0..D {
+                        s += u[i] * a[i][j] * u[j];
+                    }
+                }
+                1.0 / s.sqrt()
+            }
+            Implicit::Radial { radial, .. } => radial.eval(u),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn basis_sizes_match_fourier_and_harmonics() {
+        for l in 1..8 {
+            assert_eq!(RadialFn::<2>::basis(l).len(), 2 * l + 1);
+            assert_eq!(RadialFn::<3>::basis(l).len(), (l + 1) * (l + 1));
+        }
+    }
+
+    #[test]
+    fn quadric_and_ball_agree_on_circles() {
+        let c = [1.0, -2.0];
+        let ball = Implicit::Ball {
+            center: c,
+            radius: 2.0,
+        };
+        let quad = Implicit::Quadric {
+            center: c,
+            a: [[0.25, 0.0], [0.0, 0.25]],
+        };
+        for q in [[0.0, 0.0], [3.0, 1.0], [1.5, -2.5]] {
+            assert!((ball.beta(&q) - quad.beta(&q)).abs() < 1e-14);
+            assert!((ball.inv_radius_at(&q) - quad.inv_radius_at(&q)).abs() < 1e-14);
+        }
+    }
+}

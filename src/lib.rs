@@ -1,0 +1,4 @@
+//! natmo: navigation functions from D. E. Koditschek's natural motion control.
+pub mod geometry;
+pub mod scalar;
+pub mod world;

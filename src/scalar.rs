@@ -1,0 +1,546 @@
+//! Scalars that carry their own derivatives.
+//!
+//! Every smooth function in natmo (obstacle functions β_i, the purging map h_λ, the
+//! navigation functions themselves) is written once, generically over [`Scalar`], and
+//! evaluated with one of three scalar types:
+//!
+//! - `f64`: the value only;
+//! - [`Jet1<D>`]: the value and the exact gradient with respect to `D` seeded variables;
+//! - [`Jet2<D>`]: the value, gradient and Hessian.
+//!
+//! This is forward-mode automatic differentiation: each arithmetic operation applies the
+//! chain rule exactly, so the derivatives are analytic (no finite differences, no step
+//! size). Property tests compare them against central differences anyway.
+//!
+//! ```
+//! use natmo::scalar::{Jet2, Scalar};
+//! // f(x, y) = x² y + exp(y)
+//! let x = Jet2::<2>::variable(1.5, 0);
+//! let y = Jet2::<2>::variable(-0.5, 1);
+//! let f = x * x * y + y.exp();
+//! assert!((f.grad[0] - 2.0 * 1.5 * -0.5).abs() < 1e-15);
+//! assert!((f.hess[0][1] - 2.0 * 1.5).abs() < 1e-15);
+//! ```
+
+use std::fmt::Debug;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// A real number, possibly carrying derivatives. See the module documentation.
+pub trait Scalar:
+    Copy
+    + Debug
+    + Send
+    + Sync
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+{
+    /// A constant (all derivatives zero).
+    fn cst(v: f64) -> Self;
+    /// The value, dropping the derivatives.
+    fn re(self) -> f64;
+    /// `e^self`.
+    fn exp(self) -> Self;
+    /// Natural logarithm; the value must be positive for finite derivatives.
+    fn ln(self) -> Self;
+    /// Square root; the value must be positive for finite derivatives.
+    fn sqrt(self) -> Self;
+    /// `self^p` for a real exponent; the value must be positive unless `p` is a
+    /// non-negative integer.
+    fn powf(self, p: f64) -> Self;
+    /// `1/self`.
+    fn recip(self) -> Self {
+        Self::cst(1.0) / self
+    }
+    /// The logistic function `1/(1+e^{-x})`, evaluated without overflow.
+    fn logistic(self) -> Self {
+        let x = self.re();
+        let s = logistic(x);
+        // d/dx σ = σ(1-σ), d²/dx² σ = σ(1-σ)(1-2σ)
+        self.chain(s, s * (1.0 - s), s * (1.0 - s) * (1.0 - 2.0 * s))
+    }
+    /// `ln(1 + e^x)`, evaluated without overflow.
+    fn softplus(self) -> Self {
+        let x = self.re();
+        let s = logistic(x);
+        self.chain(softplus(x), s, s * (1.0 - s))
+    }
+    /// Apply a scalar function given its value `f`, first derivative `d1` and second
+    /// derivative `d2` at `self.re()`.
+    fn chain(self, f: f64, d1: f64, d2: f64) -> Self;
+}
+
+/// `1/(1+e^{-x})` without overflow.
+#[inline]
+pub fn logistic(x: f64) -> f64 {
+    if x >= 0.0 {
+        1.0 / (1.0 + (-x).exp())
+    } else {
+        let e = x.exp();
+        e / (1.0 + e)
+    }
+}
+
+/// `ln(1+e^x)` without overflow.
+#[inline]
+pub fn softplus(x: f64) -> f64 {
+    if x > 0.0 {
+        x + (-x).exp().ln_1p()
+    } else {
+        x.exp().ln_1p()
+    }
+}
+
+/// `ln(e^a + e^b)` without overflow; `-inf` arguments are allowed.
+#[inline]
+pub fn log_add_exp(a: f64, b: f64) -> f64 {
+    let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
+    if hi == f64::NEG_INFINITY {
+        return f64::NEG_INFINITY;
+    }
+    hi + (lo - hi).exp().ln_1p()
+}
+
+impl Scalar for f64 {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        v
+    }
+    #[inline]
+    fn re(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        f64::exp(self)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        f64::ln(self)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline]
+    fn powf(self, p: f64) -> Self {
+        f64::powf(self, p)
+    }
+    #[inline]
+    fn recip(self) -> Self {
+        1.0 / self
+    }
+    #[inline]
+    fn logistic(self) -> Self {
+        logistic(self)
+    }
+    #[inline]
+    fn softplus(self) -> Self {
+        softplus(self)
+    }
+    #[inline]
+    fn chain(self, f: f64, _d1: f64, _d2: f64) -> Self {
+        f
+    }
+}
+
+/// A value with its gradient with respect to `D` variables.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jet1<const D: usize> {
+    /// The value.
+    pub re: f64,
+    /// ∂/∂x_j of the value.
+    pub grad: [f64; D],
+}
+
+impl<const D: usize> Jet1<D> {
+    /// The `i`-th coordinate variable at value `v` (gradient `e_i`).
+    #[inline]
+    pub fn variable(v: f64, i: usize) -> Self {
+        let mut grad = [0.0; D];
+        grad[i] = 1.0;
+        Jet1 { re: v, grad }
+    }
+    /// The point `q` as a vector of seeded variables.
+    #[inline]
+    pub fn point(q: &[f64; D]) -> [Self; D] {
+        std::array::from_fn(|i| Self::variable(q[i], i))
+    }
+}
+
+/// A value with its gradient and Hessian with respect to `D` variables.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jet2<const D: usize> {
+    /// The value.
+    pub re: f64,
+    /// ∂/∂x_j of the value.
+    pub grad: [f64; D],
+    /// ∂²/∂x_j∂x_k of the value (symmetric).
+    pub hess: [[f64; D]; D],
+}
+
+impl<const D: usize> Jet2<D> {
+    /// The `i`-th coordinate variable at value `v` (gradient `e_i`, Hessian 0).
+    #[inline]
+    pub fn variable(v: f64, i: usize) -> Self {
+        let mut grad = [0.0; D];
+        grad[i] = 1.0;
+        Jet2 {
+            re: v,
+            grad,
+            hess: [[0.0; D]; D],
+        }
+    }
+    /// The point `q` as a vector of seeded variables.
+    #[inline]
+    pub fn point(q: &[f64; D]) -> [Self; D] {
+        std::array::from_fn(|i| Self::variable(q[i], i))
+    }
+}
+
+macro_rules! scalar_ops_with_f64 {
+    ($t:ident) => {
+        impl<const D: usize> Add<f64> for $t<D> {
+            type Output = Self;
+            #[inline]
+            fn add(mut self, rhs: f64) -> Self {
+                self.re += rhs;
+                self
+            }
+        }
+        impl<const D: usize> Sub<f64> for $t<D> {
+            type Output = Self;
+            #[inline]
+            fn sub(mut self, rhs: f64) -> Self {
+                self.re -= rhs;
+                self
+            }
+        }
+        impl<const D: usize> Div<f64> for $t<D> {
+            type Output = Self;
+            #[inline]
+            fn div(self, rhs: f64) -> Self {
+                self * (1.0 / rhs)
+            }
+        }
+        impl<const D: usize> Div for $t<D> {
+            type Output = Self;
+            #[inline]
+            fn div(self, rhs: Self) -> Self {
+                self * rhs.recip()
+            }
+        }
+        impl<const D: usize> Sub for $t<D> {
+            type Output = Self;
+            #[inline]
+            fn sub(self, rhs: Self) -> Self {
+                self + (-rhs)
+            }
+        }
+    };
+}
+
+scalar_ops_with_f64!(Jet1);
+scalar_ops_with_f64!(Jet2);
+
+impl<const D: usize> Add for Jet1<D> {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, rhs: Self) -> Self {
+        self.re += rhs.re;
+        for j in 0..D {
+            self.grad[j] += rhs.grad[j];
+        }
+        self
+    }
+}
+
+impl<const D: usize> Neg for Jet1<D> {
+    type Output = Self;
+    #[inline]
+    fn neg(mut self) -> Self {
+        self.re = -self.re;
+        for g in &mut self.grad {
+            *g = -*g;
+        }
+        self
+    }
+}
+
+impl<const D: usize> Mul<f64> for Jet1<D> {
+    type Output = Self;
+    #[inline]
+    fn mul(mut self, rhs: f64) -> Self {
+        self.re *= rhs;
+        for g in &mut self.grad {
+            *g *= rhs;
+        }
+        self
+    }
+}
+
+impl<const D: usize> Mul for Jet1<D> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, rhs: Self) -> Self {
+        let mut grad = [0.0; D];
+        for (j, g) in grad.iter_mut().enumerate() {
+            *g = self.grad[j] * rhs.re + self.re * rhs.grad[j];
+        }
+        Jet1 {
+            re: self.re * rhs.re,
+            grad,
+        }
+    }
+}
+
+impl<const D: usize> Scalar for Jet1<D> {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        Jet1 {
+            re: v,
+            grad: [0.0; D],
+        }
+    }
+    #[inline]
+    fn re(self) -> f64 {
+        self.re
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        let e = self.re.exp();
+        self.chain(e, e, e)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        let r = 1.0 / self.re;
+        self.chain(self.re.ln(), r, -r * r)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let s = self.re.sqrt();
+        self.chain(s, 0.5 / s, -0.25 / (s * self.re))
+    }
+    #[inline]
+    fn powf(self, p: f64) -> Self {
+        let f = self.re.powf(p);
+        let d1 = p * self.re.powf(p - 1.0);
+        self.chain(f, d1, 0.0)
+    }
+    #[inline]
+    fn recip(self) -> Self {
+        let r = 1.0 / self.re;
+        self.chain(r, -r * r, 2.0 * r * r * r)
+    }
+    #[inline]
+    fn chain(mut self, f: f64, d1: f64, _d2: f64) -> Self {
+        self.re = f;
+        for g in &mut self.grad {
+            *g *= d1;
+        }
+        self
+    }
+}
+
+impl<const D: usize> Add for Jet2<D> {
+    type Output = Self;
+    #[inline]
+    fn add(mut self, rhs: Self) -> Self {
+        self.re += rhs.re;
+        for j in 0..D {
+            self.grad[j] += rhs.grad[j];
+            for k in 0..D {
+                self.hess[j][k] += rhs.hess[j][k];
+            }
+        }
+        self
+    }
+}
+
+impl<const D: usize> Neg for Jet2<D> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        self * -1.0
+    }
+}
+
+impl<const D: usize> Mul<f64> for Jet2<D> {
+    type Output = Self;
+    #[inline]
+    fn mul(mut self, rhs: f64) -> Self {
+        self.re *= rhs;
+        for j in 0..D {
+            self.grad[j] *= rhs;
+            for k in 0..D {
+                self.hess[j][k] *= rhs;
+            }
+        }
+        self
+    }
+}
+
+impl<const D: usize> Mul for Jet2<D> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, rhs: Self) -> Self {
+        let mut out = Jet2 {
+            re: self.re * rhs.re,
+            grad: [0.0; D],
+            hess: [[0.0; D]; D],
+        };
+        for j in 0..D {
+            out.grad[j] = self.grad[j] * rhs.re + self.re * rhs.grad[j];
+            for k in 0..D {
+                out.hess[j][k] = self.hess[j][k] * rhs.re
+                    + self.re * rhs.hess[j][k]
+                    + self.grad[j] * rhs.grad[k]
+                    + self.grad[k] * rhs.grad[j];
+            }
+        }
+        out
+    }
+}
+
+impl<const D: usize> Scalar for Jet2<D> {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        Jet2 {
+            re: v,
+            grad: [0.0; D],
+            hess: [[0.0; D]; D],
+        }
+    }
+    #[inline]
+    fn re(self) -> f64 {
+        self.re
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        let e = self.re.exp();
+        self.chain(e, e, e)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        let r = 1.0 / self.re;
+        self.chain(self.re.ln(), r, -r * r)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let s = self.re.sqrt();
+        self.chain(s, 0.5 / s, -0.25 / (s * self.re))
+    }
+    #[inline]
+    fn powf(self, p: f64) -> Self {
+        let f = self.re.powf(p);
+        let d1 = p * self.re.powf(p - 1.0);
+        let d2 = p * (p - 1.0) * self.re.powf(p - 2.0);
+        self.chain(f, d1, d2)
+    }
+    #[inline]
+    fn recip(self) -> Self {
+        let r = 1.0 / self.re;
+        self.chain(r, -r * r, 2.0 * r * r * r)
+    }
+    #[inline]
+    fn chain(self, f: f64, d1: f64, d2: f64) -> Self {
+        let mut out = Jet2 {
+            re: f,
+            grad: [0.0; D],
+            hess: [[0.0; D]; D],
+        };
+        for j in 0..D {
+            out.grad[j] = d1 * self.grad[j];
+            for k in 0..D {
+                out.hess[j][k] = d1 * self.hess[j][k] + d2 * self.grad[j] * self.grad[k];
+            }
+        }
+        out
+    }
+}
+
+/// Vector helpers on `[T; D]` points.
+pub mod vec {
+    use super::Scalar;
+
+    /// `a - b` with `b` constant.
+    #[inline]
+    pub fn sub_c<T: Scalar, const D: usize>(a: &[T; D], b: &[f64; D]) -> [T; D] {
+        std::array::from_fn(|i| a[i] - b[i])
+    }
+
+    /// `‖a‖²`.
+    #[inline]
+    pub fn norm2<T: Scalar, const D: usize>(a: &[T; D]) -> T {
+        let mut s = a[0] * a[0];
+        for x in a.iter().skip(1) {
+            s = s + *x * *x;
+        }
+        s
+    }
+
+    /// The values of a point of scalars.
+    #[inline]
+    pub fn re<T: Scalar, const D: usize>(a: &[T; D]) -> [f64; D] {
+        std::array::from_fn(|i| a[i].re())
+    }
+
+    /// `‖a − b‖` for plain points.
+    #[inline]
+    pub fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..D {
+            s += (a[i] - b[i]) * (a[i] - b[i]);
+        }
+        s.sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f<T: Scalar>(x: T, y: T) -> T {
+        (x * y + x.exp()).ln() + (x * x + y * y + 1.0).sqrt() / (y + 3.0) + (x - y).logistic()
+            - (x * 2.0).softplus()
+            + (y * y + 0.5).powf(1.7)
+    }
+
+    #[test]
+    fn jets_match_central_differences() {
+        let (x0, y0) = (0.7, -0.4);
+        let j = f(Jet2::<2>::variable(x0, 0), Jet2::<2>::variable(y0, 1));
+        let j1 = f(Jet1::<2>::variable(x0, 0), Jet1::<2>::variable(y0, 1));
+        let h = 1e-5;
+        let fx = (f(x0 + h, y0) - f(x0 - h, y0)) / (2.0 * h);
+        let fy = (f(x0, y0 + h) - f(x0, y0 - h)) / (2.0 * h);
+        assert!((j.re - f(x0, y0)).abs() < 1e-14);
+        assert!((j.grad[0] - fx).abs() < 1e-8, "{} {}", j.grad[0], fx);
+        assert!((j.grad[1] - fy).abs() < 1e-8);
+        assert_eq!(j1.grad, j.grad);
+        let h2 = 1e-4;
+        let fxy = (f(x0 + h2, y0 + h2) - f(x0 + h2, y0 - h2) - f(x0 - h2, y0 + h2)
+            + f(x0 - h2, y0 - h2))
+            / (4.0 * h2 * h2);
+        let fxx = (f(x0 + h2, y0) - 2.0 * f(x0, y0) + f(x0 - h2, y0)) / (h2 * h2);
+        assert!((j.hess[0][1] - fxy).abs() < 1e-5, "{} {}", j.hess[0][1], fxy);
+        assert!((j.hess[1][0] - fxy).abs() < 1e-5);
+        assert!((j.hess[0][0] - fxx).abs() < 1e-5);
+    }
+
+    #[test]
+    fn stable_special_functions() {
+        assert_eq!(logistic(-1000.0), 0.0);
+        assert_eq!(logistic(1000.0), 1.0);
+        assert!((softplus(1000.0) - 1000.0).abs() < 1e-12);
+        assert!(softplus(-1000.0) >= 0.0);
+        assert_eq!(log_add_exp(f64::NEG_INFINITY, 2.0), 2.0);
+        assert!((log_add_exp(1.0, 1.0) - (1.0 + 2f64.ln())).abs() < 1e-15);
+    }
+}

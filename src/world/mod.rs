@@ -1,0 +1,96 @@
+//! Obstacle worlds: the file format (CONTRACT.md), validation with named errors, and the
+//! fitted world that the navigation functions are built on.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::geometry::{Implicit, TrueShape};
+
+/// One boundary component of free space: the workspace or an obstacle, with its true shape
+/// and its smooth star-shaped fit.
+#[derive(Clone, Debug)]
+pub struct Boundary<const D: usize> {
+    /// The name from the file (`obstacle-<index>` by default; `workspace` for the workspace).
+    pub name: String,
+    /// The shape keyword from the file: `ball`, `cuboid`, `polygon`, `ellipse`, ...
+    pub shape: String,
+    /// The smooth implicit function fitted to (or exactly describing) the shape. For an
+    /// obstacle it encloses the true shape; for the workspace it is enclosed by it.
+    pub implicit: Implicit<D>,
+    /// Whether `implicit` describes the shape exactly (balls, ellipses, ellipsoids).
+    pub exact: bool,
+    /// The model ball radius: for an obstacle the minimum of `r̂` (the largest ball about the
+    /// centre inside the fitted shape); for the workspace the maximum of `r̂`.
+    pub rho: f64,
+    /// The largest radial error of the least-squares fit before inflation (0 when exact).
+    pub fit_error: f64,
+    /// The radial inflation added to make the fit contain (obstacle) or stay inside
+    /// (workspace) the true shape (0 when exact).
+    pub margin: f64,
+    /// The true shape, for collision and clearance checks.
+    pub truth: Arc<dyn TrueShape<D>>,
+    /// The shape's parameters as given in the file (centre, radius, vertices, ...), echoed on
+    /// `natmo/world/{world}`.
+    pub spec: serde_json::Value,
+}
+
+/// Optional fixed tuning from the world file's `[tuning]` table (checked, not trusted).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TuningSpec {
+    /// The exponent `k` (≥ 1).
+    pub k: Option<f64>,
+    /// The purging map's `λ` (> 0; star worlds only).
+    pub lambda: Option<f64>,
+}
+
+/// A validated, fitted world of dimension `D`.
+#[derive(Clone, Debug)]
+pub struct World<const D: usize> {
+    /// The world's name on the bus (the file's `name`, or its stem).
+    pub name: String,
+    /// Where it was loaded from.
+    pub path: PathBuf,
+    /// The destination `q_d`, in free space.
+    pub destination: [f64; D],
+    /// The outer boundary (free space is inside it).
+    pub workspace: Boundary<D>,
+    /// The obstacles, pairwise disjoint and inside the workspace.
+    pub obstacles: Vec<Boundary<D>>,
+    /// `[tuning]` from the file.
+    pub tuning: TuningSpec,
+}
+
+/// A world of either dimension, as loaded from a file.
+#[derive(Clone, Debug)]
+pub enum AnyWorld {
+    /// A planar world.
+    D2(World<2>),
+    /// A spatial world.
+    D3(World<3>),
+}
+
+impl<const D: usize> World<D> {
+    /// Whether the workspace and every obstacle is a ball: a Koditschek–Rimon sphere world,
+    /// served without the purging map.
+    pub fn is_sphere_world(&self) -> bool {
+        matches!(self.workspace.implicit, Implicit::Ball { .. })
+            && self
+                .obstacles
+                .iter()
+                .all(|o| matches!(o.implicit, Implicit::Ball { .. }))
+    }
+
+    /// The clearance of `q` against the true shapes: the distance to the nearest boundary
+    /// (negative when `q` is inside an obstacle or outside the workspace) and which boundary
+    /// it is (`None` for the workspace, `Some(i)` for obstacle `i`).
+    pub fn clearance(&self, q: &[f64; D]) -> (f64, Option<usize>) {
+        let mut best = (-self.workspace.truth.signed_distance(q), None);
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let d = o.truth.signed_distance(q);
+            if d < best.0 {
+                best = (d, Some(i));
+            }
+        }
+        best
+    }
+}
