@@ -1,0 +1,326 @@
+//! The critical-point census: find every critical point of a navigation function in free
+//! space, classify it, and check the navigation-function properties.
+//!
+//! Away from the destination the critical points of `φ` are those of the census function
+//! `L = ln(γ^k/β)` with the same indices ([`NavigationFunction::census_function`]), so the
+//! census runs Newton's method on `∇L = 0` from a dense sample of free space (plus seeds
+//! just behind every obstacle, where the saddles live), with a backtracking line search on
+//! `‖∇L‖²` (Newton's direction is a descent direction for it at every non-degenerate point,
+//! whatever the index). Converged points are deduplicated and classified by the signs of the
+//! Hessian's eigenvalues. The destination is added after checking that `φ`'s Hessian is
+//! positive definite there.
+//!
+//! A navigation function is certified when the census finds exactly one minimum, at the
+//! destination; no degenerate critical point; no interior maximum; and the Morse relation
+//! `Σ (−1)^index = χ(F)` holds, with `χ = 1 + (−1)^{D−1} M` for a ball with `M` star-shaped
+//! holes.
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::NavigationFunction;
+use crate::linalg::{norm, solve, symmetric_eigenvalues};
+
+/// How hard the census looks.
+#[derive(Clone, Debug)]
+pub struct CensusOptions {
+    /// Random starts in free space (in addition to the seeds).
+    pub starts: usize,
+    /// Seed of the sampler.
+    pub seed: u64,
+    /// Newton iterations per start.
+    pub max_iter: usize,
+    /// A Hessian whose smallest |eigenvalue| is below this fraction of the largest is
+    /// degenerate.
+    pub degenerate_ratio: f64,
+}
+
+impl Default for CensusOptions {
+    fn default() -> Self {
+        CensusOptions {
+            starts: 3000,
+            seed: 1,
+            max_iter: 80,
+            degenerate_ratio: 1e-9,
+        }
+    }
+}
+
+/// One critical point.
+#[derive(Clone, Debug, Serialize)]
+pub struct CriticalPoint<const D: usize> {
+    /// Where it is.
+    #[serde(with = "crate::nav::census::arr")]
+    pub q: [f64; D],
+    /// Morse index: the number of negative Hessian eigenvalues.
+    pub index: usize,
+    /// `φ(q)`.
+    pub phi: f64,
+    /// Eigenvalues of the census function's Hessian (of `φ`'s at the destination), ascending.
+    #[serde(with = "crate::nav::census::arr")]
+    pub eigenvalues: [f64; D],
+    /// Whether the Hessian is (numerically) singular.
+    pub degenerate: bool,
+    /// Whether this is the destination.
+    pub destination: bool,
+    /// How many starts converged here.
+    pub hits: usize,
+}
+
+/// serde for fixed arrays of any length.
+pub(crate) mod arr {
+    use serde::Serializer;
+    pub fn serialize<S: Serializer, const D: usize>(a: &[f64; D], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(a.iter())
+    }
+}
+
+/// The census result.
+#[derive(Clone, Debug, Serialize)]
+pub struct Census<const D: usize> {
+    /// Every critical point found, destination first.
+    pub critical_points: Vec<CriticalPoint<D>>,
+    /// `χ(F)` of the free space.
+    pub euler_characteristic: i64,
+    /// `Σ (−1)^index` over the critical points found.
+    pub morse_sum: i64,
+    /// Starts tried (random and seeded).
+    pub starts: usize,
+    /// Starts whose Newton iteration converged.
+    pub converged: usize,
+    /// What is wrong, in words; empty when certified.
+    pub violations: Vec<String>,
+}
+
+impl<const D: usize> Census<D> {
+    /// Whether the census certifies a navigation function.
+    pub fn certified(&self) -> bool {
+        self.violations.is_empty()
+    }
+
+    /// Number of critical points of each index `0..=D`.
+    pub fn counts(&self) -> Vec<usize> {
+        let mut c = vec![0; D + 1];
+        for p in &self.critical_points {
+            c[p.index] += 1;
+        }
+        c
+    }
+}
+
+/// The region the census samples: an axis-aligned box around the workspace, a length scale
+/// and seeds (points where critical points are expected).
+#[derive(Clone, Debug)]
+pub struct Region<const D: usize> {
+    /// Lower corner.
+    pub lo: [f64; D],
+    /// Upper corner.
+    pub hi: [f64; D],
+    /// A length scale of the world (the workspace radius).
+    pub scale: f64,
+    /// Extra starting points.
+    pub seeds: Vec<[f64; D]>,
+    /// `χ` of the free space.
+    pub euler_characteristic: i64,
+}
+
+/// `χ` of a ball in `R^D` with `m` disjoint star-shaped holes.
+pub fn euler_characteristic(dim: usize, m: usize) -> i64 {
+    let s = if dim % 2 == 0 { -1 } else { 1 };
+    1 + s * m as i64
+}
+
+/// Run the census. See the module documentation.
+pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
+    nav: &N,
+    region: &Region<D>,
+    opts: &CensusOptions,
+) -> Census<D> {
+    let mut rng = StdRng::seed_from_u64(opts.seed);
+    let mut starts: Vec<[f64; D]> = region
+        .seeds
+        .iter()
+        .copied()
+        .filter(|q| nav.is_free(q))
+        .collect();
+    let mut attempts = 0usize;
+    let mut drawn = 0usize;
+    while drawn < opts.starts && attempts < opts.starts * 200 {
+        attempts += 1;
+        let q: [f64; D] = std::array::from_fn(|i| rng.random_range(region.lo[i]..region.hi[i]));
+        if nav.is_free(&q) {
+            starts.push(q);
+            drawn += 1;
+        }
+    }
+    let found: Vec<[f64; D]> = starts
+        .par_iter()
+        .filter_map(|q0| newton(nav, q0, region.scale, opts.max_iter))
+        .collect();
+    let converged = found.len();
+
+    // Deduplicate.
+    let tol = 1e-6 * region.scale;
+    let mut clusters: Vec<([f64; D], usize)> = Vec::new();
+    for q in found {
+        let dest = nav.destination();
+        if norm(&sub(&q, &dest)) < 1e3 * tol {
+            continue;
+        }
+        match clusters.iter_mut().find(|(c, _)| norm(&sub(c, &q)) < tol) {
+            Some((_, n)) => *n += 1,
+            None => clusters.push((q, 1)),
+        }
+    }
+
+    let mut points = Vec::new();
+    let mut violations = Vec::new();
+    // The destination.
+    let dest = nav.destination();
+    let hd = nav.hessian(&dest);
+    let evd = symmetric_eigenvalues(hd.hess);
+    let dest_ok = evd[0] > opts.degenerate_ratio * evd[D - 1].abs() && evd[0] > 0.0;
+    if !dest_ok {
+        violations.push(format!(
+            "the destination is not a non-degenerate minimum (Hessian eigenvalues {evd:?})"
+        ));
+    }
+    points.push(CriticalPoint {
+        q: dest,
+        index: evd.iter().filter(|e| **e < 0.0).count(),
+        phi: hd.re,
+        eigenvalues: evd,
+        degenerate: !dest_ok,
+        destination: true,
+        hits: 0,
+    });
+    for (q, hits) in clusters {
+        let l = nav.census_function(&q);
+        let ev = symmetric_eigenvalues(l.hess);
+        let big = ev.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        let small = ev.iter().fold(f64::INFINITY, |m, e| m.min(e.abs()));
+        let degenerate = !(small > opts.degenerate_ratio * big);
+        let index = ev.iter().filter(|e| **e < 0.0).count();
+        points.push(CriticalPoint {
+            q,
+            index,
+            phi: nav.value(&q),
+            eigenvalues: ev,
+            degenerate,
+            destination: false,
+            hits,
+        });
+    }
+    points[1..].sort_by(|a, b| a.index.cmp(&b.index).then(a.phi.total_cmp(&b.phi)));
+
+    for p in points.iter().skip(1) {
+        let at = fmt_point(&p.q);
+        if p.degenerate {
+            violations.push(format!(
+                "degenerate critical point at {at} (eigenvalues {:?})",
+                p.eigenvalues
+            ));
+        } else if p.index == 0 {
+            violations.push(format!("spurious minimum at {at} (phi = {:.6})", p.phi));
+        } else if p.index == D {
+            violations.push(format!("interior maximum at {at} (phi = {:.6})", p.phi));
+        }
+    }
+    let morse_sum: i64 = points
+        .iter()
+        .map(|p| if p.index % 2 == 0 { 1 } else { -1 })
+        .sum();
+    if morse_sum != region.euler_characteristic {
+        violations.push(format!(
+            "Morse relation fails: sum of (-1)^index over {} critical points is {morse_sum}, \
+             but the free space has Euler characteristic {}",
+            points.len(),
+            region.euler_characteristic
+        ));
+    }
+    Census {
+        critical_points: points,
+        euler_characteristic: region.euler_characteristic,
+        morse_sum,
+        starts: starts.len(),
+        converged,
+        violations,
+    }
+}
+
+fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
+    std::array::from_fn(|i| a[i] - b[i])
+}
+
+pub(crate) fn fmt_point<const D: usize>(q: &[f64; D]) -> String {
+    let parts: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
+    format!("({})", parts.join(", "))
+}
+
+/// Newton's method on `∇L = 0` with a backtracking line search on `‖∇L‖²`, staying in
+/// free space. Returns the critical point when it converges.
+fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
+    nav: &N,
+    q0: &[f64; D],
+    scale: f64,
+    max_iter: usize,
+) -> Option<[f64; D]> {
+    let mut q = *q0;
+    let mut j = nav.census_function(&q);
+    if !j.re.is_finite() {
+        return None;
+    }
+    let max_step = 0.25 * scale;
+    for _ in 0..max_iter {
+        let g = j.grad;
+        let gn = norm(&g);
+        if !gn.is_finite() {
+            return None;
+        }
+        let step = match solve(j.hess, g.map(|v| -v)) {
+            Some(s) => s,
+            None => {
+                // Singular Hessian: steepest descent on ‖∇L‖², direction −H∇L.
+                let hg = crate::linalg::mat_vec(&j.hess, &g);
+                let n = norm(&hg);
+                if n == 0.0 {
+                    return None;
+                }
+                hg.map(|v| -v * gn / n * 1e-3 * scale)
+            }
+        };
+        let mut sn = norm(&step);
+        let mut step = step;
+        if sn > max_step {
+            step = step.map(|v| v * max_step / sn);
+            sn = max_step;
+        }
+        if sn < 1e-12 * scale {
+            return Some(q);
+        }
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..40 {
+            let cand: [f64; D] = std::array::from_fn(|i| q[i] + alpha * step[i]);
+            if nav.is_free(&cand) {
+                let jc = nav.census_function(&cand);
+                let gc = norm(&jc.grad);
+                if jc.re.is_finite() && gc.is_finite() && gc < gn * (1.0 - 1e-4 * alpha) {
+                    q = cand;
+                    j = jc;
+                    accepted = true;
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            // No decrease possible: converged only if the full Newton step is already tiny
+            // (round-off stops the decrease), otherwise stuck.
+            return (sn < 1e-9 * scale).then_some(q);
+        }
+    }
+    None
+}
