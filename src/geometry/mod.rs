@@ -14,7 +14,14 @@
 //! ([`Implicit::Ball`], [`Implicit::Quadric`]); everything else is a [`RadialFn`] fitted to
 //! ray casts against the parry shape.
 
+pub mod fit;
 pub mod implicit;
+pub mod kernel;
+pub mod la;
+pub mod quadric;
+pub mod shape2d;
+pub mod shape3d;
+pub mod shapes;
 
 pub use implicit::{Implicit, RadialFn};
 

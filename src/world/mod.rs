@@ -1,6 +1,14 @@
 //! Obstacle worlds: the file format (CONTRACT.md), validation with named errors, and the
 //! fitted world that the navigation functions are built on.
 
+pub mod build;
+pub mod error;
+pub mod file;
+mod load;
+
+pub use error::{Object, WorldError};
+pub use load::{load, parse};
+
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -92,5 +100,23 @@ impl<const D: usize> World<D> {
             }
         }
         best
+    }
+}
+
+impl AnyWorld {
+    /// The world's name.
+    pub fn name(&self) -> &str {
+        match self {
+            AnyWorld::D2(w) => &w.name,
+            AnyWorld::D3(w) => &w.name,
+        }
+    }
+
+    /// The dimension, 2 or 3.
+    pub fn dim(&self) -> usize {
+        match self {
+            AnyWorld::D2(_) => 2,
+            AnyWorld::D3(_) => 3,
+        }
     }
 }

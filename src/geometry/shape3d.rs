@@ -1,0 +1,643 @@
+//! Spatial true shapes: parry3d shapes (ball, cuboid, capsule, convex polyhedron, closed
+//! triangle mesh) and the analytic ellipsoid, as one [`Solid3`].
+//!
+//! Signed distances are exact Euclidean distances: parry's projection with `solid = false`
+//! for convex shapes; for meshes parry's projection on the (consistently outward-oriented,
+//! closed) triangle mesh with its pseudo-normal inside test; the closed-form closest point
+//! for ellipsoids.
+
+// `!(a < b)` is deliberate throughout: a NaN must fail every check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use std::collections::HashMap;
+
+use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::query::{PointQuery, Ray, RayCast};
+use parry3d_f64::shape::{
+    Ball, Capsule, ConvexPolyhedron, Cuboid, SharedShape, TriMesh, TriMeshFlags,
+};
+
+use super::TrueShape;
+use super::la;
+use super::quadric::Ellipsoid;
+use super::shapes::{Patch, Plane, Solid, param_grid};
+
+/// A spatial true shape in the world frame. Build one with the constructors, which validate
+/// their input and explain what is wrong in a one-line `Err`.
+#[derive(Clone, Debug)]
+pub struct Solid3 {
+    kind: Kind,
+    /// The parry shape and its pose, for convex shapes parry handles.
+    parry: Option<(Pose, SharedShape)>,
+}
+
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per shape, never in bulk
+enum Kind {
+    Ball {
+        center: [f64; 3],
+        radius: f64,
+    },
+    Capsule {
+        center: [f64; 3],
+        rot: [[f64; 3]; 3],
+        half_height: f64,
+        radius: f64,
+    },
+    /// Cuboids, convex hulls and meshes: a closed, outward-oriented triangle surface.
+    Faceted {
+        tris: Vec<[[f64; 3]; 3]>,
+        planes: Vec<Plane<3>>,
+        vertices: Vec<[f64; 3]>,
+        centroid: [f64; 3],
+        convex: bool,
+        /// The mesh, for non-convex ones (convex ones use `parry`).
+        mesh: Option<TriMesh>,
+    },
+    Ellipsoid(Ellipsoid<3>),
+}
+
+fn v3(p: &[f64; 3]) -> Vector {
+    Vector::new(p[0], p[1], p[2])
+}
+
+fn pose(center: &[f64; 3], rot: &[[f64; 3]; 3]) -> Pose {
+    let q = la::matrix_quat(rot);
+    Pose::from_parts(v3(center), Rotation::from_xyzw(q[1], q[2], q[3], q[0]))
+}
+
+fn positive(name: &str, v: f64) -> Result<(), String> {
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{name} must be > 0 (got {v})"))
+    }
+}
+
+/// Supporting planes, centroid and volume of a closed triangle surface (any orientation;
+/// the volume is signed, positive for outward orientation).
+fn surface_props(tris: &[[[f64; 3]; 3]]) -> (Vec<Plane<3>>, [f64; 3], f64) {
+    let mut vol = 0.0;
+    let mut c = [0.0; 3];
+    let mut planes = Vec::with_capacity(tris.len());
+    for t in tris {
+        let n = la::cross3(&la::sub(&t[1], &t[0]), &la::sub(&t[2], &t[0]));
+        let v6 = la::dot(&t[0], &la::cross3(&t[1], &t[2]));
+        vol += v6 / 6.0;
+        for k in 0..3 {
+            c[k] += v6 / 6.0 * (t[0][k] + t[1][k] + t[2][k]) / 4.0;
+        }
+        let len = la::norm(&n);
+        if len > 0.0 {
+            let normal = la::scale(&n, 1.0 / len);
+            planes.push(Plane {
+                normal,
+                offset: la::dot(&normal, &t[0]),
+            });
+        }
+    }
+    (planes, la::scale(&c, 1.0 / vol), vol)
+}
+
+impl Solid3 {
+    /// A ball, `radius > 0`.
+    pub fn ball(center: [f64; 3], radius: f64) -> Result<Self, String> {
+        positive("radius", radius)?;
+        Ok(Solid3 {
+            kind: Kind::Ball { center, radius },
+            parry: Some((
+                pose(&center, &la::identity()),
+                SharedShape::new(Ball::new(radius)),
+            )),
+        })
+    }
+
+    /// A box with half side lengths `half` (> 0) along the columns of `rot`.
+    pub fn cuboid(center: [f64; 3], half: [f64; 3], rot: [[f64; 3]; 3]) -> Result<Self, String> {
+        for (k, h) in half.iter().enumerate() {
+            positive(&format!("half_extents[{k}]"), *h)?;
+        }
+        let corner = |s: [f64; 3]| {
+            la::add(
+                &center,
+                &la::mat_vec(&rot, &[s[0] * half[0], s[1] * half[1], s[2] * half[2]]),
+            )
+        };
+        let mut tris = Vec::with_capacity(12);
+        // each face: fixed axis k at sign s; the other two axes in right-handed order
+        for k in 0..3 {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            for s in [-1.0, 1.0] {
+                let p = |a: f64, b: f64| {
+                    let mut v = [0.0; 3];
+                    v[k] = s;
+                    v[i] = a;
+                    v[j] = b;
+                    corner(v)
+                };
+                let (p00, p10, p11, p01) = (p(-1.0, -1.0), p(1.0, -1.0), p(1.0, 1.0), p(-1.0, 1.0));
+                if s > 0.0 {
+                    tris.push([p00, p10, p11]);
+                    tris.push([p00, p11, p01]);
+                } else {
+                    tris.push([p00, p11, p10]);
+                    tris.push([p00, p01, p11]);
+                }
+            }
+        }
+        let vertices = (0..8)
+            .map(|m| corner([0, 1, 2].map(|b| if m >> b & 1 == 1 { 1.0 } else { -1.0 })))
+            .collect();
+        let (planes, _, _) = surface_props(&tris);
+        Ok(Solid3 {
+            kind: Kind::Faceted {
+                tris,
+                planes,
+                vertices,
+                centroid: center,
+                convex: true,
+                mesh: None,
+            },
+            parry: Some((
+                pose(&center, &rot),
+                SharedShape::new(Cuboid::new(v3(&half))),
+            )),
+        })
+    }
+
+    /// A capsule: the points within `radius` (> 0) of the segment `±half_height` (≥ 0) along
+    /// the local y axis (the second column of `rot`).
+    pub fn capsule(
+        center: [f64; 3],
+        half_height: f64,
+        radius: f64,
+        rot: [[f64; 3]; 3],
+    ) -> Result<Self, String> {
+        positive("radius", radius)?;
+        if half_height < 0.0 {
+            return Err(format!("half_height must be >= 0 (got {half_height})"));
+        }
+        Ok(Solid3 {
+            kind: Kind::Capsule {
+                center,
+                rot,
+                half_height,
+                radius,
+            },
+            parry: Some((
+                pose(&center, &rot),
+                SharedShape::new(Capsule::new_y(half_height, radius)),
+            )),
+        })
+    }
+
+    /// An ellipsoid with semi-axes (> 0) along the columns of `rot`.
+    pub fn ellipsoid(
+        center: [f64; 3],
+        semi_axes: [f64; 3],
+        rot: [[f64; 3]; 3],
+    ) -> Result<Self, String> {
+        for (k, e) in semi_axes.iter().enumerate() {
+            positive(&format!("semi_axes[{k}]"), *e)?;
+        }
+        Ok(Solid3 {
+            kind: Kind::Ellipsoid(Ellipsoid {
+                center,
+                rot,
+                semi_axes,
+            }),
+            parry: None,
+        })
+    }
+
+    /// The convex hull of `points` (at least 4, not coplanar).
+    pub fn polyhedron(points: &[[f64; 3]]) -> Result<Self, String> {
+        if points.len() < 4 {
+            return Err(format!(
+                "a polyhedron needs at least 4 points (got {})",
+                points.len()
+            ));
+        }
+        // degeneracy: farthest point, line, plane
+        let p0 = points[0];
+        let far = |f: &dyn Fn(&[f64; 3]) -> f64| {
+            points
+                .iter()
+                .copied()
+                .map(|p| (f(&p), p))
+                .fold((-1.0, p0), |a, b| if b.0 > a.0 { b } else { a })
+        };
+        let (d1, p1) = far(&|p| la::dist(p, &p0));
+        if d1 <= 0.0 {
+            return Err("degenerate: all points coincide".into());
+        }
+        let axis = la::unit(&la::sub(&p1, &p0));
+        let (d2, p2) = far(&|p| la::norm(&la::cross3(&axis, &la::sub(p, &p0))));
+        if d2 <= 1e-9 * d1 {
+            return Err("degenerate: the points are collinear".into());
+        }
+        let n = la::unit(&la::cross3(&la::sub(&p1, &p0), &la::sub(&p2, &p0)));
+        let (d3, _) = far(&|p| la::dot(&n, &la::sub(p, &p0)).abs());
+        if d3 <= 1e-9 * d1 {
+            return Err("degenerate: the points are coplanar (zero volume)".into());
+        }
+        let pts: Vec<Vector> = points.iter().map(v3).collect();
+        let (verts, idx) = parry3d_f64::transformation::try_convex_hull(&pts)
+            .map_err(|e| format!("degenerate: no convex hull ({e:?})"))?;
+        let verts3: Vec<[f64; 3]> = verts.iter().map(|v| [v.x, v.y, v.z]).collect();
+        let mut tris: Vec<[[f64; 3]; 3]> = idx
+            .iter()
+            .map(|t| {
+                [
+                    verts3[t[0] as usize],
+                    verts3[t[1] as usize],
+                    verts3[t[2] as usize],
+                ]
+            })
+            .collect();
+        let (_, _, vol) = surface_props(&tris);
+        if vol < 0.0 {
+            for t in &mut tris {
+                t.swap(1, 2);
+            }
+        }
+        let (planes, centroid, _) = surface_props(&tris);
+        let hull = ConvexPolyhedron::from_convex_mesh(verts, &idx)
+            .ok_or_else(|| "degenerate: parry rejects the convex hull".to_string())?;
+        Ok(Solid3 {
+            kind: Kind::Faceted {
+                tris,
+                planes,
+                vertices: verts3,
+                centroid,
+                convex: true,
+                mesh: None,
+            },
+            parry: Some((Pose::IDENTITY, SharedShape::new(hull))),
+        })
+    }
+
+    /// A closed triangle mesh (world-frame vertices and triangle indices). It must be a
+    /// closed, consistently oriented surface with non-zero volume; inside-out meshes are
+    /// flipped. Exactly coincident vertices are merged first (STL files repeat them).
+    pub fn mesh(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Self, String> {
+        if triangles.len() < 4 {
+            return Err(format!(
+                "a closed mesh needs at least 4 triangles (got {})",
+                triangles.len()
+            ));
+        }
+        let mut ids: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut verts: Vec<[f64; 3]> = Vec::new();
+        let mut remap = Vec::with_capacity(vertices.len());
+        for v in vertices {
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err("the mesh has a non-finite vertex".into());
+            }
+            let key = v.map(|x| (x + 0.0).to_bits());
+            let id = *ids.entry(key).or_insert_with(|| {
+                verts.push(*v);
+                verts.len() as u32 - 1
+            });
+            remap.push(id);
+        }
+        let mut idx = Vec::with_capacity(triangles.len());
+        for (k, t) in triangles.iter().enumerate() {
+            if t.iter().any(|&i| i as usize >= remap.len()) {
+                return Err(format!("triangle {k} refers to a missing vertex"));
+            }
+            let t = t.map(|i| remap[i as usize]);
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                continue; // collapsed triangle: no area, not part of the surface
+            }
+            idx.push(t);
+        }
+        // closed and consistently oriented: every directed edge once, with its reverse
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in &idx {
+            for e in 0..3 {
+                *edges.entry((t[e], t[(e + 1) % 3])).or_default() += 1;
+            }
+        }
+        for (&(a, b), &count) in &edges {
+            if count > 1 {
+                return Err(format!(
+                    "the mesh is not a consistently oriented closed surface (edge {a}-{b} is used \
+                     {count} times in the same direction)"
+                ));
+            }
+            if !edges.contains_key(&(b, a)) {
+                return Err(format!(
+                    "the mesh is not closed (the edge between vertices {a} and {b} has one triangle)"
+                ));
+            }
+        }
+        let mut tris: Vec<[[f64; 3]; 3]> =
+            idx.iter().map(|t| t.map(|i| verts[i as usize])).collect();
+        let (_, _, vol) = surface_props(&tris);
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in &verts {
+            for k in 0..3 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+        }
+        let diam = la::dist(&lo, &hi);
+        if !(vol.abs() > 1e-9 * diam.powi(3)) {
+            return Err("degenerate: the mesh is flat (zero volume)".into());
+        }
+        if vol < 0.0 {
+            for t in &mut tris {
+                t.swap(1, 2);
+            }
+            for t in &mut idx {
+                t.swap(1, 2);
+            }
+        }
+        let (planes, centroid, _) = surface_props(&tris);
+        let tol = 1e-9 * diam;
+        let convex = planes
+            .iter()
+            .all(|p| verts.iter().all(|v| p.inner_margin(v) >= -tol));
+        let mesh = TriMesh::with_flags(verts.iter().map(v3).collect(), idx, TriMeshFlags::ORIENTED)
+            .map_err(|e| format!("parry rejects the mesh: {e:?}"))?;
+        Ok(Solid3 {
+            kind: Kind::Faceted {
+                tris,
+                planes,
+                vertices: verts,
+                centroid,
+                convex,
+                mesh: Some(mesh),
+            },
+            parry: None,
+        })
+    }
+
+    /// The matrix of `β = (q − c)ᵀA(q − c) − 1` for an ellipsoid, `None` for other shapes.
+    pub fn quadric(&self) -> Option<([f64; 3], [[f64; 3]; 3])> {
+        match &self.kind {
+            Kind::Ellipsoid(e) => Some((e.center, e.matrix())),
+            _ => None,
+        }
+    }
+}
+
+impl TrueShape<3> for Solid3 {
+    fn signed_distance(&self, q: &[f64; 3]) -> f64 {
+        if !q.iter().all(|v| v.is_finite()) {
+            return f64::NAN;
+        }
+        match &self.kind {
+            Kind::Ellipsoid(e) => e.signed_distance(q),
+            Kind::Faceted { mesh: Some(m), .. } => {
+                let proj = m.project_local_point(v3(q), false);
+                let d = (proj.point - v3(q)).length();
+                if proj.is_inside { -d } else { d }
+            }
+            _ => {
+                let (pose, shape) = self
+                    .parry
+                    .as_ref()
+                    .expect("convex shapes carry a parry shape");
+                shape.distance_to_point(pose, v3(q), false)
+            }
+        }
+    }
+}
+
+impl Solid<3> for Solid3 {
+    fn ray_boundary(&self, origin: &[f64; 3], dir: &[f64; 3], max_t: f64) -> Option<f64> {
+        let ray = Ray::new(v3(origin), v3(dir));
+        match &self.kind {
+            Kind::Ellipsoid(e) => e.ray_params(origin, dir).into_iter().find(|&t| t <= max_t),
+            Kind::Faceted { mesh: Some(m), .. } => m.cast_local_ray(&ray, max_t, false),
+            _ => {
+                let (pose, shape) = self.parry.as_ref()?;
+                shape.cast_ray(pose, &ray, max_t, false)
+            }
+        }
+    }
+
+    fn aabb(&self) -> ([f64; 3], [f64; 3]) {
+        let from_points = |pts: &[[f64; 3]], pad: f64| {
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for p in pts {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k] - pad);
+                    hi[k] = hi[k].max(p[k] + pad);
+                }
+            }
+            (lo, hi)
+        };
+        match &self.kind {
+            Kind::Ball { center, radius } => from_points(&[*center], *radius),
+            Kind::Capsule {
+                center,
+                rot,
+                half_height,
+                radius,
+            } => {
+                let a = la::add(center, &la::mat_vec(rot, &[0.0, *half_height, 0.0]));
+                let b = la::sub(center, &la::mat_vec(rot, &[0.0, *half_height, 0.0]));
+                from_points(&[a, b], *radius)
+            }
+            Kind::Faceted { vertices, .. } => from_points(vertices, 0.0),
+            Kind::Ellipsoid(e) => {
+                let ext: [f64; 3] = std::array::from_fn(|i| {
+                    (0..3)
+                        .map(|k| (e.rot[i][k] * e.semi_axes[k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                });
+                (la::sub(&e.center, &ext), la::add(&e.center, &ext))
+            }
+        }
+    }
+
+    fn is_convex(&self) -> bool {
+        match &self.kind {
+            Kind::Faceted { convex, .. } => *convex,
+            _ => true,
+        }
+    }
+
+    fn centroid(&self) -> [f64; 3] {
+        match &self.kind {
+            Kind::Ball { center, .. } | Kind::Capsule { center, .. } => *center,
+            Kind::Ellipsoid(e) => e.center,
+            Kind::Faceted { centroid, .. } => *centroid,
+        }
+    }
+
+    fn face_planes(&self) -> Option<Vec<Plane<3>>> {
+        match &self.kind {
+            Kind::Faceted { planes, .. } => Some(planes.clone()),
+            _ => None,
+        }
+    }
+
+    fn corners(&self) -> Vec<[f64; 3]> {
+        match &self.kind {
+            Kind::Faceted { vertices, .. } => vertices.clone(),
+            _ => vec![],
+        }
+    }
+
+    fn boundary_patches(&self) -> Vec<Patch<3>> {
+        use std::f64::consts::{FRAC_PI_2, PI, TAU};
+        match &self.kind {
+            Kind::Ball { .. } | Kind::Ellipsoid(_) => param_grid(0, [0.0, 0.0], [PI, TAU], 8, 16),
+            Kind::Capsule { half_height, .. } => {
+                let mut out = param_grid(1, [0.0, 0.0], [FRAC_PI_2, TAU], 4, 16);
+                out.extend(param_grid(2, [FRAC_PI_2, 0.0], [PI, TAU], 4, 16));
+                if *half_height > 0.0 {
+                    out.extend(param_grid(
+                        0,
+                        [0.0, -half_height],
+                        [TAU, *half_height],
+                        16,
+                        4,
+                    ));
+                }
+                out
+            }
+            Kind::Faceted { tris, .. } => tris.iter().map(|t| Patch::Flat(*t)).collect(),
+        }
+    }
+
+    fn param_point(&self, map: u8, s: [f64; 2]) -> [f64; 3] {
+        let (st, ct) = s[0].sin_cos();
+        let (sp, cp) = s[1].sin_cos();
+        match &self.kind {
+            Kind::Ball { center, radius } => la::axpy(center, *radius, &[st * cp, st * sp, ct]),
+            Kind::Ellipsoid(e) => {
+                let a = e.semi_axes;
+                e.to_world(&[a[0] * st * cp, a[1] * st * sp, a[2] * ct])
+            }
+            Kind::Capsule {
+                center,
+                rot,
+                half_height,
+                radius,
+            } => {
+                let local = match map {
+                    // cylinder: s = (φ, y)
+                    0 => [radius * ct, s[1], radius * st],
+                    // caps about the local y axis: s = (θ, φ)
+                    1 => [
+                        radius * st * cp,
+                        half_height + radius * ct,
+                        radius * st * sp,
+                    ],
+                    _ => [
+                        radius * st * cp,
+                        -half_height + radius * ct,
+                        radius * st * sp,
+                    ],
+                };
+                la::add(center, &la::mat_vec(rot, &local))
+            }
+            Kind::Faceted { .. } => [f64::NAN; 3],
+        }
+    }
+
+    fn param_lipschitz(&self, map: u8) -> [f64; 2] {
+        match &self.kind {
+            Kind::Ball { radius, .. } => [*radius, *radius],
+            Kind::Ellipsoid(e) => {
+                let m = e.semi_axes.iter().cloned().fold(0.0, f64::max);
+                [m, m]
+            }
+            Kind::Capsule { radius, .. } => {
+                if map == 0 {
+                    [*radius, 1.0]
+                } else {
+                    [*radius, *radius]
+                }
+            }
+            Kind::Faceted { .. } => [0.0, 0.0],
+        }
+    }
+
+    fn exact_distance(&self, other: &Self) -> Option<f64> {
+        let (p1, s1) = self.parry.as_ref()?;
+        let (p2, s2) = other.parry.as_ref()?;
+        parry3d_f64::query::distance(p1, &*s1.0, p2, &*s2.0)
+            .ok()
+            .map(|d| d.distance)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn octahedron(r: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let v = vec![
+            [r, 0.0, 0.0],
+            [-r, 0.0, 0.0],
+            [0.0, r, 0.0],
+            [0.0, -r, 0.0],
+            [0.0, 0.0, r],
+            [0.0, 0.0, -r],
+        ];
+        let t = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        (v, t)
+    }
+
+    #[test]
+    fn mesh_signed_distance_and_rays() {
+        let (v, t) = octahedron(1.0);
+        let m = Solid3::mesh(&v, &t).unwrap();
+        assert!(m.is_convex());
+        let s = 1.0 / 3f64.sqrt();
+        assert!((m.signed_distance(&[0.0; 3]) + s).abs() < 1e-12);
+        assert!((m.signed_distance(&[2.0, 0.0, 0.0]) - 1.0).abs() < 1e-12);
+        let tt = m.ray_boundary(&[0.0; 3], &[1.0, 0.0, 0.0], 10.0).unwrap();
+        assert!((tt - 1.0).abs() < 1e-12);
+        // inside-out input is flipped
+        let flipped: Vec<[u32; 3]> = t.iter().map(|x| [x[0], x[2], x[1]]).collect();
+        let m2 = Solid3::mesh(&v, &flipped).unwrap();
+        assert!(m2.signed_distance(&[0.1, 0.1, 0.1]) < 0.0);
+        // open mesh
+        assert!(
+            Solid3::mesh(&v, &t[..7])
+                .unwrap_err()
+                .contains("not closed")
+        );
+    }
+
+    #[test]
+    fn convex_shapes_signed_distance() {
+        let b = Solid3::cuboid(
+            [1.0, 0.0, 0.0],
+            [1.0, 2.0, 3.0],
+            la::rpy_matrix(0.0, 0.0, 0.5),
+        )
+        .unwrap();
+        assert!((b.signed_distance(&[1.0, 0.0, 0.0]) + 1.0).abs() < 1e-12);
+        let c = Solid3::capsule([0.0; 3], 1.0, 0.5, la::identity()).unwrap();
+        assert!((c.signed_distance(&[0.0, 2.0, 0.0]) - 0.5).abs() < 1e-12);
+        assert!((c.signed_distance(&[0.0, 0.0, 0.0]) + 0.5).abs() < 1e-12);
+        let p = Solid3::polyhedron(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+            .unwrap();
+        assert!(p.signed_distance(&[0.1, 0.1, 0.1]) < 0.0);
+        assert!(
+            Solid3::polyhedron(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
+                .unwrap_err()
+                .contains("coplanar")
+        );
+    }
+}

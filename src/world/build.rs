@@ -1,0 +1,364 @@
+//! From a parsed [`ShapeSpec`] to a validated true shape of the world's dimension: vector
+//! lengths, finiteness, rotations, shapes allowed in the dimension.
+
+// `!(a < b)` is deliberate throughout: a NaN must fail every check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use std::path::Path;
+
+use super::file::{EllipsoidSpec, MeshSpec, Scale, ShapeSpec};
+use crate::geometry::la;
+use crate::geometry::shape2d::Solid2;
+use crate::geometry::shape3d::Solid3;
+use crate::geometry::shapes::Solid;
+
+/// The exact implicit description of a shape, when there is one.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Exact<const D: usize> {
+    /// A ball.
+    Ball {
+        /// Centre.
+        center: [f64; D],
+        /// Radius.
+        radius: f64,
+    },
+    /// An ellipse or ellipsoid `(q − c)ᵀA(q − c) ≤ 1`.
+    Quadric {
+        /// Centre.
+        center: [f64; D],
+        /// `A`.
+        a: [[f64; D]; D],
+        /// Semi-axes (for `rho`).
+        semi_axes: [f64; D],
+    },
+}
+
+/// A validated shape: the true shape, the star centre given in the file (if any), and its
+/// exact implicit function (if any).
+#[derive(Clone, Debug)]
+pub struct Built<const D: usize, S> {
+    /// The true shape.
+    pub solid: S,
+    /// The star centre given in the file.
+    pub center: Option<[f64; D]>,
+    /// The exact implicit function.
+    pub exact: Option<Exact<D>>,
+}
+
+/// Shapes of one dimension that world files can describe.
+pub trait Build<const D: usize>: Solid<D> + Sized {
+    /// Validate and build one shape; `dir` is the world file's folder (for mesh files).
+    /// The error is a one-line reason (the caller adds file and object).
+    fn build(spec: &ShapeSpec, dir: &Path) -> Result<Built<D, Self>, String>;
+}
+
+/// A finite number.
+pub fn num(field: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{field} must be a finite number (got {v})"))
+    }
+}
+
+/// A vector of exactly `D` finite numbers.
+pub fn vecn<const D: usize>(field: &str, v: &[f64]) -> Result<[f64; D], String> {
+    if v.len() != D {
+        return Err(format!(
+            "{field} must have {D} numbers in a {D}-D world (got {})",
+            v.len()
+        ));
+    }
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(format!("{field}[{i}] must be a finite number (got {x})"));
+        }
+    }
+    Ok(std::array::from_fn(|i| v[i]))
+}
+
+/// The rotation angle of a 2-D shape (`rpy`/`quat` are 3-D only).
+pub fn angle2(
+    angle: Option<f64>,
+    rpy: &Option<Vec<f64>>,
+    quat: &Option<Vec<f64>>,
+) -> Result<f64, String> {
+    if rpy.is_some() || quat.is_some() {
+        return Err("`rpy` and `quat` are for 3-D worlds; use `angle` (radians) in 2-D".into());
+    }
+    num("angle", angle.unwrap_or(0.0))
+}
+
+/// The rotation matrix of a 3-D shape from `rpy` or `quat` (identity when neither).
+pub fn rot3(
+    angle: Option<f64>,
+    rpy: &Option<Vec<f64>>,
+    quat: &Option<Vec<f64>>,
+) -> Result<[[f64; 3]; 3], String> {
+    if angle.is_some() {
+        return Err("`angle` is for 2-D worlds; use `rpy` or `quat` in 3-D".into());
+    }
+    match (rpy, quat) {
+        (Some(_), Some(_)) => Err("give either `rpy` or `quat`, not both".into()),
+        (Some(r), None) => {
+            let r = vecn::<3>("rpy", r)?;
+            Ok(la::rpy_matrix(r[0], r[1], r[2]))
+        }
+        (None, Some(q)) => {
+            if q.len() != 4 {
+                return Err(format!(
+                    "quat must have 4 numbers [w, x, y, z] (got {})",
+                    q.len()
+                ));
+            }
+            let q = vecn::<4>("quat", q)?;
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if (n - 1.0).abs() > 1e-3 {
+                return Err(format!(
+                    "quat must be a unit quaternion [w, x, y, z] (its norm is {n})"
+                ));
+            }
+            Ok(la::quat_matrix(q.map(|v| v / n)))
+        }
+        (None, None) => Ok(la::identity()),
+    }
+}
+
+fn dim_only(shape: &str, dim: usize, alt: &str) -> String {
+    format!("shape \"{shape}\" is only for {dim}-D worlds{alt}")
+}
+
+impl Build<2> for Solid2 {
+    fn build(spec: &ShapeSpec, _dir: &Path) -> Result<Built<2, Self>, String> {
+        match spec {
+            ShapeSpec::Ball(b) => {
+                let center = vecn::<2>("center", &b.center)?;
+                let radius = num("radius", b.radius)?;
+                Ok(Built {
+                    solid: Solid2::ball(center, radius)?,
+                    center: None,
+                    exact: Some(Exact::Ball { center, radius }),
+                })
+            }
+            ShapeSpec::Cuboid(c) => {
+                let center = vecn::<2>("center", &c.center)?;
+                let half = vecn::<2>("half_extents", &c.half_extents)?;
+                let angle = angle2(c.angle, &c.rpy, &c.quat)?;
+                Ok(Built {
+                    solid: Solid2::cuboid(center, half, angle)?,
+                    center: None,
+                    exact: None,
+                })
+            }
+            ShapeSpec::Capsule(c) => {
+                let center = vecn::<2>("center", &c.center)?;
+                let angle = angle2(c.angle, &c.rpy, &c.quat)?;
+                let solid = Solid2::capsule(
+                    center,
+                    num("half_height", c.half_height)?,
+                    num("radius", c.radius)?,
+                    angle,
+                )?;
+                Ok(Built {
+                    solid,
+                    center: None,
+                    exact: None,
+                })
+            }
+            ShapeSpec::Polygon(p) => {
+                let vertices = p
+                    .vertices
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| vecn::<2>(&format!("vertices[{i}]"), v))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let center = p
+                    .center
+                    .as_ref()
+                    .map(|c| vecn::<2>("center", c))
+                    .transpose()?;
+                Ok(Built {
+                    solid: Solid2::polygon(vertices)?,
+                    center,
+                    exact: None,
+                })
+            }
+            ShapeSpec::Ellipse(e) => ellipse(e),
+            ShapeSpec::Ellipsoid(_) => Err(dim_only("ellipsoid", 3, "; use \"ellipse\" in 2-D")),
+            ShapeSpec::Polyhedron(_) => Err(dim_only("polyhedron", 3, "; use \"polygon\" in 2-D")),
+            ShapeSpec::Mesh(_) => Err(dim_only("mesh", 3, "; use \"polygon\" in 2-D")),
+        }
+    }
+}
+
+fn ellipse(e: &EllipsoidSpec) -> Result<Built<2, Solid2>, String> {
+    let center = vecn::<2>("center", &e.center)?;
+    let semi_axes = vecn::<2>("semi_axes", &e.semi_axes)?;
+    let angle = angle2(e.angle, &e.rpy, &e.quat)?;
+    let solid = Solid2::ellipse(center, semi_axes, angle)?;
+    let (_, a) = solid.quadric().expect("an ellipse is a quadric");
+    Ok(Built {
+        solid,
+        center: None,
+        exact: Some(Exact::Quadric {
+            center,
+            a,
+            semi_axes,
+        }),
+    })
+}
+
+impl Build<3> for Solid3 {
+    fn build(spec: &ShapeSpec, dir: &Path) -> Result<Built<3, Self>, String> {
+        match spec {
+            ShapeSpec::Ball(b) => {
+                let center = vecn::<3>("center", &b.center)?;
+                let radius = num("radius", b.radius)?;
+                Ok(Built {
+                    solid: Solid3::ball(center, radius)?,
+                    center: None,
+                    exact: Some(Exact::Ball { center, radius }),
+                })
+            }
+            ShapeSpec::Cuboid(c) => {
+                let center = vecn::<3>("center", &c.center)?;
+                let half = vecn::<3>("half_extents", &c.half_extents)?;
+                let rot = rot3(c.angle, &c.rpy, &c.quat)?;
+                Ok(Built {
+                    solid: Solid3::cuboid(center, half, rot)?,
+                    center: None,
+                    exact: None,
+                })
+            }
+            ShapeSpec::Capsule(c) => {
+                let center = vecn::<3>("center", &c.center)?;
+                let rot = rot3(c.angle, &c.rpy, &c.quat)?;
+                let solid = Solid3::capsule(
+                    center,
+                    num("half_height", c.half_height)?,
+                    num("radius", c.radius)?,
+                    rot,
+                )?;
+                Ok(Built {
+                    solid,
+                    center: None,
+                    exact: None,
+                })
+            }
+            ShapeSpec::Ellipsoid(e) => {
+                let center = vecn::<3>("center", &e.center)?;
+                let semi_axes = vecn::<3>("semi_axes", &e.semi_axes)?;
+                let rot = rot3(e.angle, &e.rpy, &e.quat)?;
+                let solid = Solid3::ellipsoid(center, semi_axes, rot)?;
+                let (_, a) = solid.quadric().expect("an ellipsoid is a quadric");
+                Ok(Built {
+                    solid,
+                    center: None,
+                    exact: Some(Exact::Quadric {
+                        center,
+                        a,
+                        semi_axes,
+                    }),
+                })
+            }
+            ShapeSpec::Polyhedron(p) => {
+                let points = p
+                    .points
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| vecn::<3>(&format!("points[{i}]"), v))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let center = p
+                    .center
+                    .as_ref()
+                    .map(|c| vecn::<3>("center", c))
+                    .transpose()?;
+                Ok(Built {
+                    solid: Solid3::polyhedron(&points)?,
+                    center,
+                    exact: None,
+                })
+            }
+            ShapeSpec::Mesh(m) => mesh(m, dir),
+            ShapeSpec::Polygon(_) => Err(dim_only(
+                "polygon",
+                2,
+                "; use \"polyhedron\" or \"mesh\" in 3-D",
+            )),
+            ShapeSpec::Ellipse(_) => Err(dim_only("ellipse", 2, "; use \"ellipsoid\" in 3-D")),
+        }
+    }
+}
+
+fn mesh(m: &MeshSpec, dir: &Path) -> Result<Built<3, Solid3>, String> {
+    let scale = match &m.scale {
+        None => [1.0; 3],
+        Some(Scale::Uniform(s)) => [num("scale", *s)?; 3],
+        Some(Scale::PerAxis(v)) => vecn::<3>("scale", v)?,
+    };
+    for s in scale {
+        if !(s > 0.0) {
+            return Err(format!("scale must be > 0 (got {s})"));
+        }
+    }
+    let translation = m
+        .translation
+        .as_ref()
+        .map(|t| vecn::<3>("translation", t))
+        .transpose()?
+        .unwrap_or([0.0; 3]);
+    let rot = rot3(None, &m.rpy, &m.quat)?;
+    let center = m
+        .center
+        .as_ref()
+        .map(|c| vecn::<3>("center", c))
+        .transpose()?;
+    let file = dir.join(&m.file);
+    let ext = file
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if ext != "obj" && ext != "stl" {
+        return Err(format!(
+            "mesh file {} must be an .obj or .stl file",
+            file.display()
+        ));
+    }
+    let bytes = std::fs::read(&file).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            format!("mesh file {} not found", file.display())
+        } else {
+            format!("cannot read mesh file {}: {e}", file.display())
+        }
+    })?;
+    let loaded = std::panic::catch_unwind(|| {
+        mesh_loader::Loader::default().load_from_slice_with_reader(&bytes, &file, |p: &Path| {
+            Ok(std::fs::read(p).unwrap_or_default())
+        })
+    });
+    let scene = match loaded {
+        Ok(Ok(scene)) => scene,
+        Ok(Err(e)) => return Err(format!("cannot parse mesh file {}: {e}", file.display())),
+        Err(_) => return Err(format!("cannot parse mesh file {}", file.display())),
+    };
+    let mut vertices: Vec<[f64; 3]> = Vec::new();
+    let mut triangles: Vec<[u32; 3]> = Vec::new();
+    for part in &scene.meshes {
+        let base = vertices.len() as u32;
+        for v in &part.vertices {
+            let local = [0, 1, 2].map(|k| v[k] as f64 * scale[k]);
+            vertices.push(la::add(&la::mat_vec(&rot, &local), &translation));
+        }
+        triangles.extend(part.faces.iter().map(|f| f.map(|i| i.saturating_add(base))));
+    }
+    if triangles.is_empty() {
+        return Err(format!("mesh file {} has no triangles", file.display()));
+    }
+    let solid = Solid3::mesh(&vertices, &triangles)
+        .map_err(|e| format!("mesh file {}: {e}", file.display()))?;
+    Ok(Built {
+        solid,
+        center,
+        exact: None,
+    })
+}

@@ -1,0 +1,415 @@
+//! Loading a world: parse, validate the true shapes, fit the star-shaped boundaries, and
+//! validate the fitted world. Every failure is a [`WorldError`] naming the file and object.
+//!
+//! Checks on the true shapes (certified, see [`crate::geometry::shapes::certify_boundary`],
+//! or exact parry distances for pairs of convex parry shapes): obstacles pairwise disjoint
+//! (with a clearance above `1e-6` of their size), inside the workspace, the destination in
+//! free space. Checks on the fitted world (by dense sampling of each fitted boundary
+//! `c + r̂(u)u`): fitted obstacles pairwise disjoint and inside the fitted workspace, the
+//! destination outside every fitted obstacle and inside the fitted workspace.
+
+// `!(a < b)` is deliberate throughout: a NaN must fail every check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use std::path::Path;
+use std::sync::Arc;
+
+use super::build::{Build, Built, Exact, num, vecn};
+use super::error::{Object, WorldError};
+use super::file::{NamedShape, WorldFile, parse_file};
+use super::{AnyWorld, Boundary, TuningSpec, World};
+use crate::geometry::fit::{self, Fit, FitOptions, Role};
+use crate::geometry::shape2d::Solid2;
+use crate::geometry::shapes::{Clearance, certify_boundary, size};
+use crate::geometry::{Implicit, la};
+
+/// Read and load the world file at `path` (see CONTRACT.md, "World files").
+pub fn load(path: &Path) -> Result<AnyWorld, WorldError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        WorldError::new(
+            path,
+            Object::File,
+            format!("cannot read the world file: {e}"),
+        )
+    })?;
+    parse(&text, path)
+}
+
+/// Load a world from its text; `path` names it in errors, gives the default name (its stem)
+/// and the folder that mesh files are relative to.
+pub fn parse(text: &str, path: &Path) -> Result<AnyWorld, WorldError> {
+    let file = parse_file(text, path)?;
+    match file.dim {
+        2 => build_world::<2, Solid2>(&file, path).map(AnyWorld::D2),
+        _ => build_world::<3, crate::geometry::shape3d::Solid3>(&file, path).map(AnyWorld::D3),
+    }
+}
+
+/// Points in messages: four decimals.
+pub(crate) fn fmt_point<const D: usize>(p: &[f64; D]) -> String {
+    let parts: Vec<String> = p
+        .iter()
+        .map(|v| format!("{}", (v * 1e4).round() / 1e4))
+        .collect();
+    format!("[{}]", parts.join(", "))
+}
+
+struct Item<const D: usize, S> {
+    name: String,
+    object: Object,
+    shape: &'static str,
+    built: Built<D, S>,
+    center: [f64; D],
+    spec: serde_json::Value,
+}
+
+fn item<const D: usize, S: Build<D>>(
+    n: &NamedShape,
+    object: Object,
+    dir: &Path,
+    path: &Path,
+) -> Result<Item<D, S>, WorldError> {
+    let err = |r: String| WorldError::new(path, object.clone(), r);
+    let built = S::build(&n.shape, dir).map_err(err)?;
+    let center = match built.center {
+        Some(c) => c,
+        None => fit::default_center(&built.solid).map_err(err)?,
+    };
+    fit::check_star_center(&built.solid, &center).map_err(err)?;
+    Ok(Item {
+        name: n.name.clone(),
+        object: object.clone(),
+        shape: n.shape.keyword(),
+        built,
+        center,
+        spec: n.spec.clone(),
+    })
+}
+
+const BUDGET: usize = 400_000;
+
+fn build_world<const D: usize, S: Build<D>>(
+    file: &WorldFile,
+    path: &Path,
+) -> Result<World<D>, WorldError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let dest = vecn::<D>("destination", &file.destination)
+        .map_err(|r| WorldError::new(path, Object::Destination, r))?;
+    let tuning = tuning(file, path)?;
+
+    let ws: Item<D, S> = item(&file.workspace, Object::Workspace, dir, path)?;
+    let obs: Vec<Item<D, S>> = file
+        .obstacles
+        .iter()
+        .map(|o| item(o, Object::Obstacle(o.name.clone()), dir, path))
+        .collect::<Result<_, _>>()?;
+
+    // True shapes: obstacles inside the workspace.
+    for o in &obs {
+        let err = |r: String| WorldError::new(path, o.object.clone(), r);
+        let tol = 1e-6 * size(&o.built.solid).max(size(&ws.built.solid));
+        let w = &ws.built.solid;
+        match certify_boundary(&o.built.solid, &|x| -w.signed_distance(x), tol, BUDGET) {
+            Clearance::Certified { .. } => {}
+            Clearance::Violated { point, .. } => {
+                return Err(err(format!(
+                    "leaves the workspace (at {})",
+                    fmt_point(&point)
+                )));
+            }
+            Clearance::Unresolved { point, .. } => {
+                return Err(err(format!(
+                    "touches the workspace boundary (near {}); leave some space",
+                    fmt_point(&point)
+                )));
+            }
+        }
+    }
+    // True shapes: pairwise disjoint.
+    for i in 0..obs.len() {
+        for j in i + 1..obs.len() {
+            check_disjoint(&obs[i], &obs[j], path)?;
+        }
+    }
+    // Destination in free space.
+    let derr = |r: String| WorldError::new(path, Object::Destination, r);
+    let sd_ws = ws.built.solid.signed_distance(&dest);
+    if !(sd_ws < 0.0) {
+        return Err(derr(format!(
+            "{} is outside the workspace",
+            fmt_point(&dest)
+        )));
+    }
+    for o in &obs {
+        if !(o.built.solid.signed_distance(&dest) > 0.0) {
+            return Err(derr(format!(
+                "{} is inside obstacle \"{}\"",
+                fmt_point(&dest),
+                o.name
+            )));
+        }
+    }
+
+    // Fit.
+    let opts = FitOptions::for_dim(D);
+    let workspace = boundary(ws, Role::Workspace, &opts, path)?;
+    let obstacles: Vec<Boundary<D>> = obs
+        .into_iter()
+        .map(|o| boundary(o, Role::Obstacle, &opts, path))
+        .collect::<Result<_, _>>()?;
+
+    check_fitted(&workspace, &obstacles, &dest, path)?;
+
+    Ok(World {
+        name: file.name.clone(),
+        path: path.to_path_buf(),
+        destination: dest,
+        workspace,
+        obstacles,
+        tuning,
+    })
+}
+
+fn tuning(file: &WorldFile, path: &Path) -> Result<TuningSpec, WorldError> {
+    let terr = |r: String| WorldError::new(path, Object::Tuning, r);
+    let k = file
+        .tuning
+        .k
+        .map(|k| num("k", k))
+        .transpose()
+        .map_err(terr)?;
+    let lambda = file
+        .tuning
+        .lambda
+        .map(|l| num("lambda", l))
+        .transpose()
+        .map_err(terr)?;
+    if let Some(k) = k
+        && k < 1.0
+    {
+        return Err(terr(format!("k must be >= 1 (got {k})")));
+    }
+    if let Some(l) = lambda
+        && l <= 0.0
+    {
+        return Err(terr(format!("lambda must be > 0 (got {l})")));
+    }
+    Ok(TuningSpec { k, lambda })
+}
+
+fn check_disjoint<const D: usize, S: Build<D>>(
+    a: &Item<D, S>,
+    b: &Item<D, S>,
+    path: &Path,
+) -> Result<(), WorldError> {
+    let err = |r: String| WorldError::new(path, a.object.clone(), r);
+    let (sa, sb) = (&a.built.solid, &b.built.solid);
+    let tol = 1e-6 * size(sa).max(size(sb));
+    if let Some(d) = sa.exact_distance(sb) {
+        if d <= 0.0 {
+            return Err(err(format!("overlaps obstacle \"{}\"", b.name)));
+        }
+        if d <= tol {
+            return Err(err(format!(
+                "touches obstacle \"{}\" (clearance {d:.2e}); leave some space between them",
+                b.name
+            )));
+        }
+        return Ok(());
+    }
+    // ∂A ∩ B = ∅ and B's centre outside A ⇒ A ∩ B = ∅ (B is connected).
+    match certify_boundary(sa, &|x| sb.signed_distance(x), tol, BUDGET) {
+        Clearance::Certified { .. } => {
+            if sa.signed_distance(&b.center) > 0.0 {
+                Ok(())
+            } else {
+                Err(err(format!(
+                    "overlaps obstacle \"{}\" (it contains it)",
+                    b.name
+                )))
+            }
+        }
+        Clearance::Violated { point, .. } => Err(err(format!(
+            "overlaps obstacle \"{}\" (at {})",
+            b.name,
+            fmt_point(&point)
+        ))),
+        Clearance::Unresolved { point, .. } => Err(err(format!(
+            "touches obstacle \"{}\" (near {}); leave some space between them",
+            b.name,
+            fmt_point(&point)
+        ))),
+    }
+}
+
+fn boundary<const D: usize, S: Build<D>>(
+    it: Item<D, S>,
+    role: Role,
+    opts: &FitOptions,
+    path: &Path,
+) -> Result<Boundary<D>, WorldError> {
+    let f: Fit<D> = match &it.built.exact {
+        Some(Exact::Ball { center, radius }) => Fit {
+            implicit: Implicit::Ball {
+                center: *center,
+                radius: *radius,
+            },
+            exact: true,
+            rho: *radius,
+            fit_error: 0.0,
+            margin: 0.0,
+            degree: 0,
+        },
+        Some(Exact::Quadric {
+            center,
+            a,
+            semi_axes,
+        }) => Fit {
+            implicit: Implicit::Quadric {
+                center: *center,
+                a: *a,
+            },
+            exact: true,
+            rho: match role {
+                Role::Obstacle => semi_axes.iter().cloned().fold(f64::INFINITY, f64::min),
+                Role::Workspace => semi_axes.iter().cloned().fold(0.0, f64::max),
+            },
+            fit_error: 0.0,
+            margin: 0.0,
+            degree: 0,
+        },
+        None => fit::fit_radial(&it.built.solid, it.center, role, opts)
+            .map_err(|r| WorldError::new(path, it.object.clone(), r))?,
+    };
+    Ok(Boundary {
+        name: match role {
+            Role::Workspace => "workspace".into(),
+            Role::Obstacle => it.name,
+        },
+        shape: it.shape.to_string(),
+        implicit: f.implicit,
+        exact: f.exact,
+        rho: f.rho,
+        fit_error: f.fit_error,
+        margin: f.margin,
+        truth: Arc::new(it.built.solid),
+        spec: it.spec,
+    })
+}
+
+/// Points on the fitted boundary `c + r̂(u)u`.
+fn fitted_points<const D: usize>(b: &Boundary<D>, n: usize) -> Vec<[f64; D]> {
+    let c = b.implicit.center();
+    fit::directions::<D>(n, 0.61)
+        .into_iter()
+        .map(|u| la::axpy(&c, b.implicit.radius(&u), &u))
+        .collect()
+}
+
+fn check_fitted<const D: usize>(
+    ws: &Boundary<D>,
+    obs: &[Boundary<D>],
+    dest: &[f64; D],
+    path: &Path,
+) -> Result<(), WorldError> {
+    let n = if D == 2 { 2880 } else { 12000 };
+    let samples: Vec<Vec<[f64; D]>> = obs.iter().map(|o| fitted_points(o, n)).collect();
+    let reach: Vec<f64> = obs
+        .iter()
+        .zip(&samples)
+        .map(|(o, s)| {
+            let c = o.implicit.center();
+            s.iter().map(|p| la::dist(p, &c)).fold(0.0, f64::max)
+        })
+        .collect();
+    for (i, o) in obs.iter().enumerate() {
+        let err = |r: String| WorldError::new(path, Object::Obstacle(o.name.clone()), r);
+        if let Some(p) = samples[i].iter().find(|p| !(ws.implicit.beta(p) < 0.0)) {
+            let clearance = obs_ws_clearance(o, ws);
+            return Err(err(format!(
+                "its fitted envelope leaves the fitted workspace (at {}) although the true shape \
+                 is inside (clearance {clearance:.3}); leave more space to the workspace boundary",
+                fmt_point(p)
+            )));
+        }
+        for (j, other) in obs.iter().enumerate() {
+            if i == j {
+                continue;
+            }
+            let (ci, cj) = (o.implicit.center(), other.implicit.center());
+            if la::dist(&ci, &cj) > reach[i] + reach[j] {
+                continue;
+            }
+            if let Some(p) = samples[i].iter().find(|p| !(other.implicit.beta(p) > 0.0)) {
+                let (a, b) = if i < j { (o, other) } else { (other, o) };
+                let clearance = pair_clearance(a, b);
+                return Err(WorldError::new(
+                    path,
+                    Object::Obstacle(a.name.clone()),
+                    format!(
+                        "its fitted envelope overlaps the fitted envelope of obstacle \"{}\" (at {}) \
+                         although the true shapes are disjoint (clearance {clearance:.3}); leave \
+                         more space between them",
+                        b.name,
+                        fmt_point(p)
+                    ),
+                ));
+            }
+        }
+        if !(o.implicit.beta(dest) > 0.0) {
+            return Err(WorldError::new(
+                path,
+                Object::Destination,
+                format!(
+                    "{} is inside the fitted envelope of obstacle \"{}\" (margin {:.3}); move it \
+                     further from the obstacle",
+                    fmt_point(dest),
+                    o.name,
+                    o.margin + o.fit_error
+                ),
+            ));
+        }
+    }
+    if !(ws.implicit.beta(dest) < 0.0) {
+        return Err(WorldError::new(
+            path,
+            Object::Destination,
+            format!(
+                "{} is outside the fitted workspace (margin {:.3}); move it further from the \
+                 workspace boundary",
+                fmt_point(dest),
+                ws.margin
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The smallest true clearance between two obstacles, sampled on the first one's boundary.
+fn pair_clearance<const D: usize>(a: &Boundary<D>, b: &Boundary<D>) -> f64 {
+    let c = a.implicit.center();
+    fit::directions::<D>(if D == 2 { 720 } else { 2000 }, 0.0)
+        .into_iter()
+        .filter_map(|u| {
+            let r = (1..=200)
+                .map(|k| k as f64 * 0.01 * a.implicit.radius(&u))
+                .find(|&r| a.truth.signed_distance(&la::axpy(&c, r, &u)) >= 0.0)?;
+            Some(b.truth.signed_distance(&la::axpy(&c, r, &u)))
+        })
+        .fold(f64::INFINITY, f64::min)
+        .max(0.0)
+}
+
+fn obs_ws_clearance<const D: usize>(o: &Boundary<D>, ws: &Boundary<D>) -> f64 {
+    let c = o.implicit.center();
+    fit::directions::<D>(if D == 2 { 720 } else { 2000 }, 0.0)
+        .into_iter()
+        .filter_map(|u| {
+            let r = (1..=200)
+                .map(|k| k as f64 * 0.01 * o.implicit.radius(&u))
+                .find(|&r| o.truth.signed_distance(&la::axpy(&c, r, &u)) >= 0.0)?;
+            Some(-ws.truth.signed_distance(&la::axpy(&c, r, &u)))
+        })
+        .fold(f64::INFINITY, f64::min)
+        .max(0.0)
+}
