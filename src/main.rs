@@ -1,1 +1,4 @@
-fn main() {}
+//! The `natmo` binary: see `natmo --help` and the README.
+fn main() -> std::process::ExitCode {
+    natmo::cli::main()
+}

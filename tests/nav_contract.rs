@@ -86,7 +86,11 @@ fn region<const D: usize>(c: [f64; D], r: f64, m: usize) -> Region<D> {
     }
 }
 
-fn central_gradient<const D: usize, N: NavigationFunction<D>>(n: &N, q: &[f64; D], h: f64) -> [f64; D] {
+fn central_gradient<const D: usize, N: NavigationFunction<D>>(
+    n: &N,
+    q: &[f64; D],
+    h: f64,
+) -> [f64; D] {
     std::array::from_fn(|i| {
         let mut a = *q;
         let mut b = *q;
@@ -115,7 +119,10 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
             prop_assert!((0.0..=1.0).contains(&phi), "{name}: phi = {phi} at {q:?}");
             let dist: f64 = (0..D).map(|i| (q[i] - dest[i]).powi(2)).sum::<f64>().sqrt();
             if dist > 1e-9 {
-                prop_assert!(phi > 0.0, "{name}: phi = 0 away from the destination at {q:?}");
+                prop_assert!(
+                    phi > 0.0,
+                    "{name}: phi = 0 away from the destination at {q:?}"
+                );
             }
             prop_assert!((phi - n.value(&q)).abs() < 1e-14);
             // Gradient against central differences.
@@ -125,7 +132,9 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
             for i in 0..D {
                 prop_assert!(
                     (g[i] - fd[i]).abs() <= 1e-6 * gn + 1e-9,
-                    "{name}: d/dq{i} analytic {} vs central {} at {q:?}", g[i], fd[i]
+                    "{name}: d/dq{i} analytic {} vs central {} at {q:?}",
+                    g[i],
+                    fd[i]
                 );
             }
             // Hessian against central differences of the gradient.
@@ -145,7 +154,8 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
                     let fd = (ga[r] - gb[r]) / (2.0 * h);
                     prop_assert!(
                         (j.hess[r][c] - fd).abs() <= 1e-5 * hn + 1e-8,
-                        "{name}: H[{r}][{c}] analytic {} vs central {fd} at {q:?}", j.hess[r][c]
+                        "{name}: H[{r}][{c}] analytic {} vs central {fd} at {q:?}",
+                        j.hess[r][c]
                     );
                 }
             }
@@ -186,7 +196,10 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
         }
         let q: [f64; D] = std::array::from_fn(|i| dest[i] + lo * dir[i]);
         let phi = n.value(&q);
-        assert!(phi <= 1.0 && 1.0 - phi < tol, "{name}: phi = {phi} next to the boundary at {q:?}");
+        assert!(
+            phi <= 1.0 && 1.0 - phi < tol,
+            "{name}: phi = {phi} next to the boundary at {q:?}"
+        );
     }
     // The census.
     let c = certify(n, reg, &CensusOptions::default());
@@ -229,7 +242,6 @@ fn census_finds_the_saddles_of_me570() {
     let c = census::run(&w, &region([0.0, 0.0], 10.0, 3), &CensusOptions::default());
     assert!(!c.certified());
 }
-
 
 #[test]
 #[ignore]

@@ -127,6 +127,26 @@ impl<const D: usize> PurgingMap<D> {
         Some(h)
     }
 
+    /// The image of a point `q` of boundary `j` (`j = 0` the workspace): with `β_j = 0`
+    /// the switch `σ_j` is exactly 1 and every other switch vanishes, so `h_λ(q) = T_j(q)`.
+    /// `None` when `q` is not clear of every other boundary (then the boundaries touch and
+    /// no switch is defined there).
+    pub fn boundary_image(&self, j: usize, q: &[f64; D]) -> Option<[f64; D]> {
+        for i in 0..=self.obstacles.len() {
+            if i != j && self.beta(i, q) <= 0.0 {
+                return None;
+            }
+        }
+        let (implicit, rho) = if j == 0 {
+            (&self.workspace, self.workspace_rho)
+        } else {
+            (&self.obstacles[j - 1], self.rho[j - 1])
+        };
+        let c = implicit.center();
+        let scale = implicit.inv_radius_at(q) * rho;
+        Some(std::array::from_fn(|i| c[i] + (q[i] - c[i]) * scale))
+    }
+
     /// `h_λ(q)` and its Jacobian `Dh_λ(q)` (rows: components of `h`); `None` outside free
     /// space.
     pub fn jacobian(&self, q: &[f64; D]) -> Option<([f64; D], [[f64; D]; D])> {

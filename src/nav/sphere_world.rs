@@ -213,8 +213,72 @@ impl<const D: usize> NavigationFunction<D> for SphereWorld<D> {
         self.eval(&Jet2::point(q))
     }
 
+    /// Hand-written: `∇L = k∇γ/γ − Σ ∇β_i/β_i` and
+    /// `∇²L = k(∇²γ/γ − ∇γ∇γᵀ/γ²) − Σ (∇²β_i/β_i − ∇β_i∇β_iᵀ/β_i²)`, no logarithm per
+    /// obstacle (the value takes one, of the product).
     fn census_function(&self, q: &[f64; D]) -> Jet2<D> {
-        self.census_eval(&Jet2::point(q))
+        let nan = Jet2 {
+            re: f64::NAN,
+            grad: [f64::NAN; D],
+            hess: [[f64::NAN; D]; D],
+        };
+        let mut out = Jet2 {
+            re: 0.0,
+            grad: [0.0; D],
+            hess: [[0.0; D]; D],
+        };
+        // term(c, sign, g, r2): adds w·ln(sign·(‖q−c‖² − r2)) with its derivatives, w = g.
+        let mut prod = 1.0f64;
+        let mut ln_acc = 0.0f64;
+        let mut add = |c: &[f64; D], sign: f64, r2: f64, w: f64, out: &mut Jet2<D>| -> bool {
+            let mut d = [0.0; D];
+            let mut n = 0.0;
+            for i in 0..D {
+                d[i] = q[i] - c[i];
+                n += d[i] * d[i];
+            }
+            let b = sign * (n - r2);
+            if b.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                return false;
+            }
+            let inv = 1.0 / b;
+            // ∇b = 2 sign d, ∇²b = 2 sign I
+            for i in 0..D {
+                let gi = 2.0 * sign * d[i] * inv;
+                out.grad[i] += w * gi;
+                out.hess[i][i] += w * 2.0 * sign * inv;
+                for j in 0..D {
+                    out.hess[i][j] -= w * gi * 2.0 * sign * d[j] * inv;
+                }
+            }
+            if w < 0.0 {
+                prod *= b;
+                if !(1e-150..=1e150).contains(&prod) {
+                    ln_acc += prod.ln();
+                    prod = 1.0;
+                }
+            }
+            true
+        };
+        if !add(&self.workspace_center, -1.0, self.workspace_radius.powi(2), -1.0, &mut out) {
+            return nan;
+        }
+        for (c, r) in self.centers.iter().zip(&self.radii) {
+            if !add(c, 1.0, r * r, -1.0, &mut out) {
+                return nan;
+            }
+        }
+        // k ln γ, γ = ‖q − q_d‖² (−∞ at the destination).
+        let gamma: f64 = (0..D).map(|i| (q[i] - self.destination[i]).powi(2)).sum();
+        if gamma == 0.0 {
+            return Jet2 {
+                re: f64::NEG_INFINITY,
+                ..nan
+            };
+        }
+        add(&self.destination, 1.0, 0.0, self.k, &mut out);
+        out.re = self.k * gamma.ln() - (ln_acc + prod.ln());
+        out
     }
 
     fn blocking(&self, q: &[f64; D]) -> Option<Option<usize>> {
@@ -279,6 +343,22 @@ mod tests {
     }
 
     #[test]
+    fn hand_written_census_function_matches_jets() {
+        let w = me570();
+        for q in [[-6.0, 1.0], [1.0, 7.0], [5.0, -4.0]] {
+            let a = w.census_function(&q);
+            let b = w.census_eval(&Jet2::point(&q));
+            assert!((a.re - b.re).abs() < 1e-12 * b.re.abs().max(1.0));
+            for i in 0..2 {
+                assert!((a.grad[i] - b.grad[i]).abs() < 1e-12 * (1.0 + b.grad[i].abs()));
+                for j in 0..2 {
+                    assert!((a.hess[i][j] - b.hess[i][j]).abs() < 1e-11 * (1.0 + b.hess[i][j].abs()));
+                }
+            }
+        }
+    }
+
+    #[test]
     fn destination_is_regular() {
         let w = me570();
         let j = w.hessian(&w.destination);
@@ -286,5 +366,60 @@ mod tests {
         assert_eq!(j.grad, [0.0, 0.0]);
         assert!(j.hess[0][0] > 0.0 && j.hess[1][1] > 0.0);
         assert!(j.hess[0][0].is_finite());
+    }
+}
+
+/// A random disk world for experiments and benchmarks: `n` disjoint disks (radii in
+/// `[0.2, 0.6]·spacing`) in a workspace disk of radius `radius` at the origin, with at least
+/// `gap` between any two boundaries, and a free destination. `None` if `n` disks do not fit
+/// after many tries.
+pub fn random_disk_world(n: usize, radius: f64, gap: f64, seed: u64) -> Option<SphereWorld<2>> {
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+    let mut rng = StdRng::seed_from_u64(seed);
+    let spacing = radius / (n as f64).sqrt().max(1.0);
+    let mut centers: Vec<[f64; 2]> = Vec::new();
+    let mut radii: Vec<f64> = Vec::new();
+    let mut tries = 0;
+    while centers.len() < n {
+        tries += 1;
+        if tries > 200_000 {
+            return None;
+        }
+        let r = rng.random_range(0.2..0.6) * spacing * 0.5;
+        let c = [rng.random_range(-radius..radius), rng.random_range(-radius..radius)];
+        if vec::dist(&c, &[0.0, 0.0]) + r + gap > radius {
+            continue;
+        }
+        if centers
+            .iter()
+            .zip(&radii)
+            .any(|(c2, r2)| vec::dist(&c, c2) < r + r2 + gap)
+        {
+            continue;
+        }
+        centers.push(c);
+        radii.push(r);
+    }
+    loop {
+        tries += 1;
+        if tries > 400_000 {
+            return None;
+        }
+        let d = [rng.random_range(-radius..radius), rng.random_range(-radius..radius)];
+        if vec::dist(&d, &[0.0, 0.0]) + gap > radius {
+            continue;
+        }
+        if centers.iter().zip(&radii).all(|(c, r)| vec::dist(&d, c) > r + gap) {
+            return Some(SphereWorld {
+                destination: d,
+                workspace_center: [0.0, 0.0],
+                workspace_radius: radius,
+                centers,
+                radii,
+                k: 2.0,
+                form: Form::KoditschekRimon,
+            });
+        }
     }
 }

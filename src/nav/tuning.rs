@@ -16,6 +16,7 @@
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use super::census::{self, Census, CensusOptions, Region};
@@ -118,8 +119,12 @@ pub struct TuningOptions {
     pub log10_lambda_max: i32,
     /// Free-space samples for the diffeomorphism check.
     pub diffeo_samples: usize,
-    /// Natural frequency `ω` of the slowest mode at the destination, rad/s.
-    pub omega: f64,
+    /// Natural frequency `ω` of the slowest mode at the destination, rad/s; `None` picks
+    /// `ω ≥ 1` so that the slowest of the trial runs reaches the goal in about
+    /// [`TuningOptions::target_time_s`].
+    pub omega: Option<f64>,
+    /// Target time to the goal for the automatic `ω`, s.
+    pub target_time_s: f64,
     /// Force a form instead of choosing.
     pub form: Option<Form>,
 }
@@ -128,10 +133,11 @@ impl Default for TuningOptions {
     fn default() -> Self {
         TuningOptions {
             census: CensusOptions::default(),
-            k_max: 256.0,
+            k_max: 384.0,
             log10_lambda_max: 40,
             diffeo_samples: 4000,
-            omega: 1.0,
+            omega: None,
+            target_time_s: 30.0,
             form: None,
         }
     }
@@ -147,7 +153,8 @@ pub struct DiffeoCheck {
     /// Samples mapped outside the model free space.
     pub escaped: usize,
     /// Largest distance of a mapped boundary sample from its model sphere, relative to the
-    /// sphere's radius.
+    /// sphere's radius (on boundary `j`, `h_λ = T_j` exactly; this checks the scaling and
+    /// that no other boundary touches it: a touching sample counts as infinite error).
     pub boundary_error: f64,
     /// Smallest `det Dh_λ` seen.
     pub min_det: f64,
@@ -186,8 +193,12 @@ pub struct Tuned<const D: usize> {
     pub kp: f64,
     /// Damping gain.
     pub kd: f64,
-    /// Median `‖∇φ‖` over free-space samples for each form, at the chosen `k`.
+    /// The natural frequency of the gains at the destination, rad/s.
+    pub omega: f64,
+    /// Median `‖∇φ‖` at the trial starts for each form, at the chosen `k`.
     pub median_gradient: [(Form, f64); 2],
+    /// Slowest trial run's time to the goal at `ω = 1` for each form, s.
+    pub trial_time_s: [(Form, f64); 2],
     /// The search log.
     pub steps: Vec<TuneStep>,
     /// The sampling region used by the census.
@@ -307,7 +318,7 @@ pub fn check_diffeo<const D: usize>(
         } else {
             (map.obstacles[j - 1].center(), map.rho[j - 1])
         };
-        let err = match map.map(q) {
+        let err = match map.boundary_image(*j, q) {
             Some(h) => ((norm(&std::array::from_fn::<f64, D, _>(|i| h[i] - c[i])) - rho) / rho).abs(),
             None => f64::INFINITY,
         };
@@ -337,11 +348,7 @@ fn boundary_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) 
             }
             u = u.map(|v| v / n);
             let r = imp.radius(&u);
-            let f = if j == 0 { 1.0 - 1e-9 } else { 1.0 + 1e-9 };
-            let q: [f64; D] = std::array::from_fn(|i| c[i] + u[i] * r * f);
-            if map.blocking(&q).is_none() {
-                out.push((j, q));
-            }
+            out.push((j, std::array::from_fn(|i| c[i] + u[i] * r)));
         }
     }
     out
@@ -355,9 +362,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-const K_LADDER: [f64; 24] = [
-    2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0, 16.0, 20.0, 24.0, 28.0, 32.0, 40.0, 48.0,
-    56.0, 64.0, 80.0, 96.0, 128.0, 192.0, 256.0,
+const K_LADDER: [f64; 16] = [
+    2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0, 96.0, 128.0, 192.0, 256.0, 384.0,
 ];
 
 /// Tune and certify a world's navigation function. `progress` receives one line per step.
@@ -370,7 +376,7 @@ pub fn tune<const D: usize>(
     let base = base(world);
     let mut steps = Vec::new();
     let quick = CensusOptions {
-        starts: (opts.census.starts / 4).max(200),
+        starts: (opts.census.starts / 10).max(200),
         ..opts.census.clone()
     };
 
@@ -383,12 +389,7 @@ pub fn tune<const D: usize>(
         seeds: region.seeds.clone(),
         ..region.clone()
     };
-    let ks: Vec<f64> = match world.tuning.k {
-        Some(k) => vec![k],
-        None => K_LADDER.iter().copied().filter(|k| *k <= opts.k_max).collect(),
-    };
-    let mut k = ks[ks.len() - 1];
-    for &kc in &ks {
+    let mut try_k = |kc: f64, steps: &mut Vec<TuneStep>| -> bool {
         let m = model.with_tuning(kc, Form::Conditioned);
         let c = census::run(&m, &model_region, &quick);
         let outcome = if c.certified() {
@@ -402,34 +403,49 @@ pub fn tune<const D: usize>(
             lambda: None,
             outcome,
         });
-        k = kc;
-        if c.certified() {
-            break;
-        }
-    }
-
-    // 2. The form, from the gradients of both at this k.
-    let samples = free_samples(&base, &region, opts.diffeo_samples.min(2000), opts.census.seed ^ 0x5eed);
-    let grad_median = |f: Form| {
-        let n = base.retuned(k, f);
-        median(samples.iter().map(|q| norm(&n.gradient(q).1)).filter(|g| g.is_finite()).collect())
+        c.certified()
     };
-    let kr = grad_median(Form::KoditschekRimon);
-    let cond = grad_median(Form::Conditioned);
-    let form = opts.form.unwrap_or(if kr * region.scale >= 1e-4 {
-        Form::KoditschekRimon
-    } else {
-        Form::Conditioned
-    });
-    progress(&format!(
-        "form: {} (median |grad phi|: koditschek_rimon {kr:.3e}, conditioned {cond:.3e})",
-        form.name()
-    ));
+    let k = match world.tuning.k {
+        Some(k) => {
+            try_k(k, &mut steps);
+            k
+        }
+        None => {
+            // Up the ladder to the first pass, then bisect the integers below it.
+            let ladder: Vec<f64> = K_LADDER.iter().copied().filter(|k| *k <= opts.k_max).collect();
+            let mut lo = None;
+            let mut hi = None;
+            for &kc in &ladder {
+                if try_k(kc, &mut steps) {
+                    hi = Some(kc);
+                    break;
+                }
+                lo = Some(kc);
+            }
+            match (lo, hi) {
+                (Some(mut lo), Some(mut hi)) => {
+                    while hi - lo > 1.0 {
+                        let mid = ((lo + hi) / 2.0).round();
+                        if try_k(mid, &mut steps) {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    hi
+                }
+                (None, Some(hi)) => hi,
+                _ => ladder.last().copied().unwrap_or(2.0),
+            }
+        }
+    };
 
-    // 3. λ for star worlds, then the census of the function served.
+    // 2. λ for star worlds, then the census of the function (form-independent: both forms
+    //    share the census function).
+    let form0 = Form::Conditioned;
     let (nav, diffeo, census) = match &base {
         Nav::Sphere(s) => {
-            let nav = Nav::Sphere(s.with_tuning(k, form));
+            let nav = Nav::Sphere(s.with_tuning(k, form0));
             let c = census::run(&nav, &region, &opts.census);
             (nav, None, c)
         }
@@ -441,6 +457,7 @@ pub fn tune<const D: usize>(
                 None => (0..=opts.log10_lambda_max).map(|e| 10f64.powi(e)).collect(),
             };
             let mut last = None;
+            let mut found = None;
             for lam in lambdas {
                 let map = s.map.with_lambda(lam);
                 let dc = check_diffeo(&map, &dsamples, &bsamples);
@@ -455,10 +472,10 @@ pub fn tune<const D: usize>(
                         lambda: Some(lam),
                         outcome,
                     });
-                    last = Some((Nav::Star(StarWorld::new(map, k, form)), dc));
+                    last = Some((Nav::Star(StarWorld::new(map, k, form0)), dc));
                     continue;
                 }
-                let nav = Nav::Star(StarWorld::new(map, k, form));
+                let nav = Nav::Star(StarWorld::new(map, k, form0));
                 let c = certify(&nav, &region, &opts.census);
                 let outcome = if c.certified() {
                     "certified".to_string()
@@ -471,51 +488,121 @@ pub fn tune<const D: usize>(
                     lambda: Some(lam),
                     outcome,
                 });
-                let done = c.certified();
-                last = Some((nav.clone(), dc.clone()));
-                if done || world.tuning.lambda.is_some() {
-                    return finish(world, nav, c, Some(dc), steps, region, opts, [kr, cond]);
+                if c.certified() || world.tuning.lambda.is_some() {
+                    found = Some((nav, Some(dc), c));
+                    break;
+                }
+                last = Some((nav, dc));
+            }
+            match found {
+                Some(f) => f,
+                None => {
+                    let (nav, dc) = last.expect("at least one lambda is tried");
+                    let c = certify(&nav, &region, &opts.census);
+                    (nav, Some(dc), c)
                 }
             }
-            let (nav, dc) = last.expect("at least one lambda is tried");
-            let c = certify(&nav, &region, &opts.census);
-            (nav, Some(dc), c)
         }
     };
-    finish(world, nav, census, diffeo, steps, region, opts, [kr, cond])
-}
 
-#[allow(clippy::too_many_arguments)]
-fn finish<const D: usize>(
-    _world: &World<D>,
-    nav: Nav<D>,
-    census: Census<D>,
-    diffeo: Option<DiffeoCheck>,
-    steps: Vec<TuneStep>,
-    region: Region<D>,
-    opts: &TuningOptions,
-    medians: [f64; 2],
-) -> Tuned<D> {
-    let h = nav.hessian(&nav.destination());
-    let mu = symmetric_eigenvalues(h.hess)[0];
-    let (kp, kd) = if mu > 0.0 && mu.is_finite() {
-        (opts.omega * opts.omega / mu, 2.0 * opts.omega)
-    } else {
-        (1.0, 2.0)
+    // 3. The form and the gains, from trial runs. With K_p = ω²/μ (μ the smallest
+    //    eigenvalue of φ's Hessian at the destination, the same for both forms) and
+    //    K_d = 2ω, the closed loop q̈ = −K_p∇φ − K_d q̇ is the ω = 1 loop in the time
+    //    t' = ωt, so a run's time to the goal is exactly T(1)/ω. Simulate a few random
+    //    starts at ω = 1 for each form, keep the faster form, and pick ω so that the
+    //    slowest trial run takes about `target_time_s`.
+    let mu = symmetric_eigenvalues(nav.hessian(&world.destination).hess)[0];
+    let mu = if mu > 0.0 && mu.is_finite() { mu } else { 1.0 };
+    let trial_starts = trial_starts(world, &nav, &region, 16, opts.census.seed ^ 0x7a1);
+    // Trials run at ω₀ = 100 (times scale back exactly), which keeps the step count of a
+    // very slow run bounded.
+    const OMEGA0: f64 = 100.0;
+    let trial = |f: Form, cap_s: f64| -> (f64, f64) {
+        let n = nav.retuned(k, f);
+        let o = crate::sim::SimOptions {
+            kp: OMEGA0 * OMEGA0 / mu,
+            kd: 2.0 * OMEGA0,
+            max_time_s: cap_s.min(2e5) / OMEGA0,
+            max_step_s: 0.5,
+            record: false,
+            ..Default::default()
+        };
+        let clearance = |q: &[f64; D]| world.clearance(q).0;
+        let mut times: Vec<f64> = trial_starts
+            .par_iter()
+            .map(|s| {
+                let r = crate::sim::simulate(&n, &clearance, s, &o);
+                if r.reached { r.time_s * OMEGA0 } else { f64::INFINITY }
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let med = median(samples_gradient(&n, &trial_starts));
+        (times.last().copied().unwrap_or(f64::INFINITY), med)
     };
+    // The conditioned form first; the paper's form only needs to beat it.
+    let (t_cond, g_cond) = trial(Form::Conditioned, f64::INFINITY);
+    let (t_kr, g_kr) = trial(Form::KoditschekRimon, t_cond * 1.01);
+    let form = opts.form.unwrap_or(if t_kr < t_cond {
+        Form::KoditschekRimon
+    } else {
+        Form::Conditioned
+    });
+    let t1 = if form == Form::KoditschekRimon { t_kr } else { t_cond };
+    let omega = opts.omega.unwrap_or_else(|| {
+        if t1.is_finite() {
+            (t1 / opts.target_time_s).clamp(1.0, 1e5)
+        } else {
+            OMEGA0
+        }
+    });
+    progress(&format!(
+        "form: {} (slowest of {} trial runs at omega = 1: koditschek_rimon {t_kr:.1} s, conditioned {t_cond:.1} s); omega = {omega:.3}",
+        form.name(),
+        trial_starts.len()
+    ));
+    let nav = nav.retuned(k, form);
+    let mut census = census;
+    for p in &mut census.critical_points {
+        p.phi = nav.value(&p.q);
+    }
     let certified = census.certified() && diffeo.as_ref().is_none_or(|d| d.passed());
     Tuned {
         nav,
         census,
         certified,
         diffeo,
-        kp,
-        kd,
-        median_gradient: [
-            (Form::KoditschekRimon, medians[0]),
-            (Form::Conditioned, medians[1]),
-        ],
+        kp: omega * omega / mu,
+        kd: 2.0 * omega,
+        omega,
+        median_gradient: [(Form::KoditschekRimon, g_kr), (Form::Conditioned, g_cond)],
+        trial_time_s: [(Form::KoditschekRimon, t_kr), (Form::Conditioned, t_cond)],
         steps,
         region,
     }
+}
+
+fn samples_gradient<const D: usize>(n: &Nav<D>, pts: &[[f64; D]]) -> Vec<f64> {
+    pts.iter()
+        .map(|q| norm(&n.gradient(q).1))
+        .filter(|g| g.is_finite())
+        .collect()
+}
+
+/// Random free starts with positive true clearance, away from the destination.
+fn trial_starts<const D: usize>(
+    world: &World<D>,
+    nav: &Nav<D>,
+    region: &Region<D>,
+    n: usize,
+    seed: u64,
+) -> Vec<[f64; D]> {
+    let dest = world.destination;
+    free_samples(nav, region, n * 4, seed)
+        .into_iter()
+        .filter(|q| {
+            world.clearance(q).0 > 0.0
+                && norm(&std::array::from_fn::<f64, D, _>(|i| q[i] - dest[i])) > 1e-2 * region.scale
+        })
+        .take(n)
+        .collect()
 }

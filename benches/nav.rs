@@ -1,0 +1,93 @@
+//! φ and ∇φ evaluation speed: sphere worlds of 10, 70 (OMPL's circles), 100 and 1000
+//! obstacles, and star worlds through the purging map.
+//!
+//! `cargo bench --bench nav`
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use natmo::nav::sphere_world::random_disk_world;
+use natmo::nav::tuning::{Nav, base};
+use natmo::nav::{Form, NavigationFunction};
+use std::hint::black_box;
+
+fn free_points<const D: usize, N: NavigationFunction<D>>(
+    n: &N,
+    lo: [f64; D],
+    hi: [f64; D],
+) -> Vec<[f64; D]> {
+    let mut out = Vec::new();
+    let mut s = 0x9e3779b97f4a7c15u64;
+    while out.len() < 256 {
+        let q: [f64; D] = std::array::from_fn(|i| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            lo[i] + (hi[i] - lo[i]) * ((s >> 11) as f64 / (1u64 << 53) as f64)
+        });
+        if n.is_free(&q) {
+            out.push(q);
+        }
+    }
+    out
+}
+
+fn bench_eval<const D: usize, N: NavigationFunction<D>>(
+    c: &mut Criterion,
+    group: &str,
+    id: &str,
+    n: &N,
+    pts: &[[f64; D]],
+) {
+    let mut g = c.benchmark_group(group);
+    let mut i = 0;
+    g.bench_function(BenchmarkId::new("phi_and_grad", id), |b| {
+        b.iter(|| {
+            i = (i + 1) % pts.len();
+            black_box(n.gradient(black_box(&pts[i])))
+        })
+    });
+    g.finish();
+}
+
+fn sphere_worlds(c: &mut Criterion) {
+    for (n, r) in [(10, 10.0), (100, 30.0), (1000, 100.0)] {
+        let w = random_disk_world(n, r, 0.05 * r / (n as f64).sqrt(), 7)
+            .expect("random world")
+            .with_tuning(20.0, Form::Conditioned);
+        let pts = free_points(&w, [-r; 2], [r; 2]);
+        bench_eval(c, "sphere_world_2d", &format!("{n}_obstacles"), &w, &pts);
+    }
+}
+
+fn bundled(c: &mut Criterion) {
+    for (file, k) in [
+        ("worlds/ompl_circles.toml", 20.0),
+        ("worlds/star_boxes.toml", 6.0),
+        ("worlds/star_ellipses.toml", 6.0),
+    ] {
+        let Ok(natmo::world::AnyWorld::D2(w)) = natmo::world::load(std::path::Path::new(file))
+        else {
+            eprintln!("skipping {file}: not loadable");
+            continue;
+        };
+        let nav = match base(&w) {
+            Nav::Sphere(s) => Nav::Sphere(s.with_tuning(k, Form::Conditioned)),
+            Nav::Star(s) => {
+                let map = s.map.with_lambda(1e6);
+                Nav::Star(natmo::nav::StarWorld::new(map, k, Form::Conditioned))
+            }
+        };
+        let r = w.workspace.rho;
+        let c0 = w.workspace.implicit.center();
+        let pts = free_points(&nav, [c0[0] - r, c0[1] - r], [c0[0] + r, c0[1] + r]);
+        bench_eval(
+            c,
+            "bundled_2d",
+            &format!("{}_{}_obstacles", w.name, w.obstacles.len()),
+            &nav,
+            &pts,
+        );
+    }
+}
+
+criterion_group!(benches, sphere_worlds, bundled);
+criterion_main!(benches);

@@ -1,0 +1,223 @@
+//! `natmo check WORLD`: validate, fit, tune and certify.
+
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::Args;
+use serde_json::{Value, json};
+
+use super::{CliError, TuneArgs, load_world, spinner};
+use crate::nav::NavigationFunction;
+use crate::nav::tuning::{self, Tuned};
+use crate::world::{AnyWorld, Boundary, World};
+
+/// Arguments of `natmo check`.
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    /// The world file.
+    pub world: std::path::PathBuf,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Census and tuning settings.
+    #[command(flatten)]
+    pub tune: TuneArgs,
+}
+
+/// Run `natmo check`.
+pub fn run(a: CheckArgs) -> Result<ExitCode, CliError> {
+    let world = load_world(&a.world)?;
+    let (report, certified) = match world {
+        AnyWorld::D2(w) => check_world(&w, &a)?,
+        AnyWorld::D3(w) => check_world(&w, &a)?,
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report).expect("json"));
+    } else {
+        print!("{}", human(&report));
+    }
+    Ok(if certified {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bool), CliError> {
+    let opts = a.tune.options(D)?;
+    let t0 = Instant::now();
+    let pb = spinner(&format!("tuning {}", w.name));
+    let tuned = tuning::tune(w, &opts, &mut |line| {
+        pb.set_message(line.to_string());
+        tracing::info!("{}: {line}", w.name);
+    });
+    pb.finish_and_clear();
+    let report = check_report(w, &tuned, t0.elapsed().as_secs_f64());
+    Ok((report, tuned.certified))
+}
+
+fn boundary_json<const D: usize>(b: &Boundary<D>) -> Value {
+    json!({
+        "name": b.name,
+        "shape": b.shape,
+        "center": b.implicit.center().to_vec(),
+        "rho": b.rho,
+        "fit_error": b.fit_error,
+        "margin": b.margin,
+        "exact": b.exact,
+    })
+}
+
+/// The `natmo check --json` report (CONTRACT.md, extended).
+pub fn check_report<const D: usize>(w: &World<D>, t: &Tuned<D>, elapsed_s: f64) -> Value {
+    let cps: Vec<Value> = t
+        .census
+        .critical_points
+        .iter()
+        .map(|p| {
+            json!({
+                "q": p.q.to_vec(),
+                "index": p.index,
+                "phi": p.phi,
+                "eigenvalues": p.eigenvalues.to_vec(),
+                "degenerate": p.degenerate,
+                "destination": p.destination,
+            })
+        })
+        .collect();
+    json!({
+        "world": w.name,
+        "path": w.path.display().to_string(),
+        "dim": D,
+        "certified": t.certified,
+        "form": t.nav.form().name(),
+        "k": t.nav.k(),
+        "lambda": t.nav.lambda(),
+        "kp": t.kp,
+        "kd": t.kd,
+        "destination": w.destination.to_vec(),
+        "euler_characteristic": t.census.euler_characteristic,
+        "morse_sum": t.census.morse_sum,
+        "critical_points": cps,
+        "violations": t.census.violations,
+        "census": {"starts": t.census.starts, "converged": t.census.converged},
+        "diffeomorphism": t.diffeo,
+        "omega": t.omega,
+        "median_gradient": {
+            "koditschek_rimon": t.median_gradient[0].1,
+            "conditioned": t.median_gradient[1].1,
+        },
+        "trial_time_at_omega_1_s": {
+            "koditschek_rimon": t.trial_time_s[0].1,
+            "conditioned": t.trial_time_s[1].1,
+        },
+        "workspace": boundary_json(&w.workspace),
+        "obstacles": w.obstacles.iter().map(boundary_json).collect::<Vec<_>>(),
+        "tuning_steps": t.steps,
+        "elapsed_s": elapsed_s,
+    })
+}
+
+fn num(v: &Value) -> String {
+    match v.as_f64() {
+        Some(f) if f == 0.0 => "0".into(),
+        Some(f) if f.abs() >= 1e4 || f.abs() < 1e-3 => format!("{f:.3e}"),
+        Some(f) => format!("{f:.4}"),
+        None => "-".into(),
+    }
+}
+
+fn point(v: &Value) -> String {
+    let parts: Vec<String> = v
+        .as_array()
+        .map(|a| a.iter().map(|x| format!("{:.3}", x.as_f64().unwrap_or(f64::NAN))).collect())
+        .unwrap_or_default();
+    format!("({})", parts.join(", "))
+}
+
+/// A readable rendering of the report.
+pub fn human(r: &Value) -> String {
+    let mut s = String::new();
+    let certified = r["certified"].as_bool().unwrap_or(false);
+    let obstacles = r["obstacles"].as_array().cloned().unwrap_or_default();
+    s += &format!(
+        "world {} ({}-D, {} obstacles): {}\n",
+        r["world"].as_str().unwrap_or("?"),
+        r["dim"],
+        obstacles.len(),
+        if certified {
+            "certified navigation function"
+        } else {
+            "NOT certified"
+        }
+    );
+    s += &format!(
+        "  form {}, k = {}, lambda = {}, gains kp = {}, kd = {}\n",
+        r["form"].as_str().unwrap_or("?"),
+        num(&r["k"]),
+        num(&r["lambda"]),
+        num(&r["kp"]),
+        num(&r["kd"])
+    );
+    s += &format!(
+        "  {:<16} {:<10} {:<24} {:>9} {:>10} {:>9}\n",
+        "boundary", "shape", "centre", "rho", "fit error", "margin"
+    );
+    for b in std::iter::once(&r["workspace"]).chain(obstacles.iter()) {
+        s += &format!(
+            "  {:<16} {:<10} {:<24} {:>9} {:>10} {:>9}\n",
+            b["name"].as_str().unwrap_or("?"),
+            b["shape"].as_str().unwrap_or("?"),
+            point(&b["center"]),
+            num(&b["rho"]),
+            num(&b["fit_error"]),
+            num(&b["margin"])
+        );
+    }
+    let cps = r["critical_points"].as_array().cloned().unwrap_or_default();
+    let dim = r["dim"].as_u64().unwrap_or(2) as usize;
+    let mut counts = vec![0; dim + 1];
+    for p in &cps {
+        if let Some(i) = p["index"].as_u64() {
+            if (i as usize) <= dim {
+                counts[i as usize] += 1;
+            }
+        }
+    }
+    s += &format!(
+        "  census: {} starts, {} converged; critical points by index {:?}; Morse sum {} (chi = {})\n",
+        r["census"]["starts"],
+        r["census"]["converged"],
+        counts,
+        r["morse_sum"],
+        r["euler_characteristic"]
+    );
+    if let Some(d) = r["diffeomorphism"].as_object() {
+        s += &format!(
+            "  h_lambda on {} samples: {} folds, {} escaped, min det {}, boundary error {}\n",
+            d["samples"], d["folds"], d["escaped"], num(&d["min_det"]), num(&d["boundary_error"])
+        );
+    }
+    s += &format!("  {:>5}  {:>12}  q\n", "index", "phi");
+    for p in cps.iter().take(40) {
+        s += &format!(
+            "  {:>5}  {:>12}  {}{}\n",
+            p["index"],
+            num(&p["phi"]),
+            point(&p["q"]),
+            if p["destination"].as_bool() == Some(true) {
+                "  (destination)"
+            } else {
+                ""
+            }
+        );
+    }
+    if cps.len() > 40 {
+        s += &format!("  ... {} more\n", cps.len() - 40);
+    }
+    for v in r["violations"].as_array().cloned().unwrap_or_default() {
+        s += &format!("  violation: {}\n", v.as_str().unwrap_or("?"));
+    }
+    s += &format!("  done in {:.2} s\n", r["elapsed_s"].as_f64().unwrap_or(0.0));
+    s
+}

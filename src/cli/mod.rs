@@ -1,0 +1,145 @@
+//! The command line (CONTRACT.md "Commands"). One file per subcommand.
+
+mod check;
+mod demo;
+mod nav;
+mod sim;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+pub use check::check_report;
+
+/// Navigation functions from natural motion control: certified, served, compared.
+#[derive(Parser, Debug)]
+#[command(name = "natmo", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run the bundled scenarios and print their summary.
+    Demo(demo::DemoArgs),
+    /// Validate a world, fit its obstacles, tune k (and lambda) and certify the result.
+    Check(check::CheckArgs),
+    /// Evaluate a world's navigation function on JSON lines from stdin.
+    Nav(nav::NavArgs),
+    /// Simulate the natural-motion closed loop of a point robot in a world.
+    Sim(sim::SimArgs),
+}
+
+/// Census and tuning flags shared by the commands that tune a world.
+#[derive(Args, Debug, Clone)]
+pub struct TuneArgs {
+    /// Random starts of the critical-point census (default: 3000 in 2-D, 6000 in 3-D).
+    #[arg(long)]
+    pub census_starts: Option<usize>,
+    /// Seed of the census sampler.
+    #[arg(long, default_value_t = 1)]
+    pub census_seed: u64,
+    /// Natural frequency of the tuned gains at the destination, rad/s (default: chosen so
+    /// that the motion's time scale over free space is about 10 s).
+    #[arg(long)]
+    pub omega: Option<f64>,
+}
+
+impl TuneArgs {
+    /// Tuning options for a world of dimension `dim`.
+    pub fn options(&self, dim: usize) -> Result<crate::nav::tuning::TuningOptions, CliError> {
+        if let Some(w) = self.omega {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(CliError::usage(format!("--omega {w}: must be a finite number > 0")));
+            }
+        }
+        let mut o = crate::nav::tuning::TuningOptions::default();
+        o.census.starts = self
+            .census_starts
+            .unwrap_or(if dim == 2 { 3000 } else { 6000 });
+        if o.census.starts == 0 {
+            return Err(CliError::usage("--census-starts: must be at least 1"));
+        }
+        o.census.seed = self.census_seed;
+        o.omega = self.omega;
+        Ok(o)
+    }
+}
+
+/// A failure with its exit code (1: property does not hold, 2: bad input).
+#[derive(Debug)]
+pub struct CliError {
+    /// Exit code.
+    pub code: u8,
+    /// One line.
+    pub message: String,
+}
+
+impl CliError {
+    /// Bad input (exit 2).
+    pub fn usage(message: impl Into<String>) -> Self {
+        CliError {
+            code: 2,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<crate::world::WorldError> for CliError {
+    fn from(e: crate::world::WorldError) -> Self {
+        CliError::usage(e.to_string())
+    }
+}
+
+/// Load a world file, mapping its error to exit code 2.
+pub fn load_world(path: &std::path::Path) -> Result<crate::world::AnyWorld, CliError> {
+    Ok(crate::world::load(path)?)
+}
+
+/// A spinner on stderr for long work (hidden when stderr is not a terminal).
+pub fn spinner(msg: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    pb.set_message(msg.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
+    pb
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_tracing();
+    let result = match cli.command {
+        Command::Demo(a) => demo::run(a),
+        Command::Check(a) => check::run(a),
+        Command::Nav(a) => nav::run(a),
+        Command::Sim(a) => sim::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("NATMO_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+/// A world path argument.
+#[derive(Args, Debug, Clone)]
+pub struct WorldArg {
+    /// The world file (TOML, see the README).
+    pub world: PathBuf,
+}

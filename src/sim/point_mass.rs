@@ -1,0 +1,241 @@
+//! A unit point mass under the natural-motion law `q̈ = −K_p ∇φ(q) − K_d q̇`.
+//!
+//! Integrated by the Dormand–Prince 5(4) pair with error control. A step is rejected (and
+//! halved) when any of its stages leaves the fitted free space, so the integrator never
+//! steps through a boundary; the energy argument (`½|q̇|² + K_p φ < K_p` from rest) says the
+//! exact motion never reaches one. Clearance is measured against the *true* shapes at every
+//! accepted step and at its midpoint.
+
+use serde::Serialize;
+
+use crate::nav::NavigationFunction;
+
+/// Simulation settings.
+#[derive(Clone, Debug)]
+pub struct SimOptions {
+    /// Proportional gain `K_p`.
+    pub kp: f64,
+    /// Damping gain `K_d`.
+    pub kd: f64,
+    /// `reached` when within this distance of the goal.
+    pub tolerance: f64,
+    /// Give up after this much simulated time, s.
+    pub max_time_s: f64,
+    /// Largest step, s (trajectory samples are at most twice this apart).
+    pub max_step_s: f64,
+    /// Relative error tolerance of the integrator.
+    pub rtol: f64,
+    /// Absolute error tolerance of the integrator (in units of the world).
+    pub atol: f64,
+    /// Keep the trajectory.
+    pub record: bool,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            kp: 1.0,
+            kd: 2.0,
+            tolerance: 1e-3,
+            max_time_s: 300.0,
+            max_step_s: 0.05,
+            rtol: 1e-7,
+            atol: 1e-9,
+            record: true,
+        }
+    }
+}
+
+/// One simulated run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Run {
+    /// Where it started (at rest).
+    pub start: Vec<f64>,
+    /// Whether it came within the tolerance of the goal.
+    pub reached: bool,
+    /// Whether it touched a true obstacle or left the true workspace.
+    pub collided: bool,
+    /// Accepted integrator steps.
+    pub steps: usize,
+    /// Simulated time until reaching the goal (or giving up), s.
+    pub time_s: f64,
+    /// Smallest clearance to the true shapes along the way.
+    pub min_clearance: f64,
+    /// Final distance to the goal.
+    pub final_distance: f64,
+    /// Positions, at most `2 · max_step_s` apart in time (empty unless recorded).
+    pub trajectory: Vec<Vec<f64>>,
+    /// Largest energy `½|q̇|² + K_p φ` seen, divided by `K_p` (stays below 1).
+    pub max_energy_ratio: f64,
+}
+
+type State<const D: usize> = ([f64; D], [f64; D]);
+
+fn deriv<const D: usize, N: NavigationFunction<D> + ?Sized>(
+    nav: &N,
+    s: &State<D>,
+    o: &SimOptions,
+) -> Option<State<D>> {
+    if !nav.is_free(&s.0) {
+        return None;
+    }
+    let (_, g) = nav.gradient(&s.0);
+    if g.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    Some((s.1, std::array::from_fn(|i| -o.kp * g[i] - o.kd * s.1[i])))
+}
+
+fn axpy<const D: usize>(s: &State<D>, terms: &[(f64, &State<D>)], h: f64) -> State<D> {
+    let mut out = *s;
+    for (c, k) in terms {
+        for i in 0..D {
+            out.0[i] += h * c * k.0[i];
+            out.1[i] += h * c * k.1[i];
+        }
+    }
+    out
+}
+
+/// Simulate from rest at `start` toward the navigation function's destination. `clearance`
+/// gives the signed distance to the nearest true boundary (negative in collision).
+pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
+    nav: &N,
+    clearance: &dyn Fn(&[f64; D]) -> f64,
+    start: &[f64; D],
+    o: &SimOptions,
+) -> Run {
+    let goal = nav.destination();
+    let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
+    let mut s: State<D> = (*start, [0.0; D]);
+    let mut t = 0.0;
+    let mut h: f64 = 1e-3;
+    let mut steps = 0;
+    let mut min_clearance = clearance(start);
+    let mut traj = vec![start.to_vec()];
+    let mut last_rec = 0.0;
+    let mut max_energy: f64 = 0.0;
+    let mut reached = dist(start) < o.tolerance;
+    let scale = o.atol.max(1e-300);
+    let Some(mut k1) = deriv(nav, &s, o) else {
+        return Run {
+            start: start.to_vec(),
+            reached: false,
+            collided: min_clearance < 0.0,
+            steps: 0,
+            time_s: 0.0,
+            min_clearance,
+            final_distance: dist(start),
+            trajectory: traj,
+            max_energy_ratio: f64::NAN,
+        };
+    };
+    // Dormand–Prince coefficients.
+    const A21: f64 = 1.0 / 5.0;
+    const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+    const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+    const A5: [f64; 4] = [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0];
+    const A6: [f64; 5] = [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+    ];
+    const B: [f64; 6] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0];
+    const E: [f64; 7] = [
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ];
+    while !reached && t < o.max_time_s {
+        h = h.min(o.max_step_s).min(o.max_time_s - t).max(1e-12);
+        let stages = (|| {
+            let k2 = deriv(nav, &axpy(&s, &[(A21, &k1)], h), o)?;
+            let k3 = deriv(nav, &axpy(&s, &[(A3[0], &k1), (A3[1], &k2)], h), o)?;
+            let k4 = deriv(nav, &axpy(&s, &[(A4[0], &k1), (A4[1], &k2), (A4[2], &k3)], h), o)?;
+            let k5 = deriv(
+                nav,
+                &axpy(&s, &[(A5[0], &k1), (A5[1], &k2), (A5[2], &k3), (A5[3], &k4)], h),
+                o,
+            )?;
+            let k6 = deriv(
+                nav,
+                &axpy(
+                    &s,
+                    &[(A6[0], &k1), (A6[1], &k2), (A6[2], &k3), (A6[3], &k4), (A6[4], &k5)],
+                    h,
+                ),
+                o,
+            )?;
+            let next = axpy(
+                &s,
+                &[(B[0], &k1), (B[2], &k3), (B[3], &k4), (B[4], &k5), (B[5], &k6)],
+                h,
+            );
+            let k7 = deriv(nav, &next, o)?;
+            Some((next, [k2, k3, k4, k5, k6, k7]))
+        })();
+        let Some((next, ks)) = stages else {
+            h *= 0.25;
+            if h < 1e-12 {
+                break;
+            }
+            continue;
+        };
+        // Error estimate.
+        let all = [&k1, &ks[0], &ks[1], &ks[2], &ks[3], &ks[4], &ks[5]];
+        let mut err: f64 = 0.0;
+        for i in 0..D {
+            let (mut e0, mut e1) = (0.0, 0.0);
+            for (c, k) in E.iter().zip(all) {
+                e0 += c * k.0[i];
+                e1 += c * k.1[i];
+            }
+            let sc0 = scale + o.rtol * s.0[i].abs().max(next.0[i].abs());
+            let sc1 = scale + o.rtol * s.1[i].abs().max(next.1[i].abs());
+            err = err.max((h * e0 / sc0).abs()).max((h * e1 / sc1).abs());
+        }
+        if !err.is_finite() || err > 1.0 {
+            h *= (0.9 * err.powf(-0.2)).clamp(0.1, 0.5);
+            continue;
+        }
+        // Accept.
+        let mid = axpy(&s, &[(0.5, &k1)], h).0;
+        min_clearance = min_clearance.min(clearance(&mid)).min(clearance(&next.0));
+        s = next;
+        k1 = ks[5];
+        t += h;
+        steps += 1;
+        let phi = nav.value(&s.0);
+        let v2: f64 = s.1.iter().map(|v| v * v).sum();
+        max_energy = max_energy.max((0.5 * v2 + o.kp * phi) / o.kp);
+        if o.record && t - last_rec >= o.max_step_s * 0.999 {
+            traj.push(s.0.to_vec());
+            last_rec = t;
+        }
+        reached = dist(&s.0) < o.tolerance;
+        h *= if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+    }
+    if o.record && traj.last().map(|p| p.as_slice()) != Some(s.0.as_slice()) {
+        traj.push(s.0.to_vec());
+    }
+    if !o.record {
+        traj.clear();
+    }
+    Run {
+        start: start.to_vec(),
+        reached,
+        collided: min_clearance < 0.0,
+        steps,
+        time_s: t,
+        min_clearance,
+        final_distance: dist(&s.0),
+        trajectory: traj,
+        max_energy_ratio: max_energy,
+    }
+}
