@@ -89,5 +89,28 @@ fn bundled(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, sphere_worlds, bundled);
+fn bundled_3d(c: &mut Criterion) {
+    let Ok(natmo::world::AnyWorld::D3(w)) = natmo::world::load(std::path::Path::new("worlds/spatial.toml")) else {
+        eprintln!("skipping worlds/spatial.toml: not loadable");
+        return;
+    };
+    let nav = match base(&w) {
+        Nav::Star(s) => Nav::Star(natmo::nav::StarWorld::new(s.map.with_lambda(1e8), 3.0, Form::KoditschekRimon)),
+        n => n,
+    };
+    let r = w.workspace.rho;
+    let pts = free_points(&nav, [-r; 3], [r; 3]);
+    bench_eval(c, "bundled_3d", &format!("{}_{}_obstacles", w.name, w.obstacles.len()), &nav, &pts);
+    let mut g = c.benchmark_group("bundled_3d");
+    let mut i = 0;
+    g.bench_function("census_function_jet2", |b| {
+        b.iter(|| {
+            i = (i + 1) % pts.len();
+            black_box(nav.census_function(black_box(&pts[i])))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, sphere_worlds, bundled, bundled_3d);
 criterion_main!(benches);

@@ -74,6 +74,12 @@ pub trait Scalar:
     /// Apply a scalar function given its value `f`, first derivative `d1` and second
     /// derivative `d2` at `self.re()`.
     fn chain(self, f: f64, d1: f64, d2: f64) -> Self;
+    /// How many orders of derivatives the type carries (0, 1 or 2): functions may skip
+    /// computing what will be dropped.
+    const ORDER: u8;
+    /// Apply a function `f: R^N → R` to `inner`, given its value `f`, gradient `df` and
+    /// Hessian `d2f` at the values of `inner` (the multivariate chain rule).
+    fn compose<const N: usize>(inner: &[Self; N], f: f64, df: &[f64; N], d2f: &[[f64; N]; N]) -> Self;
 }
 
 /// `1/(1+e^{-x})` without overflow.
@@ -146,6 +152,11 @@ impl Scalar for f64 {
     }
     #[inline]
     fn chain(self, f: f64, _d1: f64, _d2: f64) -> Self {
+        f
+    }
+    const ORDER: u8 = 0;
+    #[inline]
+    fn compose<const N: usize>(_inner: &[Self; N], f: f64, _df: &[f64; N], _d2f: &[[f64; N]; N]) -> Self {
         f
     }
 }
@@ -346,6 +357,17 @@ impl<const D: usize> Scalar for Jet1<D> {
         }
         self
     }
+    const ORDER: u8 = 1;
+    #[inline]
+    fn compose<const N: usize>(inner: &[Self; N], f: f64, df: &[f64; N], _d2f: &[[f64; N]; N]) -> Self {
+        let mut grad = [0.0; D];
+        for (x, d) in inner.iter().zip(df) {
+            for j in 0..D {
+                grad[j] += d * x.grad[j];
+            }
+        }
+        Jet1 { re: f, grad }
+    }
 }
 
 impl<const D: usize> Add for Jet2<D> {
@@ -463,6 +485,37 @@ impl<const D: usize> Scalar for Jet2<D> {
         }
         out
     }
+    const ORDER: u8 = 2;
+    #[inline]
+    fn compose<const N: usize>(inner: &[Self; N], f: f64, df: &[f64; N], d2f: &[[f64; N]; N]) -> Self {
+        let mut out = Jet2 {
+            re: f,
+            grad: [0.0; D],
+            hess: [[0.0; D]; D],
+        };
+        for a in 0..N {
+            let x = &inner[a];
+            for j in 0..D {
+                out.grad[j] += df[a] * x.grad[j];
+                for k in 0..D {
+                    out.hess[j][k] += df[a] * x.hess[j][k];
+                }
+            }
+            for b in 0..N {
+                let c = d2f[a][b];
+                if c == 0.0 {
+                    continue;
+                }
+                let y = &inner[b];
+                for j in 0..D {
+                    for k in 0..D {
+                        out.hess[j][k] += c * x.grad[j] * y.grad[k];
+                    }
+                }
+            }
+        }
+        out
+    }
 }
 
 /// Vector helpers on `[T; D]` points.
@@ -532,6 +585,32 @@ mod tests {
         assert!((j.hess[0][1] - fxy).abs() < 1e-5, "{} {}", j.hess[0][1], fxy);
         assert!((j.hess[1][0] - fxy).abs() < 1e-5);
         assert!((j.hess[0][0] - fxx).abs() < 1e-5);
+    }
+
+    #[test]
+    fn compose_is_the_chain_rule() {
+        // f(a, b) = a² b composed with a = x + y², b = x y, against direct jets.
+        let x = Jet2::<2>::variable(0.3, 0);
+        let y = Jet2::<2>::variable(-1.2, 1);
+        let a = x + y * y;
+        let b = x * y;
+        let direct = a * a * b;
+        let (av, bv) = (a.re, b.re);
+        let c = Jet2::compose(
+            &[a, b],
+            av * av * bv,
+            &[2.0 * av * bv, av * av],
+            &[[2.0 * bv, 2.0 * av], [2.0 * av, 0.0]],
+        );
+        assert!((c.re - direct.re).abs() < 1e-15);
+        for j in 0..2 {
+            assert!((c.grad[j] - direct.grad[j]).abs() < 1e-14);
+            for k in 0..2 {
+                assert!((c.hess[j][k] - direct.hess[j][k]).abs() < 1e-13);
+            }
+        }
+        let c1 = Jet1::compose(&[Jet1::<2>::variable(1.0, 0), Jet1::variable(2.0, 1)], 5.0, &[1.0, 3.0], &[[0.0; 2]; 2]);
+        assert_eq!(c1.grad, [1.0, 3.0]);
     }
 
     #[test]

@@ -3,8 +3,6 @@
 use std::process::ExitCode;
 
 use clap::Args;
-use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use serde_json::json;
 
@@ -83,20 +81,7 @@ pub fn parse_point<const D: usize>(s: &str, flag: &str) -> Result<[f64; D], CliE
 
 /// Random starts in the fitted free space with positive true clearance.
 pub fn random_starts<const D: usize>(w: &World<D>, t: &Tuned<D>, n: usize, seed: u64, tol: f64) -> Vec<[f64; D]> {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let (lo, hi) = (t.region.lo, t.region.hi);
-    let goal = w.destination;
-    let mut out = Vec::with_capacity(n);
-    let mut tries = 0;
-    while out.len() < n && tries < 1000 * n.max(1) {
-        tries += 1;
-        let q: [f64; D] = std::array::from_fn(|i| rng.random_range(lo[i]..hi[i]));
-        let d: f64 = (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
-        if t.nav.is_free(&q) && w.clearance(&q).0 > 0.0 && d > tol {
-            out.push(q);
-        }
-    }
-    out
+    crate::sim::random_free_starts(w, &t.nav, t.region.lo, t.region.hi, n, seed, tol)
 }
 
 /// Simulate runs in parallel with a progress bar.

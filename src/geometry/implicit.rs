@@ -53,12 +53,82 @@ impl<const D: usize> RadialFn<D> {
     }
 
     /// `r̂(u)` for a direction `u` given as scalars (need not be exactly unit for jets).
+    ///
+    /// The polynomial and its derivatives with respect to `u` are evaluated in plain
+    /// arithmetic, then composed with `u`'s jets once ([`Scalar::compose`]): far cheaper than
+    /// multiplying jets monomial by monomial.
     #[inline]
     pub fn eval<T: Scalar>(&self, u: &[T; D]) -> T {
-        // powers[i][p] = u_i^p, p = 0..=L
+        let l = self.degree;
+        debug_assert!(l <= 32);
+        let uv: [f64; D] = std::array::from_fn(|i| u[i].re());
+        // powers[i][p] = u_i^p
+        let mut powers = [[1.0f64; 34]; D];
+        for i in 0..D {
+            for p in 1..=l + 1 {
+                powers[i][p] = powers[i][p - 1] * uv[i];
+            }
+        }
+        let pw = |i: usize, e: i32| -> f64 {
+            if e < 0 { 0.0 } else { powers[i][e as usize] }
+        };
+        let mut val = 0.0;
+        let mut g = [0.0; D];
+        let mut h = [[0.0; D]; D];
+        for (a, &c) in self.exponents.iter().zip(&self.coeffs) {
+            let e: [i32; D] = std::array::from_fn(|i| a[i] as i32);
+            let mut m = c;
+            for i in 0..D {
+                m *= pw(i, e[i]);
+            }
+            val += m;
+            if T::ORDER == 0 {
+                continue;
+            }
+            for i in 0..D {
+                if e[i] == 0 {
+                    continue;
+                }
+                // ∂_i: e_i u_i^{e_i − 1} ∏_{j≠i} u_j^{e_j}
+                let mut d = c * e[i] as f64 * pw(i, e[i] - 1);
+                for j in 0..D {
+                    if j != i {
+                        d *= pw(j, e[j]);
+                    }
+                }
+                g[i] += d;
+                if T::ORDER < 2 {
+                    continue;
+                }
+                for k in i..D {
+                    let mut d2 = c * e[i] as f64;
+                    if k == i {
+                        d2 *= (e[i] - 1) as f64 * pw(i, e[i] - 2);
+                    } else {
+                        if e[k] == 0 {
+                            continue;
+                        }
+                        d2 *= pw(i, e[i] - 1) * e[k] as f64 * pw(k, e[k] - 1);
+                    }
+                    for j in 0..D {
+                        if j != i && j != k {
+                            d2 *= pw(j, e[j]);
+                        }
+                    }
+                    h[i][k] += d2;
+                    if k != i {
+                        h[k][i] += d2;
+                    }
+                }
+            }
+        }
+        T::compose(u, val, &g, &h)
+    }
+
+    /// `r̂(u)` by multiplying jets monomial by monomial (the reference for [`RadialFn::eval`]).
+    pub fn eval_reference<T: Scalar>(&self, u: &[T; D]) -> T {
         let l = self.degree;
         let mut powers = [[T::cst(1.0); 33]; D];
-        debug_assert!(l <= 32);
         for i in 0..D {
             for p in 1..=l {
                 powers[i][p] = powers[i][p - 1] * u[i];
@@ -205,6 +275,26 @@ mod tests {
             assert_eq!(RadialFn::<2>::basis(l).len(), 2 * l + 1);
             assert_eq!(RadialFn::<3>::basis(l).len(), (l + 1) * (l + 1));
         }
+    }
+
+    #[test]
+    fn fast_radial_eval_matches_jet_products() {
+        use crate::scalar::Jet2;
+        let basis = RadialFn::<3>::basis(5);
+        let coeffs: Vec<f64> = (0..basis.len()).map(|i| ((i * 37 % 11) as f64 - 5.0) * 0.1).collect();
+        let r = RadialFn::new(5, coeffs);
+        let q = [0.3, -0.7, 0.2];
+        let u = Jet2::<3>::point(&q);
+        let a = r.eval(&u);
+        let b = r.eval_reference(&u);
+        assert!((a.re - b.re).abs() < 1e-13);
+        for j in 0..3 {
+            assert!((a.grad[j] - b.grad[j]).abs() < 1e-12);
+            for k in 0..3 {
+                assert!((a.hess[j][k] - b.hess[j][k]).abs() < 1e-11, "{j}{k}");
+            }
+        }
+        assert!((r.eval(&q) - b.re).abs() < 1e-13);
     }
 
     #[test]

@@ -42,7 +42,7 @@ impl Default for CensusOptions {
         CensusOptions {
             starts: 3000,
             seed: 1,
-            max_iter: 80,
+            max_iter: 50,
             degenerate_ratio: 1e-9,
         }
     }

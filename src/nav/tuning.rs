@@ -89,9 +89,10 @@ impl<const D: usize> Nav<D> {
 }
 
 /// Run the census of a navigation function. For a star world the model sphere world's
-/// critical points are found first and pulled back through `h_λ` as extra starting points
-/// (if `h_λ` is a diffeomorphism they are exactly the critical points of `φ ∘ h_λ`; the
-/// census then verifies them, and everything else it finds, on `φ ∘ h_λ` itself).
+/// critical points are found first (full multi-start census) and pulled back through `h_λ`
+/// as starting points: if `h_λ` is a diffeomorphism they are exactly the critical points of
+/// `φ ∘ h_λ`. The census of `φ ∘ h_λ` itself then starts from them and from a fifth as many
+/// random points, and classifies whatever it finds on the composite.
 pub fn certify<const D: usize>(nav: &Nav<D>, region: &Region<D>, opts: &CensusOptions) -> Census<D> {
     match nav {
         Nav::Sphere(_) => census::run(nav, region, opts),
@@ -103,7 +104,13 @@ pub fn certify<const D: usize>(nav: &Nav<D>, region: &Region<D>, opts: &CensusOp
                     r.seeds.push(q);
                 }
             }
-            census::run(nav, &r, opts)
+            // The composite is several times dearer to evaluate than the model: its random
+            // starts are a safety net beside the pulled-back seeds, a fifth as many.
+            let composite = CensusOptions {
+                starts: (opts.starts / 5).max(200),
+                ..opts.clone()
+            };
+            census::run(nav, &r, &composite)
         }
     }
 }

@@ -1,0 +1,185 @@
+//! The command line as other programs use it: exit codes, one-line errors, JSON shapes.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn natmo() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_natmo"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn world(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name)
+}
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("natmo-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn check_json_reports_the_contract_fields() {
+    let out = natmo().args(["check", "--json"]).arg(world("me570.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "world", "certified", "form", "k", "lambda", "kp", "kd", "euler_characteristic", "critical_points", "obstacles",
+    ] {
+        assert!(r.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(r["world"], "me570");
+    assert_eq!(r["certified"], true);
+    assert!(r["lambda"].is_null());
+    assert_eq!(r["euler_characteristic"], -2);
+    let cps = r["critical_points"].as_array().unwrap();
+    assert_eq!(cps.iter().filter(|p| p["index"] == 0).count(), 1);
+    assert_eq!(cps.iter().filter(|p| p["index"] == 1).count(), 3);
+    for p in cps {
+        assert!(p["q"].is_array() && p["phi"].is_number());
+    }
+    for o in r["obstacles"].as_array().unwrap() {
+        for key in ["name", "center", "rho", "fit_error"] {
+            assert!(o.get(key).is_some(), "obstacle missing {key}");
+        }
+    }
+}
+
+#[test]
+fn a_spurious_minimum_exits_1() {
+    // k fixed too small for this world: the census finds the extra minimum and says so.
+    let text = std::fs::read_to_string(world("me570.toml")).unwrap() + "\n[tuning]\nk = 1\n";
+    let p = tmp("me570_k1.toml", &text);
+    let out = natmo().args(["check", "--json"]).arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["certified"], false);
+    let v = r["violations"].as_array().unwrap();
+    assert!(v.iter().any(|s| s.as_str().unwrap().contains("spurious minimum")), "{v:?}");
+}
+
+#[test]
+fn bad_worlds_exit_2_with_one_line_naming_file_and_obstacle() {
+    let cases = [
+        (
+            "overlap.toml",
+            "dim = 2\ndestination = [8.0, 0.0]\n[workspace]\nshape = \"ball\"\ncenter = [0.0, 0.0]\nradius = 10.0\n\
+             [[obstacles]]\nname = \"rock\"\nshape = \"ball\"\ncenter = [0.0, 0.0]\nradius = 2.0\n\
+             [[obstacles]]\nname = \"pebble\"\nshape = \"ball\"\ncenter = [1.0, 0.0]\nradius = 2.0\n",
+            "rock",
+        ),
+        (
+            "negative.toml",
+            "dim = 2\ndestination = [8.0, 0.0]\n[workspace]\nshape = \"ball\"\ncenter = [0.0, 0.0]\nradius = 10.0\n\
+             [[obstacles]]\nname = \"rock\"\nshape = \"ball\"\ncenter = [0.0, 0.0]\nradius = -2.0\n",
+            "rock",
+        ),
+        ("garbage.toml", "this is = = not toml", "garbage.toml"),
+    ];
+    for (name, text, must) in cases {
+        let p = tmp(name, text);
+        let out = natmo().arg("check").arg(&p).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 1, "{name}: {err}");
+        assert!(lines[0].contains(name) && lines[0].contains(must), "{name}: {err}");
+    }
+    let out = natmo().args(["check", "no/such/world.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/world.toml"));
+}
+
+#[test]
+fn nav_answers_json_lines_and_names_bad_requests() {
+    let mut child = natmo()
+        .arg("nav")
+        .arg(world("me570.toml"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let requests = [
+        r#"{"q": [-7.0, 1.0]}"#,
+        r#"{"q": [-7.0, 1.0], "dq": [0.5, 0.0], "kp": 2.0, "kd": 1.0}"#,
+        r#"{"q": [3.75, 0.0]}"#,
+        r#"{"q": [1.0]}"#,
+        r#"{"q": [1.0, "x"]}"#,
+        r#"{"q": [20.0, 0.0]}"#,
+        r#"{"q": [-7.0, 1.0], "extra": 1}"#,
+        r#"not json"#,
+        r#"{"q": [-7.0, 1.0], "goal": [-7.5, 1.5]}"#,
+    ];
+    {
+        let stdin = child.stdin.as_mut().unwrap();
+        for r in requests {
+            writeln!(stdin, "{r}").unwrap();
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let replies: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(replies.len(), requests.len());
+    let ok = &replies[0];
+    assert!(ok["phi"].as_f64().unwrap() > 0.0 && ok["phi"].as_f64().unwrap() < 1.0);
+    assert_eq!(ok["free"], true);
+    assert_eq!(ok["grad"].as_array().unwrap().len(), 2);
+    // u = -kp grad - kd dq and energy = |dq|²/2 + kp phi with the given gains
+    let r = &replies[1];
+    let g: Vec<f64> = r["grad"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let u: Vec<f64> = r["u"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!((u[0] - (-2.0 * g[0] - 0.5)).abs() < 1e-12);
+    assert!((u[1] - (-2.0 * g[1])).abs() < 1e-12);
+    let e = r["energy"].as_f64().unwrap();
+    assert!((e - (0.125 + 2.0 * r["phi"].as_f64().unwrap())).abs() < 1e-12);
+    for (i, needle) in [(2, "east_rock"), (3, "q"), (4, "q"), (5, "workspace"), (6, "extra"), (7, "not JSON")] {
+        assert_eq!(replies[i]["kind"], "bad_request", "reply {i}: {}", replies[i]);
+        assert!(replies[i]["error"].as_str().unwrap().contains(needle), "reply {i}: {}", replies[i]);
+    }
+    // The goal override is re-tuned: phi vanishes at the new goal's neighbourhood.
+    let g = &replies[8];
+    assert!(g["phi"].as_f64().unwrap() < ok["phi"].as_f64().unwrap(), "{g}");
+}
+
+#[test]
+fn sim_json_runs_reach_and_sample_every_tenth_of_a_second() {
+    let out = natmo()
+        .args(["sim", "--json", "--start", "-7.5,1.5", "--start", "1.5,7.5"])
+        .arg(world("me570.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let runs = r["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for run in runs {
+        for key in ["start", "reached", "collided", "steps", "time_s", "min_clearance", "trajectory"] {
+            assert!(run.get(key).is_some(), "missing {key}");
+        }
+        assert_eq!(run["reached"], true);
+        assert_eq!(run["collided"], false);
+        let traj = run["trajectory"].as_array().unwrap();
+        let t = run["time_s"].as_f64().unwrap();
+        // samples at most 0.1 s apart
+        assert!(traj.len() as f64 >= t / 0.1, "{} samples for {t} s", traj.len());
+        let last: Vec<f64> = traj.last().unwrap().as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let d = ((last[0] - 7.25).powi(2) + last[1].powi(2)).sqrt();
+        assert!(d < 1e-3);
+    }
+    // A start inside an obstacle is bad input.
+    let out = natmo().args(["sim", "--start", "3.75,0"]).arg(world("me570.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("east_rock"));
+    let out = natmo().args(["sim", "--start", "nan,0"]).arg(world("me570.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = natmo().args(["sim", "--tolerance", "-1"]).arg(world("me570.toml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
