@@ -1,5 +1,6 @@
 //! The command line (CONTRACT.md "Commands"). One file per subcommand.
 
+mod attitude;
 mod check;
 mod demo;
 mod nav;
@@ -32,6 +33,8 @@ pub enum Command {
     Nav(nav::NavArgs),
     /// Simulate the natural-motion closed loop of a point robot in a world.
     Sim(sim::SimArgs),
+    /// Satellite attitude on SO(3): census and published comparisons.
+    Attitude(attitude::AttitudeArgs),
 }
 
 /// Census and tuning flags shared by the commands that tune a world.
@@ -118,6 +121,7 @@ pub fn main() -> ExitCode {
         Command::Check(a) => check::run(a),
         Command::Nav(a) => nav::run(a),
         Command::Sim(a) => sim::run(a),
+        Command::Attitude(a) => attitude::run(a),
     };
     match result {
         Ok(code) => code,

@@ -14,6 +14,7 @@
 
 pub mod census;
 pub mod purging;
+pub mod so3;
 pub mod sphere_world;
 pub mod star_world;
 pub mod tuning;

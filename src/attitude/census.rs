@@ -1,0 +1,285 @@
+//! `natmo attitude census`: Monte-Carlo over Haar-random initial attitudes and random
+//! angular velocities, the same starts for every controller, in parallel (rayon).
+//!
+//! The property checked (exit 1 when it fails): without noise, the paper's `modified_trace`
+//! brings every start to the identity; any start that does not is listed with its initial
+//! state.
+
+use std::collections::BTreeMap;
+
+use indicatif::ProgressBar;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::run::{RunOptions, RunReport, Start, run};
+use super::satellite::Satellite;
+use crate::control::{ControllerName, Reference};
+use crate::so3::{quat_to_rotation, random_in_ball, random_quat, rows};
+
+/// Census settings.
+#[derive(Clone, Debug)]
+pub struct CensusOptions {
+    /// Number of starts.
+    pub samples: usize,
+    /// Seed of the starts (and of the noise).
+    pub seed: u64,
+    /// Attitude measurement noise bound (quaternion perturbation, see [`super::run`]).
+    pub noise: f64,
+    /// Controllers to run.
+    pub controllers: Vec<ControllerName>,
+    /// Simulated time per run, s.
+    pub duration: f64,
+    /// Initial rates are uniform in the ball of this radius, rad/s.
+    pub omega_max: f64,
+    /// The reference (default: constant identity).
+    pub reference: Reference,
+    /// Step override, s (default from the satellite).
+    pub dt: Option<f64>,
+    /// Stop a noise-free run once settled.
+    pub stop_when_settled: bool,
+}
+
+impl Default for CensusOptions {
+    fn default() -> Self {
+        CensusOptions {
+            samples: 1000,
+            seed: 0,
+            noise: 0.0,
+            controllers: ControllerName::CONTRACT.to_vec(),
+            duration: 20.0,
+            omega_max: 0.5,
+            reference: Reference::default(),
+            dt: None,
+            stop_when_settled: true,
+        }
+    }
+}
+
+/// A run that did not end at the identity.
+#[derive(Clone, Debug, Serialize)]
+pub struct Failure {
+    /// Index of the start.
+    pub sample: usize,
+    /// Initial attitude `[w, x, y, z]`.
+    pub quat: [f64; 4],
+    /// Initial attitude as rows.
+    #[serde(rename = "R")]
+    pub r: [[f64; 3]; 3],
+    /// Initial body rate, rad/s.
+    pub omega: [f64; 3],
+    /// Where it ended.
+    pub ended_at: &'static str,
+    /// Final error angle, rad.
+    pub final_angle_rad: f64,
+}
+
+/// One controller's census.
+#[derive(Clone, Debug, Serialize)]
+pub struct ControllerCensus {
+    /// Controller name.
+    pub name: &'static str,
+    /// Runs.
+    pub runs: usize,
+    /// Runs that ended at the identity.
+    pub converged: usize,
+    /// Runs by end state.
+    pub ended_at: BTreeMap<&'static str, usize>,
+    /// Median time to stay within 1° (over converged runs), s.
+    pub median_time_to_1deg_s: Option<f64>,
+    /// Median angle travelled beyond the geodesic, rad.
+    pub median_extra_angle_rad: f64,
+    /// Runs that travelled more than 90° beyond the geodesic angle.
+    pub unwound: usize,
+    /// Median number of switches.
+    pub median_switches: f64,
+    /// Largest number of switches in one run.
+    pub max_switches: usize,
+    /// Median peak torque, N·m.
+    pub median_peak_torque: f64,
+    /// Runs that did not end at the identity (all of them).
+    pub failures_total: usize,
+    /// The first 20 of those, with their initial states.
+    pub failures: Vec<Failure>,
+}
+
+/// The census of one satellite.
+#[derive(Clone, Debug, Serialize)]
+pub struct CensusReport {
+    /// Satellite name.
+    pub satellite: String,
+    /// Starts.
+    pub samples: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Noise bound.
+    pub noise: f64,
+    /// Simulated time per run, s.
+    pub duration_s: f64,
+    /// Step, s.
+    pub dt_s: f64,
+    /// Initial rate bound, rad/s.
+    pub omega_max: f64,
+    /// Per controller.
+    pub controllers: Vec<ControllerCensus>,
+}
+
+impl CensusReport {
+    /// Whether the property holds: without noise, `modified_trace` (when run) reached the
+    /// identity from every start.
+    pub fn property_holds(&self) -> bool {
+        self.noise > 0.0
+            || self
+                .controllers
+                .iter()
+                .filter(|c| c.name == ControllerName::ModifiedTrace.name())
+                .all(|c| c.converged == c.runs)
+    }
+}
+
+/// The starts: Haar-random attitudes (as quaternions of random sign, uniform on S³) and
+/// rates uniform in the ball of radius `omega_max`, reproducible from `seed`.
+pub fn starts(samples: usize, seed: u64, omega_max: f64) -> Vec<Start> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..samples)
+        .map(|_| {
+            let quat = random_quat(&mut rng);
+            let w = random_in_ball(&mut rng, omega_max);
+            Start {
+                quat,
+                omega: [w.x, w.y, w.z],
+            }
+        })
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// Run the census; `progress` (if any) advances once per run.
+pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>) -> CensusReport {
+    let mut ro = RunOptions::for_satellite(sat, o.duration, o.noise);
+    if let Some(dt) = o.dt {
+        ro.dt = dt;
+    }
+    ro.stop_when_settled = o.stop_when_settled;
+    let starts = starts(o.samples, o.seed, o.omega_max);
+    let controllers: Vec<_> = o.controllers.iter().map(|&c| sat.controller(c)).collect();
+    let jobs: Vec<(usize, usize)> = (0..controllers.len())
+        .flat_map(|c| (0..starts.len()).map(move |i| (c, i)))
+        .collect();
+    let reports: Vec<RunReport> = jobs
+        .par_iter()
+        .map(|&(c, i)| {
+            let seed = o.seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ((c as u64) << 56);
+            let r = run(sat, &controllers[c], &o.reference, &starts[i], &ro, seed);
+            if let Some(pb) = progress {
+                pb.inc(1);
+            }
+            r
+        })
+        .collect();
+    let per = starts.len();
+    let summaries = o
+        .controllers
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            let rs = &reports[c * per..(c + 1) * per];
+            let mut ended_at = BTreeMap::new();
+            for r in rs {
+                *ended_at.entry(r.ended_at).or_insert(0) += 1;
+            }
+            let failures_all: Vec<Failure> = rs
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| !r.converged)
+                .map(|(i, r)| Failure {
+                    sample: i,
+                    quat: starts[i].quat,
+                    r: rows(&quat_to_rotation(&starts[i].quat)),
+                    omega: starts[i].omega,
+                    ended_at: r.ended_at,
+                    final_angle_rad: r.final_angle_rad,
+                })
+                .collect();
+            let switches: Vec<f64> = rs.iter().map(|r| r.switches as f64).collect();
+            ControllerCensus {
+                name: name.name(),
+                runs: rs.len(),
+                converged: rs.iter().filter(|r| r.converged).count(),
+                ended_at,
+                median_time_to_1deg_s: median(rs.iter().filter_map(|r| r.time_to_1deg_s).collect()),
+                median_extra_angle_rad: median(rs.iter().map(|r| r.extra_angle_rad).collect())
+                    .unwrap_or(0.0),
+                unwound: rs
+                    .iter()
+                    .filter(|r| r.extra_angle_rad > std::f64::consts::FRAC_PI_2)
+                    .count(),
+                median_switches: median(switches).unwrap_or(0.0),
+                max_switches: rs.iter().map(|r| r.switches).max().unwrap_or(0),
+                median_peak_torque: median(rs.iter().map(|r| r.peak_torque).collect())
+                    .unwrap_or(0.0),
+                failures_total: failures_all.len(),
+                failures: failures_all.into_iter().take(20).collect(),
+            }
+        })
+        .collect();
+    CensusReport {
+        satellite: sat.name.clone(),
+        samples: o.samples,
+        seed: o.seed,
+        noise: o.noise,
+        duration_s: o.duration,
+        dt_s: ro.dt,
+        omega_max: o.omega_max,
+        controllers: summaries,
+    }
+}
+
+/// The readable table.
+pub fn table(r: &CensusReport) -> String {
+    let mut out = format!(
+        "attitude census: satellite {}, {} starts (seed {}), |ω₀| ≤ {} rad/s, noise {}, {} s at dt = {:.4} s\n",
+        r.satellite, r.samples, r.seed, r.omega_max, r.noise, r.duration_s, r.dt_s
+    );
+    out += &format!(
+        "{:<18} {:>9} {:>9} {:>10} {:>9} {:>8} {:>9} {:>9}  ended at\n",
+        "controller",
+        "converged",
+        "t(1°) s",
+        "extra rad",
+        "unwound",
+        "switch",
+        "max sw",
+        "peak N·m"
+    );
+    for c in &r.controllers {
+        let ends: Vec<String> = c.ended_at.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        out += &format!(
+            "{:<18} {:>9} {:>9} {:>10.3} {:>9} {:>8} {:>9} {:>9.3}  {}\n",
+            c.name,
+            format!("{}/{}", c.converged, c.runs),
+            c.median_time_to_1deg_s
+                .map_or("-".into(), |t| format!("{t:.2}")),
+            c.median_extra_angle_rad,
+            c.unwound,
+            c.median_switches,
+            c.max_switches,
+            c.median_peak_torque,
+            ends.join(", ")
+        );
+    }
+    out
+}

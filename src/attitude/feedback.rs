@@ -1,0 +1,187 @@
+//! The `natmo/attitude/{satellite}` request as a pure function, for the bus to call:
+//! `{"R" or "quat", "omega", "t"?, "reference"?}` → `{"torque", "phi", "E", "e", "energy"}`.
+//!
+//! - `R`: 3×3 rows, orthogonal within 1e-6 with positive determinant (the nearest rotation is
+//!   used); or `quat` `[w, x, y, z]` of norm 1 within 1e-6. Body to world.
+//! - `omega`: body angular velocity, rad/s. `t`: time, s (default 0).
+//! - `reference`: `{"kind": "constant", "R"}` (or `"quat"`), `{"kind": "spin", "R0", "omega"}`
+//!   (`D(t) = R0·exp(t J(omega))`), `{"kind": "sample", "D", "d", "d_dot"}`, or the extension
+//!   `{"kind": "sinusoid", "R0"?, "u", "amp_u", "freq_u", "v", "amp_v", "freq_v"}` (see
+//!   [`Sinusoid`]); default constant identity.
+//! - Reply: `torque` (N·m, body) is the paper's law, which makes the error obey the closed
+//!   loop (2) exactly; `phi = φ_T(E)`; `E = Dᵀ R`; `e = omega − Eᵀ d`;
+//!   `energy = ½ eᵀ M e + k_p φ_T(E)` (J).
+
+use serde_json::{Map, Value, json};
+
+use super::parse::{self, NumTree};
+use super::satellite::Satellite;
+use crate::control::{Reference, ReferenceSample, Sinusoid, TrackingLaw};
+use crate::so3::{Mat3, quat_checked, quat_to_rotation, rotation_from_rows, rows};
+
+/// Orthogonality (and quaternion norm) tolerance of requests.
+pub const ROTATION_TOLERANCE: f64 = 1e-6;
+
+/// A bad request: `satellite "<name>": <field>: <reason>`; its kind on the bus is
+/// `bad_request`.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("satellite \"{satellite}\": {field}: {reason}")]
+pub struct FeedbackError {
+    /// The satellite.
+    pub satellite: String,
+    /// The request field (`R`, `reference.omega`, …).
+    pub field: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl FeedbackError {
+    /// The bus error kind.
+    pub fn kind(&self) -> &'static str {
+        "bad_request"
+    }
+}
+
+fn rotation(
+    obj: &Map<String, Value>,
+    key: &str,
+    qkey: &str,
+) -> Result<Option<Mat3>, (String, String)> {
+    match (obj.get(key), obj.get(qkey)) {
+        (Some(_), Some(_)) => Err((key.into(), format!("give either {key} or {qkey}, not both"))),
+        (Some(v), None) => {
+            let r = parse::rows3(v).map_err(|e| (key.to_string(), e))?;
+            rotation_from_rows(&r, ROTATION_TOLERANCE)
+                .map(Some)
+                .map_err(|e| (key.to_string(), e))
+        }
+        (None, Some(v)) => {
+            let q = parse::array::<Value, 4>(v).map_err(|e| (qkey.to_string(), e))?;
+            let q = quat_checked(&q, ROTATION_TOLERANCE).map_err(|e| (qkey.to_string(), e))?;
+            Ok(Some(quat_to_rotation(&q)))
+        }
+        (None, None) => Ok(None),
+    }
+}
+
+fn reference(v: &Value) -> Result<Reference, (String, String)> {
+    let f = |k: &str| format!("reference.{k}");
+    let obj = v.as_object().ok_or_else(|| {
+        (
+            "reference".to_string(),
+            format!("expected an object, got {}", v.show()),
+        )
+    })?;
+    let kind = obj.get("kind").and_then(Value::as_str).ok_or_else(|| {
+        (
+            f("kind"),
+            "missing: one of constant, spin, sample, sinusoid".into(),
+        )
+    })?;
+    let need = |k: &str| -> Result<&Value, (String, String)> {
+        obj.get(k).ok_or_else(|| (f(k), "missing".into()))
+    };
+    let vec = |k: &str| parse::vec3(need(k)?).map_err(|e| (f(k), e));
+    let num = |k: &str| parse::number(need(k)?).map_err(|e| (f(k), e));
+    let rot = |k: &str, q: &str| -> Result<Option<Mat3>, (String, String)> {
+        rotation(obj, k, q).map_err(|(field, e)| (f(&field), e))
+    };
+    match kind {
+        "constant" => Ok(Reference::Constant(
+            rot("R", "quat")?.unwrap_or_else(Mat3::identity),
+        )),
+        "spin" => Ok(Reference::Spin {
+            r0: rot("R0", "quat0")?.unwrap_or_else(Mat3::identity),
+            omega: vec("omega")?,
+        }),
+        "sample" => {
+            let d = rot("D", "quat")?.ok_or_else(|| (f("D"), "missing".to_string()))?;
+            Ok(Reference::Sample(ReferenceSample {
+                attitude: d,
+                rate: vec("d")?,
+                rate_dot: vec("d_dot")?,
+            }))
+        }
+        "sinusoid" => {
+            let unit = |k: &str| {
+                let a = vec(k)?;
+                let n = a.norm();
+                if n > 1e-9 {
+                    Ok(a / n)
+                } else {
+                    Err((f(k), "must be a non-zero axis".to_string()))
+                }
+            };
+            Ok(Reference::Sinusoid(Sinusoid {
+                r0: rot("R0", "quat0")?.unwrap_or_else(Mat3::identity),
+                u: unit("u")?,
+                amp_u: num("amp_u")?,
+                freq_u: num("freq_u")?,
+                v: unit("v")?,
+                amp_v: num("amp_v")?,
+                freq_v: num("freq_v")?,
+            }))
+        }
+        other => Err((
+            f("kind"),
+            format!("unknown kind \"{other}\" (expected constant, spin, sample or sinusoid)"),
+        )),
+    }
+}
+
+/// Answer one `natmo/attitude/{satellite}` request (see the module docs).
+pub fn attitude_feedback(sat: &Satellite, request: &Value) -> Result<Value, FeedbackError> {
+    let bad = |(field, reason): (String, String)| FeedbackError {
+        satellite: sat.name.clone(),
+        field,
+        reason,
+    };
+    let obj = request.as_object().ok_or_else(|| {
+        bad((
+            "request".into(),
+            format!("expected a JSON object, got {}", request.show()),
+        ))
+    })?;
+    let r = rotation(obj, "R", "quat").map_err(bad)?.ok_or_else(|| {
+        bad((
+            "R".into(),
+            "missing (give R as 3 rows or quat as [w, x, y, z])".into(),
+        ))
+    })?;
+    let omega = obj
+        .get("omega")
+        .ok_or_else(|| bad(("omega".into(), "missing (3 numbers, rad/s)".into())))?;
+    let omega = parse::vec3(omega).map_err(|e| bad(("omega".into(), e)))?;
+    let t = match obj.get("t") {
+        None | Some(Value::Null) => 0.0,
+        Some(v) => parse::number(v).map_err(|e| bad(("t".into(), e)))?,
+    };
+    let reference = match obj.get("reference") {
+        None | Some(Value::Null) => Reference::default(),
+        Some(v) => reference(v).map_err(bad)?,
+    };
+    let law = TrackingLaw {
+        inertia: sat.inertia,
+        damping: sat.damping,
+        stiffness: sat.stiffness,
+        potential: sat.potential.clone(),
+    };
+    let fb = law.feedback(&r, &omega, &reference.sample(t));
+    Ok(json!({
+        "torque": [fb.torque.x, fb.torque.y, fb.torque.z],
+        "phi": fb.phi,
+        "E": rows(&fb.e_mat),
+        "e": [fb.e.x, fb.e.y, fb.e.z],
+        "energy": law.energy(&fb.e_mat, &fb.e),
+    }))
+}
+
+/// [`attitude_feedback`] on a JSON text (the bus payload).
+pub fn attitude_feedback_text(sat: &Satellite, text: &str) -> Result<Value, FeedbackError> {
+    let v: Value = serde_json::from_str(text).map_err(|e| FeedbackError {
+        satellite: sat.name.clone(),
+        field: "request".into(),
+        reason: format!("not valid JSON: {e}"),
+    })?;
+    attitude_feedback(sat, &v)
+}

@@ -1,0 +1,279 @@
+//! One closed-loop attitude run: a controller on a satellite's rigid body, tracking a
+//! reference, integrated by RKMK4, with the measurements the census and compare report.
+//!
+//! Measurement noise (Mayhew–Sanfelice–Teel's model) perturbs the measured attitude's
+//! quaternion: `q_m = normalise(q + m·ε)` with `m ~ U[0, noise]` and `ε` a uniformly random
+//! unit 4-vector, drawn once per step and held for the step. Rates are measured exactly.
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use serde::Serialize;
+
+use crate::attitude::satellite::Satellite;
+use crate::control::{Controller, Reference};
+use crate::sim::rigid_body::{BodyState, rkmk4_step};
+use crate::so3::{Mat3, Vec3, angle, distance, quat_to_rotation, rotation_to_quat};
+
+/// A start: attitude as a unit quaternion (its sign starts the quaternion lift) and rate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Start {
+    /// `[w, x, y, z]` of `R(0)`.
+    pub quat: [f64; 4],
+    /// `r(0)`, rad/s, body frame.
+    pub omega: [f64; 3],
+}
+
+impl Start {
+    /// A start from a rotation (the lift starts at `q_w ≥ 0`).
+    pub fn from_rotation(r: &Mat3, omega: &Vec3) -> Self {
+        Start {
+            quat: rotation_to_quat(r),
+            omega: [omega.x, omega.y, omega.z],
+        }
+    }
+}
+
+/// Integration and stopping settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RunOptions {
+    /// Step, s.
+    pub dt: f64,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Attitude measurement noise bound `m_max` (0: none).
+    pub noise: f64,
+    /// Stop early once settled (noise-free runs only): error angle and rate below
+    /// `settle_angle` rad and `settle_rate` rad/s, on the identity's branch.
+    pub stop_when_settled: bool,
+    /// See `stop_when_settled`, rad.
+    pub settle_angle: f64,
+    /// See `stop_when_settled`, rad/s.
+    pub settle_rate: f64,
+    /// `identity` means an error angle below this at the end, rad.
+    pub tolerance: f64,
+}
+
+impl RunOptions {
+    /// Defaults for a satellite: `dt = min(0.02, 0.5/λ)` with λ its fastest closed-loop rate.
+    pub fn for_satellite(sat: &Satellite, duration: f64, noise: f64) -> Self {
+        let lambda = sat.fastest_rate().max(1e-9);
+        RunOptions {
+            dt: (0.5 / lambda).min(0.02),
+            duration,
+            noise,
+            stop_when_settled: true,
+            settle_angle: 1e-3,
+            settle_rate: 1e-3 * lambda.min(10.0),
+            tolerance: 1f64.to_radians(),
+        }
+    }
+}
+
+/// Where a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub enum EndState {
+    /// Within the tolerance of `E = I`.
+    Identity,
+    /// Within 2° of the half turn about P's `i`-th eigenvector (1, 2, 3 for `π₁ < π₂ < π₃`;
+    /// Morse indices 3, 2, 1).
+    Critical(u8),
+    /// Within 2° of some other half turn (the plain trace's critical surface).
+    HalfTurn,
+    /// Anywhere else.
+    Unsettled,
+}
+
+impl EndState {
+    /// The key in `ended_at`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EndState::Identity => "identity",
+            EndState::Critical(1) => "critical_1",
+            EndState::Critical(2) => "critical_2",
+            EndState::Critical(_) => "critical_3",
+            EndState::HalfTurn => "half_turn",
+            EndState::Unsettled => "unsettled",
+        }
+    }
+}
+
+/// What a run measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunReport {
+    /// `ended_at` key ([`EndState::name`]).
+    pub ended_at: &'static str,
+    /// Ended at the identity.
+    pub converged: bool,
+    /// Time after which the error angle stayed within 1°, s (`None` if it did not).
+    pub time_to_1deg_s: Option<f64>,
+    /// Geodesic error angle at the start, rad.
+    pub initial_angle_rad: f64,
+    /// Length of the error path `∫|e| dt` on SO(3), rad.
+    pub travelled_angle_rad: f64,
+    /// `travelled − initial`: the angle beyond the geodesic (unwinding shows here), rad.
+    pub extra_angle_rad: f64,
+    /// Error angle at the end, rad.
+    pub final_angle_rad: f64,
+    /// `|e|` at the end, rad/s.
+    pub final_rate: f64,
+    /// Number of discrete switches (sign, member, or Euler chart jumps).
+    pub switches: usize,
+    /// Largest `|u|`, N·m.
+    pub peak_torque: f64,
+    /// `∫|u| dt`, N·m·s.
+    pub torque_integral: f64,
+    /// First time Lee's `Ψ = ½ tr(I − E)` fell below 1, s.
+    pub time_psi_below_1_s: Option<f64>,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Integration steps.
+    pub steps: usize,
+}
+
+fn noise_rotation(rng: &mut StdRng, bound: f64) -> Mat3 {
+    if bound <= 0.0 {
+        return Mat3::identity();
+    }
+    let m: f64 = rng.random_range(0.0..bound);
+    let eps = loop {
+        let v: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        let n2: f64 = v.iter().map(|x| x * x).sum();
+        if n2 > 1e-6 && n2 <= 1.0 {
+            break v.map(|x| x / n2.sqrt());
+        }
+    };
+    // q ⊗ normalise(1 + m ε') has the law of normalise(q + m ε) for uniform ε, ε'.
+    let q = [1.0 + m * eps[0], m * eps[1], m * eps[2], m * eps[3]];
+    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    quat_to_rotation(&q.map(|x| x / n))
+}
+
+/// Classify the end state `e_mat`.
+pub fn classify(sat: &Satellite, e_mat: &Mat3, tolerance: f64) -> EndState {
+    if angle(e_mat) < tolerance {
+        return EndState::Identity;
+    }
+    let near = 2f64.to_radians();
+    for i in 0..3 {
+        if distance(e_mat, &sat.potential.half_turn(i)) < near {
+            return EndState::Critical(i as u8 + 1);
+        }
+    }
+    if angle(e_mat) > std::f64::consts::PI - near {
+        return EndState::HalfTurn;
+    }
+    EndState::Unsettled
+}
+
+/// Simulate `controller` on `sat` tracking `reference` from `start`; `seed` drives the noise.
+pub fn run(
+    sat: &Satellite,
+    controller: &Controller,
+    reference: &Reference,
+    start: &Start,
+    opts: &RunOptions,
+    seed: u64,
+) -> RunReport {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let body = &sat.body;
+    let q0 = start.quat;
+    let mut s = BodyState {
+        attitude: quat_to_rotation(&q0),
+        rate: Vec3::from(start.omega),
+    };
+    let d0 = reference.sample(0.0).attitude;
+    let e0 = d0.transpose() * s.attitude;
+    // The lift of E(0) continues the start's quaternion: q_E = q_D* ⊗ q_R.
+    let qd = rotation_to_quat(&d0);
+    let qe = crate::so3::quat_mul(&[qd[0], -qd[1], -qd[2], -qd[3]], &q0);
+    let mut noise = noise_rotation(&mut rng, opts.noise);
+    let mut mem = controller.init(&(d0.transpose() * s.attitude * noise), &qe);
+    let initial_angle = angle(&e0);
+    let deg1 = 1f64.to_radians();
+    let (mut t, mut steps, mut switches) = (0.0, 0usize, 0usize);
+    let (mut travelled, mut peak, mut impulse) = (0.0, 0.0f64, 0.0);
+    let mut last_outside = if initial_angle > deg1 {
+        Some(0.0)
+    } else {
+        None
+    };
+    let psi = |e: &Mat3| 0.5 * (3.0 - e.trace());
+    let mut psi_below = (psi(&e0) < 1.0).then_some(0.0);
+    let mut e_prev = e0;
+    let n_steps = (opts.duration / opts.dt).ceil() as usize;
+    let stop_early = opts.stop_when_settled && opts.noise <= 0.0;
+    for _ in 0..n_steps {
+        if steps > 0 {
+            noise = noise_rotation(&mut rng, opts.noise);
+        }
+        let d = reference.sample(t).attitude;
+        if controller.update(&mut mem, &(d.transpose() * s.attitude * noise)) {
+            switches += 1;
+        }
+        let mut u0 = Vec3::zeros();
+        let mut first = true;
+        s = rkmk4_step(body, &s, t, opts.dt, |tt, st| {
+            let u = controller.torque(
+                &mem,
+                &(st.attitude * noise),
+                &st.rate,
+                &reference.sample(tt),
+            );
+            if first {
+                u0 = u;
+                first = false;
+            }
+            u
+        });
+        t += opts.dt;
+        steps += 1;
+        let sample = reference.sample(t);
+        let e_mat = sample.attitude.transpose() * s.attitude;
+        travelled += distance(&e_prev, &e_mat);
+        e_prev = e_mat;
+        let un = u0.norm();
+        peak = peak.max(un);
+        impulse += un * opts.dt;
+        let a = angle(&e_mat);
+        if a > deg1 {
+            last_outside = Some(t);
+        }
+        if psi_below.is_none() && psi(&e_mat) < 1.0 {
+            psi_below = Some(t);
+        }
+        if !(a.is_finite() && s.rate.iter().all(|v| v.is_finite())) {
+            break;
+        }
+        if stop_early && a < opts.settle_angle {
+            let e = s.rate - e_mat.transpose() * sample.rate;
+            if e.norm() < opts.settle_rate && controller.on_goal_branch(&mem) {
+                break;
+            }
+        }
+    }
+    let sample = reference.sample(t);
+    let e_mat = sample.attitude.transpose() * s.attitude;
+    let e = s.rate - e_mat.transpose() * sample.rate;
+    let end = classify(sat, &e_mat, opts.tolerance);
+    let final_angle = angle(&e_mat);
+    RunReport {
+        ended_at: end.name(),
+        converged: end == EndState::Identity,
+        time_to_1deg_s: if final_angle <= deg1 {
+            Some(last_outside.map_or(0.0, |v| v))
+        } else {
+            None
+        },
+        initial_angle_rad: initial_angle,
+        travelled_angle_rad: travelled,
+        extra_angle_rad: (travelled - initial_angle).max(0.0),
+        final_angle_rad: final_angle,
+        final_rate: e.norm(),
+        switches,
+        peak_torque: peak,
+        torque_integral: impulse,
+        time_psi_below_1_s: psi_below,
+        simulated_s: t,
+        steps,
+    }
+}

@@ -1,0 +1,269 @@
+//! Satellite files `robots/*.satellite.toml` (CONTRACT.md): the inertia `M`, the potential
+//! matrix `P` of the modified trace and the damping `K₂`, validated with one-line errors that
+//! name the file, the satellite and the field.
+//!
+//! ```toml
+//! name = "mst2011"                 # optional; defaults to the file stem (before .satellite)
+//! inertia = [[2.6726, 0, 0], [0, 5.3452, 0], [0, 0, 8.0178]]   # M, kg·m², body frame
+//! potential = [[1, 0, 0], [0, 2, 0], [0, 0, 3]]                 # P: SPD, distinct eigenvalues
+//! damping = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]                   # K₂, N·m·s/rad, SPD
+//! stiffness = 1.0                  # extension, optional: k_p in N·m (default 1)
+//! warp = 1.2                       # extension, optional: warp gain of the `hybrid` family
+//!                                  # (default: 0.8 of its limit 1/max|dφ_T|)
+//! ```
+//!
+//! Each matrix is 3 rows of 3 numbers, or (an extension) 3 numbers for a diagonal matrix.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+
+use super::parse;
+use crate::control::synergistic::{SynergisticFamily, default_warp};
+use crate::control::{Controller, ControllerName};
+use crate::nav::so3::{ModifiedTrace, check_spd};
+use crate::sim::rigid_body::RigidBody;
+use crate::so3::{Mat3, rows};
+
+/// The satellite files bundled with natmo (used when `robots/` does not have them).
+pub const BUNDLED: [(&str, &str); 2] = [
+    (
+        "mst2011",
+        include_str!("../../robots/mst2011.satellite.toml"),
+    ),
+    (
+        "lee2010",
+        include_str!("../../robots/lee2010.satellite.toml"),
+    ),
+];
+
+/// A satellite file that cannot be used: `<file>: satellite "<name>": <field>: <reason>`.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub struct SatelliteError {
+    /// The file (or `<bundled>`).
+    pub file: String,
+    /// The satellite's name, when known.
+    pub name: Option<String>,
+    /// The field (`inertia`, `potential[1][2]`, …); empty for file-level errors.
+    pub field: String,
+    /// What is wrong, on one line.
+    pub reason: String,
+}
+
+impl fmt::Display for SatelliteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: ", self.file)?;
+        if let Some(n) = &self.name {
+            write!(f, "satellite \"{n}\": ")?;
+        }
+        if !self.field.is_empty() {
+            write!(f, "{}: ", self.field)?;
+        }
+        let one_line: Vec<&str> = self.reason.lines().map(str::trim).collect();
+        write!(f, "{}", one_line.join(" "))
+    }
+}
+
+/// A validated satellite.
+#[derive(Clone, Debug)]
+pub struct Satellite {
+    /// The name on the bus.
+    pub name: String,
+    /// Where it was read from (`None` for bundled text).
+    pub file: Option<PathBuf>,
+    /// `M`, kg·m², body frame.
+    pub inertia: Mat3,
+    /// `P` of the modified trace.
+    pub potential_matrix: Mat3,
+    /// `K₂`, N·m·s/rad.
+    pub damping: Mat3,
+    /// `k_p`, N·m.
+    pub stiffness: f64,
+    /// Warp gain of the synergistic family.
+    pub warp: f64,
+    /// `φ_T` of `P`.
+    pub potential: ModifiedTrace,
+    /// The synergistic family of `φ_T`.
+    pub family: SynergisticFamily,
+    /// The plant.
+    pub body: RigidBody,
+}
+
+impl Satellite {
+    /// A controller of this satellite's gains.
+    pub fn controller(&self, name: ControllerName) -> Controller {
+        Controller::new(
+            name,
+            &self.inertia,
+            &self.damping,
+            self.stiffness,
+            &self.potential,
+            Some(&self.family),
+        )
+    }
+
+    /// The `natmo/satellite/{satellite}` reply.
+    pub fn to_json(&self) -> Value {
+        json!({
+            "name": self.name,
+            "inertia": rows(&self.inertia),
+            "potential": rows(&self.potential_matrix),
+            "damping": rows(&self.damping),
+            "stiffness": self.stiffness,
+            "warp": self.warp,
+        })
+    }
+
+    /// An upper estimate of the fastest rate (1/s) of the closed loop linearised at the
+    /// identity, `‖M⁻¹K₂‖ + √(k_p ‖M⁻¹H(I)‖)` (spectral norms); sets the integration step.
+    pub fn fastest_rate(&self) -> f64 {
+        let minv = self.body.inertia_inv();
+        let h = self.potential.hessian(&Mat3::identity());
+        spectral_norm(&(minv * self.damping)) + (self.stiffness * spectral_norm(&(minv * h))).sqrt()
+    }
+}
+
+fn spectral_norm(m: &Mat3) -> f64 {
+    let (vals, _) = crate::nav::so3::symmetric_eigen(&(m.transpose() * m));
+    vals[2].max(0.0).sqrt()
+}
+
+/// Parse and validate satellite TOML text. `file` labels errors; `stem` is the default name.
+pub fn parse(text: &str, file: &str, stem: &str) -> Result<Satellite, SatelliteError> {
+    let err = |name: Option<&str>, field: &str, reason: String| SatelliteError {
+        file: file.to_string(),
+        name: name.map(str::to_string),
+        field: field.to_string(),
+        reason,
+    };
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| err(None, "", format!("not valid TOML: {}", e.message())))?;
+    let obj = table;
+    const KEYS: [&str; 6] = [
+        "name",
+        "inertia",
+        "potential",
+        "damping",
+        "stiffness",
+        "warp",
+    ];
+    if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
+        return Err(err(
+            None,
+            k,
+            format!("unknown key (expected one of {})", KEYS.join(", ")),
+        ));
+    }
+    let name = match obj.get("name") {
+        None => stem.to_string(),
+        Some(toml::Value::String(s)) if !s.trim().is_empty() => s.clone(),
+        Some(v) => {
+            return Err(err(
+                None,
+                "name",
+                format!("expected a non-empty string, got {v}"),
+            ));
+        }
+    };
+    let n = Some(name.as_str());
+    let get = |field: &str| -> Result<Mat3, SatelliteError> {
+        let v = obj
+            .get(field)
+            .ok_or_else(|| err(n, field, "missing (3 rows of 3 numbers)".into()))?;
+        parse::matrix(v).map_err(|r| err(n, field, r))
+    };
+    let inertia = get("inertia")?;
+    let potential_matrix = get("potential")?;
+    let damping = get("damping")?;
+    check_spd(&inertia).map_err(|e| {
+        err(
+            n,
+            "inertia",
+            format!("{e} (a rigid body's inertia is symmetric with positive principal moments)"),
+        )
+    })?;
+    check_spd(&damping).map_err(|e| err(n, "damping", e.to_string()))?;
+    let potential =
+        ModifiedTrace::new(&potential_matrix).map_err(|e| err(n, "potential", e.to_string()))?;
+    let scalar = |field: &str, default: f64| -> Result<f64, SatelliteError> {
+        match obj.get(field) {
+            None => Ok(default),
+            Some(v) => match parse::number(v) {
+                Ok(f) if f > 0.0 => Ok(f),
+                _ => Err(err(
+                    n,
+                    field,
+                    format!("must be a finite number > 0, got {v}"),
+                )),
+            },
+        }
+    };
+    let stiffness = scalar("stiffness", 1.0)?;
+    let warp = scalar("warp", default_warp(&potential))?;
+    let family =
+        SynergisticFamily::new(&potential, warp).map_err(|e| err(n, "warp", e.to_string()))?;
+    let body =
+        RigidBody::new(&inertia).ok_or_else(|| err(n, "inertia", "must be invertible".into()))?;
+    Ok(Satellite {
+        name,
+        file: None,
+        inertia,
+        potential_matrix,
+        damping,
+        stiffness,
+        warp,
+        potential,
+        family,
+        body,
+    })
+}
+
+/// Load a satellite file.
+pub fn load(path: &Path) -> Result<Satellite, SatelliteError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SatelliteError {
+        file: file.clone(),
+        name: None,
+        field: String::new(),
+        reason: format!("cannot read: {e}"),
+    })?;
+    let base = path
+        .file_name()
+        .and_then(|s| s.to_str())
+        .unwrap_or("satellite");
+    let stem = base
+        .strip_suffix(".satellite.toml")
+        .or_else(|| base.strip_suffix(".toml"))
+        .unwrap_or(base);
+    let mut s = parse(&text, &file, stem)?;
+    s.file = Some(path.to_path_buf());
+    Ok(s)
+}
+
+/// A satellite by name (`robots_dir/<name>.satellite.toml`, else the bundled file of that
+/// name) or by path (anything with a `/` or ending in `.toml`).
+pub fn resolve(name_or_path: &str, robots_dir: &Path) -> Result<Satellite, SatelliteError> {
+    let looks_like_path = name_or_path.contains('/') || name_or_path.ends_with(".toml");
+    if looks_like_path {
+        return load(Path::new(name_or_path));
+    }
+    let candidate = robots_dir.join(format!("{name_or_path}.satellite.toml"));
+    if candidate.is_file() {
+        return load(&candidate);
+    }
+    if let Some((stem, text)) = BUNDLED.iter().find(|(s, _)| *s == name_or_path) {
+        return parse(text, &format!("<bundled {stem}.satellite.toml>"), stem);
+    }
+    Err(SatelliteError {
+        file: candidate.display().to_string(),
+        name: None,
+        field: String::new(),
+        reason: format!(
+            "no satellite \"{name_or_path}\" (not in {} and not bundled: {})",
+            robots_dir.display(),
+            BUNDLED.map(|b| b.0).join(", ")
+        ),
+    })
+}

@@ -1,0 +1,262 @@
+//! `natmo attitude census` and `natmo attitude compare` (CONTRACT.md).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Subcommand, ValueEnum};
+
+use super::CliError;
+use crate::attitude::census::{self, CensusOptions};
+use crate::attitude::{compare, resolve};
+use crate::control::{ControllerName, Reference, Sinusoid};
+use crate::so3::{Mat3, Vec3};
+
+/// Arguments of `natmo attitude`.
+#[derive(Args, Debug)]
+pub struct AttitudeArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: AttitudeCommand,
+}
+
+/// The `natmo attitude` subcommands.
+#[derive(Subcommand, Debug)]
+pub enum AttitudeCommand {
+    /// Monte-Carlo over Haar-random attitudes and random rates, for each controller.
+    Census(CensusArgs),
+    /// The published cases (Mayhew–Sanfelice–Teel 2011, Lee 2010) for every controller.
+    Compare(CompareArgs),
+}
+
+/// Reference trajectories of the census.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReferenceKind {
+    /// `D = I`.
+    Constant,
+    /// `D(t) = exp(t J([0.3, -0.2, 0.5]))`.
+    Spin,
+    /// The default `Sinusoid`: roll `0.8 sin t`, then pitch `0.6 sin(t/2)`.
+    Sinusoid,
+}
+
+/// Arguments of `natmo attitude census`.
+#[derive(Args, Debug)]
+pub struct CensusArgs {
+    /// A satellite name from --robots (or bundled: mst2011, lee2010) or a .satellite.toml path.
+    #[arg(long, default_value = "lee2010")]
+    pub satellite: String,
+    /// Directory of satellite files.
+    #[arg(long, default_value = "robots")]
+    pub robots: PathBuf,
+    /// Number of random starts.
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+    /// Seed of the starts and the noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Attitude measurement noise bound (quaternion perturbation, 0 ≤ X < 1).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    /// Comma-separated controller names, or `all` (default: the contract's six).
+    #[arg(long, value_delimiter = ',')]
+    pub controllers: Vec<String>,
+    /// Simulated time per run, s.
+    #[arg(long, default_value_t = 20.0)]
+    pub duration: f64,
+    /// Initial body rates are uniform in the ball of this radius, rad/s.
+    #[arg(long, default_value_t = 0.5)]
+    pub omega_max: f64,
+    /// The reference to track.
+    #[arg(long, value_enum, default_value_t = ReferenceKind::Constant)]
+    pub reference: ReferenceKind,
+    /// Integration step, s (default: from the satellite's fastest closed-loop rate).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Simulate every run for the full duration (no early stop once settled).
+    #[arg(long)]
+    pub full: bool,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `natmo attitude compare`.
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Directory of satellite files (the bundled ones are used when absent).
+    #[arg(long, default_value = "robots")]
+    pub robots: PathBuf,
+    /// Only these cases (repeatable): mst2011, mst2011_noise, lee2010.
+    #[arg(long)]
+    pub case: Vec<String>,
+    /// Comma-separated controller names, or `all` (default: all).
+    #[arg(long, value_delimiter = ',')]
+    pub controllers: Vec<String>,
+    /// Seed of the measurement noise.
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Print the results as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Run `natmo attitude …`.
+pub fn run(a: AttitudeArgs) -> Result<ExitCode, CliError> {
+    match a.command {
+        AttitudeCommand::Census(c) => run_census(c),
+        AttitudeCommand::Compare(c) => run_compare(c),
+    }
+}
+
+fn controllers(
+    names: &[String],
+    default: &[ControllerName],
+) -> Result<Vec<ControllerName>, CliError> {
+    if names.is_empty() {
+        return Ok(default.to_vec());
+    }
+    let mut out = Vec::new();
+    for n in names.iter().map(|s| s.trim()) {
+        if n == "all" {
+            out.extend(ControllerName::ALL);
+            continue;
+        }
+        let c = ControllerName::parse(n).ok_or_else(|| {
+            let known: Vec<&str> = ControllerName::ALL.iter().map(|c| c.name()).collect();
+            CliError::usage(format!(
+                "--controllers: unknown controller \"{n}\" (expected {} or all)",
+                known.join(", ")
+            ))
+        })?;
+        out.push(c);
+    }
+    out.sort();
+    out.dedup();
+    Ok(out)
+}
+
+fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), CliError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(CliError::usage(msg()))
+    }
+}
+
+fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
+    check(a.samples >= 1, || "--samples: must be at least 1".into())?;
+    check(a.noise.is_finite() && (0.0..1.0).contains(&a.noise), || {
+        format!("--noise: must be a number in [0, 1), got {}", a.noise)
+    })?;
+    check(
+        a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1e5,
+        || {
+            format!(
+                "--duration: must be a number in (0, 1e5] s, got {}",
+                a.duration
+            )
+        },
+    )?;
+    check(a.omega_max.is_finite() && a.omega_max >= 0.0, || {
+        format!(
+            "--omega-max: must be a finite number ≥ 0, got {}",
+            a.omega_max
+        )
+    })?;
+    if let Some(dt) = a.dt {
+        check(dt.is_finite() && dt >= 1e-6 && dt <= a.duration, || {
+            format!("--dt: must be in [1e-6, duration] s, got {dt}")
+        })?;
+    }
+    let controllers = controllers(&a.controllers, &ControllerName::CONTRACT)?;
+    let sat = resolve(&a.satellite, &a.robots).map_err(|e| CliError::usage(e.to_string()))?;
+    let reference = match a.reference {
+        ReferenceKind::Constant => Reference::Constant(Mat3::identity()),
+        ReferenceKind::Spin => Reference::Spin {
+            r0: Mat3::identity(),
+            omega: Vec3::new(0.3, -0.2, 0.5),
+        },
+        ReferenceKind::Sinusoid => Reference::Sinusoid(Sinusoid::default()),
+    };
+    let opts = CensusOptions {
+        samples: a.samples,
+        seed: a.seed,
+        noise: a.noise,
+        controllers: controllers.clone(),
+        duration: a.duration,
+        omega_max: a.omega_max,
+        reference,
+        dt: a.dt,
+        stop_when_settled: !a.full,
+    };
+    let pb = indicatif::ProgressBar::new((a.samples * controllers.len()) as u64);
+    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "attitude census {bar:30} {pos}/{len} runs [{elapsed}, eta {eta}]",
+    ) {
+        pb.set_style(style);
+    }
+    let report = census::census(&sat, &opts, Some(&pb));
+    pb.finish_and_clear();
+    if a.json {
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| CliError::usage(format!("cannot encode the report: {e}")))?;
+        println!("{text}");
+    } else {
+        print!("{}", census::table(&report));
+    }
+    if report.property_holds() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    for c in &report.controllers {
+        if c.name == ControllerName::ModifiedTrace.name() && c.failures_total > 0 {
+            eprintln!(
+                "natmo: modified_trace: {} of {} starts did not reach the identity within {} s",
+                c.failures_total, c.runs, report.duration_s
+            );
+            for f in &c.failures {
+                eprintln!(
+                    "  start {}: quat {:?}, omega {:?} -> {} (final angle {:.3}°)",
+                    f.sample,
+                    f.quat,
+                    f.omega,
+                    f.ended_at,
+                    f.final_angle_rad.to_degrees()
+                );
+            }
+        }
+    }
+    Ok(ExitCode::from(1))
+}
+
+fn run_compare(a: CompareArgs) -> Result<ExitCode, CliError> {
+    let known: Vec<&str> = compare::cases().iter().map(|c| c.name).collect();
+    for c in &a.case {
+        check(known.contains(&c.as_str()), || {
+            format!(
+                "--case: unknown case \"{c}\" (expected {})",
+                known.join(", ")
+            )
+        })?;
+    }
+    let controllers = controllers(&a.controllers, &ControllerName::ALL)?;
+    let cases = compare::compare(&a.robots, &controllers, &a.case, a.seed)
+        .map_err(|e| CliError::usage(e.to_string()))?;
+    if a.json {
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "cases": cases }))
+            .map_err(|e| CliError::usage(format!("cannot encode the results: {e}")))?;
+        println!("{text}");
+    } else {
+        print!("{}", compare::table(&cases));
+    }
+    let paper_fails = cases.iter().filter(|c| c.noise == 0.0).any(|c| {
+        c.runs
+            .iter()
+            .any(|r| r.controller == ControllerName::ModifiedTrace.name() && !r.report.converged)
+    });
+    Ok(if paper_fails {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
