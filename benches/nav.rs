@@ -112,5 +112,44 @@ fn bundled_3d(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sphere_worlds, bundled, bundled_3d);
+/// A 2-D star world with ten obstacles (rotated boxes, ellipses, polygons) on a ring.
+fn star10_toml() -> String {
+    let mut t = String::from(
+        "name = \"star10\"\ndim = 2\ndestination = [0.0, 0.0]\n[workspace]\nshape = \"ball\"\ncenter = [0.0, 0.0]\nradius = 12.0\n",
+    );
+    for i in 0..10 {
+        let a = i as f64 * std::f64::consts::TAU / 10.0;
+        let (x, y) = (7.0 * a.cos(), 7.0 * a.sin());
+        t += &match i % 3 {
+            0 => format!(
+                "[[obstacles]]\nshape = \"cuboid\"\ncenter = [{x}, {y}]\nhalf_extents = [1.0, 0.5]\nangle = {a}\n"
+            ),
+            1 => format!(
+                "[[obstacles]]\nshape = \"ellipse\"\ncenter = [{x}, {y}]\nsemi_axes = [1.1, 0.6]\nangle = {}\n",
+                a + 0.5
+            ),
+            _ => format!(
+                "[[obstacles]]\nshape = \"polygon\"\nvertices = [[{}, {}], [{}, {}], [{}, {}], [{}, {}]]\n",
+                x - 0.8, y - 0.6, x + 0.9, y - 0.5, x + 0.4, y + 0.8, x - 0.7, y + 0.5
+            ),
+        };
+    }
+    t
+}
+
+fn star10(c: &mut Criterion) {
+    let w = match natmo::world::parse(&star10_toml(), std::path::Path::new("star10.toml")) {
+        Ok(natmo::world::AnyWorld::D2(w)) => w,
+        Ok(_) => unreachable!(),
+        Err(e) => panic!("{e}"),
+    };
+    let nav = match base(&w) {
+        Nav::Star(s) => Nav::Star(natmo::nav::StarWorld::new(s.map.with_lambda(1e10), 6.0, Form::Conditioned)),
+        n => n,
+    };
+    let pts = free_points(&nav, [-12.0; 2], [12.0; 2]);
+    bench_eval(c, "star_world_2d", "10_obstacles", &nav, &pts);
+}
+
+criterion_group!(benches, sphere_worlds, bundled, bundled_3d, star10);
 criterion_main!(benches);

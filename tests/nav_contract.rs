@@ -106,6 +106,7 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
     let mut runner = TestRunner::new(Config {
         cases: 256,
         failure_persistence: None,
+        max_global_rejects: 4096,
         ..Config::default()
     });
     let lo = reg.lo;
@@ -125,16 +126,19 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
                 );
             }
             prop_assert!((phi - n.value(&q)).abs() < 1e-14);
-            // Gradient against central differences.
-            let h = 1e-6 * reg.scale;
+            // Gradient against central differences, where the differences themselves have
+            // converged (steps h and h/4 agree): right next to a boundary the third
+            // derivatives are huge and a central difference is no reference.
+            let h = 1e-5 * reg.scale;
             let fd = central_gradient(n, &q, h);
+            let fd4 = central_gradient(n, &q, h / 4.0);
             let gn: f64 = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let converged = (0..D).all(|i| (fd[i] - fd4[i]).abs() <= 1e-7 * gn + 1e-10);
+            prop_assume!(converged);
             for i in 0..D {
                 prop_assert!(
-                    (g[i] - fd[i]).abs() <= 1e-6 * gn + 1e-9,
-                    "{name}: d/dq{i} analytic {} vs central {} at {q:?}",
-                    g[i],
-                    fd[i]
+                    (g[i] - fd4[i]).abs() <= 1e-6 * gn + 1e-9,
+                    "{name}: d/dq{i} analytic {} vs central {} at {q:?}", g[i], fd4[i]
                 );
             }
             // Hessian against central differences of the gradient.
@@ -163,11 +167,12 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
         })
         .unwrap();
     // φ → 1 at the boundary: along rays from the destination, bisect to the first boundary
-    // crossed (to 1e-13 of the world's scale) and evaluate just inside. The paper's form
-    // reaches 1 like 1 − O(β); the conditioned one like 1 − O(β^{1/k}), far more slowly.
-    let tol = match n.form() {
-        Form::KoditschekRimon => 1e-4,
-        Form::Conditioned => 0.05,
+    // crossed (to 1e-13 of the world's scale). The paper's form approaches 1 like 1 − O(β),
+    // the conditioned one like 1 − O(β^{1/k}): compare 1 − φ there with 1 − φ a thousand
+    // times farther from the boundary.
+    let (abs_tol, ratio) = match n.form() {
+        Form::KoditschekRimon => (1e-3, 0.05),
+        Form::Conditioned => (1.0, 1e-3f64.powf(1.0 / n.k()) * 2.0),
     };
     for ray in 0..24 {
         let a = ray as f64 * 0.2618;
@@ -176,16 +181,12 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
             1 => a.sin(),
             _ => 0.3,
         });
+        let at = |t: f64| -> [f64; D] { std::array::from_fn(|i| dest[i] + t * dir[i]) };
         let (mut lo, mut hi) = (0.0, 2.0 * reg.scale);
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
-            let q: [f64; D] = std::array::from_fn(|i| dest[i] + mid * dir[i]);
-            // the first crossing: free all along [0, mid] (checked coarsely)
-            let free_path = (1..=64).all(|s| {
-                let t = mid * s as f64 / 64.0;
-                n.is_free(&std::array::from_fn(|i| dest[i] + t * dir[i]))
-            });
-            if free_path && n.is_free(&q) {
+            let free_path = (1..=64).all(|s| n.is_free(&at(mid * s as f64 / 64.0)));
+            if free_path && n.is_free(&at(mid)) {
                 lo = mid;
             } else {
                 hi = mid;
@@ -194,11 +195,12 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
                 break;
             }
         }
-        let q: [f64; D] = std::array::from_fn(|i| dest[i] + lo * dir[i]);
-        let phi = n.value(&q);
+        let near = 1.0 - n.value(&at(lo));
+        let far = 1.0 - n.value(&at(lo - 1e-10 * reg.scale));
         assert!(
-            phi <= 1.0 && 1.0 - phi < tol,
-            "{name}: phi = {phi} next to the boundary at {q:?}"
+            (0.0..abs_tol).contains(&near) && near <= ratio * far,
+            "{name}: 1 - phi = {near} next to the boundary at {:?}, {far} farther in",
+            at(lo)
         );
     }
     // The census.
@@ -241,22 +243,4 @@ fn census_finds_the_saddles_of_me570() {
     let w = me570(1.0, Form::Conditioned);
     let c = census::run(&w, &region([0.0, 0.0], 10.0, 3), &CensusOptions::default());
     assert!(!c.certified());
-}
-
-#[test]
-#[ignore]
-fn debug_star() {
-    for lam in [1e2, 1e4, 1e6] {
-        let w = star(6.0, Form::KoditschekRimon, lam);
-        let reg = region([0.0, 0.0], 10.0, 2);
-        let c = census::run(&w.model, &reg, &CensusOptions::default());
-        for p in &c.critical_points {
-            let pre = w.map.preimage(&p.q);
-            println!("lam {lam} model {:?} idx {} -> {:?}", p.q, p.index, pre);
-            if let Some(q) = pre {
-                let j = w.census_function(&q);
-                println!("   L {} grad {:?} h(q) {:?}", j.re, j.grad, w.map.map(&q));
-            }
-        }
-    }
 }

@@ -1,6 +1,7 @@
 //! The command line (CONTRACT.md "Commands"). One file per subcommand.
 
 mod attitude;
+mod bench;
 mod check;
 mod demo;
 mod nav;
@@ -33,6 +34,8 @@ pub enum Command {
     Nav(nav::NavArgs),
     /// Simulate the natural-motion closed loop of a point robot in a world.
     Sim(sim::SimArgs),
+    /// Performance measurements that print JSON.
+    Bench(bench::BenchArgs),
     /// Satellite attitude on SO(3): census and published comparisons.
     Attitude(attitude::AttitudeArgs),
 }
@@ -121,6 +124,7 @@ pub fn main() -> ExitCode {
         Command::Check(a) => check::run(a),
         Command::Nav(a) => nav::run(a),
         Command::Sim(a) => sim::run(a),
+        Command::Bench(a) => bench::run(a),
         Command::Attitude(a) => attitude::run(a),
     };
     match result {

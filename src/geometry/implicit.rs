@@ -182,6 +182,18 @@ pub enum Implicit<const D: usize> {
         /// The matrix `A` (rows).
         a: [[f64; D]; D],
     },
+    /// Planar only: `β = ‖q − c‖²/r̂(θ)² − 1` with `r̂` a trigonometric polynomial of the
+    /// polar angle `θ` of `q − c`, `r̂ = a₀ + Σ_{n≥1} aₙ cos nθ + bₙ sin nθ`. The same
+    /// function as a planar [`Implicit::Radial`] of degree `L` ([`Implicit::fast`]), several
+    /// times cheaper to evaluate with derivatives.
+    Trig {
+        /// Centre `c`.
+        center: [f64; D],
+        /// `a₀, a₁, …, a_L`.
+        cos: Vec<f64>,
+        /// `b₀ (unused, 0), b₁, …, b_L`.
+        sin: Vec<f64>,
+    },
     /// `β = ‖q − c‖²/r̂(u)² − 1` with a fitted [`RadialFn`].
     Radial {
         /// Centre `c` (a point of the shape's kernel).
@@ -197,6 +209,7 @@ impl<const D: usize> Implicit<D> {
         match self {
             Implicit::Ball { center, .. }
             | Implicit::Quadric { center, .. }
+            | Implicit::Trig { center, .. }
             | Implicit::Radial { center, .. } => *center,
         }
     }
@@ -222,6 +235,12 @@ impl<const D: usize> Implicit<D> {
                 }
                 s - 1.0
             }
+            Implicit::Trig { center, cos, sin } => {
+                let d = vec::sub_c(q, center);
+                let n2 = vec::norm2(&d);
+                let r = trig_radius(&d, cos, sin);
+                n2 / (r * r) - 1.0
+            }
             Implicit::Radial { center, radial } => {
                 let d = vec::sub_c(q, center);
                 let n2 = vec::norm2(&d);
@@ -233,12 +252,44 @@ impl<const D: usize> Implicit<D> {
         }
     }
 
+    /// The same function in the representation fastest to evaluate: a planar
+    /// [`Implicit::Radial`] becomes an [`Implicit::Trig`] (its Fourier coefficients computed
+    /// exactly from `4L + 4` samples); everything else is returned unchanged.
+    pub fn fast(&self) -> Self {
+        match self {
+            Implicit::Radial { center, radial } if D == 2 => {
+                let l = radial.degree;
+                let n = 4 * l + 4;
+                let mut cos = vec![0.0; l + 1];
+                let mut sin = vec![0.0; l + 1];
+                for j in 0..n {
+                    let th = j as f64 * std::f64::consts::TAU / n as f64;
+                    let u: [f64; D] = std::array::from_fn(|i| if i == 0 { th.cos() } else { th.sin() });
+                    let r = radial.eval(&u);
+                    for k in 0..=l {
+                        let w = if k == 0 { 1.0 } else { 2.0 } / n as f64;
+                        cos[k] += w * r * (k as f64 * th).cos();
+                        sin[k] += w * r * (k as f64 * th).sin();
+                    }
+                }
+                sin[0] = 0.0;
+                Implicit::Trig {
+                    center: *center,
+                    cos,
+                    sin,
+                }
+            }
+            other => other.clone(),
+        }
+    }
+
     /// `√(1 + β(q)) / ‖q − c‖ = 1/r̂(u)`: the factor of the purging map's radial scaling,
     /// smooth away from the centre.
     #[inline]
     pub fn inv_radius_at<T: Scalar>(&self, q: &[T; D]) -> T {
         match self {
             Implicit::Ball { radius, .. } => T::cst(1.0 / radius),
+            Implicit::Trig { center, cos, sin } => trig_radius(&vec::sub_c(q, center), cos, sin).recip(),
             Implicit::Quadric { center, .. } | Implicit::Radial { center, .. } => {
                 let d = vec::sub_c(q, center);
                 let n2 = vec::norm2(&d);
@@ -260,9 +311,48 @@ impl<const D: usize> Implicit<D> {
                 }
                 1.0 / s.sqrt()
             }
+            Implicit::Trig { cos, sin, .. } => trig_radius(u, cos, sin),
             Implicit::Radial { radial, .. } => radial.eval(u),
         }
     }
+}
+
+/// `r̂(θ(d))` for the planar offset `d` (only `d[0]`, `d[1]` are read), with derivatives:
+/// the series and its θ-derivatives in plain arithmetic (`cos nθ + i sin nθ` by complex
+/// powers of `d/|d|`), then the chain rule through `θ = atan2(d₁, d₀)`.
+#[inline]
+fn trig_radius<T: Scalar, const D: usize>(d: &[T; D], cos: &[f64], sin: &[f64]) -> T {
+    let (x, y) = (d[0].re(), d[1].re());
+    let r2 = x * x + y * y;
+    let inv = 1.0 / r2.sqrt();
+    let (ux, uy) = (x * inv, y * inv);
+    let (mut cr, mut ci) = (1.0, 0.0); // cos nθ, sin nθ
+    let mut f = cos[0];
+    let mut f1 = 0.0;
+    let mut f2 = 0.0;
+    for n in 1..cos.len() {
+        let nr = cr * ux - ci * uy;
+        ci = cr * uy + ci * ux;
+        cr = nr;
+        let (a, b) = (cos[n], sin[n]);
+        let nf = n as f64;
+        f += a * cr + b * ci;
+        f1 += nf * (b * cr - a * ci);
+        f2 -= nf * nf * (a * cr + b * ci);
+    }
+    if T::ORDER == 0 {
+        return T::cst(f);
+    }
+    // θ = atan2(y, x): ∇θ = (−y, x)/r², ∇²θ = [[2xy, y²−x²], [y²−x², −2xy]]/r⁴.
+    let g = [-y / r2, x / r2];
+    let r4 = r2 * r2;
+    let h = [[2.0 * x * y / r4, (y * y - x * x) / r4], [(y * y - x * x) / r4, -2.0 * x * y / r4]];
+    let df = [f1 * g[0], f1 * g[1]];
+    let d2f = [
+        [f2 * g[0] * g[0] + f1 * h[0][0], f2 * g[0] * g[1] + f1 * h[0][1]],
+        [f2 * g[1] * g[0] + f1 * h[1][0], f2 * g[1] * g[1] + f1 * h[1][1]],
+    ];
+    T::compose(&[d[0], d[1]], f, &df, &d2f)
 }
 
 #[cfg(test)]
@@ -295,6 +385,44 @@ mod tests {
             }
         }
         assert!((r.eval(&q) - b.re).abs() < 1e-13);
+    }
+
+    #[test]
+    fn trig_form_is_the_same_function() {
+        use crate::scalar::Jet2;
+        let basis = RadialFn::<2>::basis(7);
+        let coeffs: Vec<f64> = (0..basis.len()).map(|i| ((i * 13 % 7) as f64 - 3.0) * 0.05).collect();
+        let mut coeffs = coeffs;
+        // make it positive: add 2 (u·u)^3 to the degree-6 part
+        let radial = {
+            let mut r = RadialFn::new(7, coeffs.clone());
+            for (i, a) in r.exponents.iter().enumerate() {
+                let (p, q) = (a[0] as u64, a[1] as u64);
+                if p + q == 6 && p % 2 == 0 {
+                    let binom = [1.0, 3.0, 3.0, 1.0][(p / 2) as usize];
+                    coeffs[i] += 2.0 * binom;
+                }
+            }
+            r.coeffs = coeffs;
+            r
+        };
+        let slow = Implicit::Radial { center: [0.5, -1.0], radial };
+        let fast = slow.fast();
+        assert!(matches!(fast, Implicit::Trig { .. }));
+        for q in [[3.0, 1.0], [-2.0, 0.5], [0.5, 2.0], [0.4, -3.5]] {
+            let a = slow.beta(&Jet2::<2>::point(&q));
+            let b = fast.beta(&Jet2::<2>::point(&q));
+            assert!((a.re - b.re).abs() < 1e-12, "{} {}", a.re, b.re);
+            for j in 0..2 {
+                assert!((a.grad[j] - b.grad[j]).abs() < 1e-11);
+                for k in 0..2 {
+                    assert!((a.hess[j][k] - b.hess[j][k]).abs() < 1e-10);
+                }
+            }
+            let ia = slow.inv_radius_at(&Jet2::<2>::point(&q));
+            let ib = fast.inv_radius_at(&Jet2::<2>::point(&q));
+            assert!((ia.re - ib.re).abs() < 1e-12 && (ia.grad[0] - ib.grad[0]).abs() < 1e-11);
+        }
     }
 
     #[test]

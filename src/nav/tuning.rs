@@ -265,9 +265,9 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
         let map = PurgingMap {
             destination: world.destination,
             lambda: 1.0,
-            workspace: world.workspace.implicit.clone(),
+            workspace: world.workspace.implicit.fast(),
             workspace_rho: world.workspace.rho,
-            obstacles: world.obstacles.iter().map(|o| o.implicit.clone()).collect(),
+            obstacles: world.obstacles.iter().map(|o| o.implicit.fast()).collect(),
             rho: world.obstacles.iter().map(|o| o.rho).collect(),
         };
         Nav::Star(StarWorld::new(map, 2.0, Form::KoditschekRimon))
