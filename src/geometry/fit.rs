@@ -25,10 +25,9 @@
 // `!(a < b)` is deliberate throughout: a NaN must fail every check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use nalgebra::{DMatrix, DVector};
-
 use super::kernel::{chebyshev_center, kernel_margin, worst_plane};
 use super::la;
+use super::lsq::Design;
 use super::shapes::{Solid, size};
 use super::{Implicit, RadialFn};
 
@@ -56,6 +55,8 @@ pub struct FitOptions {
     pub target_rel: f64,
     /// The safety added to the inflation, as a fraction of the mean radius.
     pub safety_rel: f64,
+    /// Lawson reweighting steps towards the minimax fit (0: plain least squares).
+    pub lawson_iters: usize,
 }
 
 impl FitOptions {
@@ -65,17 +66,19 @@ impl FitOptions {
             FitOptions {
                 n_fit: 720,
                 n_verify: 2880,
-                degrees: (6..=24).collect(),
+                degrees: (6..=32).collect(),
                 target_rel: 0.03,
                 safety_rel: 1e-3,
+                lawson_iters: 60,
             }
         } else {
             FitOptions {
-                n_fit: 3000,
-                n_verify: 12000,
-                degrees: (4..=10).collect(),
+                n_fit: 1200,
+                n_verify: 8000,
+                degrees: (4..=12).collect(),
                 target_rel: 0.03,
                 safety_rel: 1e-3,
+                lawson_iters: 6,
             }
         }
     }
@@ -88,8 +91,9 @@ pub struct Fit<const D: usize> {
     pub implicit: Implicit<D>,
     /// Whether it is exact (balls, ellipses, ellipsoids).
     pub exact: bool,
-    /// Model ball radius: min `r̂` (obstacle) or max `r̂` (workspace), over the verification
-    /// directions.
+    /// Model ball radius: min `r̂` (obstacle) or max `r̂` (workspace) over all sampled
+    /// directions, widened by the safety margin (smaller for obstacles, larger for the
+    /// workspace) to cover the extremes between samples.
     pub rho: f64,
     /// Largest `|r − r̂|` of the least-squares fit before inflation.
     pub fit_error: f64,
@@ -246,35 +250,6 @@ fn radial_samples<const D: usize, S: Solid<D>>(
         .collect()
 }
 
-/// Least-squares radial fit of degree `l`; `None` if the solve fails.
-fn least_squares<const D: usize>(dirs: &[[f64; D]], r: &[f64], l: usize) -> Option<RadialFn<D>> {
-    let proto = RadialFn::<D>::new(l, vec![0.0; RadialFn::<D>::basis(l).len()]);
-    let m = proto.exponents.len();
-    let mut a = DMatrix::<f64>::zeros(dirs.len(), m);
-    for (i, u) in dirs.iter().enumerate() {
-        for (j, v) in proto.basis_values(u).into_iter().enumerate() {
-            a[(i, j)] = v;
-        }
-    }
-    let mut col_scale = vec![1.0; m];
-    for (j, s) in col_scale.iter_mut().enumerate() {
-        let n = a.column(j).norm();
-        if n > 0.0 {
-            *s = 1.0 / n;
-            a.column_mut(j).scale_mut(*s);
-        }
-    }
-    let b = DVector::from_column_slice(r);
-    let svd = a.svd(true, true);
-    let smax = svd.singular_values.max();
-    let x = svd.solve(&b, 1e-12 * smax).ok()?;
-    let coeffs: Vec<f64> = (0..m).map(|j| x[j] * col_scale[j]).collect();
-    coeffs
-        .iter()
-        .all(|c| c.is_finite())
-        .then(|| RadialFn::new(l, coeffs))
-}
-
 /// Add the constant `delta` to `r̂` on the unit sphere, expressed in the basis:
 /// `δ·(u·u)^k` with `2k` the even one of `L − 1`, `L`.
 pub fn add_constant<const D: usize>(radial: &mut RadialFn<D>, delta: f64) {
@@ -312,45 +287,74 @@ pub fn fit_radial<const D: usize, S: Solid<D>>(
     let mut verify_dirs = directions::<D>(opts.n_verify, 0.37);
     let mut r_fit = radial_samples(shape, &center, &fit_dirs)?;
     let mut r_ver = radial_samples(shape, &center, &verify_dirs)?;
-    // Corners (vertices of polygons and polyhedra, whose faces all have the centre strictly
-    // on their inner side, see `check_star_center`): the ray towards a vertex crosses the
-    // boundary exactly there, so r is the distance, with no ray cast.
-    for p in shape.corners() {
-        let d = la::sub(&p, &center);
-        let r = la::norm(&d);
-        if r > 0.0 {
-            fit_dirs.push(la::unit(&d));
-            verify_dirs.push(la::unit(&d));
+    // Corners (vertices of polygons and polyhedra, and points on the creases of polyhedra,
+    // whose faces all have the centre strictly on their inner side, see `check_star_center`):
+    // the ray towards such a point crosses the boundary exactly there, so r is the distance,
+    // with no ray cast. The radial function's ridges are there.
+    // All of them are verified; at most `MAX_FIT_CORNERS` (the farthest) join the fit.
+    const MAX_FIT_CORNERS: usize = 500;
+    let mut corners: Vec<([f64; D], f64)> = shape
+        .corners()
+        .iter()
+        .map(|p| la::sub(p, &center))
+        .filter(|d| la::norm(d) > 0.0)
+        .map(|d| (la::unit(&d), la::norm(&d)))
+        .collect();
+    corners.sort_by(|a, b| b.1.total_cmp(&a.1));
+    for (k, (u, r)) in corners.into_iter().enumerate() {
+        if k < MAX_FIT_CORNERS {
+            fit_dirs.push(u);
             r_fit.push(r);
-            r_ver.push(r);
         }
+        verify_dirs.push(u);
+        r_ver.push(r);
     }
     let mean = r_fit.iter().sum::<f64>() / r_fit.len() as f64;
 
-    let max_err = |f: &RadialFn<D>, dirs: &[[f64; D]], r: &[f64]| {
-        dirs.iter()
-            .zip(r)
-            .map(|(u, ri)| (f.eval(u) - ri).abs())
-            .fold(0.0, f64::max)
+    // Degree: the smallest whose least-squares error is below the target, else the highest
+    // (the spaces are nested, so the error falls with the degree: try the highest first, then
+    // bisect); then Lawson iterations at that degree.
+    let lsq_error = |l: usize| -> Option<(Design, f64)> {
+        let d = Design::new(&fit_dirs, l);
+        let (_, e) = d.fit(&r_fit, 0)?;
+        Some((d, e))
     };
-    let mut chosen: Option<(RadialFn<D>, f64)> = None;
-    for &l in &opts.degrees {
-        let Some(f) = least_squares(&fit_dirs, &r_fit, l) else {
-            continue;
-        };
-        let e = max_err(&f, &fit_dirs, &r_fit);
-        let better = chosen.as_ref().is_none_or(|(_, be)| e < *be);
-        if better {
-            chosen = Some((f, e));
-        }
-        if e < opts.target_rel * mean {
-            break;
-        }
-    }
-    let Some((mut radial, _)) = chosen else {
+    let target = opts.target_rel * mean;
+    let degrees = &opts.degrees;
+    let Some(mut chosen) = degrees.iter().rev().find_map(|&l| lsq_error(l)) else {
         return Err("the radial least-squares fit failed".into());
     };
-    let fit_error = max_err(&radial, &fit_dirs, &r_fit).max(max_err(&radial, &verify_dirs, &r_ver));
+    if chosen.1 < target {
+        // smallest index whose error meets the target, by bisection over degrees[lo..hi]
+        let (mut lo, mut hi) = (0usize, degrees.len() - 1);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            match lsq_error(degrees[mid]) {
+                Some(c) if c.1 < target => {
+                    hi = mid;
+                    chosen = c;
+                }
+                _ => lo = mid + 1,
+            }
+        }
+    }
+    let d = chosen.0;
+    let Some((x, _)) = d.fit(&r_fit, opts.lawson_iters) else {
+        return Err("the radial least-squares fit failed".into());
+    };
+    let mut radial: RadialFn<D> = d.radial(&x);
+
+    // Every check below runs on the fitting and the verification directions together.
+    let all_dirs: Vec<[f64; D]> = fit_dirs.iter().chain(&verify_dirs).copied().collect();
+    let r_all: Vec<f64> = r_fit.iter().chain(&r_ver).copied().collect();
+    let n_fit = fit_dirs.len();
+    let eval_all = |f: &RadialFn<D>| -> Vec<f64> { all_dirs.iter().map(|u| f.eval(u)).collect() };
+    let mut values = eval_all(&radial);
+    let fit_error = values
+        .iter()
+        .zip(&r_all)
+        .map(|(v, r)| (v - r).abs())
+        .fold(0.0, f64::max);
 
     let safety = opts.safety_rel * mean;
     let sign = match role {
@@ -358,24 +362,27 @@ pub fn fit_radial<const D: usize, S: Solid<D>>(
         Role::Workspace => -1.0,
     };
     // excess > 0 where the fit is on the wrong side of the true boundary
-    let excess = |f: &RadialFn<D>, dirs: &[[f64; D]], r: &[f64]| {
-        dirs.iter()
-            .zip(r)
-            .map(|(u, ri)| sign * (ri - f.eval(u)))
+    let excess = |vals: &[f64], range: std::ops::Range<usize>| {
+        range
+            .map(|i| sign * (r_all[i] - vals[i]))
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let mut margin = excess(&radial, &fit_dirs, &r_fit).max(0.0) + safety;
+    // inflate from the fitting directions, then verify on all (re-inflating if needed)
+    let mut margin = excess(&values, 0..n_fit).max(0.0) + safety;
     add_constant(&mut radial, sign * margin);
+    let mut contained = false;
     for _ in 0..4 {
-        let e = excess(&radial, &verify_dirs, &r_ver).max(excess(&radial, &fit_dirs, &r_fit));
-        if e < 0.0 {
+        values = eval_all(&radial);
+        // keep a cushion of half the safety on every sample, for the gaps between them
+        let e = excess(&values, 0..r_all.len()) + 0.5 * safety;
+        if e <= 0.0 {
+            contained = true;
             break;
         }
-        add_constant(&mut radial, sign * (e + safety));
-        margin += e + safety;
+        add_constant(&mut radial, sign * (e + 0.5 * safety));
+        margin += e + 0.5 * safety;
     }
-    let e = excess(&radial, &verify_dirs, &r_ver);
-    if e >= 0.0 {
+    if !contained {
         return Err(format!(
             "the radial fit could not be made to {} the shape",
             match role {
@@ -384,7 +391,6 @@ pub fn fit_radial<const D: usize, S: Solid<D>>(
             }
         ));
     }
-    let values: Vec<f64> = verify_dirs.iter().map(|u| radial.eval(u)).collect();
     let rmin = values.iter().cloned().fold(f64::INFINITY, f64::min);
     let rmax = values.iter().cloned().fold(0.0, f64::max);
     if !(rmin > 0.05 * mean) {
@@ -398,9 +404,10 @@ pub fn fit_radial<const D: usize, S: Solid<D>>(
         degree: radial.degree,
         implicit: Implicit::Radial { center, radial },
         exact: false,
+        // the extremes between samples: widen by the safety
         rho: match role {
-            Role::Obstacle => rmin,
-            Role::Workspace => rmax,
+            Role::Obstacle => rmin - safety,
+            Role::Workspace => rmax + safety,
         },
         fit_error,
         margin,

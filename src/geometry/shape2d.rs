@@ -47,6 +47,9 @@ enum Kind {
     Ellipse(Ellipsoid<2>),
 }
 
+/// The largest polygon accepted (the self-intersection test is quadratic).
+pub const MAX_POLYGON_VERTICES: usize = 4096;
+
 fn v2(p: &[f64; 2]) -> Vector {
     Vector::new(p[0], p[1])
 }
@@ -140,6 +143,11 @@ impl Solid2 {
         if n < 3 {
             return Err(format!("a polygon needs at least 3 vertices (got {n})"));
         }
+        if n > MAX_POLYGON_VERTICES {
+            return Err(format!(
+                "a polygon may have at most {MAX_POLYGON_VERTICES} vertices (got {n})"
+            ));
+        }
         let scale = vertices
             .iter()
             .flat_map(|v| v.iter())
@@ -203,7 +211,11 @@ impl Solid2 {
         let idx: Vec<[u32; 2]> = (0..n as u32).map(|i| [i, (i + 1) % n as u32]).collect();
         let line = Polyline::new(pts.clone(), Some(idx));
         let parry: Option<(Pose, SharedShape)> = if convex {
-            ConvexPolygon::from_convex_polyline(pts).map(|p| (Pose::IDENTITY, SharedShape::new(p)))
+            // parry behind a panic guard; without it the polyline path below is used
+            std::panic::catch_unwind(|| ConvexPolygon::from_convex_polyline(pts))
+                .ok()
+                .flatten()
+                .map(|p| (Pose::IDENTITY, SharedShape::new(p)))
         } else {
             None
         };
@@ -265,20 +277,15 @@ impl TrueShape<2> for Solid2 {
         }
         match &self.kind {
             Kind::Ellipse(e) => e.signed_distance(q),
-            Kind::Polygon {
-                vertices,
-                convex: false,
-                line,
-            } => {
+            Kind::Polygon { vertices, line, .. } if self.parry.is_none() => {
                 let proj = line.project_local_point(v2(q), false);
                 let d = (proj.point - v2(q)).length();
                 if polygon_contains(vertices, q) { -d } else { d }
             }
             _ => {
-                let (pose, shape) = self
-                    .parry
-                    .as_ref()
-                    .expect("convex shapes carry a parry shape");
+                let Some((pose, shape)) = self.parry.as_ref() else {
+                    return f64::NAN; // unreachable: the other kinds carry a parry shape
+                };
                 shape.distance_to_point(pose, v2(q), false)
             }
         }
@@ -290,11 +297,9 @@ impl Solid<2> for Solid2 {
         let ray = Ray::new(v2(origin), v2(dir));
         match &self.kind {
             Kind::Ellipse(e) => e.ray_params(origin, dir).into_iter().find(|&t| t <= max_t),
-            Kind::Polygon {
-                convex: false,
-                line,
-                ..
-            } => line.cast_local_ray(&ray, max_t, false),
+            Kind::Polygon { line, .. } if self.parry.is_none() => {
+                line.cast_local_ray(&ray, max_t, false)
+            }
             _ => {
                 let (pose, shape) = self.parry.as_ref()?;
                 shape.cast_ray(pose, &ray, max_t, false)

@@ -49,6 +49,9 @@ enum Kind {
         tris: Vec<[[f64; 3]; 3]>,
         planes: Vec<Plane<3>>,
         vertices: Vec<[f64; 3]>,
+        /// Points along the creases (edges between non-coplanar faces), where the radial
+        /// function has ridges: the fit samples them exactly.
+        creases: Vec<[f64; 3]>,
         centroid: [f64; 3],
         convex: bool,
         /// The mesh, for non-convex ones (convex ones use `parry`).
@@ -97,6 +100,55 @@ fn surface_props(tris: &[[[f64; 3]; 3]]) -> (Vec<Plane<3>>, [f64; 3], f64) {
         }
     }
     (planes, la::scale(&c, 1.0 / vol), vol)
+}
+
+/// Interior points along every crease of a triangle surface (an edge whose two triangles are
+/// not coplanar), a few per edge depending on its length.
+fn crease_points(tris: &[[[f64; 3]; 3]]) -> Vec<[f64; 3]> {
+    let key = |p: &[f64; 3]| p.map(|x| (x + 0.0).to_bits());
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for t in tris {
+        for p in t {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+    }
+    let step = la::dist(&lo, &hi) / 100.0;
+    type Edge = ([u64; 3], [u64; 3]);
+    type Seen = ([f64; 3], [f64; 3], [f64; 3]); // normal and endpoints of the first triangle
+    let mut normals: HashMap<Edge, Seen> = HashMap::new();
+    let mut out = Vec::new();
+    for t in tris {
+        let n = la::cross3(&la::sub(&t[1], &t[0]), &la::sub(&t[2], &t[0]));
+        let len = la::norm(&n);
+        if !(len > 0.0) {
+            continue;
+        }
+        let n = la::scale(&n, 1.0 / len);
+        for e in 0..3 {
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            let (ka, kb) = (key(&a), key(&b));
+            let k = if ka <= kb { (ka, kb) } else { (kb, ka) };
+            match normals.remove(&k) {
+                None => {
+                    normals.insert(k, (n, a, b));
+                }
+                Some((m, a, b)) => {
+                    if la::dot(&n, &m) < 1.0 - 1e-12 {
+                        let parts = ((la::dist(&a, &b) / step).ceil() as usize).clamp(2, 32);
+                        for i in 1..parts {
+                            let s = i as f64 / parts as f64;
+                            out.push(std::array::from_fn(|k| a[k] + s * (b[k] - a[k])));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 impl Solid3 {
@@ -151,6 +203,7 @@ impl Solid3 {
         let (planes, _, _) = surface_props(&tris);
         Ok(Solid3 {
             kind: Kind::Faceted {
+                creases: crease_points(&tris),
                 tris,
                 planes,
                 vertices,
@@ -242,8 +295,12 @@ impl Solid3 {
             return Err("degenerate: the points are coplanar (zero volume)".into());
         }
         let pts: Vec<Vector> = points.iter().map(v3).collect();
-        let (verts, idx) = parry3d_f64::transformation::try_convex_hull(&pts)
-            .map_err(|e| format!("degenerate: no convex hull ({e:?})"))?;
+        // parry's hull is trusted only behind a panic guard (degenerate inputs are screened
+        // above; this keeps any other surprise an error, never a crash)
+        let (verts, idx) =
+            std::panic::catch_unwind(|| parry3d_f64::transformation::try_convex_hull(&pts))
+                .map_err(|_| "degenerate: no convex hull".to_string())?
+                .map_err(|e| format!("degenerate: no convex hull ({e:?})"))?;
         let verts3: Vec<[f64; 3]> = verts.iter().map(|v| [v.x, v.y, v.z]).collect();
         let mut tris: Vec<[[f64; 3]; 3]> = idx
             .iter()
@@ -262,10 +319,13 @@ impl Solid3 {
             }
         }
         let (planes, centroid, _) = surface_props(&tris);
-        let hull = ConvexPolyhedron::from_convex_mesh(verts, &idx)
+        let hull = std::panic::catch_unwind(|| ConvexPolyhedron::from_convex_mesh(verts, &idx))
+            .ok()
+            .flatten()
             .ok_or_else(|| "degenerate: parry rejects the convex hull".to_string())?;
         Ok(Solid3 {
             kind: Kind::Faceted {
+                creases: crease_points(&tris),
                 tris,
                 planes,
                 vertices: verts3,
@@ -291,8 +351,8 @@ impl Solid3 {
         let mut verts: Vec<[f64; 3]> = Vec::new();
         let mut remap = Vec::with_capacity(vertices.len());
         for v in vertices {
-            if !v.iter().all(|x| x.is_finite()) {
-                return Err("the mesh has a non-finite vertex".into());
+            if !v.iter().all(|x| x.is_finite() && x.abs() <= 1e9) {
+                return Err("the mesh has a non-finite vertex or one beyond 1e9".into());
             }
             let key = v.map(|x| (x + 0.0).to_bits());
             let id = *ids.entry(key).or_insert_with(|| {
@@ -357,13 +417,34 @@ impl Solid3 {
         }
         let (planes, centroid, _) = surface_props(&tris);
         let tol = 1e-9 * diam;
-        let convex = planes
-            .iter()
-            .all(|p| verts.iter().all(|v| p.inner_margin(v) >= -tol));
-        let mesh = TriMesh::with_flags(verts.iter().map(v3).collect(), idx, TriMeshFlags::ORIENTED)
-            .map_err(|e| format!("parry rejects the mesh: {e:?}"))?;
+        // A closed surface is convex when every edge is: the far vertex of each neighbouring
+        // triangle lies on the inner side of the triangle's plane (O(F), not O(F·V)).
+        let mut opposite: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * idx.len());
+        for t in &idx {
+            for e in 0..3 {
+                opposite.insert((t[e], t[(e + 1) % 3]), t[(e + 2) % 3]);
+            }
+        }
+        let convex = idx.iter().all(|t| {
+            let [a, b, c] = t.map(|i| verts[i as usize]);
+            let n = la::cross3(&la::sub(&b, &a), &la::sub(&c, &a));
+            let len = la::norm(&n);
+            if !(len > 0.0) {
+                return true;
+            }
+            (0..3).all(|e| match opposite.get(&(t[(e + 1) % 3], t[e])) {
+                Some(&o) => la::dot(&n, &la::sub(&verts[o as usize], &a)) / len <= tol,
+                None => true,
+            })
+        });
+        let pv: Vec<Vector> = verts.iter().map(v3).collect();
+        let mesh =
+            std::panic::catch_unwind(move || TriMesh::with_flags(pv, idx, TriMeshFlags::ORIENTED))
+                .map_err(|_| "parry rejects the mesh".to_string())?
+                .map_err(|e| format!("parry rejects the mesh: {e:?}"))?;
         Ok(Solid3 {
             kind: Kind::Faceted {
+                creases: crease_points(&tris),
                 tris,
                 planes,
                 vertices: verts,
@@ -397,10 +478,9 @@ impl TrueShape<3> for Solid3 {
                 if proj.is_inside { -d } else { d }
             }
             _ => {
-                let (pose, shape) = self
-                    .parry
-                    .as_ref()
-                    .expect("convex shapes carry a parry shape");
+                let Some((pose, shape)) = self.parry.as_ref() else {
+                    return f64::NAN; // unreachable: the other kinds carry a parry shape
+                };
                 shape.distance_to_point(pose, v3(q), false)
             }
         }
@@ -481,7 +561,9 @@ impl Solid<3> for Solid3 {
 
     fn corners(&self) -> Vec<[f64; 3]> {
         match &self.kind {
-            Kind::Faceted { vertices, .. } => vertices.clone(),
+            Kind::Faceted {
+                vertices, creases, ..
+            } => vertices.iter().chain(creases).copied().collect(),
             _ => vec![],
         }
     }

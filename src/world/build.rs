@@ -52,12 +52,18 @@ pub trait Build<const D: usize>: Solid<D> + Sized {
     fn build(spec: &ShapeSpec, dir: &Path) -> Result<Built<D, Self>, String>;
 }
 
-/// A finite number.
+/// The largest magnitude of any number in a world file (coordinates, sizes): beyond it,
+/// squared distances lose all precision.
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// A finite number of magnitude at most [`MAX_MAGNITUDE`].
 pub fn num(field: &str, v: f64) -> Result<f64, String> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
+    if !v.is_finite() {
         Err(format!("{field} must be a finite number (got {v})"))
+    } else if v.abs() > MAX_MAGNITUDE {
+        Err(format!("{field} is too large (|{v}| > {MAX_MAGNITUDE:e})"))
+    } else {
+        Ok(v)
     }
 }
 
@@ -70,9 +76,7 @@ pub fn vecn<const D: usize>(field: &str, v: &[f64]) -> Result<[f64; D], String> 
         ));
     }
     for (i, x) in v.iter().enumerate() {
-        if !x.is_finite() {
-            return Err(format!("{field}[{i}] must be a finite number (got {x})"));
-        }
+        num(&format!("{field}[{i}]"), *x)?;
     }
     Ok(std::array::from_fn(|i| v[i]))
 }
@@ -196,7 +200,9 @@ fn ellipse(e: &EllipsoidSpec) -> Result<Built<2, Solid2>, String> {
     let semi_axes = vecn::<2>("semi_axes", &e.semi_axes)?;
     let angle = angle2(e.angle, &e.rpy, &e.quat)?;
     let solid = Solid2::ellipse(center, semi_axes, angle)?;
-    let (_, a) = solid.quadric().expect("an ellipse is a quadric");
+    let Some((_, a)) = solid.quadric() else {
+        return Err("internal: an ellipse without its quadric".into());
+    };
     Ok(Built {
         solid,
         center: None,
@@ -250,7 +256,9 @@ impl Build<3> for Solid3 {
                 let semi_axes = vecn::<3>("semi_axes", &e.semi_axes)?;
                 let rot = rot3(e.angle, &e.rpy, &e.quat)?;
                 let solid = Solid3::ellipsoid(center, semi_axes, rot)?;
-                let (_, a) = solid.quadric().expect("an ellipsoid is a quadric");
+                let Some((_, a)) = solid.quadric() else {
+                    return Err("internal: an ellipsoid without its quadric".into());
+                };
                 Ok(Built {
                     solid,
                     center: None,

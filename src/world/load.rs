@@ -14,6 +14,8 @@
 use std::path::Path;
 use std::sync::Arc;
 
+use rayon::prelude::*;
+
 use super::build::{Build, Built, Exact, num, vecn};
 use super::error::{Object, WorldError};
 use super::file::{NamedShape, WorldFile, parse_file};
@@ -153,10 +155,12 @@ fn build_world<const D: usize, S: Build<D>>(
     // Fit.
     let opts = FitOptions::for_dim(D);
     let workspace = boundary(ws, Role::Workspace, &opts, path)?;
-    let obstacles: Vec<Boundary<D>> = obs
-        .into_iter()
+    // obstacles in parallel; the first failure in file order is reported
+    let fitted: Vec<Result<Boundary<D>, WorldError>> = obs
+        .into_par_iter()
         .map(|o| boundary(o, Role::Obstacle, &opts, path))
-        .collect::<Result<_, _>>()?;
+        .collect();
+    let obstacles: Vec<Boundary<D>> = fitted.into_iter().collect::<Result<_, _>>()?;
 
     check_fitted(&workspace, &obstacles, &dest, path)?;
 
