@@ -90,17 +90,29 @@ fn bundled(c: &mut Criterion) {
 }
 
 fn bundled_3d(c: &mut Criterion) {
-    let Ok(natmo::world::AnyWorld::D3(w)) = natmo::world::load(std::path::Path::new("worlds/spatial.toml")) else {
+    let Ok(natmo::world::AnyWorld::D3(w)) =
+        natmo::world::load(std::path::Path::new("worlds/spatial.toml"))
+    else {
         eprintln!("skipping worlds/spatial.toml: not loadable");
         return;
     };
     let nav = match base(&w) {
-        Nav::Star(s) => Nav::Star(natmo::nav::StarWorld::new(s.map.with_lambda(1e8), 3.0, Form::KoditschekRimon)),
+        Nav::Star(s) => Nav::Star(natmo::nav::StarWorld::new(
+            s.map.with_lambda(1e8),
+            3.0,
+            Form::KoditschekRimon,
+        )),
         n => n,
     };
     let r = w.workspace.rho;
     let pts = free_points(&nav, [-r; 3], [r; 3]);
-    bench_eval(c, "bundled_3d", &format!("{}_{}_obstacles", w.name, w.obstacles.len()), &nav, &pts);
+    bench_eval(
+        c,
+        "bundled_3d",
+        &format!("{}_{}_obstacles", w.name, w.obstacles.len()),
+        &nav,
+        &pts,
+    );
     let mut g = c.benchmark_group("bundled_3d");
     let mut i = 0;
     g.bench_function("census_function_jet2", |b| {
@@ -130,7 +142,14 @@ fn star10_toml() -> String {
             ),
             _ => format!(
                 "[[obstacles]]\nshape = \"polygon\"\nvertices = [[{}, {}], [{}, {}], [{}, {}], [{}, {}]]\n",
-                x - 0.8, y - 0.6, x + 0.9, y - 0.5, x + 0.4, y + 0.8, x - 0.7, y + 0.5
+                x - 0.8,
+                y - 0.6,
+                x + 0.9,
+                y - 0.5,
+                x + 0.4,
+                y + 0.8,
+                x - 0.7,
+                y + 0.5
             ),
         };
     }
@@ -144,7 +163,11 @@ fn star10(c: &mut Criterion) {
         Err(e) => panic!("{e}"),
     };
     let nav = match base(&w) {
-        Nav::Star(s) => Nav::Star(natmo::nav::StarWorld::new(s.map.with_lambda(1e10), 6.0, Form::Conditioned)),
+        Nav::Star(s) => Nav::Star(natmo::nav::StarWorld::new(
+            s.map.with_lambda(1e10),
+            6.0,
+            Form::Conditioned,
+        )),
         n => n,
     };
     let pts = free_points(&nav, [-12.0; 2], [12.0; 2]);

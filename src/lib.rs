@@ -1,4 +1,8 @@
 //! natmo: navigation functions from D. E. Koditschek's natural motion control.
+// Numerical kernels index several arrays in lockstep; `for i in 0..D` reads best there.
+#![allow(clippy::needless_range_loop)]
+// `!(x > 0.0)` is the NaN-rejecting comparison meant wherever it appears.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 pub mod attitude;
 pub mod cli;
 pub mod control;

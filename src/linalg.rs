@@ -121,6 +121,9 @@ mod tests {
         assert!((det - crate::nav::purging::determinant(a)).abs() < 1e-11);
         assert!(ev[0] <= ev[1] && ev[1] <= ev[2]);
         assert!(solve([[1.0, 2.0], [2.0, 4.0]], [1.0, 1.0]).is_none());
-        assert_eq!(symmetric_eigenvalues([[2.0, 0.0], [0.0, -1.0]]), [-1.0, 2.0]);
+        assert_eq!(
+            symmetric_eigenvalues([[2.0, 0.0], [0.0, -1.0]]),
+            [-1.0, 2.0]
+        );
     }
 }

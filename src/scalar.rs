@@ -79,7 +79,12 @@ pub trait Scalar:
     const ORDER: u8;
     /// Apply a function `f: R^N → R` to `inner`, given its value `f`, gradient `df` and
     /// Hessian `d2f` at the values of `inner` (the multivariate chain rule).
-    fn compose<const N: usize>(inner: &[Self; N], f: f64, df: &[f64; N], d2f: &[[f64; N]; N]) -> Self;
+    fn compose<const N: usize>(
+        inner: &[Self; N],
+        f: f64,
+        df: &[f64; N],
+        d2f: &[[f64; N]; N],
+    ) -> Self;
 }
 
 /// `1/(1+e^{-x})` without overflow.
@@ -156,7 +161,12 @@ impl Scalar for f64 {
     }
     const ORDER: u8 = 0;
     #[inline]
-    fn compose<const N: usize>(_inner: &[Self; N], f: f64, _df: &[f64; N], _d2f: &[[f64; N]; N]) -> Self {
+    fn compose<const N: usize>(
+        _inner: &[Self; N],
+        f: f64,
+        _df: &[f64; N],
+        _d2f: &[[f64; N]; N],
+    ) -> Self {
         f
     }
 }
@@ -243,6 +253,7 @@ macro_rules! scalar_ops_with_f64 {
         impl<const D: usize> Div for $t<D> {
             type Output = Self;
             #[inline]
+            #[allow(clippy::suspicious_arithmetic_impl)]
             fn div(self, rhs: Self) -> Self {
                 self * rhs.recip()
             }
@@ -359,7 +370,12 @@ impl<const D: usize> Scalar for Jet1<D> {
     }
     const ORDER: u8 = 1;
     #[inline]
-    fn compose<const N: usize>(inner: &[Self; N], f: f64, df: &[f64; N], _d2f: &[[f64; N]; N]) -> Self {
+    fn compose<const N: usize>(
+        inner: &[Self; N],
+        f: f64,
+        df: &[f64; N],
+        _d2f: &[[f64; N]; N],
+    ) -> Self {
         let mut grad = [0.0; D];
         for (x, d) in inner.iter().zip(df) {
             for j in 0..D {
@@ -487,7 +503,12 @@ impl<const D: usize> Scalar for Jet2<D> {
     }
     const ORDER: u8 = 2;
     #[inline]
-    fn compose<const N: usize>(inner: &[Self; N], f: f64, df: &[f64; N], d2f: &[[f64; N]; N]) -> Self {
+    fn compose<const N: usize>(
+        inner: &[Self; N],
+        f: f64,
+        df: &[f64; N],
+        d2f: &[[f64; N]; N],
+    ) -> Self {
         let mut out = Jet2 {
             re: f,
             grad: [0.0; D],
@@ -582,7 +603,12 @@ mod tests {
             + f(x0 - h2, y0 - h2))
             / (4.0 * h2 * h2);
         let fxx = (f(x0 + h2, y0) - 2.0 * f(x0, y0) + f(x0 - h2, y0)) / (h2 * h2);
-        assert!((j.hess[0][1] - fxy).abs() < 1e-5, "{} {}", j.hess[0][1], fxy);
+        assert!(
+            (j.hess[0][1] - fxy).abs() < 1e-5,
+            "{} {}",
+            j.hess[0][1],
+            fxy
+        );
         assert!((j.hess[1][0] - fxy).abs() < 1e-5);
         assert!((j.hess[0][0] - fxx).abs() < 1e-5);
     }
@@ -609,7 +635,12 @@ mod tests {
                 assert!((c.hess[j][k] - direct.hess[j][k]).abs() < 1e-13);
             }
         }
-        let c1 = Jet1::compose(&[Jet1::<2>::variable(1.0, 0), Jet1::variable(2.0, 1)], 5.0, &[1.0, 3.0], &[[0.0; 2]; 2]);
+        let c1 = Jet1::compose(
+            &[Jet1::<2>::variable(1.0, 0), Jet1::variable(2.0, 1)],
+            5.0,
+            &[1.0, 3.0],
+            &[[0.0; 2]; 2],
+        );
         assert_eq!(c1.grad, [1.0, 3.0]);
     }
 

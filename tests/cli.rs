@@ -11,7 +11,9 @@ fn natmo() -> Command {
 }
 
 fn world(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("worlds")
+        .join(name)
 }
 
 fn tmp(name: &str, text: &str) -> PathBuf {
@@ -24,11 +26,29 @@ fn tmp(name: &str, text: &str) -> PathBuf {
 
 #[test]
 fn check_json_reports_the_contract_fields() {
-    let out = natmo().args(["check", "--json"]).arg(world("me570.toml")).output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = natmo()
+        .args(["check", "--json"])
+        .arg(world("me570.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
-        "world", "certified", "form", "k", "lambda", "kp", "kd", "euler_characteristic", "critical_points", "obstacles",
+        "world",
+        "certified",
+        "form",
+        "k",
+        "lambda",
+        "kp",
+        "kd",
+        "euler_characteristic",
+        "critical_points",
+        "obstacles",
     ] {
         assert!(r.get(key).is_some(), "missing {key}");
     }
@@ -59,7 +79,11 @@ fn a_spurious_minimum_exits_1() {
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(r["certified"], false);
     let v = r["violations"].as_array().unwrap();
-    assert!(v.iter().any(|s| s.as_str().unwrap().contains("spurious minimum")), "{v:?}");
+    assert!(
+        v.iter()
+            .any(|s| s.as_str().unwrap().contains("spurious minimum")),
+        "{v:?}"
+    );
 }
 
 #[test]
@@ -87,9 +111,15 @@ fn bad_worlds_exit_2_with_one_line_naming_file_and_obstacle() {
         let err = String::from_utf8_lossy(&out.stderr);
         let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
         assert_eq!(lines.len(), 1, "{name}: {err}");
-        assert!(lines[0].contains(name) && lines[0].contains(must), "{name}: {err}");
+        assert!(
+            lines[0].contains(name) && lines[0].contains(must),
+            "{name}: {err}"
+        );
     }
-    let out = natmo().args(["check", "no/such/world.toml"]).output().unwrap();
+    let out = natmo()
+        .args(["check", "no/such/world.toml"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/world.toml"));
 }
@@ -134,19 +164,47 @@ fn nav_answers_json_lines_and_names_bad_requests() {
     assert_eq!(ok["grad"].as_array().unwrap().len(), 2);
     // u = -kp grad - kd dq and energy = |dq|²/2 + kp phi with the given gains
     let r = &replies[1];
-    let g: Vec<f64> = r["grad"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-    let u: Vec<f64> = r["u"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let g: Vec<f64> = r["grad"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let u: Vec<f64> = r["u"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     assert!((u[0] - (-2.0 * g[0] - 0.5)).abs() < 1e-12);
     assert!((u[1] - (-2.0 * g[1])).abs() < 1e-12);
     let e = r["energy"].as_f64().unwrap();
     assert!((e - (0.125 + 2.0 * r["phi"].as_f64().unwrap())).abs() < 1e-12);
-    for (i, needle) in [(2, "east_rock"), (3, "q"), (4, "q"), (5, "workspace"), (6, "extra"), (7, "not JSON")] {
-        assert_eq!(replies[i]["kind"], "bad_request", "reply {i}: {}", replies[i]);
-        assert!(replies[i]["error"].as_str().unwrap().contains(needle), "reply {i}: {}", replies[i]);
+    for (i, needle) in [
+        (2, "east_rock"),
+        (3, "q"),
+        (4, "q"),
+        (5, "workspace"),
+        (6, "extra"),
+        (7, "not JSON"),
+    ] {
+        assert_eq!(
+            replies[i]["kind"], "bad_request",
+            "reply {i}: {}",
+            replies[i]
+        );
+        assert!(
+            replies[i]["error"].as_str().unwrap().contains(needle),
+            "reply {i}: {}",
+            replies[i]
+        );
     }
     // The goal override is re-tuned: phi vanishes at the new goal's neighbourhood.
     let g = &replies[8];
-    assert!(g["phi"].as_f64().unwrap() < ok["phi"].as_f64().unwrap(), "{g}");
+    assert!(
+        g["phi"].as_f64().unwrap() < ok["phi"].as_f64().unwrap(),
+        "{g}"
+    );
 }
 
 #[test]
@@ -156,12 +214,25 @@ fn sim_json_runs_reach_and_sample_every_tenth_of_a_second() {
         .arg(world("me570.toml"))
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let runs = r["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     for run in runs {
-        for key in ["start", "reached", "collided", "steps", "time_s", "min_clearance", "trajectory"] {
+        for key in [
+            "start",
+            "reached",
+            "collided",
+            "steps",
+            "time_s",
+            "min_clearance",
+            "trajectory",
+        ] {
             assert!(run.get(key).is_some(), "missing {key}");
         }
         assert_eq!(run["reached"], true);
@@ -169,17 +240,40 @@ fn sim_json_runs_reach_and_sample_every_tenth_of_a_second() {
         let traj = run["trajectory"].as_array().unwrap();
         let t = run["time_s"].as_f64().unwrap();
         // samples at most 0.1 s apart
-        assert!(traj.len() as f64 >= t / 0.1, "{} samples for {t} s", traj.len());
-        let last: Vec<f64> = traj.last().unwrap().as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert!(
+            traj.len() as f64 >= t / 0.1,
+            "{} samples for {t} s",
+            traj.len()
+        );
+        let last: Vec<f64> = traj
+            .last()
+            .unwrap()
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         let d = ((last[0] - 7.25).powi(2) + last[1].powi(2)).sqrt();
         assert!(d < 1e-3);
     }
     // A start inside an obstacle is bad input.
-    let out = natmo().args(["sim", "--start", "3.75,0"]).arg(world("me570.toml")).output().unwrap();
+    let out = natmo()
+        .args(["sim", "--start", "3.75,0"])
+        .arg(world("me570.toml"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("east_rock"));
-    let out = natmo().args(["sim", "--start", "nan,0"]).arg(world("me570.toml")).output().unwrap();
+    let out = natmo()
+        .args(["sim", "--start", "nan,0"])
+        .arg(world("me570.toml"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let out = natmo().args(["sim", "--tolerance", "-1"]).arg(world("me570.toml")).output().unwrap();
+    let out = natmo()
+        .args(["sim", "--tolerance", "-1"])
+        .arg(world("me570.toml"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }

@@ -138,7 +138,9 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
             for i in 0..D {
                 prop_assert!(
                     (g[i] - fd4[i]).abs() <= 1e-6 * gn + 1e-9,
-                    "{name}: d/dq{i} analytic {} vs central {} at {q:?}", g[i], fd4[i]
+                    "{name}: d/dq{i} analytic {} vs central {} at {q:?}",
+                    g[i],
+                    fd4[i]
                 );
             }
             // Hessian against central differences of the gradient.

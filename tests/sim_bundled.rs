@@ -11,9 +11,18 @@ use natmo::world::{AnyWorld, World};
 
 fn run_world<const D: usize>(w: &World<D>) {
     let t = tune(w, &TuningOptions::default(), &mut |_| {});
-    assert!(t.certified, "{}: not certified: {:?}", w.name, t.census.violations);
+    assert!(
+        t.certified,
+        "{}: not certified: {:?}",
+        w.name, t.census.violations
+    );
     let starts = random_free_starts(w, &t.nav, t.region.lo, t.region.hi, 200, 42, 1e-3);
-    assert_eq!(starts.len(), 200, "{}: could not draw 200 free starts", w.name);
+    assert_eq!(
+        starts.len(),
+        200,
+        "{}: could not draw 200 free starts",
+        w.name
+    );
     let o = SimOptions {
         kp: t.kp,
         kd: t.kd,
@@ -34,9 +43,21 @@ fn run_world<const D: usize>(w: &World<D>) {
                 r.start, r.reached, r.collided, r.time_s, r.final_distance, r.min_clearance
             ));
         }
-        assert!(r.max_energy_ratio < 1.0, "{}: energy reached the boundary value", w.name);
+        assert!(
+            r.max_energy_ratio < 1.0,
+            "{}: energy reached the boundary value",
+            w.name
+        );
     }
-    assert!(failures.is_empty(), "{} ({} form, k = {}): {} of 200 failed:\n{}", w.name, t.nav.form().name(), t.nav.k(), failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} ({} form, k = {}): {} of 200 failed:\n{}",
+        w.name,
+        t.nav.form().name(),
+        t.nav.k(),
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]

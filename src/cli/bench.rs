@@ -105,7 +105,11 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
             }
             json!({"bench": "eval", "worlds": rows})
         }
-        BenchCommand::Form { obstacles, seed, tune } => form_experiment(obstacles, seed, &tune)?,
+        BenchCommand::Form {
+            obstacles,
+            seed,
+            tune,
+        } => form_experiment(obstacles, seed, &tune)?,
     };
     println!("{}", serde_json::to_string_pretty(&out).expect("json"));
     Ok(ExitCode::SUCCESS)
@@ -113,14 +117,19 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
 
 fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliError> {
     let radius = 10.0;
-    let sw = crate::nav::sphere_world::random_disk_world(n, radius, 0.3, seed)
-        .ok_or_else(|| CliError::usage(format!("--obstacles {n}: could not place that many disks")))?;
+    let sw =
+        crate::nav::sphere_world::random_disk_world(n, radius, 0.3, seed).ok_or_else(|| {
+            CliError::usage(format!("--obstacles {n}: could not place that many disks"))
+        })?;
     let mut text = format!(
         "name = \"random_{n}_{seed}\"\ndim = 2\ndestination = [{}, {}]\n[workspace]\nshape = \"ball\"\ncenter = [0.0, 0.0]\nradius = {radius}\n",
         sw.destination[0], sw.destination[1]
     );
     for (c, r) in sw.centers.iter().zip(&sw.radii) {
-        text += &format!("[[obstacles]]\nshape = \"ball\"\ncenter = [{}, {}]\nradius = {r}\n", c[0], c[1]);
+        text += &format!(
+            "[[obstacles]]\nshape = \"ball\"\ncenter = [{}, {}]\nradius = {r}\n",
+            c[0], c[1]
+        );
     }
     let w = match crate::world::parse(&text, std::path::Path::new("random.toml"))? {
         AnyWorld::D2(w) => w,

@@ -120,7 +120,7 @@ pub fn check_report<const D: usize>(w: &World<D>, t: &Tuned<D>, elapsed_s: f64) 
 
 fn num(v: &Value) -> String {
     match v.as_f64() {
-        Some(f) if f == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(f) if f.abs() >= 1e4 || f.abs() < 1e-3 => format!("{f:.3e}"),
         Some(f) => format!("{f:.4}"),
         None => "-".into(),
@@ -130,7 +130,11 @@ fn num(v: &Value) -> String {
 fn point(v: &Value) -> String {
     let parts: Vec<String> = v
         .as_array()
-        .map(|a| a.iter().map(|x| format!("{:.3}", x.as_f64().unwrap_or(f64::NAN))).collect())
+        .map(|a| {
+            a.iter()
+                .map(|x| format!("{:.3}", x.as_f64().unwrap_or(f64::NAN)))
+                .collect()
+        })
         .unwrap_or_default();
     format!("({})", parts.join(", "))
 }
@@ -178,10 +182,8 @@ pub fn human(r: &Value) -> String {
     let dim = r["dim"].as_u64().unwrap_or(2) as usize;
     let mut counts = vec![0; dim + 1];
     for p in &cps {
-        if let Some(i) = p["index"].as_u64() {
-            if (i as usize) <= dim {
-                counts[i as usize] += 1;
-            }
+        if let Some(i) = p["index"].as_u64().filter(|i| (*i as usize) <= dim) {
+            counts[i as usize] += 1;
         }
     }
     s += &format!(
@@ -195,7 +197,11 @@ pub fn human(r: &Value) -> String {
     if let Some(d) = r["diffeomorphism"].as_object() {
         s += &format!(
             "  h_lambda on {} samples: {} folds, {} escaped, min det {}, boundary error {}\n",
-            d["samples"], d["folds"], d["escaped"], num(&d["min_det"]), num(&d["boundary_error"])
+            d["samples"],
+            d["folds"],
+            d["escaped"],
+            num(&d["min_det"]),
+            num(&d["boundary_error"])
         );
     }
     s += &format!("  {:>5}  {:>12}  q\n", "index", "phi");
@@ -218,6 +224,9 @@ pub fn human(r: &Value) -> String {
     for v in r["violations"].as_array().cloned().unwrap_or_default() {
         s += &format!("  violation: {}\n", v.as_str().unwrap_or("?"));
     }
-    s += &format!("  done in {:.2} s\n", r["elapsed_s"].as_f64().unwrap_or(0.0));
+    s += &format!(
+        "  done in {:.2} s\n",
+        r["elapsed_s"].as_f64().unwrap_or(0.0)
+    );
     s
 }

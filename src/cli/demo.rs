@@ -49,7 +49,12 @@ struct Row {
 fn demo_world<const D: usize>(w: &World<D>, a: &DemoArgs) -> Result<Row, CliError> {
     let t0 = Instant::now();
     let opts = a.tune.options(D)?;
-    eprintln!("natmo demo: {} ({}-D, {} obstacles): tuning and certifying ...", w.name, D, w.obstacles.len());
+    eprintln!(
+        "natmo demo: {} ({}-D, {} obstacles): tuning and certifying ...",
+        w.name,
+        D,
+        w.obstacles.len()
+    );
     let t = tuning::tune(w, &opts, &mut |l| tracing::info!("{}: {l}", w.name));
     let starts = random_starts(w, &t, a.starts, 0, 1e-3);
     let o = SimOptions {
@@ -59,7 +64,11 @@ fn demo_world<const D: usize>(w: &World<D>, a: &DemoArgs) -> Result<Row, CliErro
         ..SimOptions::default()
     };
     let runs = run_all(w, &t, &starts, &o);
-    let mut times: Vec<f64> = runs.iter().filter(|r| r.reached).map(|r| r.time_s).collect();
+    let mut times: Vec<f64> = runs
+        .iter()
+        .filter(|r| r.reached)
+        .map(|r| r.time_s)
+        .collect();
     times.sort_by(f64::total_cmp);
     Ok(Row {
         name: w.name.clone(),
@@ -81,13 +90,21 @@ fn demo_world<const D: usize>(w: &World<D>, a: &DemoArgs) -> Result<Row, CliErro
 /// Run `natmo demo`.
 pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     let mut files: Vec<_> = std::fs::read_dir(&a.worlds)
-        .map_err(|e| CliError::usage(format!("{}: cannot read the worlds folder: {e}", a.worlds.display())))?
+        .map_err(|e| {
+            CliError::usage(format!(
+                "{}: cannot read the worlds folder: {e}",
+                a.worlds.display()
+            ))
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(CliError::usage(format!("{}: no world files (*.toml)", a.worlds.display())));
+        return Err(CliError::usage(format!(
+            "{}: no world files (*.toml)",
+            a.worlds.display()
+        )));
     }
     let mut rows = Vec::new();
     for f in &files {
@@ -99,7 +116,18 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     }
     println!(
         "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>9} {:>8} {:>10} {:>7}",
-        "world", "dim", "obstacles", "form", "k", "lambda", "certified", "critical points", "reached", "collided", "median t s", "wall s"
+        "world",
+        "dim",
+        "obstacles",
+        "form",
+        "k",
+        "lambda",
+        "certified",
+        "critical points",
+        "reached",
+        "collided",
+        "median t s",
+        "wall s"
     );
     let mut all_ok = true;
     for r in &rows {
@@ -120,6 +148,12 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
             r.secs
         );
     }
-    println!("(critical points by Morse index: [minima, saddles..., maxima]; runs start at rest at random free points)");
-    Ok(if all_ok { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    println!(
+        "(critical points by Morse index: [minima, saddles..., maxima]; runs start at rest at random free points)"
+    );
+    Ok(if all_ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

@@ -58,10 +58,10 @@ pub struct TuneArgs {
 impl TuneArgs {
     /// Tuning options for a world of dimension `dim`.
     pub fn options(&self, dim: usize) -> Result<crate::nav::tuning::TuningOptions, CliError> {
-        if let Some(w) = self.omega {
-            if !(w.is_finite() && w > 0.0) {
-                return Err(CliError::usage(format!("--omega {w}: must be a finite number > 0")));
-            }
+        if let Some(w) = self.omega.filter(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(CliError::usage(format!(
+                "--omega {w}: must be a finite number > 0"
+            )));
         }
         let mut o = crate::nav::tuning::TuningOptions::default();
         o.census.starts = self

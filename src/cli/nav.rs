@@ -42,7 +42,8 @@ pub fn run(a: NavArgs) -> Result<ExitCode, CliError> {
                 Ok(v) => v,
                 Err(e) => e.to_json(),
             },
-            Err(e) => crate::service::ServiceError::bad(format!("line {}: not JSON: {e}", n + 1)).to_json(),
+            Err(e) => crate::service::ServiceError::bad(format!("line {}: not JSON: {e}", n + 1))
+                .to_json(),
         };
         writeln!(out, "{reply}").map_err(|e| CliError::usage(format!("stdout: {e}")))?;
     }

@@ -53,7 +53,9 @@ fn positive(v: f64, flag: &str) -> Result<f64, CliError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(CliError::usage(format!("{flag}: must be a finite number > 0, got {v}")))
+        Err(CliError::usage(format!(
+            "{flag}: must be a finite number > 0, got {v}"
+        )))
     }
 }
 
@@ -72,7 +74,9 @@ pub fn parse_point<const D: usize>(s: &str, flag: &str) -> Result<[f64; D], CliE
             .parse()
             .map_err(|_| CliError::usage(format!("{flag} {s}: \"{p}\" is not a number")))?;
         if !v.is_finite() {
-            return Err(CliError::usage(format!("{flag} {s}: \"{p}\" is not finite")));
+            return Err(CliError::usage(format!(
+                "{flag} {s}: \"{p}\" is not finite"
+            )));
         }
         out[i] = v;
     }
@@ -80,12 +84,23 @@ pub fn parse_point<const D: usize>(s: &str, flag: &str) -> Result<[f64; D], CliE
 }
 
 /// Random starts in the fitted free space with positive true clearance.
-pub fn random_starts<const D: usize>(w: &World<D>, t: &Tuned<D>, n: usize, seed: u64, tol: f64) -> Vec<[f64; D]> {
+pub fn random_starts<const D: usize>(
+    w: &World<D>,
+    t: &Tuned<D>,
+    n: usize,
+    seed: u64,
+    tol: f64,
+) -> Vec<[f64; D]> {
     crate::sim::random_free_starts(w, &t.nav, t.region.lo, t.region.hi, n, seed, tol)
 }
 
 /// Simulate runs in parallel with a progress bar.
-pub fn run_all<const D: usize>(w: &World<D>, t: &Tuned<D>, starts: &[[f64; D]], o: &SimOptions) -> Vec<Run> {
+pub fn run_all<const D: usize>(
+    w: &World<D>,
+    t: &Tuned<D>,
+    starts: &[[f64; D]],
+    o: &SimOptions,
+) -> Vec<Run> {
     let pb = indicatif::ProgressBar::new(starts.len() as u64);
     pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
     pb.set_style(
@@ -105,7 +120,10 @@ pub fn run_all<const D: usize>(w: &World<D>, t: &Tuned<D>, starts: &[[f64; D]], 
     runs
 }
 
-fn sim_world<const D: usize>(w: &World<D>, a: &SimArgs) -> Result<(serde_json::Value, bool), CliError> {
+fn sim_world<const D: usize>(
+    w: &World<D>,
+    a: &SimArgs,
+) -> Result<(serde_json::Value, bool), CliError> {
     let tolerance = positive(a.tolerance, "--tolerance")?;
     let max_time = positive(a.max_time, "--max-time")?;
     let given: Vec<[f64; D]> = a
@@ -128,7 +146,10 @@ fn sim_world<const D: usize>(w: &World<D>, a: &SimArgs) -> Result<(serde_json::V
         if let Some(b) = t.nav.blocking(s) {
             let what = match b {
                 None => "outside the workspace".to_string(),
-                Some(i) => format!("inside obstacle \"{}\" (fitted envelope)", w.obstacles[i].name),
+                Some(i) => format!(
+                    "inside obstacle \"{}\" (fitted envelope)",
+                    w.obstacles[i].name
+                ),
             };
             return Err(CliError::usage(format!(
                 "--start {}: not in free space of {}: {what}",
@@ -143,8 +164,16 @@ fn sim_world<const D: usize>(w: &World<D>, a: &SimArgs) -> Result<(serde_json::V
         given
     };
     let o = SimOptions {
-        kp: a.kp.map(|v| positive(v, "--kp")).transpose()?.unwrap_or(t.kp),
-        kd: a.kd.map(|v| positive(v, "--kd")).transpose()?.unwrap_or(t.kd),
+        kp: a
+            .kp
+            .map(|v| positive(v, "--kp"))
+            .transpose()?
+            .unwrap_or(t.kp),
+        kd: a
+            .kd
+            .map(|v| positive(v, "--kd"))
+            .transpose()?
+            .unwrap_or(t.kd),
         tolerance,
         max_time_s: max_time,
         record: a.json && !a.no_trajectory,
@@ -153,10 +182,17 @@ fn sim_world<const D: usize>(w: &World<D>, a: &SimArgs) -> Result<(serde_json::V
     let runs = run_all(w, &t, &starts, &o);
     let reached = runs.iter().filter(|r| r.reached).count();
     let collided = runs.iter().filter(|r| r.collided).count();
-    let mut times: Vec<f64> = runs.iter().filter(|r| r.reached).map(|r| r.time_s).collect();
+    let mut times: Vec<f64> = runs
+        .iter()
+        .filter(|r| r.reached)
+        .map(|r| r.time_s)
+        .collect();
     times.sort_by(f64::total_cmp);
     let median_time = times.get(times.len() / 2).copied();
-    let min_clear = runs.iter().map(|r| r.min_clearance).fold(f64::INFINITY, f64::min);
+    let min_clear = runs
+        .iter()
+        .map(|r| r.min_clearance)
+        .fold(f64::INFINITY, f64::min);
     let ok = reached == runs.len() && collided == 0;
     Ok((
         json!({
@@ -198,8 +234,14 @@ pub fn run(a: SimArgs) -> Result<ExitCode, CliError> {
             s["runs"],
             s["reached"],
             s["collided"],
-            s["median_time_s"].as_f64().map(|v| format!("{v:.1}")).unwrap_or("-".into()),
-            s["max_time_s"].as_f64().map(|v| format!("{v:.1}")).unwrap_or("-".into()),
+            s["median_time_s"]
+                .as_f64()
+                .map(|v| format!("{v:.1}"))
+                .unwrap_or("-".into()),
+            s["max_time_s"]
+                .as_f64()
+                .map(|v| format!("{v:.1}"))
+                .unwrap_or("-".into()),
             s["min_clearance"].as_f64().unwrap_or(f64::NAN),
             report["form"].as_str().unwrap_or("?"),
             report["k"],
@@ -207,5 +249,9 @@ pub fn run(a: SimArgs) -> Result<ExitCode, CliError> {
             report["kd"].as_f64().unwrap_or(f64::NAN),
         );
     }
-    Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

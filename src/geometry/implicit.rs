@@ -69,9 +69,7 @@ impl<const D: usize> RadialFn<D> {
                 powers[i][p] = powers[i][p - 1] * uv[i];
             }
         }
-        let pw = |i: usize, e: i32| -> f64 {
-            if e < 0 { 0.0 } else { powers[i][e as usize] }
-        };
+        let pw = |i: usize, e: i32| -> f64 { if e < 0 { 0.0 } else { powers[i][e as usize] } };
         let mut val = 0.0;
         let mut g = [0.0; D];
         let mut h = [[0.0; D]; D];
@@ -264,7 +262,8 @@ impl<const D: usize> Implicit<D> {
                 let mut sin = vec![0.0; l + 1];
                 for j in 0..n {
                     let th = j as f64 * std::f64::consts::TAU / n as f64;
-                    let u: [f64; D] = std::array::from_fn(|i| if i == 0 { th.cos() } else { th.sin() });
+                    let u: [f64; D] =
+                        std::array::from_fn(|i| if i == 0 { th.cos() } else { th.sin() });
                     let r = radial.eval(&u);
                     for k in 0..=l {
                         let w = if k == 0 { 1.0 } else { 2.0 } / n as f64;
@@ -289,7 +288,9 @@ impl<const D: usize> Implicit<D> {
     pub fn inv_radius_at<T: Scalar>(&self, q: &[T; D]) -> T {
         match self {
             Implicit::Ball { radius, .. } => T::cst(1.0 / radius),
-            Implicit::Trig { center, cos, sin } => trig_radius(&vec::sub_c(q, center), cos, sin).recip(),
+            Implicit::Trig { center, cos, sin } => {
+                trig_radius(&vec::sub_c(q, center), cos, sin).recip()
+            }
             Implicit::Quadric { center, .. } | Implicit::Radial { center, .. } => {
                 let d = vec::sub_c(q, center);
                 let n2 = vec::norm2(&d);
@@ -346,11 +347,20 @@ fn trig_radius<T: Scalar, const D: usize>(d: &[T; D], cos: &[f64], sin: &[f64]) 
     // θ = atan2(y, x): ∇θ = (−y, x)/r², ∇²θ = [[2xy, y²−x²], [y²−x², −2xy]]/r⁴.
     let g = [-y / r2, x / r2];
     let r4 = r2 * r2;
-    let h = [[2.0 * x * y / r4, (y * y - x * x) / r4], [(y * y - x * x) / r4, -2.0 * x * y / r4]];
+    let h = [
+        [2.0 * x * y / r4, (y * y - x * x) / r4],
+        [(y * y - x * x) / r4, -2.0 * x * y / r4],
+    ];
     let df = [f1 * g[0], f1 * g[1]];
     let d2f = [
-        [f2 * g[0] * g[0] + f1 * h[0][0], f2 * g[0] * g[1] + f1 * h[0][1]],
-        [f2 * g[1] * g[0] + f1 * h[1][0], f2 * g[1] * g[1] + f1 * h[1][1]],
+        [
+            f2 * g[0] * g[0] + f1 * h[0][0],
+            f2 * g[0] * g[1] + f1 * h[0][1],
+        ],
+        [
+            f2 * g[1] * g[0] + f1 * h[1][0],
+            f2 * g[1] * g[1] + f1 * h[1][1],
+        ],
     ];
     T::compose(&[d[0], d[1]], f, &df, &d2f)
 }
@@ -371,7 +381,9 @@ mod tests {
     fn fast_radial_eval_matches_jet_products() {
         use crate::scalar::Jet2;
         let basis = RadialFn::<3>::basis(5);
-        let coeffs: Vec<f64> = (0..basis.len()).map(|i| ((i * 37 % 11) as f64 - 5.0) * 0.1).collect();
+        let coeffs: Vec<f64> = (0..basis.len())
+            .map(|i| ((i * 37 % 11) as f64 - 5.0) * 0.1)
+            .collect();
         let r = RadialFn::new(5, coeffs);
         let q = [0.3, -0.7, 0.2];
         let u = Jet2::<3>::point(&q);
@@ -391,7 +403,9 @@ mod tests {
     fn trig_form_is_the_same_function() {
         use crate::scalar::Jet2;
         let basis = RadialFn::<2>::basis(7);
-        let coeffs: Vec<f64> = (0..basis.len()).map(|i| ((i * 13 % 7) as f64 - 3.0) * 0.05).collect();
+        let coeffs: Vec<f64> = (0..basis.len())
+            .map(|i| ((i * 13 % 7) as f64 - 3.0) * 0.05)
+            .collect();
         let mut coeffs = coeffs;
         // make it positive: add 2 (u·u)^3 to the degree-6 part
         let radial = {
@@ -406,7 +420,10 @@ mod tests {
             r.coeffs = coeffs;
             r
         };
-        let slow = Implicit::Radial { center: [0.5, -1.0], radial };
+        let slow = Implicit::Radial {
+            center: [0.5, -1.0],
+            radial,
+        };
         let fast = slow.fast();
         assert!(matches!(fast, Implicit::Trig { .. }));
         for q in [[3.0, 1.0], [-2.0, 0.5], [0.5, 2.0], [0.4, -3.5]] {

@@ -128,7 +128,7 @@ pub struct Region<const D: usize> {
 
 /// `χ` of a ball in `R^D` with `m` disjoint star-shaped holes.
 pub fn euler_characteristic(dim: usize, m: usize) -> i64 {
-    let s = if dim % 2 == 0 { -1 } else { 1 };
+    let s = if dim.is_multiple_of(2) { -1 } else { 1 };
     1 + s * m as i64
 }
 
@@ -230,7 +230,7 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
     }
     let morse_sum: i64 = points
         .iter()
-        .map(|p| if p.index % 2 == 0 { 1 } else { -1 })
+        .map(|p| if p.index.is_multiple_of(2) { 1 } else { -1 })
         .sum();
     if morse_sum != region.euler_characteristic {
         violations.push(format!(

@@ -188,7 +188,8 @@ impl<const D: usize> PurgingMap<D> {
     fn preimage_from(&self, p: &[f64; D], q0: [f64; D]) -> Option<[f64; D]> {
         let scale = self.workspace_rho;
         let mut q = q0;
-        let resid = |h: &[f64; D]| crate::linalg::norm(&std::array::from_fn::<f64, D, _>(|i| h[i] - p[i]));
+        let resid =
+            |h: &[f64; D]| crate::linalg::norm(&std::array::from_fn::<f64, D, _>(|i| h[i] - p[i]));
         let (mut h, mut dh) = self.jacobian(&q)?;
         let mut r = resid(&h);
         for _ in 0..200 {

@@ -260,7 +260,13 @@ impl<const D: usize> NavigationFunction<D> for SphereWorld<D> {
             }
             true
         };
-        if !add(&self.workspace_center, -1.0, self.workspace_radius.powi(2), -1.0, &mut out) {
+        if !add(
+            &self.workspace_center,
+            -1.0,
+            self.workspace_radius.powi(2),
+            -1.0,
+            &mut out,
+        ) {
             return nan;
         }
         for (c, r) in self.centers.iter().zip(&self.radii) {
@@ -299,6 +305,71 @@ impl<const D: usize> SphereWorld<D> {
     pub fn gradient_generic(&self, q: &[f64; D]) -> (f64, [f64; D]) {
         let j = self.eval(&Jet1::point(q));
         (j.re, j.grad)
+    }
+}
+
+/// A random disk world for experiments and benchmarks: `n` disjoint disks (radii in
+/// `[0.2, 0.6]·spacing`) in a workspace disk of radius `radius` at the origin, with at least
+/// `gap` between any two boundaries, and a free destination. `None` if `n` disks do not fit
+/// after many tries.
+pub fn random_disk_world(n: usize, radius: f64, gap: f64, seed: u64) -> Option<SphereWorld<2>> {
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+    let mut rng = StdRng::seed_from_u64(seed);
+    let spacing = radius / (n as f64).sqrt().max(1.0);
+    let mut centers: Vec<[f64; 2]> = Vec::new();
+    let mut radii: Vec<f64> = Vec::new();
+    let mut tries = 0;
+    while centers.len() < n {
+        tries += 1;
+        if tries > 200_000 {
+            return None;
+        }
+        let r = rng.random_range(0.2..0.6) * spacing * 0.5;
+        let c = [
+            rng.random_range(-radius..radius),
+            rng.random_range(-radius..radius),
+        ];
+        if vec::dist(&c, &[0.0, 0.0]) + r + gap > radius {
+            continue;
+        }
+        if centers
+            .iter()
+            .zip(&radii)
+            .any(|(c2, r2)| vec::dist(&c, c2) < r + r2 + gap)
+        {
+            continue;
+        }
+        centers.push(c);
+        radii.push(r);
+    }
+    loop {
+        tries += 1;
+        if tries > 400_000 {
+            return None;
+        }
+        let d = [
+            rng.random_range(-radius..radius),
+            rng.random_range(-radius..radius),
+        ];
+        if vec::dist(&d, &[0.0, 0.0]) + gap > radius {
+            continue;
+        }
+        if centers
+            .iter()
+            .zip(&radii)
+            .all(|(c, r)| vec::dist(&d, c) > r + gap)
+        {
+            return Some(SphereWorld {
+                destination: d,
+                workspace_center: [0.0, 0.0],
+                workspace_radius: radius,
+                centers,
+                radii,
+                k: 2.0,
+                form: Form::KoditschekRimon,
+            });
+        }
     }
 }
 
@@ -352,7 +423,9 @@ mod tests {
             for i in 0..2 {
                 assert!((a.grad[i] - b.grad[i]).abs() < 1e-12 * (1.0 + b.grad[i].abs()));
                 for j in 0..2 {
-                    assert!((a.hess[i][j] - b.hess[i][j]).abs() < 1e-11 * (1.0 + b.hess[i][j].abs()));
+                    assert!(
+                        (a.hess[i][j] - b.hess[i][j]).abs() < 1e-11 * (1.0 + b.hess[i][j].abs())
+                    );
                 }
             }
         }
@@ -366,60 +439,5 @@ mod tests {
         assert_eq!(j.grad, [0.0, 0.0]);
         assert!(j.hess[0][0] > 0.0 && j.hess[1][1] > 0.0);
         assert!(j.hess[0][0].is_finite());
-    }
-}
-
-/// A random disk world for experiments and benchmarks: `n` disjoint disks (radii in
-/// `[0.2, 0.6]·spacing`) in a workspace disk of radius `radius` at the origin, with at least
-/// `gap` between any two boundaries, and a free destination. `None` if `n` disks do not fit
-/// after many tries.
-pub fn random_disk_world(n: usize, radius: f64, gap: f64, seed: u64) -> Option<SphereWorld<2>> {
-    use rand::rngs::StdRng;
-    use rand::{RngExt, SeedableRng};
-    let mut rng = StdRng::seed_from_u64(seed);
-    let spacing = radius / (n as f64).sqrt().max(1.0);
-    let mut centers: Vec<[f64; 2]> = Vec::new();
-    let mut radii: Vec<f64> = Vec::new();
-    let mut tries = 0;
-    while centers.len() < n {
-        tries += 1;
-        if tries > 200_000 {
-            return None;
-        }
-        let r = rng.random_range(0.2..0.6) * spacing * 0.5;
-        let c = [rng.random_range(-radius..radius), rng.random_range(-radius..radius)];
-        if vec::dist(&c, &[0.0, 0.0]) + r + gap > radius {
-            continue;
-        }
-        if centers
-            .iter()
-            .zip(&radii)
-            .any(|(c2, r2)| vec::dist(&c, c2) < r + r2 + gap)
-        {
-            continue;
-        }
-        centers.push(c);
-        radii.push(r);
-    }
-    loop {
-        tries += 1;
-        if tries > 400_000 {
-            return None;
-        }
-        let d = [rng.random_range(-radius..radius), rng.random_range(-radius..radius)];
-        if vec::dist(&d, &[0.0, 0.0]) + gap > radius {
-            continue;
-        }
-        if centers.iter().zip(&radii).all(|(c, r)| vec::dist(&d, c) > r + gap) {
-            return Some(SphereWorld {
-                destination: d,
-                workspace_center: [0.0, 0.0],
-                workspace_radius: radius,
-                centers,
-                radii,
-                k: 2.0,
-                form: Form::KoditschekRimon,
-            });
-        }
     }
 }

@@ -93,7 +93,11 @@ impl<const D: usize> Nav<D> {
 /// as starting points: if `h_λ` is a diffeomorphism they are exactly the critical points of
 /// `φ ∘ h_λ`. The census of `φ ∘ h_λ` itself then starts from them and from a fifth as many
 /// random points, and classifies whatever it finds on the composite.
-pub fn certify<const D: usize>(nav: &Nav<D>, region: &Region<D>, opts: &CensusOptions) -> Census<D> {
+pub fn certify<const D: usize>(
+    nav: &Nav<D>,
+    region: &Region<D>,
+    opts: &CensusOptions,
+) -> Census<D> {
     match nav {
         Nav::Sphere(_) => census::run(nav, region, opts),
         Nav::Star(s) => {
@@ -326,7 +330,9 @@ pub fn check_diffeo<const D: usize>(
             (map.obstacles[j - 1].center(), map.rho[j - 1])
         };
         let err = match map.boundary_image(*j, q) {
-            Some(h) => ((norm(&std::array::from_fn::<f64, D, _>(|i| h[i] - c[i])) - rho) / rho).abs(),
+            Some(h) => {
+                ((norm(&std::array::from_fn::<f64, D, _>(|i| h[i] - c[i])) - rho) / rho).abs()
+            }
             None => f64::INFINITY,
         };
         boundary_error = boundary_error.max(err);
@@ -341,11 +347,19 @@ pub fn check_diffeo<const D: usize>(
 }
 
 /// Points just inside free space next to every fitted boundary (`j = 0` the workspace).
-fn boundary_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) -> Vec<(usize, [f64; D])> {
+fn boundary_samples<const D: usize>(
+    map: &PurgingMap<D>,
+    per: usize,
+    seed: u64,
+) -> Vec<(usize, [f64; D])> {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut out = Vec::new();
     for j in 0..=map.obstacles.len() {
-        let imp = if j == 0 { &map.workspace } else { &map.obstacles[j - 1] };
+        let imp = if j == 0 {
+            &map.workspace
+        } else {
+            &map.obstacles[j - 1]
+        };
         let c = imp.center();
         for _ in 0..per {
             let mut u: [f64; D] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
@@ -419,7 +433,11 @@ pub fn tune<const D: usize>(
         }
         None => {
             // Up the ladder to the first pass, then bisect the integers below it.
-            let ladder: Vec<f64> = K_LADDER.iter().copied().filter(|k| *k <= opts.k_max).collect();
+            let ladder: Vec<f64> = K_LADDER
+                .iter()
+                .copied()
+                .filter(|k| *k <= opts.k_max)
+                .collect();
             let mut lo = None;
             let mut hi = None;
             for &kc in &ladder {
@@ -457,7 +475,12 @@ pub fn tune<const D: usize>(
             (nav, None, c)
         }
         Nav::Star(s) => {
-            let dsamples = free_samples(&base, &region, opts.diffeo_samples, opts.census.seed ^ 0xd1ff);
+            let dsamples = free_samples(
+                &base,
+                &region,
+                opts.diffeo_samples,
+                opts.census.seed ^ 0xd1ff,
+            );
             let bsamples = boundary_samples(&s.map, 64, opts.census.seed ^ 0xb0);
             let lambdas: Vec<f64> = match world.tuning.lambda {
                 Some(l) => vec![l],
@@ -489,7 +512,9 @@ pub fn tune<const D: usize>(
                 } else {
                     c.violations[0].clone()
                 };
-                progress(&format!("lambda = {lam:.0e}: diffeomorphism on samples; census: {outcome}"));
+                progress(&format!(
+                    "lambda = {lam:.0e}: diffeomorphism on samples; census: {outcome}"
+                ));
                 steps.push(TuneStep {
                     k,
                     lambda: Some(lam),
@@ -539,7 +564,11 @@ pub fn tune<const D: usize>(
             .par_iter()
             .map(|s| {
                 let r = crate::sim::simulate(&n, &clearance, s, &o);
-                if r.reached { r.time_s * OMEGA0 } else { f64::INFINITY }
+                if r.reached {
+                    r.time_s * OMEGA0
+                } else {
+                    f64::INFINITY
+                }
             })
             .collect();
         times.sort_by(f64::total_cmp);
@@ -554,7 +583,11 @@ pub fn tune<const D: usize>(
     } else {
         Form::Conditioned
     });
-    let t1 = if form == Form::KoditschekRimon { t_kr } else { t_cond };
+    let t1 = if form == Form::KoditschekRimon {
+        t_kr
+    } else {
+        t_cond
+    };
     let omega = opts.omega.unwrap_or_else(|| {
         if t1.is_finite() {
             (t1 / opts.target_time_s).clamp(1.0, 1e5)

@@ -86,9 +86,11 @@ struct NavRequest {
 
 /// Parse a JSON array of `D` finite numbers.
 pub fn vector<const D: usize>(v: &Value, field: &str) -> Result<[f64; D], ServiceError> {
-    let arr = v
-        .as_array()
-        .ok_or_else(|| ServiceError::bad(format!("field \"{field}\": expected an array of {D} numbers")))?;
+    let arr = v.as_array().ok_or_else(|| {
+        ServiceError::bad(format!(
+            "field \"{field}\": expected an array of {D} numbers"
+        ))
+    })?;
     if arr.len() != D {
         return Err(ServiceError::bad(format!(
             "field \"{field}\": expected {D} numbers, got {}",
@@ -101,7 +103,9 @@ pub fn vector<const D: usize>(v: &Value, field: &str) -> Result<[f64; D], Servic
             .as_f64()
             .ok_or_else(|| ServiceError::bad(format!("field \"{field}\"[{i}]: not a number")))?;
         if !f.is_finite() {
-            return Err(ServiceError::bad(format!("field \"{field}\"[{i}]: not finite")));
+            return Err(ServiceError::bad(format!(
+                "field \"{field}\"[{i}]: not finite"
+            )));
         }
         out[i] = f;
     }

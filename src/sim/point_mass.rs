@@ -134,7 +134,12 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
     const A21: f64 = 1.0 / 5.0;
     const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
     const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
-    const A5: [f64; 4] = [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0];
+    const A5: [f64; 4] = [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+    ];
     const A6: [f64; 5] = [
         9017.0 / 3168.0,
         -355.0 / 33.0,
@@ -142,7 +147,14 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
         49.0 / 176.0,
         -5103.0 / 18656.0,
     ];
-    const B: [f64; 6] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0];
+    const B: [f64; 6] = [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ];
     const E: [f64; 7] = [
         71.0 / 57600.0,
         0.0,
@@ -157,24 +169,44 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
         let stages = (|| {
             let k2 = deriv(nav, &axpy(&s, &[(A21, &k1)], h), o)?;
             let k3 = deriv(nav, &axpy(&s, &[(A3[0], &k1), (A3[1], &k2)], h), o)?;
-            let k4 = deriv(nav, &axpy(&s, &[(A4[0], &k1), (A4[1], &k2), (A4[2], &k3)], h), o)?;
+            let k4 = deriv(
+                nav,
+                &axpy(&s, &[(A4[0], &k1), (A4[1], &k2), (A4[2], &k3)], h),
+                o,
+            )?;
             let k5 = deriv(
                 nav,
-                &axpy(&s, &[(A5[0], &k1), (A5[1], &k2), (A5[2], &k3), (A5[3], &k4)], h),
+                &axpy(
+                    &s,
+                    &[(A5[0], &k1), (A5[1], &k2), (A5[2], &k3), (A5[3], &k4)],
+                    h,
+                ),
                 o,
             )?;
             let k6 = deriv(
                 nav,
                 &axpy(
                     &s,
-                    &[(A6[0], &k1), (A6[1], &k2), (A6[2], &k3), (A6[3], &k4), (A6[4], &k5)],
+                    &[
+                        (A6[0], &k1),
+                        (A6[1], &k2),
+                        (A6[2], &k3),
+                        (A6[3], &k4),
+                        (A6[4], &k5),
+                    ],
                     h,
                 ),
                 o,
             )?;
             let next = axpy(
                 &s,
-                &[(B[0], &k1), (B[2], &k3), (B[3], &k4), (B[4], &k5), (B[5], &k6)],
+                &[
+                    (B[0], &k1),
+                    (B[2], &k3),
+                    (B[3], &k4),
+                    (B[4], &k5),
+                    (B[5], &k6),
+                ],
                 h,
             );
             let k7 = deriv(nav, &next, o)?;
@@ -219,7 +251,11 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
             last_rec = t;
         }
         reached = dist(&s.0) < o.tolerance;
-        h *= if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+        h *= if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        };
     }
     if o.record && traj.last().map(|p| p.as_slice()) != Some(s.0.as_slice()) {
         traj.push(s.0.to_vec());
