@@ -246,3 +246,24 @@ fn census_finds_the_saddles_of_me570() {
     let c = census::run(&w, &region([0.0, 0.0], 10.0, 3), &CensusOptions::default());
     assert!(!c.certified());
 }
+
+/// The contract on the functions natmo actually serves: tuned bundled worlds, including fitted
+/// radial envelopes (trigonometric in 2-D, spherical harmonics in 3-D) under h_λ.
+#[test]
+fn bundled_worlds_contract() {
+    use natmo::nav::tuning::{TuningOptions, region, tune};
+    use natmo::world::AnyWorld;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
+    for name in ["star_boxes.toml", "me570.toml", "spatial.toml"] {
+        match natmo::world::load(&dir.join(name)).unwrap() {
+            AnyWorld::D2(w) => {
+                let t = tune(&w, &TuningOptions::default(), &mut |_| {});
+                check_contract(&t.nav, &region(&w), name);
+            }
+            AnyWorld::D3(w) => {
+                let t = tune(&w, &TuningOptions::default(), &mut |_| {});
+                check_contract(&t.nav, &region(&w), name);
+            }
+        }
+    }
+}
