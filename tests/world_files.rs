@@ -607,6 +607,49 @@ fn workspace_fit_stays_inside() {
         assert!(ws.implicit.radius(&u) <= ws.rho + 1e-9);
     }
     assert!(ws.rho > 4.0 && ws.rho < 7.3);
+
+    // a non-convex star-shaped polygon workspace, centre found by the kernel search
+    let w = world2(
+        "dim = 2\ndestination = [0, -3]\n[workspace]\nshape = \"polygon\"\n\
+         vertices = [[-6, -6], [6, -6], [6, 6], [0, 2], [-6, 6]]\n\
+         [[obstacles]]\nshape = \"ball\"\ncenter = [3, -2]\nradius = 1\n",
+    );
+    let ws = &w.workspace;
+    let c = ws.implicit.center();
+    for u in dirs::<2>(4000) {
+        let p = true_boundary(ws, &c, &u);
+        assert!(
+            ws.implicit.beta(&p) >= -1e-9,
+            "fitted workspace leaves the true one at {p:?}"
+        );
+    }
+    // obstacles must stay inside a polygon workspace
+    rejects(
+        "dim = 2\ndestination = [0, -3]\n[workspace]\nshape = \"polygon\"\n\
+         vertices = [[-6, -6], [6, -6], [6, 6], [0, 2], [-6, 6]]\n\
+         [[obstacles]]\nname = \"notch\"\nshape = \"ball\"\ncenter = [0, 3]\nradius = 0.5\n",
+        &["obstacle \"notch\"", "leaves the workspace"],
+    );
+}
+
+#[test]
+fn spatial_workspace_box() {
+    let w = world3(
+        "dim = 3\ndestination = [0, 0, -2]\n[workspace]\nshape = \"cuboid\"\ncenter = [0, 0, 0]\n\
+         half_extents = [5, 4, 3]\nrpy = [0.1, 0.2, 0.3]\n\
+         [[obstacles]]\nshape = \"ellipsoid\"\ncenter = [1, 1, 0]\nsemi_axes = [1, 0.5, 0.5]\n",
+        &[],
+    );
+    let ws = &w.workspace;
+    assert!(!ws.exact && ws.margin > 0.0 && ws.rho >= 3.0);
+    let c = ws.implicit.center();
+    for u in dirs::<3>(3000) {
+        let p = true_boundary(ws, &c, &u);
+        assert!(
+            ws.implicit.beta(&p) >= -1e-9,
+            "fitted workspace leaves the true one at {p:?}"
+        );
+    }
 }
 
 fn octahedron_obj(r: f64) -> (String, String) {

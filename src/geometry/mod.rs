@@ -23,6 +23,7 @@ pub mod quadric;
 pub mod shape2d;
 pub mod shape3d;
 pub mod shapes;
+mod surface;
 
 pub use implicit::{Implicit, RadialFn};
 

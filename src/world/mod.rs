@@ -1,5 +1,16 @@
 //! Obstacle worlds: the file format (CONTRACT.md), validation with named errors, and the
 //! fitted world that the navigation functions are built on.
+//!
+//! [`load`] reads a world file, [`parse`] takes its text; both return an [`AnyWorld`] or a
+//! [`WorldError`] whose `Display` is one line, `<path>: obstacle "<name>": <reason>` (or
+//! `workspace:`, `destination:`, `tuning:`, a top-level key, or nothing for file-level
+//! problems). All coordinates are in the world frame, SI units, angles in radians.
+//!
+//! Loading validates each shape (sizes, degeneracy, orientation, star-shapedness about the
+//! given or computed centre), the true placement (obstacles pairwise disjoint and inside the
+//! workspace, the destination in free space), fits every boundary (exact for balls,
+//! ellipses and ellipsoids; an inflated [`crate::geometry::RadialFn`] otherwise, see
+//! [`crate::geometry::fit`]) and validates the fitted world the same way.
 
 pub mod build;
 pub mod error;
