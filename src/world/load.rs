@@ -389,31 +389,46 @@ fn check_fitted<const D: usize>(
     Ok(())
 }
 
-/// The smallest true clearance between two obstacles, sampled on the first one's boundary.
-fn pair_clearance<const D: usize>(a: &Boundary<D>, b: &Boundary<D>) -> f64 {
-    let c = a.implicit.center();
+/// Boundary points of a star-shaped true shape, by bisection of its signed distance along
+/// rays from its centre (only for error messages).
+fn true_boundary_points<const D: usize>(b: &Boundary<D>) -> Vec<[f64; D]> {
+    let c = b.implicit.center();
     fit::directions::<D>(if D == 2 { 720 } else { 2000 }, 0.0)
         .into_iter()
         .filter_map(|u| {
-            let r = (1..=200)
-                .map(|k| k as f64 * 0.01 * a.implicit.radius(&u))
-                .find(|&r| a.truth.signed_distance(&la::axpy(&c, r, &u)) >= 0.0)?;
-            Some(b.truth.signed_distance(&la::axpy(&c, r, &u)))
+            let at = |r: f64| la::axpy(&c, r, &u);
+            let mut hi = 2.0 * b.implicit.radius(&u);
+            if !(b.truth.signed_distance(&at(hi)) >= 0.0) {
+                return None;
+            }
+            let mut lo = 0.0;
+            for _ in 0..50 {
+                let m = 0.5 * (lo + hi);
+                if b.truth.signed_distance(&at(m)) < 0.0 {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            Some(at(hi))
         })
+        .collect()
+}
+
+/// The smallest true clearance between two obstacles, sampled on the first one's boundary.
+fn pair_clearance<const D: usize>(a: &Boundary<D>, b: &Boundary<D>) -> f64 {
+    true_boundary_points(a)
+        .iter()
+        .map(|p| b.truth.signed_distance(p))
         .fold(f64::INFINITY, f64::min)
         .max(0.0)
 }
 
+/// The smallest true clearance between an obstacle and the workspace boundary.
 fn obs_ws_clearance<const D: usize>(o: &Boundary<D>, ws: &Boundary<D>) -> f64 {
-    let c = o.implicit.center();
-    fit::directions::<D>(if D == 2 { 720 } else { 2000 }, 0.0)
-        .into_iter()
-        .filter_map(|u| {
-            let r = (1..=200)
-                .map(|k| k as f64 * 0.01 * o.implicit.radius(&u))
-                .find(|&r| o.truth.signed_distance(&la::axpy(&c, r, &u)) >= 0.0)?;
-            Some(-ws.truth.signed_distance(&la::axpy(&c, r, &u)))
-        })
+    true_boundary_points(o)
+        .iter()
+        .map(|p| -ws.truth.signed_distance(p))
         .fold(f64::INFINITY, f64::min)
         .max(0.0)
 }
