@@ -21,12 +21,14 @@ pub type Mat3 = Matrix3<f64>;
 pub type Vec3 = Vector3<f64>;
 
 /// `J(w)`, the skew matrix with `hat(w) · v = w × v`.
+#[inline]
 pub fn hat(w: &Vec3) -> Mat3 {
     Mat3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0)
 }
 
 /// `J⁻¹` of the skew part of `m`: `vee(hat(w)) = w`, and for any matrix
 /// `vee(m) = vee((m − mᵀ)/2)`.
+#[inline]
 pub fn vee(m: &Mat3) -> Vec3 {
     Vec3::new(
         0.5 * (m[(2, 1)] - m[(1, 2)]),
@@ -37,7 +39,17 @@ pub fn vee(m: &Mat3) -> Vec3 {
 
 /// The exponential map: the rotation by angle `|w|` about `w/|w|` (Rodrigues), accurate to
 /// a few ulps for every `w`, including `w = 0`.
+#[inline]
 pub fn exp(w: &Vec3) -> Mat3 {
+    exp_minus_identity(w) + Mat3::identity()
+}
+
+/// `exp(w) − I`, computed without forming `I` (so a small rotation's increment keeps its
+/// relative precision). Integrators update `R ← R + R·(exp(Θ) − I)`: the rounding of the
+/// increment is then relative to `|Θ|`, which keeps a steady spin's round-off from adding up
+/// coherently step after step.
+#[inline]
+pub fn exp_minus_identity(w: &Vec3) -> Mat3 {
     let t2 = w.norm_squared();
     // R = I + a·J(w) + b·J(w)², a = sin θ/θ, b = (1 − cos θ)/θ².
     let (a, b) = if t2 < 1e-2 {
@@ -51,7 +63,7 @@ pub fn exp(w: &Vec3) -> Mat3 {
         (2.0 * sh * ch / t, 2.0 * sh * sh / t2)
     };
     // J(w)² = w wᵀ − θ² I.
-    let d = 1.0 - b * t2;
+    let d = -b * t2;
     let (x, y, z) = (w.x, w.y, w.z);
     Mat3::new(
         d + b * x * x,
@@ -74,12 +86,14 @@ fn sin_cos_parts(r: &Mat3) -> (Vec3, f64) {
 
 /// The rotation angle in `[0, π]`: the geodesic distance from `I` in the bi-invariant metric
 /// with `|J(w)|² = |w|²`. Finite for any finite matrix (drift is tolerated).
+#[inline]
 pub fn angle(r: &Mat3) -> f64 {
     let (s, c) = sin_cos_parts(r);
     s.norm().atan2(c)
 }
 
 /// The geodesic distance `angle(aᵀ b)` between two rotations, in `[0, π]`.
+#[inline]
 pub fn distance(a: &Mat3, b: &Mat3) -> f64 {
     angle(&(a.transpose() * b))
 }
@@ -121,6 +135,7 @@ pub fn log(r: &Mat3) -> Vec3 {
 /// `d/dt exp(Θ) = exp(Θ)·J(v)` when `Θ̇ = dexp_inv(Θ, v)`. Used by RKMK integrators:
 /// `J_r⁻¹(Θ) = I + ½J(Θ) + β J(Θ)²`, `β = (1 − (θ/2) cot(θ/2))/θ²` (`1/12` at `θ = 0`).
 /// Valid for `|Θ| < 2π`.
+#[inline]
 pub fn dexp_inv(theta: &Vec3, v: &Vec3) -> Vec3 {
     let t2 = theta.norm_squared();
     let beta = if t2 < 1e-2 {
@@ -180,6 +195,7 @@ pub fn rows(m: &Mat3) -> [[f64; 3]; 3] {
 }
 
 /// The rotation of a unit quaternion `[w, x, y, z]` (not checked; see [`quat_checked`]).
+#[inline]
 pub fn quat_to_rotation(q: &[f64; 4]) -> Mat3 {
     let [w, x, y, z] = *q;
     Mat3::new(
@@ -211,6 +227,7 @@ pub fn quat_checked(q: &[f64; 4], tol: f64) -> Result<[f64; 4], String> {
 
 /// The unit quaternion `[w, x, y, z]` of a rotation, with `w ≥ 0` (Shepperd's method: read
 /// from the largest of the four squared components, so accurate everywhere).
+#[inline]
 pub fn rotation_to_quat(r: &Mat3) -> [f64; 4] {
     let tr = r.trace();
     let d = [tr, r[(0, 0)], r[(1, 1)], r[(2, 2)]];
@@ -307,6 +324,7 @@ pub fn random_in_ball<G: RngExt + ?Sized>(rng: &mut G, radius: f64) -> Vec3 {
 /// Z-Y-X (yaw, pitch, roll) Euler angles `[roll, pitch, yaw]` of `R = Rz(yaw)·Ry(pitch)·Rx(roll)`:
 /// roll and yaw in `(−π, π]`, pitch in `[−π/2, π/2]`. The chart is singular at pitch `±π/2`
 /// (gimbal lock), where roll and yaw are not determined and jump.
+#[inline]
 pub fn euler_zyx(r: &Mat3) -> Vec3 {
     let pitch = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
     let roll = r[(2, 1)].atan2(r[(2, 2)]);

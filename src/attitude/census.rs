@@ -90,7 +90,7 @@ pub struct ControllerCensus {
     pub median_time_to_1deg_s: Option<f64>,
     /// Median angle travelled beyond the geodesic, rad.
     pub median_extra_angle_rad: f64,
-    /// Runs that travelled more than 90° beyond the geodesic angle.
+    /// Runs whose error rotated net through a half turn ([`RunReport::unwound`]).
     pub unwound: usize,
     /// Median number of switches.
     pub median_switches: f64,
@@ -223,10 +223,7 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
                 median_time_to_1deg_s: median(rs.iter().filter_map(|r| r.time_to_1deg_s).collect()),
                 median_extra_angle_rad: median(rs.iter().map(|r| r.extra_angle_rad).collect())
                     .unwrap_or(0.0),
-                unwound: rs
-                    .iter()
-                    .filter(|r| r.extra_angle_rad > std::f64::consts::FRAC_PI_2)
-                    .count(),
+                unwound: rs.iter().filter(|r| r.unwound).count(),
                 median_switches: median(switches).unwrap_or(0.0),
                 max_switches: rs.iter().map(|r| r.switches).max().unwrap_or(0),
                 median_peak_torque: median(rs.iter().map(|r| r.peak_torque).collect())

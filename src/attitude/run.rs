@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::attitude::satellite::Satellite;
 use crate::control::{Controller, Reference};
 use crate::sim::rigid_body::{BodyState, rkmk4_step};
-use crate::so3::{Mat3, Vec3, angle, distance, quat_to_rotation, rotation_to_quat};
+use crate::so3::{Mat3, Vec3, angle, distance, quat_to_rotation, rotation_to_quat, vee};
 
 /// A start: attitude as a unit quaternion (its sign starts the quaternion lift) and rate.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -112,6 +112,9 @@ pub struct RunReport {
     pub travelled_angle_rad: f64,
     /// `travelled − initial`: the angle beyond the geodesic (unwinding shows here), rad.
     pub extra_angle_rad: f64,
+    /// Whether the error rotated net through a half turn: its continuous quaternion lift,
+    /// started at `q_w ≥ 0`, ended with `q_w < 0` (the topological signature of unwinding).
+    pub unwound: bool,
     /// Error angle at the end, rad.
     pub final_angle_rad: f64,
     /// `|e|` at the end, rad/s.
@@ -128,6 +131,24 @@ pub struct RunReport {
     pub simulated_s: f64,
     /// Integration steps.
     pub steps: usize,
+}
+
+/// The angle of a small rotation from its skew part, without a libm call when it is small.
+#[inline]
+fn step_angle(m: &Mat3) -> f64 {
+    let s = vee(m).norm();
+    if s < 0.1 && m.trace() > 1.0 {
+        // asin(s) = s + s³/6 + 3s⁵/40 + …, relative error below 1e-7 for s < 0.1.
+        let s2 = s * s;
+        s * (1.0 + s2 * (1.0 / 6.0 + s2 * 3.0 / 40.0))
+    } else {
+        angle(m)
+    }
+}
+
+fn align(q: [f64; 4], to: &[f64; 4]) -> [f64; 4] {
+    let dot: f64 = q.iter().zip(to).map(|(a, b)| a * b).sum();
+    if dot < 0.0 { q.map(|v| -v) } else { q }
 }
 
 fn noise_rotation(rng: &mut StdRng, bound: f64) -> Mat3 {
@@ -189,7 +210,10 @@ pub fn run(
     let mut noise = noise_rotation(&mut rng, opts.noise);
     let mut mem = controller.init(&(d0.transpose() * s.attitude * noise), &qe);
     let initial_angle = angle(&e0);
+    // Angle thresholds as trace thresholds: angle(E) > α ⇔ tr E < 1 + 2 cos α.
     let deg1 = 1f64.to_radians();
+    let tr_1deg = 1.0 + 2.0 * deg1.cos();
+    let tr_settle = 1.0 + 2.0 * opts.settle_angle.cos();
     let (mut t, mut steps, mut switches) = (0.0, 0usize, 0usize);
     let (mut travelled, mut peak, mut impulse) = (0.0, 0.0f64, 0.0);
     let mut last_outside = if initial_angle > deg1 {
@@ -197,9 +221,11 @@ pub fn run(
     } else {
         None
     };
-    let psi = |e: &Mat3| 0.5 * (3.0 - e.trace());
-    let mut psi_below = (psi(&e0) < 1.0).then_some(0.0);
+    // Lee's Ψ = ½ tr(I − E) < 1 ⇔ tr E > 1.
+    let mut psi_below = (e0.trace() > 1.0).then_some(0.0);
     let mut e_prev = e0;
+    let mut lift = rotation_to_quat(&e0);
+    let mut since_lift = 0.0;
     let n_steps = (opts.duration / opts.dt).ceil() as usize;
     let stop_early = opts.stop_when_settled && opts.noise <= 0.0;
     for _ in 0..n_steps {
@@ -212,13 +238,14 @@ pub fn run(
         }
         let mut u0 = Vec3::zeros();
         let mut first = true;
+        let noisy = opts.noise > 0.0;
         s = rkmk4_step(body, &s, t, opts.dt, |tt, st| {
-            let u = controller.torque(
-                &mem,
-                &(st.attitude * noise),
-                &st.rate,
-                &reference.sample(tt),
-            );
+            let measured = if noisy {
+                st.attitude * noise
+            } else {
+                st.attitude
+            };
+            let u = controller.torque(&mem, &measured, &st.rate, &reference.sample(tt));
             if first {
                 u0 = u;
                 first = false;
@@ -229,28 +256,36 @@ pub fn run(
         steps += 1;
         let sample = reference.sample(t);
         let e_mat = sample.attitude.transpose() * s.attitude;
-        travelled += distance(&e_prev, &e_mat);
+        let step = step_angle(&(e_prev.transpose() * e_mat));
+        travelled += step;
+        since_lift += step;
         e_prev = e_mat;
+        // The lift is re-read well before the error can turn by π between readings.
+        if since_lift > 0.5 || steps % 4 == 0 {
+            lift = align(rotation_to_quat(&e_mat), &lift);
+            since_lift = 0.0;
+        }
         let un = u0.norm();
         peak = peak.max(un);
         impulse += un * opts.dt;
-        let a = angle(&e_mat);
-        if a > deg1 {
+        let tr = e_mat.trace();
+        if tr < tr_1deg {
             last_outside = Some(t);
         }
-        if psi_below.is_none() && psi(&e_mat) < 1.0 {
+        if psi_below.is_none() && tr > 1.0 {
             psi_below = Some(t);
         }
-        if !(a.is_finite() && s.rate.iter().all(|v| v.is_finite())) {
+        if !(tr.is_finite() && s.rate.iter().all(|v| v.is_finite())) {
             break;
         }
-        if stop_early && a < opts.settle_angle {
+        if stop_early && tr > tr_settle {
             let e = s.rate - e_mat.transpose() * sample.rate;
             if e.norm() < opts.settle_rate && controller.on_goal_branch(&mem) {
                 break;
             }
         }
     }
+    lift = align(rotation_to_quat(&e_prev), &lift);
     let sample = reference.sample(t);
     let e_mat = sample.attitude.transpose() * s.attitude;
     let e = s.rate - e_mat.transpose() * sample.rate;
@@ -267,6 +302,7 @@ pub fn run(
         initial_angle_rad: initial_angle,
         travelled_angle_rad: travelled,
         extra_angle_rad: (travelled - initial_angle).max(0.0),
+        unwound: lift[0] < 0.0,
         final_angle_rad: final_angle,
         final_rate: e.norm(),
         switches,

@@ -115,18 +115,32 @@ impl Satellite {
         })
     }
 
-    /// An upper estimate of the fastest rate (1/s) of the closed loop linearised at the
-    /// identity, `‖M⁻¹K₂‖ + √(k_p ‖M⁻¹H(I)‖)` (spectral norms); sets the integration step.
+    /// The fastest rate (1/s) of the modified-trace closed loop linearised at the identity:
+    /// the spectral radius of `[[0, I], [−k_p M⁻¹H(I), −M⁻¹K₂]]`. Sets the integration step.
     pub fn fastest_rate(&self) -> f64 {
         let minv = self.body.inertia_inv();
-        let h = self.potential.hessian(&Mat3::identity());
-        spectral_norm(&(minv * self.damping)) + (self.stiffness * spectral_norm(&(minv * h))).sqrt()
+        let stiff = -(minv * self.potential.hessian(&Mat3::identity())) * self.stiffness;
+        let damp = -(minv * self.damping);
+        let mut a = nalgebra::Matrix6::<f64>::zeros();
+        for i in 0..3 {
+            a[(i, i + 3)] = 1.0;
+            for j in 0..3 {
+                a[(i + 3, j)] = stiff[(i, j)];
+                a[(i + 3, j + 3)] = damp[(i, j)];
+            }
+        }
+        let radius = a
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        if radius.is_finite() && radius > 0.0 {
+            radius
+        } else {
+            // Fall back on the norm bound.
+            a.norm()
+        }
     }
-}
-
-fn spectral_norm(m: &Mat3) -> f64 {
-    let (vals, _) = crate::nav::so3::symmetric_eigen(&(m.transpose() * m));
-    vals[2].max(0.0).sqrt()
 }
 
 /// Parse and validate satellite TOML text. `file` labels errors; `stem` is the default name.

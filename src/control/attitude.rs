@@ -130,7 +130,11 @@ impl Reference {
 }
 
 /// The error coordinates `(E, e) = (Dᵀ R, r − Eᵀ d)`.
+#[inline]
 pub fn error_coordinates(r: &Mat3, rate: &Vec3, reference: &ReferenceSample) -> (Mat3, Vec3) {
+    if reference.rate == Vec3::zeros() && reference.attitude == Mat3::identity() {
+        return (*r, *rate);
+    }
     let e_mat = reference.attitude.transpose() * r;
     let e = rate - e_mat.transpose() * reference.rate;
     (e_mat, e)
@@ -138,6 +142,7 @@ pub fn error_coordinates(r: &Mat3, rate: &Vec3, reference: &ReferenceSample) -> 
 
 /// The feed-forward `u_ff = M (Eᵀḋ − J(e) Eᵀd) + J(r) M r − J(e) M e`: with
 /// `u = u_ff + τ` the plant's error obeys `M ė = −J(e) M e + τ` exactly.
+#[inline]
 pub fn feedforward(
     inertia: &Mat3,
     rate: &Vec3,
@@ -145,9 +150,14 @@ pub fn feedforward(
     e: &Vec3,
     reference: &ReferenceSample,
 ) -> Vec3 {
+    let gyro = rate.cross(&(inertia * rate)) - e.cross(&(inertia * e));
+    if reference.rate == Vec3::zeros() && reference.rate_dot == Vec3::zeros() {
+        // A constant reference: e = r, and the feed-forward is (exactly) zero.
+        return gyro;
+    }
     let etd = e_mat.transpose() * reference.rate;
     let etdd = e_mat.transpose() * reference.rate_dot;
-    inertia * (etdd - e.cross(&etd)) + rate.cross(&(inertia * rate)) - e.cross(&(inertia * e))
+    inertia * (etdd - e.cross(&etd)) + gyro
 }
 
 /// The paper's tracking law on one potential: `k_p φ_T`, damping `K₂`.

@@ -91,8 +91,8 @@ impl ControllerName {
 /// The discrete memory a controller carries between steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Memory {
-    /// The continuous lift of `E` to a unit quaternion (kept by every controller; read by
-    /// the quaternion ones).
+    /// The continuous lift of `E` to a unit quaternion (kept up to date by the quaternion
+    /// controllers only).
     pub quat: [f64; 4],
     /// The quaternion sign `h ∈ {−1, 1}` (switch and hysteresis controllers).
     pub h: f64,
@@ -184,7 +184,15 @@ impl Controller {
     /// the controller switched (changed `h` or member; for `euler`, whether its chart jumped
     /// by more than 90° in one step).
     pub fn update(&self, mem: &mut Memory, e_mat: &Mat3) -> bool {
-        mem.quat = align(rotation_to_quat(e_mat), &mem.quat);
+        let quaternion = matches!(
+            self.name,
+            ControllerName::QuaternionFixed
+                | ControllerName::QuaternionSwitch
+                | ControllerName::QuaternionHybrid
+        );
+        if quaternion {
+            mem.quat = align(rotation_to_quat(e_mat), &mem.quat);
+        }
         let qw = mem.quat[0];
         match self.name {
             ControllerName::QuaternionSwitch => {

@@ -16,7 +16,7 @@
 //! With `P = I` (Meyer's plain trace, [`ModifiedTrace::plain`]) every half turn is critical:
 //! not a Morse function, so it is only offered as a baseline.
 
-use crate::so3::{Mat3, Vec3, vee};
+use crate::so3::{Mat3, Vec3};
 
 /// Why a matrix `P` cannot define the modified-trace navigation function.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -158,23 +158,28 @@ impl ModifiedTrace {
     }
 
     /// `φ_T(R)`, in `[0, 1]` for a rotation.
+    #[inline]
     pub fn value(&self, r: &Mat3) -> f64 {
         (self.trace_p - self.tr_pr(r)) / self.c
     }
 
     /// The differential `vee(PR − RᵀP)/c`: `d/ds φ_T(R·exp(s J(η)))|₀ = differential · η`.
+    #[inline]
     pub fn differential(&self, r: &Mat3) -> Vec3 {
-        // PR − RᵀP = PR − (PR)ᵀ, and vee(A − Aᵀ) = 2·vee(A).
-        vee(&(self.p * r)) * (2.0 / self.c)
+        // PR − RᵀP = PR − (PR)ᵀ, and vee(A − Aᵀ) = 2·vee(A): only the off-diagonal entries
+        // of PR are needed, each a row of P times a column of R.
+        let pr = |i: usize, j: usize| self.p.row(i).transpose().dot(&r.column(j));
+        Vec3::new(
+            pr(2, 1) - pr(1, 2),
+            pr(0, 2) - pr(2, 0),
+            pr(1, 0) - pr(0, 1),
+        ) / self.c
     }
 
     /// `(φ_T(R), dφ_T(R))` sharing the product `PR`.
+    #[inline]
     pub fn value_and_differential(&self, r: &Mat3) -> (f64, Vec3) {
-        let pr = self.p * r;
-        (
-            (self.trace_p - pr.trace()) / self.c,
-            vee(&pr) * (2.0 / self.c),
-        )
+        (self.value(r), self.differential(r))
     }
 
     /// `H(R) = (tr(PR)·I − sym(PR))/c`: `d²/ds² φ_T(R·exp(s J(η)))|₀ = ηᵀ H η`. At a

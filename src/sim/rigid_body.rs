@@ -4,11 +4,12 @@
 //!
 //! [`rkmk4_step`] is the Runge–Kutta–Munthe-Kaas method of order 4 on SO(3) × R³: the
 //! attitude only ever moves by `R ← R·exp(Θ)`, so it stays orthogonal to round-off
-//! (‖RᵀR − I‖ about 1e-15 after a million steps; see `tests/attitude_integrator.rs`).
+//! (‖RᵀR − I‖ about 1e-13 after a million steps; see `tests/attitude_integrator.rs`): each
+//! step adds the increment `R·(exp(Θ) − I)`, so round-off stays relative to the step.
 //! [`euler_step`] is the naive explicit Euler method on the 3×3 matrix, for comparison: its
 //! attitude leaves SO(3) at a rate of order `dt·|r|²` per unit time.
 
-use crate::so3::{Mat3, Vec3, dexp_inv, exp, hat};
+use crate::so3::{Mat3, Vec3, dexp_inv, exp, exp_minus_identity, hat};
 
 /// The inertia of a rigid body and its inverse.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,6 +51,7 @@ impl RigidBody {
     }
 
     /// `ṙ = M⁻¹(u − r × M r)`.
+    #[inline]
     pub fn acceleration(&self, rate: &Vec3, torque: &Vec3) -> Vec3 {
         self.inertia_inv * (torque - rate.cross(&(self.inertia * rate)))
     }
@@ -103,7 +105,7 @@ where
     let a4 = body.acceleration(&s4.rate, &torque(t + dt, &s4));
     let sixth = dt / 6.0;
     BodyState {
-        attitude: r0 * exp(&((k1 + (k2 + k3) * 2.0 + k4) * sixth)),
+        attitude: r0 + r0 * exp_minus_identity(&((k1 + (k2 + k3) * 2.0 + k4) * sixth)),
         rate: w0 + (a1 + (a2 + a3) * 2.0 + a4) * sixth,
     }
 }
