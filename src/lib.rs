@@ -12,5 +12,6 @@ pub mod nav;
 pub mod scalar;
 pub mod service;
 pub mod sim;
+pub mod viz;
 pub mod so3;
 pub mod world;

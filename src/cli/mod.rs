@@ -5,6 +5,7 @@ mod bench;
 mod check;
 mod demo;
 mod nav;
+mod plot;
 mod sim;
 
 use std::path::PathBuf;
@@ -36,6 +37,8 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// Performance measurements that print JSON.
     Bench(bench::BenchArgs),
+    /// Draw a planar world, its navigation function and trajectories as SVG.
+    Plot(plot::PlotArgs),
     /// Satellite attitude on SO(3): census and published comparisons.
     Attitude(attitude::AttitudeArgs),
 }
@@ -125,6 +128,7 @@ pub fn main() -> ExitCode {
         Command::Nav(a) => nav::run(a),
         Command::Sim(a) => sim::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Plot(a) => plot::run(a),
         Command::Attitude(a) => attitude::run(a),
     };
     match result {

@@ -1,0 +1,3 @@
+//! Pictures of worlds and their navigation functions.
+
+pub mod svg;
