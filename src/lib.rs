@@ -9,6 +9,7 @@ pub mod control;
 pub mod geometry;
 pub mod linalg;
 pub mod nav;
+pub mod robot;
 pub mod scalar;
 pub mod service;
 pub mod sim;

@@ -1,0 +1,618 @@
+//! Loading a URDF (with urdf-rs 0.10) into an [`Arm`], with one-line errors that name the
+//! file and the element: `robots/x.urdf: joint "elbow": child link "l3" is not defined`.
+//!
+//! Conventions and decisions:
+//! - The tree needs exactly one root. A parent named `world` that the file never defines
+//!   (Drake's convention) becomes that root.
+//! - Floating, planar and spherical joints are rejected: an arm has a fixed base.
+//! - Limits follow URDF 1.2: an omitted bound is unbounded (urdf-rs reads it as ±∞). A
+//!   revolute or prismatic joint with `lower = upper` (older files omit `<limit>`, which
+//!   reads as `0 0`) is taken as unbounded, not welded, and a note says so.
+//! - A link whose `<inertial>` is all zero (or absent) is a massless frame. Otherwise the
+//!   mass must be finite and positive and the inertia a finite symmetric positive
+//!   semidefinite matrix satisfying the triangle inequalities; a zero inertia with a positive
+//!   mass is a point mass.
+//! - Only collision geometry is read; visual elements are ignored. A collision mesh must
+//!   exist: `package://NAME/…` is looked up in the `--package-path NAME=DIR` entries, then in
+//!   `ROS_PACKAGE_PATH`, then among the URDF folder's ancestors; relative paths are relative
+//!   to the URDF's folder. Spheres, cylinders and capsules of radius 0 are skipped (noted).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use super::{Arm, CollisionGeom, Dof, Drive, Geometry, Inertial, JointKind, Link};
+
+/// A URDF that cannot be used as an arm. `Display` is one line: `<file>: <reason>`.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{}: {reason}", path.display())]
+pub struct RobotError {
+    /// The URDF file (or `<string>`).
+    pub path: PathBuf,
+    /// What is wrong, on one line, naming the element.
+    pub reason: String,
+}
+
+impl RobotError {
+    fn new(path: &Path, reason: impl Into<String>) -> Self {
+        let reason: String = reason.into();
+        let reason = reason
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ");
+        RobotError {
+            path: path.to_path_buf(),
+            reason,
+        }
+    }
+}
+
+/// How to load a URDF.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// `package://NAME/…` → `DIR/…`, tried first.
+    pub package_paths: Vec<(String, PathBuf)>,
+    /// The end-effector link; default: the single leaf.
+    pub ee: Option<String>,
+    /// Do not consult `ROS_PACKAGE_PATH` (for reproducible tests).
+    pub ignore_ros_package_path: bool,
+}
+
+/// Load a URDF file.
+pub fn load(path: &Path, opts: &LoadOptions) -> Result<Arm, RobotError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RobotError::new(path, format!("cannot read: {e}")))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse(&text, path, &dir, opts)
+}
+
+/// Parse URDF text. `path` names it in errors; `dir` is where relative mesh paths start.
+pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<Arm, RobotError> {
+    let err = |r: String| RobotError::new(path, r);
+    let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("malformed URDF: {e}")))?;
+    let mut notes = Vec::new();
+
+    // Links by name.
+    let mut by_name: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if l.name.is_empty() {
+            return Err(err(format!("link {}: empty name", i + 1)));
+        }
+        if by_name.insert(&l.name, i).is_some() {
+            return Err(err(format!("link \"{}\": defined twice", l.name)));
+        }
+    }
+    let mut names: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
+    // Drake's implicit `world` link.
+    let world_parent = robot
+        .joints
+        .iter()
+        .any(|j| j.parent.link == "world" && !by_name.contains_key("world"));
+    let world_idx = names.len();
+    if world_parent {
+        names.push("world".into());
+        notes.push("parent link \"world\" is not defined: taken as the fixed base".into());
+    }
+    let link_of = |name: &str| -> Option<usize> {
+        by_name
+            .get(name)
+            .copied()
+            .or((world_parent && name == "world").then_some(world_idx))
+    };
+
+    // Joints: check names, kinds and links.
+    let mut joint_names: HashMap<&str, usize> = HashMap::new();
+    let mut parent_joint: Vec<Option<usize>> = vec![None; names.len()];
+    for (ji, j) in robot.joints.iter().enumerate() {
+        let jn = &j.name;
+        if joint_names.insert(jn, ji).is_some() {
+            return Err(err(format!("joint \"{jn}\": defined twice")));
+        }
+        use urdf_rs::JointType as T;
+        if matches!(j.joint_type, T::Floating | T::Planar | T::Spherical) {
+            let t = match j.joint_type {
+                T::Floating => "floating",
+                T::Planar => "planar",
+                _ => "spherical",
+            };
+            return Err(err(format!(
+                "joint \"{jn}\": type {t} is not supported for arms (only revolute, continuous, \
+                 prismatic and fixed joints on a fixed base)"
+            )));
+        }
+        let p = link_of(&j.parent.link).ok_or_else(|| {
+            err(format!(
+                "joint \"{jn}\": parent link \"{}\" is not defined",
+                j.parent.link
+            ))
+        })?;
+        let c = link_of(&j.child.link).ok_or_else(|| {
+            err(format!(
+                "joint \"{jn}\": child link \"{}\" is not defined",
+                j.child.link
+            ))
+        })?;
+        if p == c {
+            return Err(err(format!(
+                "joint \"{jn}\": link \"{}\" is its own parent",
+                j.child.link
+            )));
+        }
+        if let Some(other) = parent_joint[c] {
+            return Err(err(format!(
+                "link \"{}\": child of two joints, \"{}\" and \"{jn}\" (a cycle or a closed chain)",
+                names[c], robot.joints[other].name
+            )));
+        }
+        parent_joint[c] = Some(ji);
+    }
+
+    // Exactly one root, and every link reachable from it.
+    let roots: Vec<usize> = (0..names.len())
+        .filter(|&i| parent_joint[i].is_none())
+        .collect();
+    match roots.len() {
+        0 => {
+            return Err(err(
+                "the joints form a cycle: every link has a parent".to_string()
+            ));
+        }
+        1 => {}
+        _ => {
+            let list: Vec<&str> = roots.iter().take(4).map(|&i| names[i].as_str()).collect();
+            return Err(err(format!(
+                "{} roots (links that are no joint's child): {}{}; an arm is one tree",
+                roots.len(),
+                list.join(", "),
+                if roots.len() > 4 { ", ..." } else { "" }
+            )));
+        }
+    }
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); names.len()];
+    for j in &robot.joints {
+        children[link_of(&j.parent.link).unwrap_or(0)].push(link_of(&j.child.link).unwrap_or(0));
+    }
+    // Depth-first order, children in URDF joint order.
+    let mut order = Vec::with_capacity(names.len());
+    let mut stack = vec![roots[0]];
+    while let Some(i) = stack.pop() {
+        order.push(i);
+        for &c in children[i].iter().rev() {
+            stack.push(c);
+        }
+    }
+    if order.len() != names.len() {
+        let lost = (0..names.len()).find(|i| !order.contains(i)).unwrap_or(0);
+        return Err(err(format!(
+            "link \"{}\": the joints form a cycle through it",
+            names[lost]
+        )));
+    }
+    let mut new_index = vec![0; names.len()];
+    for (k, &i) in order.iter().enumerate() {
+        new_index[i] = k;
+    }
+
+    // Degrees of freedom in URDF joint order (movable, non-mimic).
+    let movable = |t: &urdf_rs::JointType| {
+        matches!(
+            t,
+            urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Prismatic
+        )
+    };
+    let mut dof_of_joint: HashMap<&str, usize> = HashMap::new();
+    let mut dofs = Vec::new();
+    for j in &robot.joints {
+        if movable(&j.joint_type) && j.mimic.is_none() {
+            let kind = kind_of(&j.joint_type);
+            let (lower, upper) = limits(j, kind, &mut notes)
+                .map_err(|r| err(format!("joint \"{}\": {r}", j.name)))?;
+            dof_of_joint.insert(&j.name, dofs.len());
+            dofs.push(Dof {
+                name: j.name.clone(),
+                kind,
+                lower,
+                upper,
+                link: new_index[link_of(&j.child.link).unwrap_or(0)],
+            });
+        }
+    }
+
+    // Links in the new order.
+    let mut links = Vec::with_capacity(names.len());
+    for &i in &order {
+        let name = names[i].clone();
+        let urdf_link = robot.links.get(i);
+        let ctx = |r: String| err(format!("link \"{name}\": {r}"));
+        let inertial = match urdf_link {
+            Some(l) => inertial(&l.inertial).map_err(ctx)?,
+            None => None,
+        };
+        let collision = match urdf_link {
+            Some(l) => collision(l, path, dir, opts, &mut notes).map_err(ctx)?,
+            None => Vec::new(),
+        };
+        let (parent, joint, kind, parent_from_joint, axis, drive) = match parent_joint[i] {
+            None => (
+                None,
+                String::new(),
+                JointKind::Fixed,
+                Isometry3::identity(),
+                Vector3::z_axis(),
+                Drive::Fixed,
+            ),
+            Some(ji) => {
+                let j = &robot.joints[ji];
+                let jctx = |r: String| err(format!("joint \"{}\": {r}", j.name));
+                let origin = pose(&j.origin).map_err(jctx)?;
+                let kind = kind_of(&j.joint_type);
+                let a = Vector3::from(j.axis.xyz.0);
+                let axis = if kind == JointKind::Fixed {
+                    Vector3::z_axis()
+                } else {
+                    if !a.iter().all(|v| v.is_finite()) || a.norm() < 1e-12 {
+                        return Err(jctx(format!(
+                            "axis {:?} must be finite and non-zero",
+                            j.axis.xyz.0
+                        )));
+                    }
+                    Unit::new_normalize(a)
+                };
+                let drive = if kind == JointKind::Fixed {
+                    Drive::Fixed
+                } else if let Some(m) = &j.mimic {
+                    let lead = resolve_mimic(&robot, &m.joint, &dof_of_joint).map_err(jctx)?;
+                    let (multiplier, offset) =
+                        (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+                    if !(multiplier.is_finite() && offset.is_finite()) {
+                        return Err(jctx("mimic multiplier and offset must be finite".into()));
+                    }
+                    // A mimic of a mimic composes.
+                    let (dof, m0, o0) = lead;
+                    Drive::Mimic {
+                        dof,
+                        multiplier: multiplier * m0,
+                        offset: multiplier * o0 + offset,
+                    }
+                } else {
+                    Drive::Dof(dof_of_joint[j.name.as_str()])
+                };
+                (
+                    Some(new_index[parent_of(&robot, ji, &link_of)]),
+                    j.name.clone(),
+                    kind,
+                    origin,
+                    axis,
+                    drive,
+                )
+            }
+        };
+        links.push(Link {
+            name,
+            parent,
+            joint,
+            kind,
+            parent_from_joint,
+            axis,
+            drive,
+            inertial,
+            collision,
+        });
+    }
+
+    let mut arm = Arm {
+        name: robot.name.clone(),
+        links,
+        dofs,
+        ee: 0,
+        notes,
+    };
+    match &opts.ee {
+        Some(e) => arm.set_ee(e).map_err(err)?,
+        None => {
+            let leaves = arm.leaves();
+            if leaves.len() != 1 {
+                let list: Vec<&str> = leaves
+                    .iter()
+                    .take(6)
+                    .map(|&i| arm.links[i].name.as_str())
+                    .collect();
+                return Err(err(format!(
+                    "{} leaf links ({}{}): name the end effector with --ee LINK",
+                    leaves.len(),
+                    list.join(", "),
+                    if leaves.len() > 6 { ", ..." } else { "" }
+                )));
+            }
+            arm.ee = leaves[0];
+        }
+    }
+    Ok(arm)
+}
+
+fn parent_of(robot: &urdf_rs::Robot, ji: usize, link_of: &dyn Fn(&str) -> Option<usize>) -> usize {
+    link_of(&robot.joints[ji].parent.link).unwrap_or(0)
+}
+
+fn kind_of(t: &urdf_rs::JointType) -> JointKind {
+    match t {
+        urdf_rs::JointType::Revolute => JointKind::Revolute,
+        urdf_rs::JointType::Continuous => JointKind::Continuous,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        _ => JointKind::Fixed,
+    }
+}
+
+/// Follow mimic chains to a degree of freedom: `(dof, multiplier, offset)`.
+fn resolve_mimic(
+    robot: &urdf_rs::Robot,
+    leader: &str,
+    dofs: &HashMap<&str, usize>,
+) -> Result<(usize, f64, f64), String> {
+    let (mut name, mut mult, mut off) = (leader.to_string(), 1.0, 0.0);
+    for _ in 0..=robot.joints.len() {
+        if let Some(&d) = dofs.get(name.as_str()) {
+            return Ok((d, mult, off));
+        }
+        let j = robot
+            .joints
+            .iter()
+            .find(|j| j.name == name)
+            .ok_or_else(|| format!("mimics joint \"{name}\", which is not defined"))?;
+        match &j.mimic {
+            Some(m) => {
+                let (a, b) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+                // θ_name = a θ_lead + b, and we hold θ = mult θ_name + off.
+                off += mult * b;
+                mult *= a;
+                name = m.joint.clone();
+            }
+            None => return Err(format!("mimics joint \"{name}\", which does not move")),
+        }
+    }
+    Err(format!("mimic chain through \"{leader}\" is a cycle"))
+}
+
+fn limits(
+    j: &urdf_rs::Joint,
+    kind: JointKind,
+    notes: &mut Vec<String>,
+) -> Result<(f64, f64), String> {
+    if kind == JointKind::Continuous {
+        return Ok((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let (lo, hi) = (j.limit.lower, j.limit.upper);
+    if lo.is_nan() || hi.is_nan() {
+        return Err("limit is NaN".into());
+    }
+    if lo > hi {
+        return Err(format!("limit lower {lo} > upper {hi}"));
+    }
+    if lo == hi {
+        notes.push(format!(
+            "joint \"{}\": limit lower = upper = {lo}: taken as unbounded",
+            j.name
+        ));
+        return Ok((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    Ok((lo, hi))
+}
+
+fn finite3(v: &[f64; 3], what: &str) -> Result<(), String> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!("{what} {v:?} is not finite"))
+    }
+}
+
+fn pose(p: &urdf_rs::Pose) -> Result<Isometry3<f64>, String> {
+    finite3(&p.xyz.0, "origin xyz")?;
+    finite3(&p.rpy.0, "origin rpy")?;
+    let [r, pi, y] = p.rpy.0;
+    Ok(Isometry3::from_parts(
+        Translation3::from(Vector3::from(p.xyz.0)),
+        UnitQuaternion::from_euler_angles(r, pi, y),
+    ))
+}
+
+fn inertial(i: &urdf_rs::Inertial) -> Result<Option<Inertial>, String> {
+    let m = i.mass.value;
+    let t = &i.inertia;
+    let vals = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+    if !m.is_finite() || vals.iter().any(|v| !v.is_finite()) {
+        return Err("inertial: mass and inertia must be finite".into());
+    }
+    if m == 0.0 && vals.iter().all(|&v| v == 0.0) {
+        return Ok(None);
+    }
+    if m <= 0.0 {
+        return Err(format!("inertial: mass {m} must be > 0"));
+    }
+    let inertia = Matrix3::new(
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    );
+    let origin = pose(&i.origin).map_err(|e| format!("inertial: {e}"))?;
+    // Rotate the inertia from the inertial frame into link axes.
+    let r = origin.rotation.to_rotation_matrix();
+    let inertia = r.matrix() * inertia * r.matrix().transpose();
+    let eig = inertia.symmetric_eigenvalues();
+    let scale = eig.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+    let tol = 1e-9 * scale.max(1e-300);
+    if eig.iter().any(|&e| e < -tol) {
+        return Err(format!(
+            "inertial: inertia has a negative principal moment ({:.3e})",
+            eig.min()
+        ));
+    }
+    let (a, b, c) = (eig[0], eig[1], eig[2]);
+    if a + b < c - tol || a + c < b - tol || b + c < a - tol {
+        return Err("inertial: principal moments violate the triangle inequality".into());
+    }
+    Ok(Some(Inertial {
+        mass: m,
+        com: origin.translation.vector,
+        inertia,
+    }))
+}
+
+fn collision(
+    l: &urdf_rs::Link,
+    path: &Path,
+    dir: &Path,
+    opts: &LoadOptions,
+    notes: &mut Vec<String>,
+) -> Result<Vec<CollisionGeom>, String> {
+    let mut out = Vec::new();
+    for (k, c) in l.collision.iter().enumerate() {
+        let label = match &c.name {
+            Some(n) => format!("collision \"{n}\""),
+            None => format!("collision {}", k + 1),
+        };
+        let ctx = |r: String| format!("{label}: {r}");
+        let link_from_geom = pose(&c.origin).map_err(ctx)?;
+        let pos = |v: f64, what: &str| -> Result<f64, String> {
+            if !v.is_finite() || v < 0.0 {
+                Err(ctx(format!("{what} {v} must be finite and >= 0")))
+            } else {
+                Ok(v)
+            }
+        };
+        let geometry = match &c.geometry {
+            urdf_rs::Geometry::Box { size } => {
+                let s = size.0;
+                for v in s {
+                    pos(v, "box size")?;
+                }
+                if s.contains(&0.0) {
+                    notes.push(format!(
+                        "link \"{}\": {label}: zero-size box skipped",
+                        l.name
+                    ));
+                    continue;
+                }
+                Geometry::Cuboid {
+                    half_extents: Vector3::from(s) * 0.5,
+                }
+            }
+            urdf_rs::Geometry::Cylinder { radius, length } => {
+                let (r, h) = (pos(*radius, "radius")?, pos(*length, "length")?);
+                if r == 0.0 || h == 0.0 {
+                    notes.push(format!(
+                        "link \"{}\": {label}: degenerate cylinder skipped",
+                        l.name
+                    ));
+                    continue;
+                }
+                Geometry::Cylinder {
+                    radius: r,
+                    length: h,
+                }
+            }
+            urdf_rs::Geometry::Capsule { radius, length } => {
+                let (r, h) = (pos(*radius, "radius")?, pos(*length, "length")?);
+                if r == 0.0 {
+                    notes.push(format!(
+                        "link \"{}\": {label}: capsule of radius 0 skipped",
+                        l.name
+                    ));
+                    continue;
+                }
+                Geometry::Capsule {
+                    radius: r,
+                    length: h,
+                }
+            }
+            urdf_rs::Geometry::Sphere { radius } => {
+                let r = pos(*radius, "radius")?;
+                if r == 0.0 {
+                    notes.push(format!(
+                        "link \"{}\": {label}: sphere of radius 0 skipped",
+                        l.name
+                    ));
+                    continue;
+                }
+                Geometry::Sphere { radius: r }
+            }
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+                finite3(&scale, "mesh scale").map_err(ctx)?;
+                let p = resolve(filename, path, dir, opts).map_err(ctx)?;
+                Geometry::Mesh {
+                    path: p,
+                    scale: Vector3::from(scale),
+                }
+            }
+        };
+        out.push(CollisionGeom {
+            link_from_geom,
+            geometry,
+        });
+    }
+    Ok(out)
+}
+
+/// Resolve a mesh reference to an existing file. See the module documentation.
+pub fn resolve(
+    filename: &str,
+    urdf: &Path,
+    dir: &Path,
+    opts: &LoadOptions,
+) -> Result<PathBuf, String> {
+    let mut tried: Vec<PathBuf> = Vec::new();
+    if let Some(rest) = filename.strip_prefix("package://") {
+        let (pkg, rel) = rest.split_once('/').unwrap_or((rest, ""));
+        for (n, d) in &opts.package_paths {
+            if n == pkg {
+                tried.push(d.join(rel));
+            }
+        }
+        if !opts.ignore_ros_package_path {
+            if let Some(rpp) = std::env::var_os("ROS_PACKAGE_PATH") {
+                for e in std::env::split_paths(&rpp) {
+                    if e.file_name().is_some_and(|b| b == pkg) {
+                        tried.push(e.join(rel));
+                    }
+                    tried.push(e.join(pkg).join(rel));
+                }
+            }
+        }
+        let start = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let abs = std::fs::canonicalize(start).unwrap_or_else(|_| start.to_path_buf());
+        for a in abs.ancestors() {
+            if a.file_name().is_some_and(|b| b == pkg) {
+                tried.push(a.join(rel));
+            }
+            tried.push(a.join(pkg).join(rel));
+        }
+    } else if let Some(abs) = filename.strip_prefix("file://") {
+        tried.push(PathBuf::from(abs));
+    } else {
+        let p = Path::new(filename);
+        tried.push(if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            dir.join(p)
+        });
+    }
+    if let Some(found) = tried.iter().find(|p| p.is_file()) {
+        return Ok(found.clone());
+    }
+    let _ = urdf;
+    Err(format!(
+        "mesh \"{filename}\" not found (use --package-path NAME=DIR or ROS_PACKAGE_PATH; first place tried: {})",
+        tried
+            .first()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default()
+    ))
+}
