@@ -16,3 +16,8 @@ pub mod sim;
 pub mod viz;
 pub mod so3;
 pub mod world;
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
