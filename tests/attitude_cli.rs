@@ -1,0 +1,235 @@
+//! `natmo attitude census|compare` as other programs use them: the JSON shapes of
+//! CONTRACT.md, exit codes 0/1/2, one-line errors naming the file and field, no panics.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn natmo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_natmo"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("natmo-attitude-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn census_json_has_the_contract_fields() {
+    let o = natmo(&[
+        "attitude",
+        "census",
+        "--samples",
+        "40",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cs = r["controllers"].as_array().unwrap();
+    let names: Vec<&str> = cs.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "modified_trace",
+            "trace",
+            "quaternion_fixed",
+            "quaternion_switch",
+            "euler",
+            "hybrid"
+        ]
+    );
+    for c in cs {
+        for k in [
+            "name",
+            "runs",
+            "converged",
+            "ended_at",
+            "median_time_to_1deg_s",
+            "median_extra_angle_rad",
+        ] {
+            assert!(c.get(k).is_some(), "{k} missing in {c}");
+        }
+        assert_eq!(c["runs"], 40);
+        assert!(c["ended_at"]["identity"].as_u64().is_some());
+    }
+    assert_eq!(cs[0]["converged"], 40);
+}
+
+#[test]
+fn census_table_and_controller_selection() {
+    let o = natmo(&[
+        "attitude",
+        "census",
+        "--satellite",
+        "mst2011",
+        "--samples",
+        "8",
+        "--duration",
+        "150",
+        "--controllers",
+        "modified_trace,lee,quaternion_hybrid",
+        "--reference",
+        "spin",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("satellite mst2011") && text.contains("quaternion_hybrid"),
+        "{text}"
+    );
+    assert!(
+        text.lines().filter(|l| l.starts_with("lee ")).count() == 1,
+        "{text}"
+    );
+}
+
+#[test]
+fn census_exits_1_and_lists_the_starts_the_paper_law_misses() {
+    // 1 s is far too short for the slow MST body: the property fails, honestly reported.
+    let o = natmo(&[
+        "attitude",
+        "census",
+        "--satellite",
+        "mst2011",
+        "--samples",
+        "5",
+        "--duration",
+        "1",
+        "--controllers",
+        "modified_trace",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("modified_trace: 5 of 5 starts did not reach the identity"),
+        "{e}"
+    );
+    assert!(e.contains("quat [") && e.contains("omega ["), "{e}");
+}
+
+#[test]
+fn compare_replays_the_published_cases_for_every_controller() {
+    let o = natmo(&["attitude", "compare", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cases = r["cases"].as_array().unwrap();
+    let names: Vec<&str> = cases.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["mst2011", "mst2011_noise", "lee2010"]);
+    for c in cases {
+        assert_eq!(c["runs"].as_array().unwrap().len(), 8, "{}", c["name"]);
+        assert!(c["published"].is_object());
+    }
+    let lee = &cases[2];
+    assert!((lee["psi0"].as_f64().unwrap() - 1.9995).abs() < 1e-3);
+    for run in lee["runs"].as_array().unwrap() {
+        assert_eq!(run["ended_at"], "identity", "{}", run["controller"]);
+    }
+    let text = natmo(&["attitude", "compare", "--case", "lee2010"]);
+    assert_eq!(text.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&text.stdout).contains("Lee 2010 case II"));
+}
+
+fn bad(args: &[&str], needles: &[&str]) {
+    let o = natmo(args);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "not one line: {e}");
+    for n in needles {
+        assert!(e.contains(n), "{n:?} not in {e}");
+    }
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    let good = "inertia = [[2, 0, 0], [0, 3, 0], [0, 0, 4]]\ndamping = [1, 1, 1]\n";
+    let cases: [(&str, &str, &[&str]); 6] = [
+        (
+            "repeated.satellite.toml",
+            "potential = [[1, 0, 0], [0, 1, 0], [0, 0, 2]]",
+            &[
+                "repeated.satellite.toml",
+                "potential",
+                "not a Morse function",
+            ],
+        ),
+        (
+            "negative.satellite.toml",
+            "potential = [1, 2, 3]\ninertia_x = 1",
+            &["negative.satellite.toml", "inertia_x", "unknown key"],
+        ),
+        (
+            "nan.satellite.toml",
+            "potential = [[nan, 0, 0], [0, 2, 0], [0, 0, 3]]",
+            &["potential", "finite"],
+        ),
+        (
+            "short.satellite.toml",
+            "potential = [[1, 0, 0], [0, 2, 0]]",
+            &["potential", "expected 3 rows"],
+        ),
+        (
+            "indefinite.satellite.toml",
+            "potential = [[1, 0, 0], [0, -2, 0], [0, 0, 3]]",
+            &["potential", "positive definite"],
+        ),
+        (
+            "spd.satellite.toml",
+            "potential = [1, 2, 3]\nstiffness = 0",
+            &["stiffness", "> 0"],
+        ),
+    ];
+    for (name, extra, needles) in cases {
+        let p = tmp(name, &format!("{good}{extra}\n"));
+        bad(
+            &[
+                "attitude",
+                "census",
+                "--samples",
+                "2",
+                "--satellite",
+                p.to_str().unwrap(),
+            ],
+            needles,
+        );
+    }
+    let neg = tmp(
+        "inertia.satellite.toml",
+        "inertia = [[-2, 0, 0], [0, 3, 0], [0, 0, 4]]\ndamping = [1, 1, 1]\npotential = [1, 2, 3]\n",
+    );
+    bad(
+        &["attitude", "census", "--satellite", neg.to_str().unwrap()],
+        &["inertia", "positive definite"],
+    );
+    bad(
+        &["attitude", "census", "--satellite", "nowhere"],
+        &["no satellite \"nowhere\""],
+    );
+    bad(
+        &["attitude", "census", "--controllers", "pid"],
+        &["--controllers", "unknown controller \"pid\""],
+    );
+    bad(&["attitude", "census", "--noise", "1.5"], &["--noise"]);
+    bad(&["attitude", "census", "--noise", "NaN"], &["--noise"]);
+    bad(&["attitude", "census", "--samples", "0"], &["--samples"]);
+    bad(&["attitude", "census", "--duration", "-3"], &["--duration"]);
+    bad(&["attitude", "census", "--dt", "0"], &["--dt"]);
+    bad(
+        &["attitude", "compare", "--case", "apollo13"],
+        &["--case", "unknown case"],
+    );
+}
