@@ -100,7 +100,13 @@ pub fn check_report<const D: usize>(w: &World<D>, t: &Tuned<D>, elapsed_s: f64) 
         "morse_sum": t.census.morse_sum,
         "critical_points": cps,
         "violations": t.census.violations,
-        "census": {"starts": t.census.starts, "converged": t.census.converged},
+        "census": {"starts": t.census.starts, "seeds": t.census.seeds, "converged": t.census.converged},
+        "model_census": t.model_census.as_ref().map(|m| json!({
+            "starts": m.starts,
+            "converged": m.converged,
+            "counts_by_index": m.counts(),
+            "certified": m.certified(),
+        })),
         "diffeomorphism": t.diffeo,
         "omega": t.omega,
         "median_gradient": {
@@ -186,9 +192,21 @@ pub fn human(r: &Value) -> String {
             counts[i as usize] += 1;
         }
     }
+    if let Some(m) = r["model_census"].as_object() {
+        s += &format!(
+            "  model sphere world census: {} starts, {} converged; critical points by index {}\n",
+            m["starts"], m["converged"], m["counts_by_index"]
+        );
+    }
     s += &format!(
-        "  census: {} starts, {} converged; critical points by index {:?}; Morse sum {} (chi = {})\n",
+        "  census{}: {} starts ({} seeded), {} converged; critical points by index {:?}; Morse sum {} (chi = {})\n",
+        if r["model_census"].is_object() {
+            " of phi o h_lambda"
+        } else {
+            ""
+        },
         r["census"]["starts"],
+        r["census"]["seeds"],
         r["census"]["converged"],
         counts,
         r["morse_sum"],

@@ -88,6 +88,9 @@ pub struct Census<const D: usize> {
     pub morse_sum: i64,
     /// Starts tried (random and seeded).
     pub starts: usize,
+    /// How many of the starts were seeds (points behind obstacles, pulled-back model
+    /// critical points) rather than random draws.
+    pub seeds: usize,
     /// Starts whose Newton iteration converged.
     pub converged: usize,
     /// What is wrong, in words; empty when certified.
@@ -145,6 +148,7 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         .copied()
         .filter(|q| nav.is_free(q))
         .collect();
+    let seeds = starts.len();
     let mut attempts = 0usize;
     let mut drawn = 0usize;
     while drawn < opts.starts && attempts < opts.starts * 200 {
@@ -245,6 +249,7 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         euler_characteristic: region.euler_characteristic,
         morse_sum,
         starts: starts.len(),
+        seeds,
         converged,
         violations,
     }

@@ -98,8 +98,17 @@ pub fn certify<const D: usize>(
     region: &Region<D>,
     opts: &CensusOptions,
 ) -> Census<D> {
+    certify_with_model(nav, region, opts).0
+}
+
+/// [`certify`], also returning the model sphere world's census for star worlds.
+pub fn certify_with_model<const D: usize>(
+    nav: &Nav<D>,
+    region: &Region<D>,
+    opts: &CensusOptions,
+) -> (Census<D>, Option<Census<D>>) {
     match nav {
-        Nav::Sphere(_) => census::run(nav, region, opts),
+        Nav::Sphere(_) => (census::run(nav, region, opts), None),
         Nav::Star(s) => {
             let model = census::run(&s.model, region, opts);
             let mut r = region.clone();
@@ -114,7 +123,7 @@ pub fn certify<const D: usize>(
                 starts: (opts.starts / 5).max(200),
                 ..opts.clone()
             };
-            census::run(nav, &r, &composite)
+            (census::run(nav, &r, &composite), Some(model))
         }
     }
 }
@@ -210,6 +219,9 @@ pub struct Tuned<const D: usize> {
     pub median_gradient: [(Form, f64); 2],
     /// Slowest trial run's time to the goal at `ω = 1` for each form, s.
     pub trial_time_s: [(Form, f64); 2],
+    /// For a star world, the census of the model sphere world whose critical points seeded
+    /// the census of `φ ∘ h_λ`.
+    pub model_census: Option<Census<D>>,
     /// The search log.
     pub steps: Vec<TuneStep>,
     /// The sampling region used by the census.
@@ -468,6 +480,7 @@ pub fn tune<const D: usize>(
     // 2. λ for star worlds, then the census of the function (form-independent: both forms
     //    share the census function).
     let form0 = Form::Conditioned;
+    let mut model_census = None;
     let (nav, diffeo, census) = match &base {
         Nav::Sphere(s) => {
             let nav = Nav::Sphere(s.with_tuning(k, form0));
@@ -506,7 +519,8 @@ pub fn tune<const D: usize>(
                     continue;
                 }
                 let nav = Nav::Star(StarWorld::new(map, k, form0));
-                let c = certify(&nav, &region, &opts.census);
+                let (c, mc) = certify_with_model(&nav, &region, &opts.census);
+                model_census = mc;
                 let outcome = if c.certified() {
                     "certified".to_string()
                 } else {
@@ -530,7 +544,8 @@ pub fn tune<const D: usize>(
                 Some(f) => f,
                 None => {
                     let (nav, dc) = last.expect("at least one lambda is tried");
-                    let c = certify(&nav, &region, &opts.census);
+                    let (c, mc) = certify_with_model(&nav, &region, &opts.census);
+                    model_census = mc;
                     (nav, Some(dc), c)
                 }
             }
@@ -616,6 +631,7 @@ pub fn tune<const D: usize>(
         omega,
         median_gradient: [(Form::KoditschekRimon, g_kr), (Form::Conditioned, g_cond)],
         trial_time_s: [(Form::KoditschekRimon, t_kr), (Form::Conditioned, t_cond)],
+        model_census,
         steps,
         region,
     }
