@@ -6,6 +6,7 @@ mod check;
 mod demo;
 mod nav;
 mod plot;
+mod robot;
 mod sim;
 
 use std::path::PathBuf;
@@ -41,6 +42,10 @@ pub enum Command {
     Plot(plot::PlotArgs),
     /// Satellite attitude on SO(3): census and published comparisons.
     Attitude(attitude::AttitudeArgs),
+    /// A URDF arm: link frames, Jacobian, gravity torques and the joint-space census.
+    Robot(robot::RobotArgs),
+    /// Simulate a URDF arm under the natural-motion law toward a workspace target.
+    ArmSim(robot::ArmSimArgs),
 }
 
 /// Census and tuning flags shared by the commands that tune a world.
@@ -130,6 +135,8 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Attitude(a) => attitude::run(a),
+        Command::Robot(a) => robot::run(a),
+        Command::ArmSim(a) => robot::run_sim(a),
     };
     match result {
         Ok(code) => code,

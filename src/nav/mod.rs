@@ -13,6 +13,7 @@
 //! - [`tuning`]: picks the smallest certified `k` (and `λ`).
 
 pub mod census;
+pub mod kinematic;
 pub mod purging;
 pub mod so3;
 pub mod sphere_world;

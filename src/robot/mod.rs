@@ -10,8 +10,10 @@
 //! `θ = multiplier · q_leader + offset`.
 
 pub mod collision;
+pub mod config;
 pub mod dynamics;
 pub mod kinematics;
+pub mod reply;
 pub mod urdf;
 
 use std::path::PathBuf;

@@ -1,5 +1,6 @@
 //! Simulation of natural-motion closed loops.
 
+pub mod arm;
 pub mod point_mass;
 pub mod rigid_body;
 

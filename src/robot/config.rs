@@ -1,0 +1,78 @@
+//! `robots/<stem>.arm.toml`: per-arm defaults beside a URDF (CONTRACT.md "Robots").
+//!
+//! ```toml
+//! ee = "tool0"                                   # end-effector link
+//! package_paths = { "example-robot-data" = "ur5_description" }   # relative to this file
+//! kp = 40.0                                      # default gains of the natural-motion law
+//! kd = 12.0
+//! target = [0.4, 0.2, 0.5]                       # a reachable demo target, m, base frame
+//! home = [0.0, -1.0, 1.0, 0.0, 0.0, 0.0]         # a demo start, rad
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::urdf::RobotError;
+
+/// The contents of an `.arm.toml` file.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    /// End-effector link.
+    pub ee: Option<String>,
+    /// `package://NAME` → folder (relative to the `.arm.toml`).
+    #[serde(default)]
+    pub package_paths: BTreeMap<String, String>,
+    /// Default `K_p`.
+    pub kp: Option<f64>,
+    /// Default `K_d`.
+    pub kd: Option<f64>,
+    /// A demo target, m.
+    pub target: Option<[f64; 3]>,
+    /// A demo start configuration.
+    pub home: Option<Vec<f64>>,
+}
+
+/// The `.arm.toml` path beside a URDF (`x.urdf` → `x.arm.toml`).
+pub fn config_path(urdf: &Path) -> PathBuf {
+    let stem = urdf
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    urdf.with_file_name(format!("{stem}.arm.toml"))
+}
+
+/// Read the `.arm.toml` beside `urdf`, if there is one; package paths come back resolved.
+pub fn read_config(urdf: &Path) -> Result<Option<(ArmConfig, Vec<(String, PathBuf)>)>, RobotError> {
+    let p = config_path(urdf);
+    if !p.is_file() {
+        return Ok(None);
+    }
+    let err = |r: String| RobotError {
+        path: p.clone(),
+        reason: r
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join(" "),
+    };
+    let text = std::fs::read_to_string(&p).map_err(|e| err(format!("cannot read: {e}")))?;
+    let cfg: ArmConfig = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
+    for (k, v) in [("kp", cfg.kp), ("kd", cfg.kd)] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(format!("{k}: must be a finite number > 0")));
+            }
+        }
+    }
+    let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+    let pkgs = cfg
+        .package_paths
+        .iter()
+        .map(|(k, v)| (k.clone(), dir.join(v)))
+        .collect();
+    Ok(Some((cfg, pkgs)))
+}

@@ -1,0 +1,306 @@
+//! Arm dynamics under the natural-motion law `τ = −K_p ∇φ̂(q) − K_d q̇ + g(q)`.
+//!
+//! The plant is the arm's rigid-body dynamics `M(q) q̈ + c(q, q̇) + g(q) = τ` (gravity
+//! `(0, 0, −9.81)` m/s² in the base frame), integrated from rest by an adaptive
+//! Dormand–Prince 5(4) scheme. With gravity compensation the closed loop is
+//! `M q̈ + c = −K_p ∇φ̂ − K_d q̇`, whose energy `½ q̇ᵀ M q̇ + K_p φ̂` never increases.
+
+use nalgebra::{DVector, Matrix6xX};
+use serde::Serialize;
+
+use crate::nav::kinematic::KinematicNav;
+use crate::robot::Arm;
+
+/// A potential in joint space and the distance to its goal.
+pub trait JointPotential: Sync {
+    /// `(φ(q), ∇φ(q))`.
+    fn potential(&self, q: &[f64]) -> (f64, DVector<f64>);
+    /// Distance to the goal (m in the workspace for a task, rad in joint space otherwise).
+    fn error(&self, q: &[f64]) -> f64;
+}
+
+impl JointPotential for KinematicNav<'_> {
+    fn potential(&self, q: &[f64]) -> (f64, DVector<f64>) {
+        let (f, g, _) = self.gradient(q);
+        (f, g)
+    }
+    fn error(&self, q: &[f64]) -> f64 {
+        (self.arm.ee_position(q) - self.task.target()).norm()
+    }
+}
+
+/// Gains of the law.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ArmGains {
+    /// `K_p` (N·m per unit gradient).
+    pub kp: f64,
+    /// `K_d` (N·m·s/rad, N·s/m for prismatic joints).
+    pub kd: f64,
+}
+
+impl ArmGains {
+    /// Default gains for a Hooke task: a closed-loop natural frequency of about `omega`
+    /// rad/s at the home configuration (largest mass-matrix eigenvalue over the largest
+    /// eigenvalue of `J_vᵀ J_v`), damping `2·omega` times the largest mass eigenvalue.
+    pub fn hooke_default(arm: &Arm, omega: f64) -> Self {
+        let q = arm.home();
+        let m = arm.mass_matrix(&q);
+        let mmax = m.symmetric_eigen().eigenvalues.max().max(1e-6);
+        let (_, j) = arm.ee_jacobian(&q);
+        let jv = j.rows(0, 3).into_owned();
+        let k = (jv.transpose() * jv)
+            .symmetric_eigen()
+            .eigenvalues
+            .max()
+            .max(1e-6);
+        ArmGains {
+            kp: omega * omega * mmax / k,
+            kd: 1.2 * omega * mmax,
+        }
+    }
+}
+
+/// Options of [`simulate`].
+#[derive(Clone, Debug)]
+pub struct ArmSimOptions {
+    /// Longest simulated time, s.
+    pub t_max: f64,
+    /// Reached when [`JointPotential::error`] is below this and the joints have nearly
+    /// stopped (`‖q̇‖ < 100·tolerance` per second).
+    pub tolerance: f64,
+    /// Whether the plant feels gravity (compensated by the law).
+    pub gravity: bool,
+    /// Relative and absolute error tolerance of the integrator.
+    pub rtol: f64,
+    /// Absolute error tolerance.
+    pub atol: f64,
+    /// Trajectory sample spacing, s.
+    pub sample_dt: f64,
+}
+
+impl Default for ArmSimOptions {
+    fn default() -> Self {
+        ArmSimOptions {
+            t_max: 10.0,
+            tolerance: 1e-3,
+            gravity: true,
+            rtol: 1e-7,
+            atol: 1e-9,
+            sample_dt: 0.1,
+        }
+    }
+}
+
+/// One run.
+#[derive(Clone, Debug, Serialize)]
+pub struct ArmRun {
+    /// Start configuration.
+    pub start: Vec<f64>,
+    /// Whether it reached the goal within `t_max`.
+    pub reached: bool,
+    /// Whether `check` reported a collision at some accepted step.
+    pub collided: bool,
+    /// Accepted integrator steps.
+    pub steps: usize,
+    /// Simulated time at the end, s.
+    pub time_s: f64,
+    /// Final distance to the goal.
+    pub error: f64,
+    /// Smallest value of `check` along the way (`+∞` without a check).
+    pub min_clearance: f64,
+    /// Final configuration.
+    pub q: Vec<f64>,
+    /// Configurations every `sample_dt`.
+    pub trajectory: Vec<Vec<f64>>,
+}
+
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+/// The closed-loop vector field `(q̇, q̈)`.
+pub fn closed_loop(
+    arm: &Arm,
+    pot: &dyn JointPotential,
+    gains: ArmGains,
+    gravity: bool,
+    y: &DVector<f64>,
+) -> DVector<f64> {
+    let n = arm.n();
+    let q = y.rows(0, n);
+    let qd = y.rows(n, n);
+    let (qs, qds): (Vec<f64>, Vec<f64>) =
+        (q.iter().copied().collect(), qd.iter().copied().collect());
+    let (_, grad) = pot.potential(&qs);
+    let g = if gravity {
+        crate::robot::GRAVITY
+    } else {
+        [0.0; 3]
+    };
+    let zero = vec![0.0; n];
+    // c + g of the plant; the law adds g back (compensation), leaving −c.
+    let cg = arm.inverse_dynamics(&qs, &qds, &zero, g);
+    let comp = if gravity {
+        arm.gravity(&qs)
+    } else {
+        DVector::zeros(n)
+    };
+    let tau = -grad * gains.kp - DVector::from_column_slice(&qds) * gains.kd + comp;
+    let m = arm.mass_matrix(&qs);
+    let qdd = m
+        .cholesky()
+        .map(|c| c.solve(&(tau - cg)))
+        .unwrap_or_else(|| DVector::from_element(n, f64::NAN));
+    let mut out = DVector::zeros(2 * n);
+    out.rows_mut(0, n).copy_from(&qd);
+    out.rows_mut(n, n).copy_from(&qdd);
+    out
+}
+
+/// Simulate from rest at `start`. `check(q)` (optional) returns a clearance: negative means
+/// a collision; it is evaluated at every accepted step.
+pub fn simulate(
+    arm: &Arm,
+    pot: &dyn JointPotential,
+    gains: ArmGains,
+    start: &[f64],
+    opts: &ArmSimOptions,
+    check: Option<&dyn Fn(&[f64]) -> f64>,
+) -> ArmRun {
+    let n = arm.n();
+    let mut y = DVector::zeros(2 * n);
+    y.rows_mut(0, n).copy_from_slice(start);
+    let f = |y: &DVector<f64>| closed_loop(arm, pot, gains, opts.gravity, y);
+    let mut t = 0.0;
+    let mut h: f64 = 1e-3;
+    let mut steps = 0;
+    let mut traj = vec![start.to_vec()];
+    let mut next_sample = opts.sample_dt;
+    let mut min_clear = check.map(|c| c(start)).unwrap_or(f64::INFINITY);
+    let mut k1 = f(&y);
+    let mut reached = false;
+    let qv = |y: &DVector<f64>| y.rows(0, n).iter().copied().collect::<Vec<f64>>();
+    while t < opts.t_max && steps < 2_000_000 {
+        h = h.min(opts.t_max - t).max(1e-12);
+        let mut k: Vec<DVector<f64>> = vec![k1.clone()];
+        for s in 1..6 {
+            let mut yi = y.clone();
+            for (j, kj) in k.iter().enumerate() {
+                if A[s][j] != 0.0 {
+                    yi.axpy(h * A[s][j], kj, 1.0);
+                }
+            }
+            k.push(f(&yi));
+        }
+        let mut y5 = y.clone();
+        for (s, ks) in k.iter().enumerate() {
+            y5.axpy(h * A[6][s], ks, 1.0);
+        }
+        k.push(f(&y5));
+        let mut err = DVector::zeros(2 * n);
+        for (s, ks) in k.iter().enumerate() {
+            err.axpy(h * E[s], ks, 1.0);
+        }
+        let sc = (0..2 * n)
+            .map(|i| {
+                let s = opts.atol + opts.rtol * y[i].abs().max(y5[i].abs());
+                (err[i] / s).powi(2)
+            })
+            .sum::<f64>();
+        let en = (sc / (2 * n) as f64).sqrt();
+        if !en.is_finite() {
+            h *= 0.25;
+            if h < 1e-10 {
+                break;
+            }
+            continue;
+        }
+        if en <= 1.0 {
+            t += h;
+            y = y5;
+            k1 = k.swap_remove(6);
+            steps += 1;
+            let q = qv(&y);
+            if let Some(c) = check {
+                min_clear = min_clear.min(c(&q));
+            }
+            while t >= next_sample - 1e-12 {
+                traj.push(q.clone());
+                next_sample += opts.sample_dt;
+            }
+            let speed = y.rows(n, n).norm();
+            if pot.error(&q) < opts.tolerance && speed < 100.0 * opts.tolerance {
+                reached = true;
+                break;
+            }
+        }
+        let fac = if en == 0.0 {
+            5.0
+        } else {
+            (0.9 * en.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        h *= fac;
+    }
+    let q = qv(&y);
+    if traj.last() != Some(&q) {
+        traj.push(q.clone());
+    }
+    ArmRun {
+        start: start.to_vec(),
+        reached,
+        collided: min_clear < 0.0,
+        steps,
+        time_s: t,
+        error: pot.error(&q),
+        min_clearance: min_clear,
+        q,
+        trajectory: traj,
+    }
+}
+
+/// Scratch-free φ̂ gradient for benches: FK, Jacobian and gradient into reused buffers.
+pub fn gradient_into(
+    nav: &KinematicNav,
+    q: &[f64],
+    frames: &mut Vec<nalgebra::Isometry3<f64>>,
+    jac: &mut Matrix6xX<f64>,
+    grad: &mut DVector<f64>,
+) -> f64 {
+    nav.gradient_with(q, frames, jac, grad).0
+}
