@@ -1,0 +1,132 @@
+//! `natmo robot` and `natmo arm-sim`: JSON shapes, exit codes and one-line errors.
+
+use std::path::Path;
+use std::process::Command;
+
+fn natmo(args: &[&str]) -> (i32, String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_natmo"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn robot_json_has_the_contract_fields() {
+    let (c, out, err) = natmo(&["robot", "robots/rr.urdf", "--q", "0.3,-0.5", "--json"]);
+    assert_eq!(c, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in ["joints", "links", "ee", "jacobian", "gravity"] {
+        assert!(v.get(k).is_some(), "{k}");
+    }
+    assert_eq!(v["jacobian"].as_array().unwrap().len(), 6);
+    assert!(v["joints"][0]["lower"].is_null());
+    let (c, out, _) = natmo(&[
+        "robot",
+        "robots/rr.urdf",
+        "--target",
+        "0.9,0.7,0",
+        "--census",
+        "--json",
+    ]);
+    assert_eq!(c, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["critical_points"].as_array().unwrap().len(), 6);
+    for k in ["tau", "phi", "grad", "ee"] {
+        assert!(v["arm"].get(k).is_some(), "{k}");
+    }
+}
+
+#[test]
+fn ur5_meshes_resolve_through_package_path() {
+    let shared =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/urdf/example-robot-data");
+    let urdf = shared.join("robots/ur_description/urdf/ur5_robot.urdf");
+    let pp = format!("example-robot-data={}", shared.display());
+    let (c, _, err) = natmo(&[
+        "robot",
+        urdf.to_str().unwrap(),
+        "--ee",
+        "tool0",
+        "--package-path",
+        &pp,
+        "--json",
+    ]);
+    assert_eq!(c, 0, "{err}");
+    let (c, _, err) = natmo(&["robot", "robots/ur5.urdf", "--json"]);
+    assert_eq!(c, 0, "{err}");
+}
+
+#[test]
+fn arm_sim_reaches() {
+    let (c, out, err) = natmo(&["arm-sim", "robots/rr.urdf", "--json", "--no-trajectory"]);
+    assert_eq!(c, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["runs"][0]["reached"], true);
+}
+
+const BAD: &[(&str, &str)] = &[
+    (
+        "<robot name=\"x\"><link name=\"a\"></robot",
+        "malformed URDF",
+    ),
+    (
+        r#"<robot name="x"><link name="a"/><joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>"#,
+        "joint \"j\": child link \"b\" is not defined",
+    ),
+    (
+        r#"<robot name="x"><link name="a"/><link name="b"/><link name="c"/><joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>"#,
+        "roots",
+    ),
+    (
+        r#"<robot name="x"><link name="r"/><link name="a"/><link name="b"/><joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint><joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#,
+        "cycle",
+    ),
+    (
+        r#"<robot name="x"><link name="a"/><link name="b"><inertial><mass value="-1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        "link \"b\": inertial: mass -1 must be > 0",
+    ),
+    (
+        r#"<robot name="x"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        "negative principal moment",
+    ),
+    (
+        r#"<robot name="x"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="NaN 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        "joint \"j\": origin xyz",
+    ),
+    (
+        r#"<robot name="x"><link name="a"/><link name="b"/><joint name="j" type="floating"><parent link="a"/><child link="b"/></joint></robot>"#,
+        "type floating is not supported",
+    ),
+    (
+        r#"<robot name="x"><link name="a"><collision><geometry><mesh filename="package://nowhere/m.stl"/></geometry></collision></link></robot>"#,
+        "mesh \"package://nowhere/m.stl\" not found",
+    ),
+];
+
+#[test]
+fn bad_urdfs_exit_2_with_one_line_naming_the_element() {
+    let dir = std::env::temp_dir().join(format!("natmo-robot-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, (text, want)) in BAD.iter().enumerate() {
+        let p = dir.join(format!("bad{i}.urdf"));
+        std::fs::write(&p, text).unwrap();
+        let (c, _, err) = natmo(&["robot", p.to_str().unwrap()]);
+        assert_eq!(c, 2, "case {i}: {err}");
+        let line = err.trim();
+        assert_eq!(line.lines().count(), 1, "case {i}: {err}");
+        assert!(line.contains(want), "case {i}: {line}");
+        assert!(!err.contains("panicked"));
+    }
+    let (c, _, err) = natmo(&["robot", "robots/rr.urdf", "--q", "1,nan"]);
+    assert_eq!(c, 2, "{err}");
+    let (c, _, _) = natmo(&["robot", "robots/rr.urdf", "--q", "1"]);
+    assert_eq!(c, 2);
+    let (c, _, _) = natmo(&["robot", "robots/rr.urdf", "--ee", "nope"]);
+    assert_eq!(c, 2);
+}
