@@ -1,1 +1,179 @@
-//! Link collision shapes (parry3d-f64), posed by forward kinematics.
+//! Link collision shapes (parry3d-f64), posed by forward kinematics, and distance queries
+//! between the arm and world shapes and between the arm's own links.
+//!
+//! Frames: a part's pose is `base_from_link · link_from_geom`, base frame, metres. URDF
+//! cylinders and capsules run along the geometry frame's z axis (parry's along y: a fixed
+//! quarter turn about x is folded in). Meshes become their convex hull or a triangle mesh.
+//! Self-collision skips pairs of parts on the same link or on a parent and its child.
+
+use std::path::Path;
+
+use nalgebra::Isometry3;
+use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::query;
+use parry3d_f64::shape::SharedShape;
+
+use super::{Arm, Geometry};
+
+/// How meshes become shapes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshMode {
+    /// The convex hull of the vertices (fast, conservative).
+    ConvexHull,
+    /// The triangle mesh itself.
+    TriMesh,
+}
+
+/// One collision part.
+#[derive(Clone)]
+pub struct Part {
+    /// The link it belongs to.
+    pub link: usize,
+    /// The shape's pose in the link frame (parry's axis convention folded in).
+    pub link_from_shape: Isometry3<f64>,
+    /// The shape.
+    pub shape: SharedShape,
+}
+
+/// The arm's collision model.
+#[derive(Clone)]
+pub struct ArmCollision {
+    /// Every part.
+    pub parts: Vec<Part>,
+    /// Pairs of parts checked for self-collision.
+    pub self_pairs: Vec<(usize, usize)>,
+}
+
+/// nalgebra isometry → parry pose.
+pub fn to_pose(iso: &Isometry3<f64>) -> Pose {
+    let t = iso.translation.vector;
+    let q = iso.rotation.quaternion();
+    Pose::from_parts(
+        Vector::new(t.x, t.y, t.z),
+        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+
+fn load_mesh(path: &Path, scale: [f64; 3], mode: MeshMode) -> Result<SharedShape, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot read mesh {}: {e}", path.display()))?;
+    let loaded =
+        std::panic::catch_unwind(|| mesh_loader::Loader::default().load_from_slice(&bytes, path));
+    let scene = match loaded {
+        Ok(Ok(s)) => s,
+        _ => return Err(format!("cannot parse mesh {}", path.display())),
+    };
+    let mut v: Vec<Vector> = Vec::new();
+    let mut tri: Vec<[u32; 3]> = Vec::new();
+    for m in &scene.meshes {
+        let base = v.len() as u32;
+        v.extend(m.vertices.iter().map(|p| {
+            Vector::new(
+                p[0] as f64 * scale[0],
+                p[1] as f64 * scale[1],
+                p[2] as f64 * scale[2],
+            )
+        }));
+        tri.extend(m.faces.iter().map(|f| f.map(|i| i.saturating_add(base))));
+    }
+    if tri.is_empty() || v.iter().any(|p| !p.is_finite()) {
+        return Err(format!("mesh {} has no usable triangles", path.display()));
+    }
+    match mode {
+        MeshMode::ConvexHull => SharedShape::convex_hull(&v)
+            .ok_or_else(|| format!("mesh {}: degenerate convex hull", path.display())),
+        MeshMode::TriMesh => {
+            SharedShape::trimesh(v, tri).map_err(|e| format!("mesh {}: {e:?}", path.display()))
+        }
+    }
+}
+
+impl ArmCollision {
+    /// Build the parts of every link (meshes loaded now).
+    pub fn new(arm: &Arm, mode: MeshMode) -> Result<Self, String> {
+        let quarter = Isometry3::rotation(nalgebra::Vector3::x() * std::f64::consts::FRAC_PI_2);
+        let mut parts = Vec::new();
+        for (li, l) in arm.links.iter().enumerate() {
+            for g in &l.collision {
+                let (shape, fix) = match &g.geometry {
+                    Geometry::Cuboid { half_extents: h } => {
+                        (SharedShape::cuboid(h.x, h.y, h.z), false)
+                    }
+                    Geometry::Sphere { radius } => (SharedShape::ball(*radius), false),
+                    Geometry::Cylinder { radius, length } => {
+                        (SharedShape::cylinder(0.5 * length, *radius), true)
+                    }
+                    Geometry::Capsule { radius, length } => {
+                        (SharedShape::capsule_z(0.5 * length, *radius), false)
+                    }
+                    Geometry::Mesh { path, scale } => (
+                        load_mesh(path, [scale.x, scale.y, scale.z], mode)
+                            .map_err(|e| format!("link \"{}\": {e}", l.name))?,
+                        false,
+                    ),
+                };
+                let link_from_shape = if fix {
+                    g.link_from_geom * quarter
+                } else {
+                    g.link_from_geom
+                };
+                parts.push(Part {
+                    link: li,
+                    link_from_shape,
+                    shape,
+                });
+            }
+        }
+        let adjacent = |a: usize, b: usize| {
+            a == b || arm.links[a].parent == Some(b) || arm.links[b].parent == Some(a)
+        };
+        let mut self_pairs = Vec::new();
+        for i in 0..parts.len() {
+            for j in i + 1..parts.len() {
+                if !adjacent(parts[i].link, parts[j].link) {
+                    self_pairs.push((i, j));
+                }
+            }
+        }
+        Ok(ArmCollision { parts, self_pairs })
+    }
+
+    /// The base-frame pose of every part, from [`Arm::forward`]'s frames.
+    pub fn poses(&self, frames: &[Isometry3<f64>]) -> Vec<Pose> {
+        self.parts
+            .iter()
+            .map(|p| to_pose(&(frames[p.link] * p.link_from_shape)))
+            .collect()
+    }
+
+    /// Smallest distance from the arm to a shape at `pose` (base frame), m; `0` when they
+    /// touch or overlap. `+∞` for an arm without collision geometry.
+    pub fn distance_to(&self, poses: &[Pose], pose: &Pose, shape: &SharedShape) -> f64 {
+        self.parts
+            .iter()
+            .zip(poses)
+            .map(|(p, q)| {
+                query::distance(q, p.shape.as_ref(), pose, shape.as_ref())
+                    .map(|d| d.distance)
+                    .unwrap_or(f64::NAN)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Smallest distance between non-adjacent links, m (`+∞` without pairs).
+    pub fn self_distance(&self, poses: &[Pose]) -> f64 {
+        self.self_pairs
+            .iter()
+            .map(|&(i, j)| {
+                query::distance(
+                    &poses[i],
+                    self.parts[i].shape.as_ref(),
+                    &poses[j],
+                    self.parts[j].shape.as_ref(),
+                )
+                .map(|d| d.distance)
+                .unwrap_or(f64::NAN)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
