@@ -35,6 +35,9 @@ pub struct ArmConfig {
     pub home: Option<Vec<f64>>,
 }
 
+/// `package://NAME` → folder pairs, resolved.
+pub type PackagePaths = Vec<(String, PathBuf)>;
+
 /// The `.arm.toml` path beside a URDF (`x.urdf` → `x.arm.toml`).
 pub fn config_path(urdf: &Path) -> PathBuf {
     let stem = urdf
@@ -45,7 +48,7 @@ pub fn config_path(urdf: &Path) -> PathBuf {
 }
 
 /// Read the `.arm.toml` beside `urdf`, if there is one; package paths come back resolved.
-pub fn read_config(urdf: &Path) -> Result<Option<(ArmConfig, Vec<(String, PathBuf)>)>, RobotError> {
+pub fn read_config(urdf: &Path) -> Result<Option<(ArmConfig, PackagePaths)>, RobotError> {
     let p = config_path(urdf);
     if !p.is_file() {
         return Ok(None);
@@ -62,10 +65,8 @@ pub fn read_config(urdf: &Path) -> Result<Option<(ArmConfig, Vec<(String, PathBu
     let text = std::fs::read_to_string(&p).map_err(|e| err(format!("cannot read: {e}")))?;
     let cfg: ArmConfig = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
     for (k, v) in [("kp", cfg.kp), ("kd", cfg.kd)] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(err(format!("{k}: must be a finite number > 0")));
-            }
+        if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(err(format!("{k}: must be a finite number > 0, got {v}")));
         }
     }
     let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();

@@ -12,6 +12,9 @@
 //!   Coriolis and centrifugal torques) and [`Arm::gravity`] is `g(q)`, the torques that hold
 //!   `q` still against gravity (`= ∂V/∂q` with `V` the potential energy).
 
+// Tree recursions index several per-link arrays by link.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector3};
 
 use super::{Arm, JointKind};

@@ -572,8 +572,10 @@ pub fn resolve(
                 tried.push(d.join(rel));
             }
         }
-        if !opts.ignore_ros_package_path {
-            if let Some(rpp) = std::env::var_os("ROS_PACKAGE_PATH") {
+        if let Some(rpp) =
+            std::env::var_os("ROS_PACKAGE_PATH").filter(|_| !opts.ignore_ros_package_path)
+        {
+            {
                 for e in std::env::split_paths(&rpp) {
                     if e.file_name().is_some_and(|b| b == pkg) {
                         tried.push(e.join(rel));

@@ -5,6 +5,9 @@
 //! Dormand–Prince 5(4) scheme. With gravity compensation the closed loop is
 //! `M q̈ + c = −K_p ∇φ̂ − K_d q̇`, whose energy `½ q̇ᵀ M q̇ + K_p φ̂` never increases.
 
+// Tree recursions index several per-link arrays by link.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{DVector, Matrix6xX};
 use serde::Serialize;
 
@@ -193,6 +196,9 @@ pub fn closed_loop(
     out
 }
 
+/// A clearance function of the configuration (negative: collision).
+pub type Clearance<'a> = &'a dyn Fn(&[f64]) -> f64;
+
 /// Simulate from rest at `start`. `check(q)` (optional) returns a clearance: negative means
 /// a collision; it is evaluated at every accepted step.
 pub fn simulate(
@@ -201,7 +207,7 @@ pub fn simulate(
     gains: ArmGains,
     start: &[f64],
     opts: &ArmSimOptions,
-    check: Option<&dyn Fn(&[f64]) -> f64>,
+    check: Option<Clearance>,
 ) -> ArmRun {
     let n = arm.n();
     let mut y = DVector::zeros(2 * n);
