@@ -230,49 +230,48 @@ pub fn quat_checked(q: &[f64; 4], tol: f64) -> Result<[f64; 4], String> {
 #[inline]
 pub fn rotation_to_quat(r: &Mat3) -> [f64; 4] {
     let tr = r.trace();
-    let d = [tr, r[(0, 0)], r[(1, 1)], r[(2, 2)]];
-    let k = (0..4).max_by(|&i, &j| d[i].total_cmp(&d[j])).unwrap_or(0);
-    let q = match k {
-        0 => {
-            let s = 2.0 * (1.0 + tr).max(0.0).sqrt();
-            [
-                0.25 * s,
-                (r[(2, 1)] - r[(1, 2)]) / s,
-                (r[(0, 2)] - r[(2, 0)]) / s,
-                (r[(1, 0)] - r[(0, 1)]) / s,
-            ]
-        }
-        1 => {
-            let s = 2.0 * (1.0 + r[(0, 0)] - r[(1, 1)] - r[(2, 2)]).max(0.0).sqrt();
-            [
-                (r[(2, 1)] - r[(1, 2)]) / s,
-                0.25 * s,
-                (r[(0, 1)] + r[(1, 0)]) / s,
-                (r[(0, 2)] + r[(2, 0)]) / s,
-            ]
-        }
-        2 => {
-            let s = 2.0 * (1.0 - r[(0, 0)] + r[(1, 1)] - r[(2, 2)]).max(0.0).sqrt();
-            [
-                (r[(0, 2)] - r[(2, 0)]) / s,
-                (r[(0, 1)] + r[(1, 0)]) / s,
-                0.25 * s,
-                (r[(1, 2)] + r[(2, 1)]) / s,
-            ]
-        }
-        _ => {
-            let s = 2.0 * (1.0 - r[(0, 0)] - r[(1, 1)] + r[(2, 2)]).max(0.0).sqrt();
-            [
-                (r[(1, 0)] - r[(0, 1)]) / s,
-                (r[(0, 2)] + r[(2, 0)]) / s,
-                (r[(1, 2)] + r[(2, 1)]) / s,
-                0.25 * s,
-            ]
-        }
+    let (r00, r11, r22) = (r[(0, 0)], r[(1, 1)], r[(2, 2)]);
+    // 4·(largest squared component), and that component's row of the outer product 4 q qᵀ.
+    let q = if tr >= r00.max(r11).max(r22) {
+        let s = 2.0 * (1.0 + tr).max(0.0).sqrt();
+        let k = 1.0 / s;
+        [
+            0.25 * s,
+            (r[(2, 1)] - r[(1, 2)]) * k,
+            (r[(0, 2)] - r[(2, 0)]) * k,
+            (r[(1, 0)] - r[(0, 1)]) * k,
+        ]
+    } else if r00 >= r11 && r00 >= r22 {
+        let s = 2.0 * (1.0 + r00 - r11 - r22).max(0.0).sqrt();
+        let k = 1.0 / s;
+        [
+            (r[(2, 1)] - r[(1, 2)]) * k,
+            0.25 * s,
+            (r[(0, 1)] + r[(1, 0)]) * k,
+            (r[(0, 2)] + r[(2, 0)]) * k,
+        ]
+    } else if r11 >= r22 {
+        let s = 2.0 * (1.0 - r00 + r11 - r22).max(0.0).sqrt();
+        let k = 1.0 / s;
+        [
+            (r[(0, 2)] - r[(2, 0)]) * k,
+            (r[(0, 1)] + r[(1, 0)]) * k,
+            0.25 * s,
+            (r[(1, 2)] + r[(2, 1)]) * k,
+        ]
+    } else {
+        let s = 2.0 * (1.0 - r00 - r11 + r22).max(0.0).sqrt();
+        let k = 1.0 / s;
+        [
+            (r[(1, 0)] - r[(0, 1)]) * k,
+            (r[(0, 2)] + r[(2, 0)]) * k,
+            (r[(1, 2)] + r[(2, 1)]) * k,
+            0.25 * s,
+        ]
     };
     let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let sign = if q[0] < 0.0 { -1.0 } else { 1.0 };
-    q.map(|v| sign * v / n)
+    let k = if q[0] < 0.0 { -1.0 / n } else { 1.0 / n };
+    q.map(|v| k * v)
 }
 
 /// The Hamilton product `a ⊗ b` (`R(a ⊗ b) = R(a) R(b)`).

@@ -39,6 +39,8 @@ pub struct CensusOptions {
     pub dt: Option<f64>,
     /// Stop a noise-free run once settled.
     pub stop_when_settled: bool,
+    /// A run ended at the identity when its final error angle is below this, rad.
+    pub tolerance: f64,
 }
 
 impl Default for CensusOptions {
@@ -53,6 +55,7 @@ impl Default for CensusOptions {
             reference: Reference::default(),
             dt: None,
             stop_when_settled: true,
+            tolerance: 1f64.to_radians(),
         }
     }
 }
@@ -121,6 +124,8 @@ pub struct CensusReport {
     pub dt_s: f64,
     /// Initial rate bound, rad/s.
     pub omega_max: f64,
+    /// `identity` means a final error angle below this, degrees.
+    pub tolerance_deg: f64,
     /// Per controller.
     pub controllers: Vec<ControllerCensus>,
 }
@@ -174,6 +179,7 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
         ro.dt = dt;
     }
     ro.stop_when_settled = o.stop_when_settled;
+    ro.tolerance = o.tolerance;
     let starts = starts(o.samples, o.seed, o.omega_max);
     let controllers: Vec<_> = o.controllers.iter().map(|&c| sat.controller(c)).collect();
     let jobs: Vec<(usize, usize)> = (0..controllers.len())
@@ -241,6 +247,7 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
         duration_s: o.duration,
         dt_s: ro.dt,
         omega_max: o.omega_max,
+        tolerance_deg: o.tolerance.to_degrees(),
         controllers: summaries,
     }
 }
@@ -248,11 +255,11 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
 /// The readable table.
 pub fn table(r: &CensusReport) -> String {
     let mut out = format!(
-        "attitude census: satellite {}, {} starts (seed {}), |ω₀| ≤ {} rad/s, noise {}, {} s at dt = {:.4} s\n",
-        r.satellite, r.samples, r.seed, r.omega_max, r.noise, r.duration_s, r.dt_s
+        "attitude census: satellite {}, {} starts (seed {}), |ω₀| ≤ {} rad/s, noise {}, {} s at dt = {:.4} s, identity within {}°\n",
+        r.satellite, r.samples, r.seed, r.omega_max, r.noise, r.duration_s, r.dt_s, r.tolerance_deg
     );
     out += &format!(
-        "{:<18} {:>9} {:>9} {:>10} {:>9} {:>8} {:>9} {:>9}  ended at\n",
+        "{:<18} {:>11} {:>8} {:>9} {:>8} {:>7} {:>7} {:>9}  ended at\n",
         "controller",
         "converged",
         "t(1°) s",
@@ -265,7 +272,7 @@ pub fn table(r: &CensusReport) -> String {
     for c in &r.controllers {
         let ends: Vec<String> = c.ended_at.iter().map(|(k, v)| format!("{k} {v}")).collect();
         out += &format!(
-            "{:<18} {:>9} {:>9} {:>10.3} {:>9} {:>8} {:>9} {:>9.3}  {}\n",
+            "{:<18} {:>11} {:>8} {:>9.3} {:>8} {:>7} {:>7} {:>9.3}  {}\n",
             c.name,
             format!("{}/{}", c.converged, c.runs),
             c.median_time_to_1deg_s

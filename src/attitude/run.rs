@@ -54,11 +54,13 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    /// Defaults for a satellite: `dt = min(0.02, 0.5/λ)` with λ its fastest closed-loop rate.
+    /// Defaults for a satellite: `dt = min(0.02, 0.7/λ)` with λ its fastest closed-loop rate
+    /// (RK4's error on that mode is then 0.2% per step, on a mode that halves every step;
+    /// census medians move by less than one step between 0.005 s and this for `lee2010`).
     pub fn for_satellite(sat: &Satellite, duration: f64, noise: f64) -> Self {
         let lambda = sat.fastest_rate().max(1e-9);
         RunOptions {
-            dt: (0.5 / lambda).min(0.02),
+            dt: (0.7 / lambda).min(0.02),
             duration,
             noise,
             stop_when_settled: true,
@@ -228,17 +230,27 @@ pub fn run(
     let mut since_lift = 0.0;
     let n_steps = (opts.duration / opts.dt).ceil() as usize;
     let stop_early = opts.stop_when_settled && opts.noise <= 0.0;
+    let noisy = opts.noise > 0.0;
     for _ in 0..n_steps {
         if steps > 0 {
             noise = noise_rotation(&mut rng, opts.noise);
         }
         let d = reference.sample(t).attitude;
-        if controller.update(&mut mem, &(d.transpose() * s.attitude * noise)) {
+        let measured = if noisy {
+            s.attitude * noise
+        } else {
+            s.attitude
+        };
+        let e_measured = if d == Mat3::identity() {
+            measured
+        } else {
+            d.transpose() * measured
+        };
+        if controller.update(&mut mem, &e_measured) {
             switches += 1;
         }
         let mut u0 = Vec3::zeros();
         let mut first = true;
-        let noisy = opts.noise > 0.0;
         s = rkmk4_step(body, &s, t, opts.dt, |tt, st| {
             let measured = if noisy {
                 st.attitude * noise

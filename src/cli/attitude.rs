@@ -72,6 +72,9 @@ pub struct CensusArgs {
     /// Integration step, s (default: from the satellite's fastest closed-loop rate).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
+    /// A run ended at the identity when its final error angle is below this, degrees.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub tolerance: f64,
     /// Simulate every run for the full duration (no early stop once settled).
     #[arg(long)]
     pub full: bool,
@@ -168,6 +171,15 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
             format!("--dt: must be in [1e-6, duration] s, got {dt}")
         })?;
     }
+    check(
+        a.tolerance.is_finite() && a.tolerance > 0.0 && a.tolerance < 180.0,
+        || {
+            format!(
+                "--tolerance: must be a number of degrees in (0, 180), got {}",
+                a.tolerance
+            )
+        },
+    )?;
     let controllers = controllers(&a.controllers, &ControllerName::CONTRACT)?;
     let sat = resolve(&a.satellite, &a.robots).map_err(|e| CliError::usage(e.to_string()))?;
     let reference = match a.reference {
@@ -188,6 +200,7 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
         reference,
         dt: a.dt,
         stop_when_settled: !a.full,
+        tolerance: a.tolerance.to_radians(),
     };
     let pb = indicatif::ProgressBar::new((a.samples * controllers.len()) as u64);
     pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());

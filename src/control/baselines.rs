@@ -201,13 +201,9 @@ impl Controller {
                 mem.h = h;
                 switched
             }
-            ControllerName::QuaternionHybrid => {
-                if mem.h * qw < -self.quaternion_hysteresis {
-                    mem.h = sign(qw);
-                    true
-                } else {
-                    false
-                }
+            ControllerName::QuaternionHybrid if mem.h * qw < -self.quaternion_hysteresis => {
+                mem.h = sign(qw);
+                true
             }
             ControllerName::Hybrid => match &self.family {
                 Some(f) => {

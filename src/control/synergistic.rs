@@ -32,6 +32,9 @@ pub enum FamilyError {
     /// The potential is not Morse (the plain trace cannot be warped into a synergistic family).
     #[error("the potential is not a Morse function")]
     NotMorse,
+    /// Between 1 and `MAX_MEMBERS − 1` warp axes are needed.
+    #[error("a family needs 1 to {max} warp axes, got {0}", max = MAX_MEMBERS - 1)]
+    Axes(usize),
     /// The members are not synergistic.
     #[error("no synergy: the family's gap {0:.3e} is not positive")]
     NoSynergy(f64),
@@ -42,9 +45,12 @@ pub enum FamilyError {
 pub struct SynergisticFamily {
     base: ModifiedTrace,
     k: f64,
-    axes: [Vec3; 3],
+    axes: Vec<Vec3>,
     gap: f64,
 }
+
+/// The largest family size.
+pub const MAX_MEMBERS: usize = 7;
 
 /// The default warp gain, as a fraction of its limit `1/max|dφ_T|` (radians of warp per
 /// unit of `φ_T`).
@@ -56,8 +62,21 @@ pub fn default_warp(base: &ModifiedTrace) -> f64 {
 }
 
 impl SynergisticFamily {
-    /// Build the family of `base` with warp gain `k`; fails unless it is synergistic.
+    /// Build the family of `base` with warp gain `k` about P's eigenvectors; fails unless it
+    /// is synergistic.
     pub fn new(base: &ModifiedTrace, k: f64) -> Result<Self, FamilyError> {
+        let axes = (0..3).map(|i| base.axes().column(i).into()).collect();
+        Self::with_axes(base, k, axes)
+    }
+
+    /// Build the family `{φ_T} ∪ {V_a : a in axes}` (unit axes, at most
+    /// `MAX_MEMBERS − 1`); fails unless synergistic. (Warps about P's eigenvectors, as in
+    /// [`SynergisticFamily::new`], gave the largest gaps of the sets tried: adding the
+    /// opposite axes or using tetrahedral axes did not help.)
+    pub fn with_axes(base: &ModifiedTrace, k: f64, axes: Vec<Vec3>) -> Result<Self, FamilyError> {
+        if axes.is_empty() || axes.len() >= MAX_MEMBERS {
+            return Err(FamilyError::Axes(axes.len()));
+        }
         if !base.is_morse() {
             return Err(FamilyError::NotMorse);
         }
@@ -65,7 +84,6 @@ impl SynergisticFamily {
         if !(k > 0.0 && k < limit) {
             return Err(FamilyError::WarpGain { k, limit });
         }
-        let axes = std::array::from_fn(|i| base.axes().column(i).into());
         let mut f = SynergisticFamily {
             base: base.clone(),
             k,
@@ -79,9 +97,9 @@ impl SynergisticFamily {
         Ok(f)
     }
 
-    /// Number of members (4).
+    /// Number of members (1 + the number of warp axes; 4 for [`SynergisticFamily::new`]).
     pub fn len(&self) -> usize {
-        4
+        1 + self.axes.len()
     }
 
     /// Never empty.
@@ -126,17 +144,16 @@ impl SynergisticFamily {
         (v, w * g + dphi * (self.k * g.dot(&a)))
     }
 
-    /// All four values `V_p(R)`.
-    pub fn values(&self, r: &Mat3) -> [f64; 4] {
+    /// The values `V_p(R)` of all members (`values[0] = φ_T(R)`), padded with `+∞` up to
+    /// [`MAX_MEMBERS`].
+    pub fn values(&self, r: &Mat3) -> [f64; MAX_MEMBERS] {
         let phi = self.base.value(r);
-        std::array::from_fn(|p| {
-            if p == 0 {
-                phi
-            } else {
-                let w = exp(&(self.axes[p - 1] * (self.k * phi)));
-                self.base.value(&(r * w))
-            }
-        })
+        let mut v = [f64::INFINITY; MAX_MEMBERS];
+        v[0] = phi;
+        for (p, a) in self.axes.iter().enumerate() {
+            v[p + 1] = self.base.value(&(r * exp(&(a * (self.k * phi)))));
+        }
+        v
     }
 
     /// The member to switch to from `q` under hysteresis `delta`: `argmin_p V_p(R)` when
@@ -177,7 +194,7 @@ impl SynergisticFamily {
 
     fn compute_gap(&self) -> f64 {
         let mut gap = f64::INFINITY;
-        for q in 0..4 {
+        for q in 0..self.len() {
             for r in self.critical_points(q) {
                 let v = self.values(&r);
                 let vmin = v.iter().copied().fold(f64::INFINITY, f64::min);
