@@ -13,8 +13,8 @@ pub mod robot;
 pub mod scalar;
 pub mod service;
 pub mod sim;
-pub mod viz;
 pub mod so3;
+pub mod viz;
 pub mod world;
 
 /// The README's Rust examples, compiled and run as doctests.

@@ -22,5 +22,11 @@ fn every_bundled_world_loads() {
             }
         }
     }
-    assert!(failures.is_empty(), "{} of {} worlds rejected:\n{}", failures.len(), files.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} worlds rejected:\n{}",
+        failures.len(),
+        files.len(),
+        failures.join("\n")
+    );
 }
