@@ -44,9 +44,45 @@ pub struct SimArgs {
     /// Leave the trajectories out of the JSON.
     #[arg(long)]
     pub no_trajectory: bool,
+    /// Arms (a `.urdf` in place of the world): the workspace target `x,y,z` of the end
+    /// effector (default: the robot's `.arm.toml` target).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub target: Option<String>,
+    /// Arms: the end-effector link.
+    #[arg(long)]
+    pub ee: Option<String>,
+    /// Arms: resolve `package://NAME/` to `DIR` (repeatable).
+    #[arg(long, value_name = "NAME=DIR")]
+    pub package_path: Vec<String>,
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
+}
+
+/// `natmo sim ROBOT.urdf`: the arm's own dynamics under the natural-motion law (the same as
+/// `natmo arm-sim`).
+fn sim_arm(a: SimArgs) -> Result<ExitCode, CliError> {
+    if a.start.len() > 1 {
+        return Err(CliError::usage(
+            "--start: give one joint-space start for an arm",
+        ));
+    }
+    let args = super::robot::ArmSimArgs {
+        arm: super::robot::ArmArgs {
+            urdf: a.world,
+            ee: a.ee,
+            package_path: a.package_path,
+            target: a.target,
+            json: a.json,
+        },
+        start: a.start.into_iter().next(),
+        kp: a.kp,
+        kd: a.kd,
+        max_time: a.max_time,
+        tolerance: a.tolerance,
+        no_trajectory: a.no_trajectory,
+    };
+    super::robot::run_sim(args)
 }
 
 fn positive(v: f64, flag: &str) -> Result<f64, CliError> {
@@ -219,6 +255,12 @@ fn sim_world<const D: usize>(
 
 /// Run `natmo sim`.
 pub fn run(a: SimArgs) -> Result<ExitCode, CliError> {
+    if a.world
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("urdf"))
+    {
+        return sim_arm(a);
+    }
     let world = load_world(&a.world)?;
     let (report, ok) = match world {
         AnyWorld::D2(w) => sim_world(&w, &a)?,
