@@ -54,8 +54,17 @@ pub fn exp_minus_identity(w: &Vec3) -> Mat3 {
     // R = I + a·J(w) + b·J(w)², a = sin θ/θ, b = (1 − cos θ)/θ².
     let (a, b) = if t2 < 1e-2 {
         // Taylor series; the first omitted terms are below 1e-21 for θ < 0.1.
-        let a = 1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0)));
-        let b = 0.5 - t2 / 24.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0 * (1.0 - t2 / 90.0)));
+        // Horner form with the reciprocals folded at compile time (no divisions).
+        const A: [f64; 5] = [1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0];
+        const B: [f64; 5] = [
+            0.5,
+            -1.0 / 24.0,
+            1.0 / 720.0,
+            -1.0 / 40_320.0,
+            1.0 / 3_628_800.0,
+        ];
+        let a = A[0] + t2 * (A[1] + t2 * (A[2] + t2 * (A[3] + t2 * A[4])));
+        let b = B[0] + t2 * (B[1] + t2 * (B[2] + t2 * (B[3] + t2 * B[4])));
         (a, b)
     } else {
         let t = t2.sqrt();
@@ -139,7 +148,8 @@ pub fn log(r: &Mat3) -> Vec3 {
 pub fn dexp_inv(theta: &Vec3, v: &Vec3) -> Vec3 {
     let t2 = theta.norm_squared();
     let beta = if t2 < 1e-2 {
-        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+        const C: [f64; 3] = [1.0 / 12.0, 1.0 / 720.0, 1.0 / 30_240.0];
+        C[0] + t2 * (C[1] + t2 * C[2])
     } else {
         let t = t2.sqrt();
         let h = 0.5 * t;

@@ -150,11 +150,11 @@ pub fn feedforward(
     e: &Vec3,
     reference: &ReferenceSample,
 ) -> Vec3 {
-    let gyro = rate.cross(&(inertia * rate)) - e.cross(&(inertia * e));
-    if reference.rate == Vec3::zeros() && reference.rate_dot == Vec3::zeros() {
-        // A constant reference: e = r, and the feed-forward is (exactly) zero.
-        return gyro;
+    if reference.rate == Vec3::zeros() && reference.rate_dot == Vec3::zeros() && e == rate {
+        // A constant reference: e = r, and the feed-forward below is exactly zero.
+        return Vec3::zeros();
     }
+    let gyro = rate.cross(&(inertia * rate)) - e.cross(&(inertia * e));
     let etd = e_mat.transpose() * reference.rate;
     let etdd = e_mat.transpose() * reference.rate_dot;
     inertia * (etdd - e.cross(&etd)) + gyro

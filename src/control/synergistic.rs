@@ -159,6 +159,10 @@ impl SynergisticFamily {
     /// The member to switch to from `q` under hysteresis `delta`: `argmin_p V_p(R)` when
     /// `V_q(R) − min_p V_p(R) > delta`, else `q`.
     pub fn switch(&self, q: usize, r: &Mat3, delta: f64) -> usize {
+        // Every V_p ≥ 0, so no switch is possible while V_q ≤ δ (most of the time, near I).
+        if q < self.len() && self.value(q, r) <= delta {
+            return q;
+        }
         let v = self.values(r);
         let (best, vmin) = v
             .iter()

@@ -99,6 +99,7 @@ pub struct ModifiedTrace {
     eigenvalues: [f64; 3],
     axes: Mat3,
     c: f64,
+    inv_c: f64,
     morse: bool,
 }
 
@@ -127,6 +128,7 @@ impl ModifiedTrace {
             eigenvalues,
             axes,
             c: 2.0 * (eigenvalues[1] + eigenvalues[2]),
+            inv_c: 0.5 / (eigenvalues[1] + eigenvalues[2]),
             morse,
         }
     }
@@ -160,7 +162,7 @@ impl ModifiedTrace {
     /// `φ_T(R)`, in `[0, 1]` for a rotation.
     #[inline]
     pub fn value(&self, r: &Mat3) -> f64 {
-        (self.trace_p - self.tr_pr(r)) / self.c
+        (self.trace_p - self.tr_pr(r)) * self.inv_c
     }
 
     /// The differential `vee(PR − RᵀP)/c`: `d/ds φ_T(R·exp(s J(η)))|₀ = differential · η`.
@@ -173,7 +175,7 @@ impl ModifiedTrace {
             pr(2, 1) - pr(1, 2),
             pr(0, 2) - pr(2, 0),
             pr(1, 0) - pr(0, 1),
-        ) / self.c
+        ) * self.inv_c
     }
 
     /// `(φ_T(R), dφ_T(R))` sharing the product `PR`.
