@@ -25,7 +25,7 @@ pub struct CensusOptions {
     pub samples: usize,
     /// Seed of the starts (and of the noise).
     pub seed: u64,
-    /// Attitude measurement noise bound (quaternion perturbation, see [`super::run`]).
+    /// Attitude measurement noise bound (quaternion perturbation, see [`mod@super::run`]).
     pub noise: f64,
     /// Controllers to run.
     pub controllers: Vec<ControllerName>,
