@@ -11,6 +11,7 @@
 
 pub mod collision;
 pub mod config;
+pub mod cspace;
 pub mod dynamics;
 pub mod kinematics;
 pub mod reply;

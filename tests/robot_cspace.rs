@@ -1,0 +1,146 @@
+//! C-space star worlds for the RR arm (issue 4, item 6): the fitted C-obstacles contain every
+//! colliding configuration, the tuned star-world navigation function drives the arm's own
+//! dynamics to the goal from random starts without a single parry-detected contact, and an
+//! arrangement that cannot be split into disjoint star shapes is refused by name.
+
+use std::path::Path;
+use std::time::Instant;
+
+use natmo::nav::NavigationFunction;
+use natmo::nav::tuning::{TuningOptions, tune};
+use natmo::robot::cspace::{self, CSpaceError, CSpaceOptions, Scene};
+use natmo::robot::{LoadOptions, load};
+use natmo::sim::arm::ArmSimOptions;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+
+fn scene(obstacles: &str) -> Scene {
+    let arm = load(Path::new("robots/rr.urdf"), &LoadOptions::default()).unwrap();
+    Scene::new(arm, cspace::parse_obstacles(obstacles).unwrap()).unwrap()
+}
+
+/// A ball obstacle at distance `r` from the base, polar angle `ang`, in the arm's plane.
+fn ball(name: &str, r: f64, ang: f64, radius: f64) -> String {
+    format!(
+        "[[obstacle]]\nname = \"{name}\"\nshape = \"ball\"\ncenter = [{}, {}, 0.0]\nradius = {radius}\n",
+        r * ang.cos(),
+        r * ang.sin()
+    )
+}
+
+#[test]
+fn rr_arm_reaches_goal_from_100_starts_without_contact() {
+    let obs = ball("a", 1.35, 1.0, 0.1) + &ball("b", 1.35, -1.2, 0.1);
+    let goal = [0.0, 1.5];
+    let t = Instant::now();
+    let cs = cspace::build(scene(&obs), goal, &CSpaceOptions::default()).unwrap();
+    let t_fit = t.elapsed();
+    assert_eq!(cs.world.obstacles.len(), 2);
+    // Every lattice node of a finer, shifted lattice that collides lies inside a fitted
+    // C-obstacle, at least the margin deep.
+    let w = &cs.world;
+    let mut colliding = 0;
+    for i in 0..301 {
+        for j in 0..301 {
+            let q = [
+                -3.1 + 6.2 * (i as f64 + 0.37) / 301.0,
+                -3.1 + 6.2 * (j as f64 + 0.61) / 301.0,
+            ];
+            if (q[0] * q[0] + q[1] * q[1]).sqrt() >= std::f64::consts::PI {
+                continue;
+            }
+            if cs.scene.clearance(&q) <= 0.0 {
+                colliding += 1;
+                assert!(
+                    w.obstacles.iter().any(|o| o.implicit.beta(&q) < 0.0),
+                    "colliding {q:?} outside every fitted C-obstacle"
+                );
+            }
+        }
+    }
+    assert!(colliding > 100, "the obstacles must matter: {colliding}");
+
+    let t = Instant::now();
+    let tuned = tune(w, &TuningOptions::default(), &mut |_| {});
+    let t_tune = t.elapsed();
+    assert!(tuned.certified, "{:?}", tuned.census.violations);
+
+    let mut rng = StdRng::seed_from_u64(7);
+    let mut starts = Vec::new();
+    while starts.len() < 100 {
+        let q = [rng.random_range(-3.1..3.1), rng.random_range(-3.1..3.1)];
+        if tuned.nav.is_free(&q) && (q[0] - goal[0]).hypot(q[1] - goal[1]) > 0.1 {
+            starts.push(q);
+        }
+    }
+    let opts = ArmSimOptions {
+        t_max: 300.0,
+        tolerance: 1e-3,
+        gravity: false,
+        rtol: 1e-7,
+        atol: 1e-9,
+        sample_dt: 1.0,
+    };
+    let t = Instant::now();
+    let runs: Vec<_> = starts
+        .par_iter()
+        .map(|s| cspace::drive(&cs, &tuned, *s, &opts))
+        .collect();
+    let t_sim = t.elapsed();
+    let reached = runs.iter().filter(|r| r.reached).count();
+    let collided = runs.iter().filter(|r| r.collided).count();
+    let min_clear = runs
+        .iter()
+        .map(|r| r.min_clearance)
+        .fold(f64::INFINITY, f64::min);
+    let max_time = runs.iter().map(|r| r.time_s).fold(0.0, f64::max);
+    eprintln!(
+        "fit {t_fit:?} ({} queries, h {:.4}, L {:.3}, margin {:.4}); tune {t_tune:?}: k {} \
+         lambda {:?} kp {:.3} kd {:.3}; sims {t_sim:?}: reached {reached}/100, collided \
+         {collided}, min clearance {min_clear:.4} m, slowest {max_time:.1} s",
+        cs.queries,
+        cs.spacing,
+        cs.lipschitz,
+        cs.margin,
+        tuned.nav.k(),
+        tuned.nav.lambda(),
+        tuned.kp,
+        tuned.kd
+    );
+    for i in &cs.info {
+        eprintln!("{i:?}");
+    }
+    assert_eq!(collided, 0);
+    assert_eq!(
+        reached,
+        100,
+        "{:?}",
+        runs.iter()
+            .filter(|r| !r.reached)
+            .map(|r| (&r.start, &r.q))
+            .collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn obstacle_within_the_first_link_is_refused() {
+    // A post next to the shoulder blocks link 1 at every elbow angle: its C-obstacle is a
+    // band across the whole joint range.
+    let obs = ball("post", 0.5, 2.0, 0.1);
+    let err = cspace::build(scene(&obs), [0.0, 1.5], &CSpaceOptions::default()).unwrap_err();
+    assert!(matches!(err, CSpaceError::Boundary(_)), "{err}");
+    assert!(err.to_string().contains("post"), "{err}");
+}
+
+#[test]
+fn touching_c_obstacles_are_refused() {
+    let obs = ball("a", 1.35, 1.0, 0.1) + &ball("b", 1.35, 1.6, 0.1);
+    let err = cspace::build(scene(&obs), [-2.0, 1.5], &CSpaceOptions::default()).unwrap_err();
+    eprintln!("{err}");
+    assert!(matches!(err, CSpaceError::Touch(..)), "{err}");
+    assert!(
+        err.to_string()
+            .contains("not separable into disjoint star shapes")
+    );
+}
