@@ -3,6 +3,7 @@
 mod attitude;
 mod bench;
 mod check;
+mod cspace;
 mod demo;
 mod nav;
 mod plot;
@@ -46,6 +47,9 @@ pub enum Command {
     Robot(robot::RobotArgs),
     /// Simulate a URDF arm under the natural-motion law toward a workspace target.
     ArmSim(robot::ArmSimArgs),
+    /// A two-joint arm among workspace obstacles: fit the C-space star world, certify it
+    /// and drive the arm to a goal configuration.
+    Cspace(cspace::CSpaceArgs),
 }
 
 /// Census and tuning flags shared by the commands that tune a world.
@@ -137,6 +141,7 @@ pub fn main() -> ExitCode {
         Command::Attitude(a) => attitude::run(a),
         Command::Robot(a) => robot::run(a),
         Command::ArmSim(a) => robot::run_sim(a),
+        Command::Cspace(a) => cspace::run(a),
     };
     match result {
         Ok(code) => code,

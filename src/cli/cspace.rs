@@ -1,0 +1,208 @@
+//! `natmo cspace URDF --obstacles FILE --goal A,B`: build the C-space star world of a
+//! two-joint arm among workspace obstacles, tune and certify its navigation function, and
+//! drive the arm's own dynamics to the goal from random starts, checking every accepted step
+//! with parry on the true link shapes.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::Args;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use serde_json::json;
+
+use super::{CliError, TuneArgs};
+use crate::nav::NavigationFunction;
+use crate::nav::tuning::tune;
+use crate::robot::cspace::{self, CSpaceOptions, Scene};
+use crate::robot::{LoadOptions, load};
+use crate::sim::arm::ArmSimOptions;
+
+/// Arguments of `natmo cspace`.
+#[derive(Args, Debug)]
+pub struct CSpaceArgs {
+    /// The URDF file of a two-joint arm with collision geometry.
+    pub urdf: PathBuf,
+    /// Workspace obstacles (TOML, `[[obstacle]]` tables; see docs/arms.md).
+    #[arg(long)]
+    pub obstacles: PathBuf,
+    /// Goal configuration `a,b`, rad.
+    #[arg(long, value_name = "A,B", allow_hyphen_values = true)]
+    pub goal: String,
+    /// One start configuration `a,b` instead of random starts.
+    #[arg(long, value_name = "A,B", allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// Random starts in the fitted free space.
+    #[arg(long, default_value_t = 100)]
+    pub starts: usize,
+    /// Seed of the random starts.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Lattice nodes per joint.
+    #[arg(long, default_value_t = 200)]
+    pub grid: usize,
+    /// Joint-space margin around the sampled collisions, rad (default: two lattice
+    /// spacings).
+    #[arg(long)]
+    pub margin: Option<f64>,
+    /// Simulated time limit per run, s.
+    #[arg(long, default_value_t = 300.0)]
+    pub max_time: f64,
+    /// Print JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub tune: TuneArgs,
+}
+
+fn pair(s: &str, flag: &str) -> Result<[f64; 2], CliError> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| CliError::usage(format!("{flag} {s}: expected two numbers a,b")))?;
+    match v.as_slice() {
+        [a, b] if a.is_finite() && b.is_finite() => Ok([*a, *b]),
+        _ => Err(CliError::usage(format!(
+            "{flag} {s}: expected two finite numbers a,b"
+        ))),
+    }
+}
+
+/// `natmo cspace`. Exit 0 when every run reaches the goal without contact, 1 otherwise, 2
+/// for bad input, including C-obstacles that cannot be separated into disjoint stars.
+pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
+    let goal = pair(&a.goal, "--goal")?;
+    if a.grid < 8 || a.margin.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
+        return Err(CliError::usage(
+            "--grid must be at least 8 and --margin a finite number >= 0",
+        ));
+    }
+    if !(a.max_time.is_finite() && a.max_time > 0.0) {
+        return Err(CliError::usage("--max-time: must be a finite number > 0"));
+    }
+    let arm = load(&a.urdf, &LoadOptions::default()).map_err(|e| CliError::usage(e.to_string()))?;
+    let obstacles = cspace::load_obstacles(&a.obstacles).map_err(CliError::usage)?;
+    let scene = Scene::new(arm, obstacles)
+        .map_err(|e| CliError::usage(format!("{}: {e}", a.urdf.display())))?;
+    let opts = CSpaceOptions {
+        grid: a.grid,
+        margin: a.margin,
+        ..CSpaceOptions::default()
+    };
+    let t = Instant::now();
+    let cs = cspace::build(scene, goal, &opts).map_err(|e| CliError::usage(e.to_string()))?;
+    let fit_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let tuned = tune(&cs.world, &a.tune.options(2)?, &mut |_| {});
+    let tune_s = t.elapsed().as_secs_f64();
+    let starts: Vec<[f64; 2]> = match &a.start {
+        Some(s) => {
+            let q = pair(s, "--start")?;
+            if !tuned.nav.is_free(&q) {
+                return Err(CliError::usage(format!(
+                    "--start {s}: not in the fitted free space"
+                )));
+            }
+            vec![q]
+        }
+        None => {
+            let ws = &cs.world.workspace.implicit;
+            let (c, r) = (ws.center(), cs.world.workspace.rho);
+            let mut rng = StdRng::seed_from_u64(a.seed);
+            let mut out = Vec::new();
+            let mut tries = 0;
+            while out.len() < a.starts && tries < 1000 * a.starts.max(1) {
+                tries += 1;
+                let q = [
+                    c[0] + rng.random_range(-r..r),
+                    c[1] + rng.random_range(-r..r),
+                ];
+                if tuned.nav.is_free(&q) {
+                    out.push(q);
+                }
+            }
+            out
+        }
+    };
+    let sim = ArmSimOptions {
+        t_max: a.max_time,
+        tolerance: 1e-3,
+        gravity: false,
+        sample_dt: 1.0,
+        ..ArmSimOptions::default()
+    };
+    let t = Instant::now();
+    let runs: Vec<_> = starts
+        .par_iter()
+        .map(|s| cspace::drive(&cs, &tuned, *s, &sim))
+        .collect();
+    let sim_s = t.elapsed().as_secs_f64();
+    let reached = runs.iter().filter(|r| r.reached).count();
+    let collided = runs.iter().filter(|r| r.collided).count();
+    let min_clear = runs
+        .iter()
+        .map(|r| r.min_clearance)
+        .fold(f64::INFINITY, f64::min);
+    let slowest = runs.iter().map(|r| r.time_s).fold(0.0, f64::max);
+    let gains = cspace::arm_gains(&cs.scene.arm, &tuned);
+    let ok = tuned.certified && collided == 0 && reached == runs.len();
+    if a.json {
+        println!(
+            "{}",
+            json!({
+                "robot": cs.scene.arm.name, "goal": goal,
+                "workspace": cs.world.workspace.spec,
+                "c_obstacles": cs.info,
+                "spacing": cs.spacing, "lipschitz": cs.lipschitz, "margin": cs.margin,
+                "parry_queries": cs.queries, "fit_s": fit_s, "tune_s": tune_s, "sim_s": sim_s,
+                "certified": tuned.certified, "k": tuned.nav.k(), "lambda": tuned.nav.lambda(),
+                "form": tuned.nav.form(), "kp": gains.kp, "kd": gains.kd,
+                "runs": runs.len(), "reached": reached, "collided": collided,
+                "min_clearance": min_clear, "slowest_s": slowest,
+            })
+        );
+    } else {
+        println!(
+            "{}: {} C-obstacle(s) from {} parry queries in {fit_s:.2} s (h {:.4} rad, L {:.3} m/rad, margin {:.4} rad)",
+            cs.scene.arm.name,
+            cs.info.len(),
+            cs.queries,
+            cs.spacing,
+            cs.lipschitz,
+            cs.margin
+        );
+        for i in &cs.info {
+            println!(
+                "  {}: centre ({:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, sampled set star-shaped: {}",
+                i.name,
+                i.center[0],
+                i.center[1],
+                i.radius_range[0],
+                i.radius_range[1],
+                i.degree,
+                i.nodes,
+                i.star_shaped
+            );
+        }
+        println!(
+            "tuned in {tune_s:.2} s: certified {}, k {}, lambda {:?}, kp {:.3}, kd {:.3}",
+            tuned.certified,
+            tuned.nav.k(),
+            tuned.nav.lambda(),
+            gains.kp,
+            gains.kd
+        );
+        println!(
+            "runs: {reached}/{} reached, {collided} collided, min clearance {min_clear:.4} m, slowest {slowest:.1} s ({sim_s:.2} s wall)",
+            runs.len()
+        );
+    }
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
