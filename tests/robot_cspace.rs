@@ -144,3 +144,81 @@ fn touching_c_obstacles_are_refused() {
             .contains("not separable into disjoint star shapes")
     );
 }
+
+#[test]
+fn obstacle_file_errors_name_the_obstacle() {
+    let e = cspace::parse_obstacles(
+        "[[obstacle]]\nname = \"p\"\nshape = \"ball\"\ncenter = [0, 0, 0]\n",
+    )
+    .err()
+    .unwrap();
+    assert!(e.contains("\"p\"") && e.contains("radius"), "{e}");
+    let e = cspace::parse_obstacles("[[obstacle]]\nshape = \"cone\"\ncenter = [0, 0, 0]\n")
+        .err()
+        .unwrap();
+    assert!(e.contains("obstacle-0") && e.contains("cone"), "{e}");
+    assert!(cspace::parse_obstacles("[[obstacle]]\nshape = 3\n").is_err());
+    let ok = cspace::parse_obstacles(
+        "[[obstacle]]\nshape = \"cuboid\"\ncenter = [1.3, 0, 0]\nhalf_extents = [0.05, 0.05, 0.2]\nrpy = [0, 0, 0.3]\n\
+         [[obstacle]]\nshape = \"capsule\"\ncenter = [0, 1.3, 0]\nradius = 0.05\nhalf_height = 0.3\n",
+    )
+    .unwrap();
+    assert_eq!(ok.len(), 2);
+}
+
+#[test]
+fn goal_in_collision_and_three_joint_arm_are_refused() {
+    let obs = ball("a", 1.35, 1.0, 0.1);
+    let err = cspace::build(scene(&obs), [1.0, 0.0], &CSpaceOptions::default()).unwrap_err();
+    assert!(matches!(err, CSpaceError::Goal(_)), "{err}");
+    let arm = load(Path::new("robots/planar3.urdf"), &LoadOptions::default()).unwrap();
+    if let Ok(s) = Scene::new(arm, cspace::parse_obstacles(&obs).unwrap()) {
+        let err = cspace::build(s, [0.0, 0.0], &CSpaceOptions::default()).unwrap_err();
+        assert!(matches!(err, CSpaceError::Input(_)), "{err}");
+    }
+}
+
+#[test]
+fn cli_runs_the_bundled_example() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
+        .args([
+            "cspace",
+            "robots/rr.urdf",
+            "--obstacles",
+            "robots/rr.cspace.toml",
+            "--goal",
+            "0,1.5",
+            "--starts",
+            "20",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["reached"], 20);
+    assert_eq!(v["collided"], 0);
+    assert_eq!(v["c_obstacles"].as_array().unwrap().len(), 2);
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
+        .args([
+            "cspace",
+            "robots/rr.urdf",
+            "--obstacles",
+            "robots/rr.cspace.toml",
+            "--goal",
+            "1,0",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let msg = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        msg.lines().count() == 1 && msg.contains("inside C-obstacle"),
+        "{msg}"
+    );
+}

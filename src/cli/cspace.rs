@@ -176,7 +176,7 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
         );
         for i in &cs.info {
             println!(
-                "  {}: centre ({:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, sampled set star-shaped: {}",
+                "  {}: centre ({:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, star-shaped rays {:.1}%",
                 i.name,
                 i.center[0],
                 i.center[1],
@@ -184,7 +184,7 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
                 i.radius_range[1],
                 i.degree,
                 i.nodes,
-                i.star_shaped
+                100.0 * i.star_rays
             );
         }
         println!(

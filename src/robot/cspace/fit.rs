@@ -179,8 +179,9 @@ pub(super) fn fit(req: &[f64], c: [f64; 2], degrees: &[usize]) -> TrigFit {
     best.expect("some degree fits").1
 }
 
-/// Whether each bin's ray from the centre meets the component in one interval from the
-/// centre (on the lattice, nearest-node lookup every half spacing).
+/// The fraction of bin rays from the centre that meet the component in one interval from
+/// the centre (on the lattice, nearest-node lookup every half spacing): 1 when the sampled
+/// component is star-shaped about the centre.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn star_check(
     members: &[usize],
@@ -192,28 +193,36 @@ pub(super) fn star_check(
     h: f64,
     lo0: f64,
     lo1: f64,
-) -> bool {
+) -> f64 {
     let id = comp[members[0]];
-    (0..BINS).all(|b| {
-        let th = bin_angle(b as f64 + 0.5);
-        let mut left = false;
-        let mut t = 0.0;
-        while t <= req[b] {
-            let (x, y) = (c[0] + t * th.cos(), c[1] + t * th.sin());
-            let (i, j) = (((x - lo0) / h).round(), ((y - lo1) / h).round());
-            let inside = i >= 0.0
-                && j >= 0.0
-                && (i as usize) < n0
-                && (j as usize) < n1
-                && comp[i as usize * n1 + j as usize] == id;
-            if inside && left {
-                return false;
+    let single = (0..BINS)
+        .filter(|&b| {
+            let th = bin_angle(b as f64 + 0.5);
+            // Outside run length since the last inside sample; a re-entry after more than
+            // two spacings outside breaks the interval (shorter gaps are lattice flicker
+            // along a grazing ray).
+            let mut out_run: Option<f64> = None;
+            let mut t = 0.0;
+            while t <= req[b] {
+                let (x, y) = (c[0] + t * th.cos(), c[1] + t * th.sin());
+                let (i, j) = (((x - lo0) / h).round(), ((y - lo1) / h).round());
+                let inside = i >= 0.0
+                    && j >= 0.0
+                    && (i as usize) < n0
+                    && (j as usize) < n1
+                    && comp[i as usize * n1 + j as usize] == id;
+                match (inside, out_run) {
+                    (true, Some(r)) if r > 2.0 * h => return false,
+                    (true, _) => out_run = Some(0.0),
+                    (false, Some(r)) => out_run = Some(r + 0.5 * h),
+                    (false, None) => out_run = Some(0.5 * h),
+                }
+                t += 0.5 * h;
             }
-            left |= !inside;
-            t += 0.5 * h;
-        }
-        true
-    })
+            true
+        })
+        .count();
+    single as f64 / BINS as f64
 }
 
 /// Pairwise disjointness, containment in the ball and a free goal, on 2880 boundary points

@@ -113,8 +113,13 @@ pub struct CObstacleInfo {
     /// Labelled lattice nodes.
     pub nodes: usize,
     /// Whether every ray from the centre meets the labelled set in one interval from the
-    /// centre (the sampled component itself is star-shaped about the centre).
+    /// centre (the sampled component itself is star-shaped about the centre). When it is
+    /// not, the fitted star is a star-shaped hull of it: still safe, but it blocks more
+    /// free space than the component.
     pub star_shaped: bool,
+    /// The fraction of rays (of 1440) from the centre that meet the component in one
+    /// interval.
+    pub star_rays: f64,
     /// Smallest and largest fitted radius, rad.
     pub radius_range: [f64; 2],
     /// The trigonometric degree kept.
@@ -333,7 +338,8 @@ pub fn build(
             sources: names.clone(),
             center,
             nodes: members.len(),
-            star_shaped: star,
+            star_shaped: star >= 1.0,
+            star_rays: star,
             radius_range: lo_hi,
             degree: f.degree,
         });
