@@ -8,15 +8,16 @@ use crate::world::Boundary;
 /// Angular bins of the envelope.
 pub(super) const BINS: usize = 1440;
 
-/// The component node farthest from every node outside the component (ties: nearest the
-/// centroid).
-pub(super) fn deepest(
+/// The star centre of a component: among its nodes at least half as deep as the deepest
+/// (depth: distance to the component's border nodes), at most 64 of them spread evenly,
+/// the one whose fitted star (degree 8) encloses the least area.
+pub(super) fn best_center(
     members: &[usize],
     comp: &[usize],
     n0: usize,
     n1: usize,
-    h: f64,
     pts: &[[f64; 2]],
+    pad: f64,
 ) -> [f64; 2] {
     let id = comp[members[0]];
     let inside = |i: isize, j: isize| {
@@ -35,20 +36,26 @@ pub(super) fn deepest(
         })
         .map(|(_, p)| *p)
         .collect();
-    let m = pts.len() as f64;
-    let cen = [
-        pts.iter().map(|p| p[0]).sum::<f64>() / m,
-        pts.iter().map(|p| p[1]).sum::<f64>() / m,
-    ];
-    let score = |p: &[f64; 2]| {
-        let depth = border
-            .iter()
-            .map(|b| (b[0] - p[0]).hypot(b[1] - p[1]))
-            .fold(f64::INFINITY, f64::min);
-        (depth / h).round() * 1e6 - (p[0] - cen[0]).hypot(p[1] - cen[1])
-    };
-    *pts.iter()
-        .max_by(|a, b| score(a).total_cmp(&score(b)))
+    let depth: Vec<f64> = pts
+        .iter()
+        .map(|p| {
+            border
+                .iter()
+                .map(|b| (b[0] - p[0]).hypot(b[1] - p[1]))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    let deepest = depth.iter().copied().fold(0.0, f64::max);
+    let deep: Vec<usize> = (0..pts.len())
+        .filter(|&i| depth[i] >= 0.5 * deepest)
+        .collect();
+    let step = deep.len().div_ceil(64).max(1);
+    let area = |c: &[f64; 2]| fit(&envelope(pts, *c, pad), *c, &[8]).area;
+    deep.iter()
+        .step_by(step)
+        .map(|&i| (area(&pts[i]), pts[i]))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c)
         .expect("non-empty component")
 }
 
@@ -95,6 +102,8 @@ pub(super) struct TrigFit {
     pub lsq_error: f64,
     /// The constant added to clear the envelope, rad.
     pub raise: f64,
+    /// The enclosed area, rad².
+    pub area: f64,
 }
 
 pub(super) fn trig_eval(cos: &[f64], sin: &[f64], th: f64) -> f64 {
@@ -171,6 +180,7 @@ pub(super) fn fit(req: &[f64], c: [f64; 2], degrees: &[usize]) -> TrigFit {
             degree: l,
             lsq_error: lsq_err,
             raise,
+            area: area * std::f64::consts::PI / (2 * BINS) as f64,
         };
         if best.as_ref().is_none_or(|(a, _)| area < *a) {
             best = Some((area, cand));

@@ -14,7 +14,7 @@
 //!   Lipschitz bound of that distance in `q` ([`lipschitz`]). Every colliding
 //!   configuration is then within `s` of a labelled node.
 //! - **C-obstacles.** Labelled nodes are grouped into 8-connected components. Each component
-//!   gets a centre (its deepest node) and a radial envelope: for every labelled node `p`,
+//!   gets a centre (a deep node whose envelope is smallest) and a radial envelope: for every labelled node `p`,
 //!   the disc of radius `s + margin` about `p` lies inside the fitted star. The fit is a
 //!   trigonometric polynomial (least squares, then raised by a constant until it clears the
 //!   envelope on every direction, with a derivative bound between checked directions), so
@@ -38,7 +38,7 @@ use rayon::prelude::*;
 
 use crate::geometry::{Implicit, TrueShape};
 use crate::world::{Boundary, TuningSpec, World};
-use fit::{check_separable, deepest, envelope, star_check};
+use fit::{best_center, check_separable, envelope, star_check};
 
 /// Options of [`build`].
 #[derive(Clone, Debug)]
@@ -314,7 +314,7 @@ pub fn build(
             .map(|&j| scene.source_name(j).to_string())
             .collect();
         let name = format!("c-obstacle-{idx} ({})", names.join(", "));
-        let center = deepest(members, &comp, n0, n1, h, &pts);
+        let center = best_center(members, &comp, n0, n1, &pts, pad);
         let envelope = envelope(&pts, center, pad);
         let f = fit::fit(&envelope, center, &opts.degrees);
         let lo_hi = f.range;
