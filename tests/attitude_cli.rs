@@ -219,6 +219,41 @@ fn bad_input_exits_2_with_one_line() {
         &["attitude", "census", "--satellite", "nowhere"],
         &["no satellite \"nowhere\""],
     );
+    let spread = tmp(
+        "spread.satellite.toml",
+        &format!("{good}potential = [1, 2, 10]\n"),
+    );
+    let spread = spread.to_str().unwrap();
+    bad(
+        &[
+            "attitude",
+            "census",
+            "--satellite",
+            spread,
+            "--controllers",
+            "hybrid",
+        ],
+        &["--controllers", "hybrid is unavailable"],
+    );
+    // By default hybrid is left out, with a note, and the rest runs.
+    let o = natmo(&[
+        "attitude",
+        "census",
+        "--satellite",
+        spread,
+        "--samples",
+        "3",
+        "--json",
+        "--duration",
+        "60",
+    ]);
+    assert!(
+        stderr(&o).contains("hybrid is unavailable"),
+        "{}",
+        stderr(&o)
+    );
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["controllers"].as_array().unwrap().len(), 5);
     bad(
         &["attitude", "census", "--controllers", "pid"],
         &["--controllers", "unknown controller \"pid\""],

@@ -57,6 +57,22 @@ fn good_and_bundled_files_load() {
             assert!(reply.get(k).is_some(), "{k}");
         }
     }
+    // A valid P whose warped family has no synergy still loads; only `hybrid` is refused.
+    let spread = parse(&with("potential", "[1, 2, 10]"), "f", "f").unwrap();
+    assert!(spread.family.is_err());
+    let e = spread
+        .check_controller(natmo::control::ControllerName::Hybrid)
+        .unwrap_err();
+    assert!(
+        e.contains("hybrid is unavailable") && !e.contains('\n'),
+        "{e}"
+    );
+    assert!(
+        spread
+            .check_controller(natmo::control::ControllerName::ModifiedTrace)
+            .is_ok()
+    );
+    assert!(s.family.is_ok());
     // Diagonal shorthand.
     let d = parse(&with("inertia", "[2.0, 3.0, 4.0]"), "f", "f").unwrap();
     assert_eq!(d.inertia, s.inertia);

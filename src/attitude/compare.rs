@@ -149,6 +149,10 @@ pub fn compare(
         opts.stop_when_settled = false;
         let reference = Reference::default();
         let runs = controllers
+            .iter()
+            .copied()
+            .filter(|&c| sat.check_controller(c).is_ok())
+            .collect::<Vec<_>>()
             .par_iter()
             .map(|&c| ControllerRun {
                 controller: c.name(),

@@ -84,8 +84,9 @@ pub struct Satellite {
     pub warp: f64,
     /// `φ_T` of `P`.
     pub potential: ModifiedTrace,
-    /// The synergistic family of `φ_T`.
-    pub family: SynergisticFamily,
+    /// The synergistic family of `φ_T`, or why this P admits none at the default warp (the
+    /// family warps about P's eigenvectors; it needs roughly `π₃ < π₂ + 2π₁`).
+    pub family: Result<SynergisticFamily, String>,
     /// The plant.
     pub body: RigidBody,
 }
@@ -99,8 +100,22 @@ impl Satellite {
             &self.damping,
             self.stiffness,
             &self.potential,
-            Some(&self.family),
+            self.family.as_ref().ok(),
         )
+    }
+
+    /// `Err` with a one-line reason when the `hybrid` controller is unavailable (no
+    /// synergistic family); [`Satellite::controller`] would then run the plain modified trace
+    /// under that name, so callers refuse or leave it out.
+    pub fn check_controller(&self, name: ControllerName) -> Result<(), String> {
+        match (&self.family, name) {
+            (Err(e), ControllerName::Hybrid) => Err(format!(
+                "satellite \"{}\": hybrid is unavailable: its potential admits no synergistic \
+                 warped family at the default warp ({e}); set `warp` or leave hybrid out",
+                self.name
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// The `natmo/satellite/{satellite}` reply.
@@ -216,8 +231,12 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<Satellite, SatelliteE
     };
     let stiffness = scalar("stiffness", 1.0)?;
     let warp = scalar("warp", default_warp(&potential))?;
-    let family =
-        SynergisticFamily::new(&potential, warp).map_err(|e| err(n, "warp", e.to_string()))?;
+    // An explicit warp must work; the default one may not (then `hybrid` is unavailable).
+    let family = match SynergisticFamily::new(&potential, warp) {
+        Ok(f) => Ok(f),
+        Err(e) if obj.contains_key("warp") => return Err(err(n, "warp", e.to_string())),
+        Err(e) => Err(e.to_string()),
+    };
     let body =
         RigidBody::new(&inertia).ok_or_else(|| err(n, "inertia", "must be invertible".into()))?;
     Ok(Satellite {

@@ -138,6 +138,25 @@ fn controllers(
     Ok(out)
 }
 
+/// Refuse (explicitly asked for) or leave out (by default, with a note) the controllers the
+/// satellite cannot run.
+fn usable(
+    sat: &crate::attitude::Satellite,
+    controllers: &mut Vec<ControllerName>,
+    defaulted: bool,
+) -> Result<(), CliError> {
+    for &c in controllers.iter() {
+        if let Err(e) = sat.check_controller(c) {
+            if !defaulted {
+                return Err(CliError::usage(format!("--controllers: {e}")));
+            }
+            eprintln!("natmo: {e}");
+        }
+    }
+    controllers.retain(|&c| sat.check_controller(c).is_ok());
+    Ok(())
+}
+
 fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), CliError> {
     if ok {
         Ok(())
@@ -147,7 +166,12 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), CliError> {
 }
 
 fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
-    check(a.samples >= 1, || "--samples: must be at least 1".into())?;
+    check((1..=10_000_000).contains(&a.samples), || {
+        format!(
+            "--samples: must be between 1 and 10000000, got {}",
+            a.samples
+        )
+    })?;
     check(a.noise.is_finite() && (0.0..1.0).contains(&a.noise), || {
         format!("--noise: must be a number in [0, 1), got {}", a.noise)
     })?;
@@ -180,8 +204,21 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
             )
         },
     )?;
-    let controllers = controllers(&a.controllers, &ControllerName::CONTRACT)?;
+    let mut controllers = controllers(&a.controllers, &ControllerName::CONTRACT)?;
     let sat = resolve(&a.satellite, &a.robots).map_err(|e| CliError::usage(e.to_string()))?;
+    usable(&sat, &mut controllers, a.controllers.is_empty())?;
+    let dt = a.dt.unwrap_or_else(|| {
+        crate::attitude::RunOptions::for_satellite(&sat, a.duration, a.noise).dt
+    });
+    let steps = a.duration / dt;
+    check(steps <= 1e8, || {
+        format!(
+            "--dt: satellite \"{}\" would need {steps:.3e} steps of {dt:.3e} s per run \
+             (its fastest closed-loop rate is {:.3e} 1/s); pass a larger --dt or a shorter --duration",
+            sat.name,
+            sat.fastest_rate()
+        )
+    })?;
     let reference = match a.reference {
         ReferenceKind::Constant => Reference::Constant(Mat3::identity()),
         ReferenceKind::Spin => Reference::Spin {
