@@ -232,7 +232,7 @@ pub fn run(
     let stop_early = opts.stop_when_settled && opts.noise <= 0.0;
     let noisy = opts.noise > 0.0;
     for _ in 0..n_steps {
-        if steps > 0 {
+        if noisy && steps > 0 {
             noise = noise_rotation(&mut rng, opts.noise);
         }
         let d = reference.sample(t).attitude;
@@ -267,7 +267,11 @@ pub fn run(
         t += opts.dt;
         steps += 1;
         let sample = reference.sample(t);
-        let e_mat = sample.attitude.transpose() * s.attitude;
+        let e_mat = if sample.attitude == Mat3::identity() {
+            s.attitude
+        } else {
+            sample.attitude.transpose() * s.attitude
+        };
         let step = step_angle(&(e_prev.transpose() * e_mat));
         travelled += step;
         since_lift += step;
