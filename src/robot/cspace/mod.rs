@@ -188,10 +188,24 @@ pub fn build(
             arm.n()
         )));
     }
-    if opts.grid < 8 || opts.degrees.is_empty() {
+    if !(8..=4000).contains(&opts.grid)
+        || opts.degrees.is_empty()
+        || opts.degrees.iter().any(|d| !(1..=32).contains(d))
+    {
         return Err(CSpaceError::Input(
-            "grid must be ≥ 8 and degrees non-empty".into(),
+            "grid must be in 8..=4000 and the degrees in 1..=32".into(),
         ));
+    }
+    if opts.margin.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
+        return Err(CSpaceError::Input(
+            "margin must be a finite number ≥ 0".into(),
+        ));
+    }
+    if scene.sources() > 64 {
+        return Err(CSpaceError::Input(format!(
+            "{} collision sources (workspace obstacles and self-collision): at most 64",
+            scene.sources()
+        )));
     }
     let bounds: Vec<(f64, f64)> = arm
         .dofs
@@ -250,7 +264,7 @@ pub fn build(
                 .iter()
                 .enumerate()
                 .filter(|(_, d)| **d <= lip * s)
-                .fold(0u64, |m, (j, _)| m | (1u64 << j.min(63)))
+                .fold(0u64, |m, (j, _)| m | (1u64 << j))
         })
         .collect();
     let queries = n0 * n1;
