@@ -43,10 +43,7 @@ fn failures(r: &CensusReport, name: ControllerName) -> String {
     )
 }
 
-fn get<'a>(
-    r: &'a CensusReport,
-    name: ControllerName,
-) -> &'a natmo::attitude::census::ControllerCensus {
+fn get(r: &CensusReport, name: ControllerName) -> &natmo::attitude::census::ControllerCensus {
     r.controllers
         .iter()
         .find(|c| c.name == name.name())

@@ -271,8 +271,8 @@ proptest! {
             prop_assert!((cp.value - expect_value).abs() < 1e-14);
             // The Hessian of the closed form against the one evaluated there.
             let (h_eval, _) = natmo::nav::so3::symmetric_eigen(&p.hessian(&cp.rotation));
-            for k in 0..3 {
-                prop_assert!((h_eval[k] - cp.hessian_eigenvalues[k]).abs() < 1e-12);
+            for (he, hc) in h_eval.iter().zip(&cp.hessian_eigenvalues) {
+                prop_assert!((he - hc).abs() < 1e-12);
             }
             let mut closed = if i == 0 {
                 [p2 + p3, p1 + p3, p1 + p2]
@@ -281,8 +281,8 @@ proptest! {
                 [-(pi[j] + pi[k]), pi[a] - pi[j], pi[a] - pi[k]]
             };
             closed.sort_by(f64::total_cmp);
-            for k in 0..3 {
-                prop_assert!((closed[k] / c - cp.hessian_eigenvalues[k]).abs() < 1e-12);
+            for (cl, hc) in closed.iter().zip(&cp.hessian_eigenvalues) {
+                prop_assert!((cl / c - hc).abs() < 1e-12);
             }
         }
         // The maximum value 1 is at the half turn about the π₁ axis.
