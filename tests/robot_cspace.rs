@@ -222,3 +222,32 @@ fn cli_runs_the_bundled_example() {
         "{msg}"
     );
 }
+
+#[test]
+fn cuboid_and_capsule_obstacles_are_navigated_without_contact() {
+    let obs = "[[obstacle]]\nname = \"box\"\nshape = \"cuboid\"\ncenter = [1.1, -0.8, 0.0]\n\
+               half_extents = [0.06, 0.06, 0.3]\nrpy = [0, 0, 0.4]\n\
+               [[obstacle]]\nname = \"pole\"\nshape = \"capsule\"\ncenter = [0.1, 1.4, 0.0]\n\
+               radius = 0.06\nhalf_height = 0.5\n";
+    let cs = cspace::build(scene(obs), [0.0, 2.0], &CSpaceOptions::default()).unwrap();
+    assert_eq!(cs.info.len(), 2);
+    let tuned = tune(&cs.world, &TuningOptions::default(), &mut |_| {});
+    assert!(tuned.certified, "{:?}", tuned.census.violations);
+    let opts = ArmSimOptions {
+        t_max: 300.0,
+        gravity: false,
+        sample_dt: 1.0,
+        ..ArmSimOptions::default()
+    };
+    let mut rng = StdRng::seed_from_u64(11);
+    let starts: Vec<[f64; 2]> =
+        std::iter::repeat_with(|| [rng.random_range(-3.1..3.1), rng.random_range(-3.1..3.1)])
+            .filter(|q| tuned.nav.is_free(q))
+            .take(40)
+            .collect();
+    let runs: Vec<_> = starts
+        .par_iter()
+        .map(|s| cspace::drive(&cs, &tuned, *s, &opts))
+        .collect();
+    assert!(runs.iter().all(|r| r.reached && !r.collided));
+}
