@@ -280,11 +280,26 @@ fn sim_json_runs_reach_and_sample_every_tenth_of_a_second() {
 
 #[test]
 fn sim_accepts_an_arm_in_place_of_a_world() {
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots").join("rr.urdf");
-    let out = natmo().args(["sim", "--json", "--no-trajectory"]).arg(&urdf).output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join("rr.urdf");
+    let out = natmo()
+        .args(["sim", "--json", "--no-trajectory"])
+        .arg(&urdf)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(r["runs"][0]["reached"], true, "{r}");
-    let out = natmo().args(["sim", "--start", "1,2", "--start", "3,4"]).arg(&urdf).output().unwrap();
+    let out = natmo()
+        .args(["sim", "--start", "1,2", "--start", "3,4"])
+        .arg(&urdf)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }

@@ -2,6 +2,8 @@
 //! destination; φ → 1 at the boundaries; gradient and Hessian equal central differences;
 //! the census finds exactly one minimum and the Morse relation holds.
 
+#![allow(clippy::needless_range_loop)]
+
 use natmo::geometry::{Implicit, RadialFn};
 use natmo::nav::census::{self, CensusOptions, Region};
 use natmo::nav::tuning::{Nav, certify};
