@@ -25,9 +25,70 @@ pub struct DemoArgs {
     /// Random starts simulated per world.
     #[arg(long, default_value_t = 20)]
     pub starts: usize,
+    /// Folder of robots (URDF arms with `.arm.toml` targets, satellite files).
+    #[arg(long, default_value = "robots")]
+    pub robots: std::path::PathBuf,
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
+}
+
+/// Every bundled arm from its home configuration to its `.arm.toml` target, on its own
+/// dynamics (the same loop as `natmo arm-sim`).
+fn demo_arms(dir: &std::path::Path) -> Result<bool, CliError> {
+    let mut files: Vec<_> = match std::fs::read_dir(dir) {
+        Ok(rd) => rd
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "urdf"))
+            .filter(|p| p.with_extension("arm.toml").exists())
+            .collect(),
+        Err(_) => return Ok(true),
+    };
+    files.sort();
+    if files.is_empty() {
+        return Ok(true);
+    }
+    println!(
+        "\narms (home configuration to the .arm.toml target, natural motion with gravity compensation):"
+    );
+    let mut ok = true;
+    for f in files {
+        let args = super::robot::ArmSimArgs {
+            arm: super::robot::ArmArgs {
+                urdf: f,
+                ee: None,
+                package_path: Vec::new(),
+                target: None,
+                json: false,
+            },
+            start: None,
+            kp: None,
+            kd: None,
+            max_time: 10.0,
+            tolerance: 1e-3,
+            no_trajectory: true,
+        };
+        ok &= super::robot::run_sim(args)? == ExitCode::SUCCESS;
+    }
+    Ok(ok)
+}
+
+/// A short attitude census of the lee2010 satellite for every contract controller.
+fn demo_satellite(dir: &std::path::Path) -> Result<bool, CliError> {
+    let sat = crate::attitude::satellite::resolve("lee2010", dir)
+        .map_err(|e| CliError::usage(e.to_string()))?;
+    let o = crate::attitude::census::CensusOptions {
+        samples: 1000,
+        ..Default::default()
+    };
+    let report = crate::attitude::census::census(&sat, &o, None);
+    println!("\nsatellite {} (1000 Haar-random starts, 20 s):", sat.name);
+    print!("{}", crate::attitude::census::table(&report));
+    let mt = report
+        .controllers
+        .iter()
+        .find(|c| c.name == crate::control::baselines::ControllerName::ModifiedTrace.name());
+    Ok(mt.is_none_or(|c| c.converged == c.runs))
 }
 
 struct Row {
@@ -151,6 +212,8 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     println!(
         "(critical points by Morse index: [minima, saddles..., maxima]; runs start at rest at random free points)"
     );
+    all_ok &= demo_arms(&a.robots)?;
+    all_ok &= demo_satellite(&a.robots)?;
     Ok(if all_ok {
         ExitCode::SUCCESS
     } else {
