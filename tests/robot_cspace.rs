@@ -251,3 +251,102 @@ fn cuboid_and_capsule_obstacles_are_navigated_without_contact() {
         .collect();
     assert!(runs.iter().all(|r| r.reached && !r.collided));
 }
+
+fn planar3_scene(obstacles: &str) -> Scene {
+    let arm = load(Path::new("robots/planar3.urdf"), &LoadOptions::default()).unwrap();
+    Scene::new(arm, cspace::parse_obstacles(obstacles).unwrap()).unwrap()
+}
+
+#[test]
+fn planar3_arm_reaches_goal_from_random_starts_without_contact() {
+    let text = std::fs::read_to_string("robots/planar3.cspace.toml").unwrap();
+    let goal = [1.6, 0.0, 0.0];
+    let t = Instant::now();
+    let cs = cspace::build3(planar3_scene(&text), goal, &CSpaceOptions::default()).unwrap();
+    let t_fit = t.elapsed();
+    for i in &cs.info {
+        eprintln!("{i:?}");
+    }
+    assert_eq!(cs.world.obstacles.len(), 1);
+    // A finer, shifted lattice: every colliding node inside a fitted C-obstacle.
+    let w = &cs.world;
+    let m = 81;
+    let r = 2.6;
+    let nodes: Vec<[f64; 3]> = (0..m * m * m)
+        .map(|k| {
+            let c = [k / (m * m), (k / m) % m, k % m];
+            let off = [0.37, 0.61, 0.19];
+            std::array::from_fn(|a| -r + 2.0 * r * (c[a] as f64 + off[a]) / m as f64)
+        })
+        .filter(|q: &[f64; 3]| (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt() < r)
+        .collect();
+    let bad: Vec<[f64; 3]> = nodes
+        .par_iter()
+        .filter(|q| cs.scene.clearance(&q[..]) <= 0.0)
+        .filter(|q| !w.obstacles.iter().any(|o| o.implicit.beta(q) < 0.0))
+        .copied()
+        .collect();
+    let colliding = nodes
+        .par_iter()
+        .filter(|q| cs.scene.clearance(&q[..]) <= 0.0)
+        .count();
+    assert!(
+        bad.is_empty(),
+        "colliding outside every C-obstacle: {bad:?}"
+    );
+    assert!(colliding > 100, "the obstacles must matter: {colliding}");
+
+    let t = Instant::now();
+    let tuned = tune(w, &TuningOptions::default(), &mut |_| {});
+    let t_tune = t.elapsed();
+    assert!(tuned.certified, "{:?}", tuned.census.violations);
+    let mut rng = StdRng::seed_from_u64(3);
+    let n_starts = 100;
+    let mut starts = Vec::new();
+    while starts.len() < n_starts {
+        let q = [
+            rng.random_range(-r..r),
+            rng.random_range(-r..r),
+            rng.random_range(-r..r),
+        ];
+        if tuned.nav.is_free(&q) && (q[0] - goal[0]).hypot(q[1].hypot(q[2])) > 0.1 {
+            starts.push(q);
+        }
+    }
+    let opts = ArmSimOptions {
+        t_max: 300.0,
+        tolerance: 1e-3,
+        gravity: false,
+        sample_dt: 1.0,
+        ..ArmSimOptions::default()
+    };
+    let t = Instant::now();
+    let runs: Vec<_> = starts
+        .par_iter()
+        .map(|s| cspace::drive_scene(&cs.scene, &tuned, *s, &opts))
+        .collect();
+    let t_sim = t.elapsed();
+    let reached = runs.iter().filter(|r| r.reached).count();
+    let collided = runs.iter().filter(|r| r.collided).count();
+    let min_clear = runs
+        .iter()
+        .map(|r| r.min_clearance)
+        .fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "planar3: fit {t_fit:?} ({} queries, h {:.4}, L {:.3}, margin {:.4}; {colliding} \
+         colliding of {} fine nodes); tune {t_tune:?}: k {} lambda {:?} kp {:.3} kd {:.3}; \
+         sims {t_sim:?}: reached {reached}/{n_starts}, collided {collided}, min clearance \
+         {min_clear:.4} m",
+        cs.queries,
+        cs.spacing,
+        cs.lipschitz,
+        cs.margin,
+        nodes.len(),
+        tuned.nav.k(),
+        tuned.nav.lambda(),
+        tuned.kp,
+        tuned.kd
+    );
+    assert_eq!(collided, 0);
+    assert_eq!(reached, n_starts);
+}

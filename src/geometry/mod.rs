@@ -18,7 +18,7 @@ pub mod fit;
 pub mod implicit;
 pub mod kernel;
 pub mod la;
-mod lsq;
+pub(crate) mod lsq;
 pub mod quadric;
 pub mod shape2d;
 pub mod shape3d;

@@ -1,35 +1,38 @@
 //! Driving the arm on its own dynamics with the tuned C-space navigation function.
 
-use super::CSpaceWorld;
+use super::{CSpaceWorld, Scene};
 use crate::robot::Arm;
 
 /// The tuned navigation function as a joint potential for [`crate::sim::arm::simulate`]:
 /// NaN outside the fitted free space (the integrator then shortens its step), error in rad.
-pub struct NavPotential<'a> {
+pub struct NavPotential<'a, const D: usize = 2> {
     /// The tuned function.
-    pub nav: &'a crate::nav::tuning::Nav<2>,
+    pub nav: &'a crate::nav::tuning::Nav<D>,
 }
 
-impl crate::sim::arm::JointPotential for NavPotential<'_> {
+impl<const D: usize> crate::sim::arm::JointPotential for NavPotential<'_, D> {
     fn potential(&self, q: &[f64]) -> (f64, nalgebra::DVector<f64>) {
         use crate::nav::NavigationFunction;
-        let q2 = [q[0], q[1]];
-        if !self.nav.is_free(&q2) {
-            return (f64::NAN, nalgebra::DVector::from_element(2, f64::NAN));
+        let qd: [f64; D] = std::array::from_fn(|i| q[i]);
+        if !self.nav.is_free(&qd) {
+            return (f64::NAN, nalgebra::DVector::from_element(D, f64::NAN));
         }
-        let (f, g) = self.nav.gradient(&q2);
+        let (f, g) = self.nav.gradient(&qd);
         (f, nalgebra::DVector::from_column_slice(&g))
     }
     fn error(&self, q: &[f64]) -> f64 {
         use crate::nav::NavigationFunction;
         let d = self.nav.destination();
-        (q[0] - d[0]).hypot(q[1] - d[1])
+        (0..D).map(|i| (q[i] - d[i]).powi(2)).sum::<f64>().sqrt()
     }
 }
 
 /// Arm gains from the tuner's unit-mass gains: both scaled by the largest eigenvalue of the
 /// mass matrix at the goal.
-pub fn arm_gains(arm: &Arm, tuned: &crate::nav::tuning::Tuned<2>) -> crate::sim::arm::ArmGains {
+pub fn arm_gains<const D: usize>(
+    arm: &Arm,
+    tuned: &crate::nav::tuning::Tuned<D>,
+) -> crate::sim::arm::ArmGains {
     use crate::nav::NavigationFunction;
     let goal = tuned.nav.destination();
     let m = arm
@@ -53,11 +56,22 @@ pub fn drive(
     start: [f64; 2],
     opts: &crate::sim::arm::ArmSimOptions,
 ) -> crate::sim::arm::ArmRun {
+    drive_scene(&cs.scene, tuned, start, opts)
+}
+
+/// [`drive`] for any number of joints: the arm of `scene` under the tuned function of its
+/// joint space.
+pub fn drive_scene<const D: usize>(
+    scene: &Scene,
+    tuned: &crate::nav::tuning::Tuned<D>,
+    start: [f64; D],
+    opts: &crate::sim::arm::ArmSimOptions,
+) -> crate::sim::arm::ArmRun {
     let pot = NavPotential { nav: &tuned.nav };
-    let gains = arm_gains(&cs.scene.arm, tuned);
+    let gains = arm_gains(&scene.arm, tuned);
     let check = |q: &[f64]| {
-        let d = cs.scene.clearance(q);
+        let d = scene.clearance(q);
         if d <= 0.0 { -1.0 } else { d }
     };
-    crate::sim::arm::simulate(&cs.scene.arm, &pot, gains, &start, opts, Some(&check))
+    crate::sim::arm::simulate(&scene.arm, &pot, gains, &start, opts, Some(&check))
 }

@@ -28,9 +28,13 @@
 mod drive;
 mod fit;
 mod scene;
+mod three;
 
-pub use drive::{NavPotential, arm_gains, drive};
-pub use scene::{Scene, WorkspaceObstacle, lipschitz, load_obstacles, parse_obstacles};
+pub use drive::{NavPotential, arm_gains, drive, drive_scene};
+pub use scene::{
+    Scene, WorkspaceObstacle, lipschitz, load_obstacles, parse_obstacles, source_lipschitz,
+};
+pub use three::{CObstacleInfo3, CSpaceWorld3, build3};
 
 use std::sync::Arc;
 
@@ -52,6 +56,10 @@ pub struct CSpaceOptions {
     pub unbounded_limit: f64,
     /// Degrees of the trigonometric fit tried (the one enclosing the least area is kept).
     pub degrees: Vec<usize>,
+    /// Lattice nodes per joint of a three-joint arm ([`build3`]).
+    pub grid3: usize,
+    /// Spherical-harmonic degrees tried by [`build3`] (the first also picks the centre).
+    pub degrees3: Vec<usize>,
 }
 
 impl Default for CSpaceOptions {
@@ -61,6 +69,8 @@ impl Default for CSpaceOptions {
             margin: None,
             unbounded_limit: std::f64::consts::PI,
             degrees: vec![4, 6, 8, 10, 12],
+            grid3: 64,
+            degrees3: vec![4, 6, 8, 10],
         }
     }
 }
@@ -183,7 +193,7 @@ pub fn build(
     let arm = &scene.arm;
     if arm.n() != 2 {
         return Err(CSpaceError::Input(format!(
-            "C-space worlds need an arm with 2 joints; \"{}\" has {}",
+            "build needs an arm with 2 joints (build3 takes 3); \"{}\" has {}",
             arm.name,
             arm.n()
         )));

@@ -175,29 +175,73 @@ pub fn lipschitz(scene: &Scene) -> f64 {
         let Some((dof, gear)) = link.drive.gear() else {
             continue;
         };
-        let mut reach: f64 = 0.0;
-        if link.kind.is_rotary() {
-            for p in &scene.collision.parts {
-                if !arm.is_ancestor(li, p.link) {
-                    continue;
-                }
-                let mut r = 0.0;
-                let mut l = p.link;
-                while l != li {
-                    r += arm.links[l].parent_from_joint.translation.vector.norm();
-                    l = arm.links[l].parent.unwrap_or(li);
-                }
-                let bs = p.shape.compute_local_bounding_sphere();
-                let c = bs.center();
-                r += p.link_from_shape.translation.vector.norm()
-                    + (c.x * c.x + c.y * c.y + c.z * c.z).sqrt()
-                    + bs.radius();
-                reach = reach.max(r);
-            }
+        let reach = if link.kind.is_rotary() {
+            (0..scene.collision.parts.len())
+                .map(|p| part_reach(scene, li, p))
+                .fold(0.0, f64::max)
         } else {
-            reach = 1.0;
-        }
+            1.0
+        };
         per_dof[dof] += gear.abs() * reach;
     }
     per_dof.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// How far part `p` can move per radian (or metre) of link `li`'s joint: 0 when the joint
+/// does not move it, 1 for a prismatic joint, else the farthest the part can be from the
+/// joint axis (chain offsets plus the part's bounding sphere).
+fn part_reach(scene: &Scene, li: usize, p: usize) -> f64 {
+    let arm = &scene.arm;
+    let part = &scene.collision.parts[p];
+    if !arm.is_ancestor(li, part.link) {
+        return 0.0;
+    }
+    if !arm.links[li].kind.is_rotary() {
+        return 1.0;
+    }
+    let mut r = 0.0;
+    let mut l = part.link;
+    while l != li {
+        r += arm.links[l].parent_from_joint.translation.vector.norm();
+        l = arm.links[l].parent.unwrap_or(li);
+    }
+    let bs = part.shape.compute_local_bounding_sphere();
+    let c = bs.center();
+    r + part.link_from_shape.translation.vector.norm()
+        + (c.x * c.x + c.y * c.y + c.z * c.z).sqrt()
+        + bs.radius()
+}
+
+/// A Lipschitz bound of every source's distance, in the order of [`Scene::distances`]:
+/// [`lipschitz`] for the workspace obstacles; for self-collision the largest over the
+/// checked part pairs of `√Σ L_i²`, where a joint moving both parts of a pair (a rigid
+/// motion of the pair) contributes nothing and one moving one part contributes its reach.
+pub fn source_lipschitz(scene: &Scene) -> Vec<f64> {
+    let arm = &scene.arm;
+    let mut out = vec![lipschitz(scene); scene.obstacles.len()];
+    if !scene.collision.self_pairs.is_empty() {
+        let pair_bound = |&(a, b): &(usize, usize)| {
+            let mut per_dof = vec![0.0f64; arm.n()];
+            for (li, link) in arm.links.iter().enumerate() {
+                let Some((dof, gear)) = link.drive.gear() else {
+                    continue;
+                };
+                let (ra, rb) = (part_reach(scene, li, a), part_reach(scene, li, b));
+                if ra > 0.0 && rb > 0.0 {
+                    continue;
+                }
+                per_dof[dof] += gear.abs() * ra.max(rb);
+            }
+            per_dof.iter().map(|v| v * v).sum::<f64>().sqrt()
+        };
+        out.push(
+            scene
+                .collision
+                .self_pairs
+                .iter()
+                .map(pair_bound)
+                .fold(0.0, f64::max),
+        );
+    }
+    out
 }
