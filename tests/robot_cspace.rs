@@ -350,3 +350,60 @@ fn planar3_arm_reaches_goal_from_random_starts_without_contact() {
     assert_eq!(collided, 0);
     assert_eq!(reached, n_starts);
 }
+
+#[test]
+fn planar3_inseparable_c_obstacles_are_refused() {
+    let post = |name: &str, r: f64, ang: f64, radius: f64| {
+        format!(
+            "[[obstacle]]\nname = \"{name}\"\nshape = \"ball\"\ncenter = [{}, {}, 0.0]\nradius = {radius}\n",
+            r * ang.cos(),
+            r * ang.sin()
+        )
+    };
+    let opts = CSpaceOptions::default();
+    // Two posts 0.5 rad apart: their C-obstacles overlap.
+    let obs = post("a", 1.15, 0.0, 0.05) + &post("b", 1.15, 0.5, 0.05);
+    let err = cspace::build3(planar3_scene(&obs), [-1.6, 0.0, 0.0], &opts).unwrap_err();
+    assert!(matches!(err, CSpaceError::Touch(..)), "{err}");
+    // A post nearer the base: link 3 reaches it from strongly bent arms too, and its
+    // C-obstacle leaves the joint-limit ball.
+    let obs = post("near", 1.09, -1.2, 0.06);
+    let err = cspace::build3(planar3_scene(&obs), [1.6, 0.0, 0.0], &opts).unwrap_err();
+    assert!(matches!(err, CSpaceError::Boundary(_)), "{err}");
+    assert!(err.to_string().contains("near"), "{err}");
+    // The goal in collision, and the wrong joint count.
+    let obs = post("post", 1.15, 0.0, 0.05);
+    let err = cspace::build3(planar3_scene(&obs), [0.0, 0.0, 0.0], &opts).unwrap_err();
+    assert!(matches!(err, CSpaceError::Goal(_)), "{err}");
+    let err = cspace::build3(scene(&obs), [0.0, 0.0, 0.0], &opts).unwrap_err();
+    assert!(matches!(err, CSpaceError::Input(_)), "{err}");
+}
+
+#[test]
+fn cli_runs_the_three_joint_example() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
+        .args([
+            "cspace",
+            "robots/planar3.urdf",
+            "--obstacles",
+            "robots/planar3.cspace.toml",
+            "--goal",
+            "1.6,0,0",
+            "--starts",
+            "20",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["reached"], 20);
+    assert_eq!(v["collided"], 0);
+    assert_eq!(v["goal"].as_array().unwrap().len(), 3);
+    assert_eq!(v["c_obstacles"][0]["center"].as_array().unwrap().len(), 3);
+}

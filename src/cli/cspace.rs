@@ -1,5 +1,5 @@
-//! `natmo cspace URDF --obstacles FILE --goal A,B`: build the C-space star world of a
-//! two-joint arm among workspace obstacles, tune and certify its navigation function, and
+//! `natmo cspace URDF --obstacles FILE --goal A,B[,C]`: build the C-space star world of a
+//! two- or three-joint arm among workspace obstacles, tune and certify its navigation function, and
 //! drive the arm's own dynamics to the goal from random starts, checking every accepted step
 //! with parry on the true link shapes.
 
@@ -16,23 +16,25 @@ use serde_json::json;
 use super::{CliError, TuneArgs};
 use crate::nav::NavigationFunction;
 use crate::nav::tuning::tune;
-use crate::robot::cspace::{self, CSpaceOptions, Scene};
+use crate::robot::cspace::Scene as ArmScene;
+use crate::robot::cspace::{self, CSpaceOptions};
 use crate::robot::{LoadOptions, load};
 use crate::sim::arm::ArmSimOptions;
+use crate::world::World;
 
 /// Arguments of `natmo cspace`.
 #[derive(Args, Debug)]
 pub struct CSpaceArgs {
-    /// The URDF file of a two-joint arm with collision geometry.
+    /// The URDF file of a two- or three-joint arm with collision geometry.
     pub urdf: PathBuf,
     /// Workspace obstacles (TOML, `[[obstacle]]` tables; see docs/arms.md).
     #[arg(long)]
     pub obstacles: PathBuf,
-    /// Goal configuration `a,b`, rad.
-    #[arg(long, value_name = "A,B", allow_hyphen_values = true)]
+    /// Goal configuration `a,b` (`a,b,c` for three joints), rad.
+    #[arg(long, value_name = "A,B[,C]", allow_hyphen_values = true)]
     pub goal: String,
-    /// One start configuration `a,b` instead of random starts.
-    #[arg(long, value_name = "A,B", allow_hyphen_values = true)]
+    /// One start configuration `a,b` (`a,b,c`) instead of random starts.
+    #[arg(long, value_name = "A,B[,C]", allow_hyphen_values = true)]
     pub start: Option<String>,
     /// Random starts in the fitted free space.
     #[arg(long, default_value_t = 100)]
@@ -40,9 +42,9 @@ pub struct CSpaceArgs {
     /// Seed of the random starts.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Lattice nodes per joint.
-    #[arg(long, default_value_t = 200)]
-    pub grid: usize,
+    /// Lattice nodes per joint (default 200 for two joints, 64 for three).
+    #[arg(long)]
+    pub grid: Option<usize>,
     /// Joint-space margin around the sampled collisions, rad (default: two lattice
     /// spacings).
     #[arg(long)]
@@ -57,25 +59,40 @@ pub struct CSpaceArgs {
     pub tune: TuneArgs,
 }
 
-fn pair(s: &str, flag: &str) -> Result<[f64; 2], CliError> {
+fn coords<const D: usize>(s: &str, flag: &str) -> Result<[f64; D], CliError> {
+    let names = ["a", "b", "c"][..D].join(",");
+    let count = ["", "", "two", "three"][D];
     let v: Vec<f64> = s
         .split(',')
         .map(|p| p.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| CliError::usage(format!("{flag} {s}: expected two numbers a,b")))?;
-    match v.as_slice() {
-        [a, b] if a.is_finite() && b.is_finite() => Ok([*a, *b]),
-        _ => Err(CliError::usage(format!(
-            "{flag} {s}: expected two finite numbers a,b"
-        ))),
+        .map_err(|_| CliError::usage(format!("{flag} {s}: expected {count} numbers {names}")))?;
+    if v.len() != D || v.iter().any(|x| !x.is_finite()) {
+        return Err(CliError::usage(format!(
+            "{flag} {s}: expected {count} finite numbers {names}"
+        )));
     }
+    Ok(std::array::from_fn(|i| v[i]))
+}
+
+/// A built C-space world of either dimension, for [`finish`].
+struct Built<'a, const D: usize> {
+    world: &'a World<D>,
+    scene: &'a ArmScene,
+    goal: [f64; D],
+    info: serde_json::Value,
+    lines: Vec<String>,
+    spacing: f64,
+    lipschitz: f64,
+    margin: f64,
+    queries: usize,
+    fit_s: f64,
 }
 
 /// `natmo cspace`. Exit 0 when every run reaches the goal without contact, 1 otherwise, 2
 /// for bad input, including C-obstacles that cannot be separated into disjoint stars.
 pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
-    let goal = pair(&a.goal, "--goal")?;
-    if a.grid < 8 || a.margin.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
+    if a.grid.is_some_and(|g| g < 8) || a.margin.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
         return Err(CliError::usage(
             "--grid must be at least 8 and --margin a finite number >= 0",
         ));
@@ -84,23 +101,113 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
         return Err(CliError::usage("--max-time: must be a finite number > 0"));
     }
     let arm = load(&a.urdf, &LoadOptions::default()).map_err(|e| CliError::usage(e.to_string()))?;
+    let three = arm.n() == 3;
+    let goal2 = if three {
+        None
+    } else {
+        Some(coords::<2>(&a.goal, "--goal")?)
+    };
+    let goal3 = if three {
+        Some(coords::<3>(&a.goal, "--goal")?)
+    } else {
+        None
+    };
     let obstacles = cspace::load_obstacles(&a.obstacles).map_err(CliError::usage)?;
-    let scene = Scene::new(arm, obstacles)
+    let scene = ArmScene::new(arm, obstacles)
         .map_err(|e| CliError::usage(format!("{}: {e}", a.urdf.display())))?;
-    let opts = CSpaceOptions {
-        grid: a.grid,
+    let mut opts = CSpaceOptions {
         margin: a.margin,
         ..CSpaceOptions::default()
     };
+    if let Some(g) = a.grid {
+        opts.grid = g;
+        opts.grid3 = g;
+    }
     let t = Instant::now();
-    let cs = cspace::build(scene, goal, &opts).map_err(|e| CliError::usage(e.to_string()))?;
-    let fit_s = t.elapsed().as_secs_f64();
+    let usage = |e: cspace::CSpaceError| CliError::usage(e.to_string());
+    if let Some(goal) = goal3 {
+        let cs = cspace::build3(scene, goal, &opts).map_err(usage)?;
+        let lines = cs
+            .info
+            .iter()
+            .map(|i| {
+                format!(
+                    "  {}: centre ({:.3}, {:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, \
+                     star-shaped rays {:.1}%",
+                    i.name,
+                    i.center[0],
+                    i.center[1],
+                    i.center[2],
+                    i.radius_range[0],
+                    i.radius_range[1],
+                    i.degree,
+                    i.nodes,
+                    100.0 * i.star_rays
+                )
+            })
+            .collect();
+        return finish(
+            &a,
+            Built {
+                world: &cs.world,
+                scene: &cs.scene,
+                goal,
+                info: json!(cs.info),
+                lines,
+                spacing: cs.spacing,
+                lipschitz: cs.lipschitz,
+                margin: cs.margin,
+                queries: cs.queries,
+                fit_s: t.elapsed().as_secs_f64(),
+            },
+        );
+    }
+    let goal = goal2.expect("two joints");
+    let cs = cspace::build(scene, goal, &opts).map_err(usage)?;
+    let lines = cs
+        .info
+        .iter()
+        .map(|i| {
+            format!(
+                "  {}: centre ({:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, star-shaped \
+                 rays {:.1}%",
+                i.name,
+                i.center[0],
+                i.center[1],
+                i.radius_range[0],
+                i.radius_range[1],
+                i.degree,
+                i.nodes,
+                100.0 * i.star_rays
+            )
+        })
+        .collect();
+    finish(
+        &a,
+        Built {
+            world: &cs.world,
+            scene: &cs.scene,
+            goal,
+            info: json!(cs.info),
+            lines,
+            spacing: cs.spacing,
+            lipschitz: cs.lipschitz,
+            margin: cs.margin,
+            queries: cs.queries,
+            fit_s: t.elapsed().as_secs_f64(),
+        },
+    )
+}
+
+/// Tune, drive from the starts and report.
+fn finish<const D: usize>(a: &CSpaceArgs, cs: Built<'_, D>) -> Result<ExitCode, CliError> {
+    let fit_s = cs.fit_s;
     let t = Instant::now();
-    let tuned = tune(&cs.world, &a.tune.options(2)?, &mut |_| {});
+    let tuned = tune(cs.world, &a.tune.options(D)?, &mut |_| {});
     let tune_s = t.elapsed().as_secs_f64();
-    let starts: Vec<[f64; 2]> = match &a.start {
+    let starts: Vec<[f64; D]> = match &a.start {
         Some(s) => {
-            let q = pair(s, "--start")?;
+            let q = coords::<D>(s, "--start")?;
             if !tuned.nav.is_free(&q) {
                 return Err(CliError::usage(format!(
                     "--start {s}: not in the fitted free space"
@@ -116,10 +223,7 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
             let mut tries = 0;
             while out.len() < a.starts && tries < 1000 * a.starts.max(1) {
                 tries += 1;
-                let q = [
-                    c[0] + rng.random_range(-r..r),
-                    c[1] + rng.random_range(-r..r),
-                ];
+                let q: [f64; D] = std::array::from_fn(|i| c[i] + rng.random_range(-r..r));
                 if tuned.nav.is_free(&q) {
                     out.push(q);
                 }
@@ -137,7 +241,7 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
     let t = Instant::now();
     let runs: Vec<_> = starts
         .par_iter()
-        .map(|s| cspace::drive(&cs, &tuned, *s, &sim))
+        .map(|s| cspace::drive_scene(cs.scene, &tuned, *s, &sim))
         .collect();
     let sim_s = t.elapsed().as_secs_f64();
     let reached = runs.iter().filter(|r| r.reached).count();
@@ -153,7 +257,7 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
         println!(
             "{}",
             json!({
-                "robot": cs.scene.arm.name, "goal": goal,
+                "robot": cs.scene.arm.name, "goal": cs.goal.to_vec(),
                 "workspace": cs.world.workspace.spec,
                 "c_obstacles": cs.info,
                 "spacing": cs.spacing, "lipschitz": cs.lipschitz, "margin": cs.margin,
@@ -168,24 +272,14 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
         println!(
             "{}: {} C-obstacle(s) from {} parry queries in {fit_s:.2} s (h {:.4} rad, L {:.3} m/rad, margin {:.4} rad)",
             cs.scene.arm.name,
-            cs.info.len(),
+            cs.lines.len(),
             cs.queries,
             cs.spacing,
             cs.lipschitz,
             cs.margin
         );
-        for i in &cs.info {
-            println!(
-                "  {}: centre ({:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, star-shaped rays {:.1}%",
-                i.name,
-                i.center[0],
-                i.center[1],
-                i.radius_range[0],
-                i.radius_range[1],
-                i.degree,
-                i.nodes,
-                100.0 * i.star_rays
-            );
+        for l in &cs.lines {
+            println!("{l}");
         }
         println!(
             "tuned in {tune_s:.2} s: certified {}, k {}, lambda {:?}, kp {:.3}, kd {:.3}",
