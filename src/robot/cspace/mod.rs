@@ -70,7 +70,7 @@ impl Default for CSpaceOptions {
             unbounded_limit: std::f64::consts::PI,
             degrees: vec![4, 6, 8, 10, 12],
             grid3: 64,
-            degrees3: vec![4, 6, 8, 10],
+            degrees3: vec![4, 6, 8, 10, 12],
         }
     }
 }

@@ -7,7 +7,8 @@
 //!   ignores the joints that move both parts of a pair rigidly), so every colliding
 //!   configuration is within `s` of a labelled node.
 //! - **C-obstacles.** 6-connected components of labelled nodes. Centre: among the nodes at
-//!   least half as deep as the deepest, at most [`CENTRE_CANDIDATES`] spread evenly, the one
+//!   least half as deep as the deepest, at most [`CENTRE_CANDIDATES`] spread evenly and the
+//!   one nearest their centroid, the one
 //!   whose fitted star (lowest degree tried) encloses the least volume.
 //! - **Envelope.** On a Fibonacci sphere of [`FIT_DIRS`] directions (fit) and
 //!   [`VERIFY_DIRS`] directions (check), the largest `ρ + pad` of the nodes whose ball of
@@ -34,7 +35,7 @@ pub const FIT_DIRS: usize = 1500;
 /// Directions of the containment and separability checks.
 pub const VERIFY_DIRS: usize = 6000;
 /// Centre candidates tried per component.
-pub const CENTRE_CANDIDATES: usize = 12;
+pub const CENTRE_CANDIDATES: usize = 24;
 
 /// One fitted three-joint C-obstacle's report (see [`super::CObstacleInfo`]).
 #[derive(Clone, Debug, serde::Serialize)]
@@ -205,7 +206,7 @@ fn fit_star(
     let mut best: Option<SphFit> = None;
     for &l in degrees {
         let design = Design::new(fit_dirs, l);
-        let Some((x, lsq_error)) = design.fit(req_fit, 3) else {
+        let Some((x, lsq_error)) = design.fit(req_fit, 8) else {
             continue;
         };
         let mut radial: RadialFn<3> = design.radial(&x);
@@ -424,9 +425,23 @@ pub fn build3(
         let step = deep.len().div_ceil(CENTRE_CANDIDATES).max(1);
         let low = [opts.degrees3[0]];
         let coarse = directions::<3>(FIT_DIRS / 3, 0.0);
-        let center = deep
+        // Candidates: evenly spread deep nodes, plus the deep node nearest the deep nodes'
+        // centroid (the middle of an elongated component).
+        let mean: [f64; 3] = std::array::from_fn(|a| {
+            deep.iter().map(|&i| pts[i][a]).sum::<f64>() / deep.len() as f64
+        });
+        let middle = *deep
             .iter()
+            .min_by(|&&i, &&j| dist(&pts[i], &mean).total_cmp(&dist(&pts[j], &mean)))
+            .expect("non-empty component");
+        let candidates: Vec<usize> = deep
+            .iter()
+            .copied()
             .step_by(step)
+            .chain(std::iter::once(middle))
+            .collect();
+        let center = candidates
+            .iter()
             .filter_map(|&i| {
                 let c = pts[i];
                 let req = envelope(&border, c, pad, &coarse, widen(coarse.len()));
