@@ -18,7 +18,8 @@
 //!   the star clears the envelope on every check direction and every labelled node is at
 //!   least `margin` inside along its own ray; the star of least volume is kept.
 //! - **Checks.** As in 2-D, on the check directions' boundary points: inside the ball,
-//!   pairwise disjoint, goal free.
+//!   pairwise disjoint, goal free. A component for which no degree gives a positive star is
+//!   refused as [`CSpaceError::Boundary`].
 
 use std::sync::Arc;
 
