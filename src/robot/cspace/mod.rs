@@ -207,34 +207,7 @@ pub fn build(
             "grid must be in 8..=4000 and the degrees in 1..=32".into(),
         ));
     }
-    if opts.margin.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
-        return Err(CSpaceError::Input(
-            "margin must be a finite number ≥ 0".into(),
-        ));
-    }
-    if scene.sources() > 64 {
-        return Err(CSpaceError::Input(format!(
-            "{} collision sources (workspace obstacles and self-collision): at most 64",
-            scene.sources()
-        )));
-    }
-    let bounds: Vec<(f64, f64)> = arm
-        .dofs
-        .iter()
-        .map(|d| {
-            let lo = if d.lower.is_finite() {
-                d.lower
-            } else {
-                -opts.unbounded_limit
-            };
-            let hi = if d.upper.is_finite() {
-                d.upper
-            } else {
-                opts.unbounded_limit
-            };
-            (lo, hi)
-        })
-        .collect();
+    let bounds = joint_box(&scene, opts)?;
     let c0 = [
         0.5 * (bounds[0].0 + bounds[0].1),
         0.5 * (bounds[1].0 + bounds[1].1),
@@ -415,4 +388,42 @@ pub fn build(
         margin,
         queries,
     })
+}
+
+/// The checks `build` and `build3` share (margin, number of collision sources), and the joint
+/// box: each joint's limits, an unbounded side clipped to `±opts.unbounded_limit`.
+pub(crate) fn joint_box(
+    scene: &Scene,
+    opts: &CSpaceOptions,
+) -> Result<Vec<(f64, f64)>, CSpaceError> {
+    if opts.margin.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
+        return Err(CSpaceError::Input(
+            "margin must be a finite number ≥ 0".into(),
+        ));
+    }
+    if scene.sources() > 64 {
+        return Err(CSpaceError::Input(format!(
+            "{} collision sources (workspace obstacles and self-collision): at most 64",
+            scene.sources()
+        )));
+    }
+    let bounds: Vec<(f64, f64)> = scene
+        .arm
+        .dofs
+        .iter()
+        .map(|d| {
+            let lo = if d.lower.is_finite() {
+                d.lower
+            } else {
+                -opts.unbounded_limit
+            };
+            let hi = if d.upper.is_finite() {
+                d.upper
+            } else {
+                opts.unbounded_limit
+            };
+            (lo, hi)
+        })
+        .collect();
+    Ok(bounds)
 }

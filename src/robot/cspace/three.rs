@@ -25,7 +25,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{CSpaceError, CSpaceOptions, Scene, lipschitz, source_lipschitz};
+use super::{CSpaceError, CSpaceOptions, Scene, joint_box, lipschitz, source_lipschitz};
 use crate::geometry::fit::{add_constant, directions};
 use crate::geometry::lsq::Design;
 use crate::geometry::{Implicit, RadialFn, TrueShape};
@@ -276,34 +276,7 @@ pub fn build3(
             "grid3 must be in 8..=160 and degrees3 in 1..=12".into(),
         ));
     }
-    if opts.margin.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
-        return Err(CSpaceError::Input(
-            "margin must be a finite number ≥ 0".into(),
-        ));
-    }
-    if scene.sources() > 64 {
-        return Err(CSpaceError::Input(format!(
-            "{} collision sources (workspace obstacles and self-collision): at most 64",
-            scene.sources()
-        )));
-    }
-    let bounds: Vec<(f64, f64)> = arm
-        .dofs
-        .iter()
-        .map(|d| {
-            let lo = if d.lower.is_finite() {
-                d.lower
-            } else {
-                -opts.unbounded_limit
-            };
-            let hi = if d.upper.is_finite() {
-                d.upper
-            } else {
-                opts.unbounded_limit
-            };
-            (lo, hi)
-        })
-        .collect();
+    let bounds = joint_box(&scene, opts)?;
     let c0: [f64; 3] = std::array::from_fn(|a| 0.5 * (bounds[a].0 + bounds[a].1));
     let r0 = bounds
         .iter()
