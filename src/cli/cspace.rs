@@ -20,7 +20,6 @@ use crate::robot::cspace::Scene as ArmScene;
 use crate::robot::cspace::{self, CSpaceOptions};
 use crate::robot::{LoadOptions, load};
 use crate::sim::arm::ArmSimOptions;
-use crate::world::World;
 
 /// Arguments of `natmo cspace`.
 #[derive(Args, Debug)]
@@ -75,20 +74,6 @@ fn coords<const D: usize>(s: &str, flag: &str) -> Result<[f64; D], CliError> {
     Ok(std::array::from_fn(|i| v[i]))
 }
 
-/// A built C-space world of either dimension, for [`finish`].
-struct Built<'a, const D: usize> {
-    world: &'a World<D>,
-    scene: &'a ArmScene,
-    goal: [f64; D],
-    info: serde_json::Value,
-    lines: Vec<String>,
-    spacing: f64,
-    lipschitz: f64,
-    margin: f64,
-    queries: usize,
-    fit_s: f64,
-}
-
 /// `natmo cspace`. Exit 0 when every run reaches the goal without contact, 1 otherwise, 2
 /// for bad input, including C-obstacles that cannot be separated into disjoint stars.
 pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
@@ -127,53 +112,28 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
     let usage = |e: cspace::CSpaceError| CliError::usage(e.to_string());
     if let Some(goal) = goal3 {
         let cs = cspace::build3(scene, goal, &opts).map_err(usage)?;
-        let lines = cs
-            .info
-            .iter()
-            .map(|i| {
-                format!(
-                    "  {}: centre ({:.3}, {:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, \
-                     star-shaped rays {:.1}%",
-                    i.name,
-                    i.center[0],
-                    i.center[1],
-                    i.center[2],
-                    i.radius_range[0],
-                    i.radius_range[1],
-                    i.degree,
-                    i.nodes,
-                    100.0 * i.star_rays
-                )
-            })
-            .collect();
-        return finish(
-            &a,
-            Built {
-                world: &cs.world,
-                scene: &cs.scene,
-                goal,
-                info: json!(cs.info),
-                lines,
-                spacing: cs.spacing,
-                lipschitz: cs.lipschitz,
-                margin: cs.margin,
-                queries: cs.queries,
-                fit_s: t.elapsed().as_secs_f64(),
-            },
-        );
+        return finish(&a, &cs, goal, t.elapsed().as_secs_f64());
     }
     let goal = goal2.expect("two joints");
     let cs = cspace::build(scene, goal, &opts).map_err(usage)?;
-    let lines = cs
+    finish(&a, &cs, goal, t.elapsed().as_secs_f64())
+}
+
+fn finish<const D: usize>(
+    a: &CSpaceArgs,
+    cs: &cspace::CSpaceWorld<D>,
+    goal: [f64; D],
+    fit_s: f64,
+) -> Result<ExitCode, CliError> {
+    let lines: Vec<String> = cs
         .info
         .iter()
         .map(|i| {
+            let centre: Vec<String> = i.center.iter().map(|c| format!("{c:.3}")).collect();
             format!(
-                "  {}: centre ({:.3}, {:.3}), r {:.3}..{:.3}, degree {}, {} nodes, star-shaped \
-                 rays {:.1}%",
+                "  {}: centre ({}), r {:.3}..{:.3}, degree {}, {} nodes, star-shaped rays {:.1}%",
                 i.name,
-                i.center[0],
-                i.center[1],
+                centre.join(", "),
                 i.radius_range[0],
                 i.radius_range[1],
                 i.degree,
@@ -182,28 +142,8 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
             )
         })
         .collect();
-    finish(
-        &a,
-        Built {
-            world: &cs.world,
-            scene: &cs.scene,
-            goal,
-            info: json!(cs.info),
-            lines,
-            spacing: cs.spacing,
-            lipschitz: cs.lipschitz,
-            margin: cs.margin,
-            queries: cs.queries,
-            fit_s: t.elapsed().as_secs_f64(),
-        },
-    )
-}
-
-/// Tune, drive from the starts and report.
-fn finish<const D: usize>(a: &CSpaceArgs, cs: Built<'_, D>) -> Result<ExitCode, CliError> {
-    let fit_s = cs.fit_s;
     let t = Instant::now();
-    let tuned = tune(cs.world, &a.tune.options(D)?, &mut |_| {});
+    let tuned = tune(&cs.world, &a.tune.options(D)?, &mut |_| {});
     let tune_s = t.elapsed().as_secs_f64();
     let starts: Vec<[f64; D]> = match &a.start {
         Some(s) => {
@@ -241,7 +181,7 @@ fn finish<const D: usize>(a: &CSpaceArgs, cs: Built<'_, D>) -> Result<ExitCode, 
     let t = Instant::now();
     let runs: Vec<_> = starts
         .par_iter()
-        .map(|s| cspace::drive_scene(cs.scene, &tuned, *s, &sim))
+        .map(|s| cspace::drive_scene(&cs.scene, &tuned, *s, &sim))
         .collect();
     let sim_s = t.elapsed().as_secs_f64();
     let reached = runs.iter().filter(|r| r.reached).count();
@@ -257,7 +197,7 @@ fn finish<const D: usize>(a: &CSpaceArgs, cs: Built<'_, D>) -> Result<ExitCode, 
         println!(
             "{}",
             json!({
-                "robot": cs.scene.arm.name, "goal": cs.goal.to_vec(),
+                "robot": cs.scene.arm.name, "goal": goal.to_vec(),
                 "workspace": cs.world.workspace.spec,
                 "c_obstacles": cs.info,
                 "spacing": cs.spacing, "lipschitz": cs.lipschitz, "margin": cs.margin,
@@ -272,13 +212,13 @@ fn finish<const D: usize>(a: &CSpaceArgs, cs: Built<'_, D>) -> Result<ExitCode, 
         println!(
             "{}: {} C-obstacle(s) from {} parry queries in {fit_s:.2} s (h {:.4} rad, L {:.3} m/rad, margin {:.4} rad)",
             cs.scene.arm.name,
-            cs.lines.len(),
+            lines.len(),
             cs.queries,
             cs.spacing,
             cs.lipschitz,
             cs.margin
         );
-        for l in &cs.lines {
+        for l in &lines {
             println!("{l}");
         }
         println!(

@@ -112,40 +112,41 @@ impl std::fmt::Display for CSpaceError {
 
 impl std::error::Error for CSpaceError {}
 
-/// One fitted C-obstacle's report.
+/// One fitted C-obstacle's report (`D` joints).
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct CObstacleInfo {
+pub struct CObstacleInfo<const D: usize = 2> {
     /// `c-obstacle-<i> (<sources>)`.
     pub name: String,
     /// The sources (workspace obstacles, `self`) that collide in it.
     pub sources: Vec<String>,
     /// The star centre, rad.
-    pub center: [f64; 2],
+    #[serde(serialize_with = "crate::nav::census::arr::serialize")]
+    pub center: [f64; D],
     /// Labelled lattice nodes.
     pub nodes: usize,
-    /// Whether every ray from the centre meets the labelled set in one interval from the
-    /// centre (the sampled component itself is star-shaped about the centre). When it is
-    /// not, the fitted star is a star-shaped hull of it: still safe, but it blocks more
-    /// free space than the component.
+    /// Whether every checked ray from the centre meets the labelled set in one interval
+    /// from the centre (the sampled component itself is star-shaped about the centre). When
+    /// it is not, the fitted star is a star-shaped hull of it: still safe, but it blocks
+    /// more free space than the component.
     pub star_shaped: bool,
-    /// The fraction of rays (of 1440) from the centre that meet the component in one
-    /// interval.
+    /// The fraction of rays from the centre (1440 in 2-D; the fit directions in 3-D) that
+    /// meet the component in one interval.
     pub star_rays: f64,
-    /// Smallest and largest fitted radius, rad.
+    /// Smallest and largest fitted radius (on the check directions in 3-D), rad.
     pub radius_range: [f64; 2],
-    /// The trigonometric degree kept.
+    /// The degree kept (trigonometric in 2-D, spherical harmonics in 3-D).
     pub degree: usize,
 }
 
-/// A C-space star world with its evidence.
+/// A C-space star world with its evidence (`D` joints).
 #[derive(Clone, Debug)]
-pub struct CSpaceWorld {
+pub struct CSpaceWorld<const D: usize = 2> {
     /// The world in joint space (workspace: the joint ball; obstacles: the C-obstacles).
-    pub world: World<2>,
+    pub world: World<D>,
     /// The arm and its surroundings.
     pub scene: Arc<Scene>,
     /// One report per C-obstacle, in the order of `world.obstacles`.
-    pub info: Vec<CObstacleInfo>,
+    pub info: Vec<CObstacleInfo<D>>,
     /// Lattice spacing `h`, rad.
     pub spacing: f64,
     /// The Lipschitz bound used, m/rad.

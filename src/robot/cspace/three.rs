@@ -25,7 +25,10 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{CSpaceError, CSpaceOptions, Scene, joint_box, lipschitz, source_lipschitz};
+use super::{
+    CObstacleInfo, CSpaceError, CSpaceOptions, CSpaceWorld, Scene, joint_box, lipschitz,
+    source_lipschitz,
+};
 use crate::geometry::fit::{add_constant, directions};
 use crate::geometry::lsq::Design;
 use crate::geometry::{Implicit, RadialFn, TrueShape};
@@ -38,45 +41,11 @@ pub const VERIFY_DIRS: usize = 6000;
 /// Centre candidates tried per component.
 pub const CENTRE_CANDIDATES: usize = 24;
 
-/// One fitted three-joint C-obstacle's report (see [`super::CObstacleInfo`]).
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct CObstacleInfo3 {
-    /// `c-obstacle-<i> (<sources>)`.
-    pub name: String,
-    /// The sources that collide in it.
-    pub sources: Vec<String>,
-    /// The star centre, rad.
-    pub center: [f64; 3],
-    /// Labelled lattice nodes.
-    pub nodes: usize,
-    /// Whether every checked ray meets the component in one interval from the centre.
-    pub star_shaped: bool,
-    /// The fraction of the fit directions whose ray meets the component in one interval.
-    pub star_rays: f64,
-    /// Smallest and largest fitted radius (on the check directions), rad.
-    pub radius_range: [f64; 2],
-    /// The degree kept.
-    pub degree: usize,
-}
+/// One fitted three-joint C-obstacle's report.
+pub type CObstacleInfo3 = CObstacleInfo<3>;
 
 /// A three-joint C-space star world with its evidence.
-#[derive(Clone, Debug)]
-pub struct CSpaceWorld3 {
-    /// The world in joint space.
-    pub world: World<3>,
-    /// The arm and its surroundings.
-    pub scene: Arc<Scene>,
-    /// One report per C-obstacle.
-    pub info: Vec<CObstacleInfo3>,
-    /// Lattice spacing `h`, rad.
-    pub spacing: f64,
-    /// The Lipschitz bound used, m/rad.
-    pub lipschitz: f64,
-    /// The margin used, rad.
-    pub margin: f64,
-    /// Parry queries made.
-    pub queries: usize,
-}
+pub type CSpaceWorld3 = CSpaceWorld<3>;
 
 #[derive(Debug)]
 struct BallTruth3 {
