@@ -86,13 +86,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
     let out = match a.what {
         BenchCommand::Eval { worlds, tune } => {
             let files = if worlds.is_empty() {
-                let mut f: Vec<_> = std::fs::read_dir("worlds")
-                    .map_err(|e| CliError::usage(format!("worlds: {e}")))?
-                    .filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-                    .collect();
-                f.sort();
-                f
+                super::world_files(std::path::Path::new("worlds"))?
             } else {
                 worlds
             };

@@ -150,17 +150,7 @@ fn demo_world<const D: usize>(w: &World<D>, a: &DemoArgs) -> Result<Row, CliErro
 
 /// Run `natmo demo`.
 pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
-    let mut files: Vec<_> = std::fs::read_dir(&a.worlds)
-        .map_err(|e| {
-            CliError::usage(format!(
-                "{}: cannot read the worlds folder: {e}",
-                a.worlds.display()
-            ))
-        })?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let files = super::world_files(&a.worlds)?;
     if files.is_empty() {
         return Err(CliError::usage(format!(
             "{}: no world files (*.toml)",

@@ -113,6 +113,22 @@ impl From<crate::world::WorldError> for CliError {
     }
 }
 
+/// The world files (`*.toml`) in a folder, sorted; an unreadable folder is bad input.
+pub fn world_files(dir: &std::path::Path) -> Result<Vec<PathBuf>, CliError> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| {
+            CliError::usage(format!(
+                "{}: cannot read the worlds folder: {e}",
+                dir.display()
+            ))
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
 /// Load a world file, mapping its error to exit code 2.
 pub fn load_world(path: &std::path::Path) -> Result<crate::world::AnyWorld, CliError> {
     Ok(crate::world::load(path)?)

@@ -58,6 +58,17 @@ impl<const D: usize> PurgingMap<D> {
         }
     }
 
+    /// Boundary `j`'s implicit function and model radius (`j = 0` the workspace, `j = i + 1`
+    /// obstacle `i`).
+    #[inline]
+    pub fn boundary(&self, j: usize) -> (&Implicit<D>, f64) {
+        if j == 0 {
+            (&self.workspace, self.workspace_rho)
+        } else {
+            (&self.obstacles[j - 1], self.rho[j - 1])
+        }
+    }
+
     /// The boundary function `β_j(q)` (`j = 0` the workspace, `j = i + 1` obstacle `i`),
     /// positive in free space.
     #[inline]
@@ -111,11 +122,7 @@ impl<const D: usize> PurgingMap<D> {
                 // underflowed with it).
                 continue;
             }
-            let (implicit, rho) = if j == 0 {
-                (&self.workspace, self.workspace_rho)
-            } else {
-                (&self.obstacles[j - 1], self.rho[j - 1])
-            };
+            let (implicit, rho) = self.boundary(j);
             let c = implicit.center();
             let scale = implicit.inv_radius_at(q) * rho;
             for i in 0..D {
@@ -137,11 +144,7 @@ impl<const D: usize> PurgingMap<D> {
                 return None;
             }
         }
-        let (implicit, rho) = if j == 0 {
-            (&self.workspace, self.workspace_rho)
-        } else {
-            (&self.obstacles[j - 1], self.rho[j - 1])
-        };
+        let (implicit, rho) = self.boundary(j);
         let c = implicit.center();
         let scale = implicit.inv_radius_at(q) * rho;
         Some(std::array::from_fn(|i| c[i] + (q[i] - c[i]) * scale))
@@ -165,11 +168,7 @@ impl<const D: usize> PurgingMap<D> {
         // scaled by r̂_j(u)/ρ_j.
         let mut guesses = vec![*p];
         for j in 0..=self.obstacles.len() {
-            let (imp, rho) = if j == 0 {
-                (&self.workspace, self.workspace_rho)
-            } else {
-                (&self.obstacles[j - 1], self.rho[j - 1])
-            };
+            let (imp, rho) = self.boundary(j);
             let c = imp.center();
             let d: [f64; D] = std::array::from_fn(|i| p[i] - c[i]);
             let n = crate::linalg::norm(&d);

@@ -336,11 +336,8 @@ pub fn check_diffeo<const D: usize>(
     }
     let mut boundary_error: f64 = 0.0;
     for (j, q) in boundary {
-        let (c, rho) = if *j == 0 {
-            (map.workspace.center(), map.workspace_rho)
-        } else {
-            (map.obstacles[j - 1].center(), map.rho[j - 1])
-        };
+        let (imp, rho) = map.boundary(*j);
+        let c = imp.center();
         let err = match map.boundary_image(*j, q) {
             Some(h) => {
                 ((norm(&std::array::from_fn::<f64, D, _>(|i| h[i] - c[i])) - rho) / rho).abs()
@@ -367,11 +364,7 @@ fn boundary_samples<const D: usize>(
     let mut rng = StdRng::seed_from_u64(seed);
     let mut out = Vec::new();
     for j in 0..=map.obstacles.len() {
-        let imp = if j == 0 {
-            &map.workspace
-        } else {
-            &map.obstacles[j - 1]
-        };
+        let (imp, _) = map.boundary(j);
         let c = imp.center();
         for _ in 0..per {
             let mut u: [f64; D] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
