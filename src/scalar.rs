@@ -247,7 +247,12 @@ macro_rules! scalar_ops_with_f64 {
             type Output = Self;
             #[inline]
             fn div(self, rhs: f64) -> Self {
-                self * (1.0 / rhs)
+                // The derivatives scale by 1/rhs; the value is the plain quotient, so a jet's
+                // value is bit-for-bit what the same expression gives on f64.
+                let re = self.re / rhs;
+                let mut out = self * (1.0 / rhs);
+                out.re = re;
+                out
             }
         }
         impl<const D: usize> Div for $t<D> {
@@ -255,7 +260,12 @@ macro_rules! scalar_ops_with_f64 {
             #[inline]
             #[allow(clippy::suspicious_arithmetic_impl)]
             fn div(self, rhs: Self) -> Self {
-                self * rhs.recip()
+                // Quotient rule through the reciprocal; the value is the plain quotient (see
+                // `Div<f64>`).
+                let re = self.re / rhs.re;
+                let mut out = self * rhs.recip();
+                out.re = re;
+                out
             }
         }
         impl<const D: usize> Sub for $t<D> {
@@ -642,6 +652,20 @@ mod tests {
             &[[0.0; 2]; 2],
         );
         assert_eq!(c1.grad, [1.0, 3.0]);
+    }
+
+    #[test]
+    fn jet_values_equal_plain_values() {
+        // Division must not round differently from f64: a value computed through jets is the
+        // value computed on plain numbers.
+        for (x0, y0) in [(0.7, -0.4), (3.1, 0.3), (-1.7, 2.9), (1e-3, 7.0)] {
+            let plain = f(x0, y0);
+            let j1 = f(Jet1::<2>::variable(x0, 0), Jet1::<2>::variable(y0, 1));
+            let j2 = f(Jet2::<2>::variable(x0, 0), Jet2::<2>::variable(y0, 1));
+            assert_eq!(j1.re.to_bits(), plain.to_bits());
+            assert_eq!(j2.re.to_bits(), plain.to_bits());
+            assert_eq!((Jet1::<2>::variable(x0, 0) / 3.0).re, x0 / 3.0);
+        }
     }
 
     #[test]
