@@ -1,4 +1,4 @@
-//! Arm kinematics and dynamics on the 7-joint KUKA iiwa (shared data).
+//! Arm kinematics and dynamics on the 7-joint KUKA iiwa (`tests/data/urdf`).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -9,9 +9,8 @@ use natmo::nav::kinematic::{KinematicNav, Task};
 use natmo::robot::{self, LoadOptions};
 
 fn bench(c: &mut Criterion) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(
-        "../shared/data/urdf/drake/multibody/benchmarks/kuka_iiwa_robot/kuka_iiwa_robot.urdf",
-    );
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/urdf/drake/multibody/benchmarks/kuka_iiwa_robot/kuka_iiwa_robot.urdf");
     let arm = robot::load(&p, &LoadOptions::default()).unwrap();
     let q = [0.4, -0.3, 1.1, -1.2, 0.5, 0.8, -0.6];
     let mut frames = Vec::with_capacity(arm.links.len());

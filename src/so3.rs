@@ -2,7 +2,7 @@
 //! near π, the right-trivialised inverse differential of exp (for Lie-group integrators),
 //! Haar-uniform sampling, geodesic distance, unit quaternions and Euler angles.
 //!
-//! Conventions (CONTRACT.md): a rotation `R` maps body coordinates to world coordinates
+//! Conventions (docs/interface.md): a rotation `R` maps body coordinates to world coordinates
 //! (`v_world = R · v_body`); on the wire it is a 3×3 matrix given as rows. A quaternion is
 //! `[w, x, y, z]` (scalar first) with `R(q) v = q v q*`. Angles are radians. `hat(w)` is the
 //! paper's `J(w)`: `hat(w) · v = w × v`.

@@ -1,5 +1,5 @@
 //! `natmo attitude census|compare` as other programs use them: the JSON shapes of
-//! CONTRACT.md, exit codes 0/1/2, one-line errors naming the file and field, no panics.
+//! docs/interface.md, exit codes 0/1/2, one-line errors naming the file and field, no panics.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -267,4 +267,75 @@ fn bad_input_exits_2_with_one_line() {
         &["attitude", "compare", "--case", "apollo13"],
         &["--case", "unknown case"],
     );
+}
+
+#[test]
+fn a_slow_satellite_converges_everywhere_with_the_default_horizon() {
+    let sat = "tests/data/slow.satellite.toml";
+    let o = natmo(&[
+        "attitude",
+        "census",
+        "--satellite",
+        sat,
+        "--samples",
+        "400",
+        "--controllers",
+        "modified_trace",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let tau = v["slowest_time_constant_s"].as_f64().unwrap();
+    let horizon = v["duration_s"].as_f64().unwrap();
+    assert!(tau > 5.0, "a slow satellite: tau = {tau}");
+    assert_eq!(horizon, (20.0 * tau).ceil(), "twenty time constants");
+    let c = &v["controllers"][0];
+    assert_eq!(c["converged"], 400);
+    assert_eq!(c["ended_at"]["identity"], 400);
+
+    // The old fixed 20 s leaves most runs unsettled; natmo says which horizon covers them.
+    let o = natmo(&[
+        "attitude",
+        "census",
+        "--satellite",
+        sat,
+        "--samples",
+        "400",
+        "--controllers",
+        "modified_trace",
+        "--duration",
+        "20",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.lines().next().unwrap().contains("20 s at dt"),
+        "the header prints the horizon: {out}"
+    );
+    let err = stderr(&o);
+    let line = err
+        .lines()
+        .find(|l| l.contains("ended unsettled after 20 s"))
+        .unwrap_or_else(|| panic!("{err}"));
+    let d: f64 = line
+        .split("--duration ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!(d > 20.0 && d <= horizon.max(160.0), "{line}");
+    // ... and it does cover them.
+    let o = natmo(&[
+        "attitude",
+        "census",
+        "--satellite",
+        sat,
+        "--samples",
+        "400",
+        "--controllers",
+        "modified_trace",
+        "--duration",
+        &d.to_string(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }

@@ -1,6 +1,6 @@
 //! The §2.4 tracking law: on random states and references the plant under the law gives
 //! exactly the error dynamics (2); the energy `½eᵀMe + k_p φ_T(E)` decreases at the rate
-//! `eᵀK₂e`; the error kinematics of NOTES.md hold along simulated motions; the references'
+//! `eᵀK₂e`; the error kinematics of `docs/theory.md` hold along simulated motions; the references'
 //! rates are their derivatives; the warped potentials' differentials are right.
 
 use natmo::control::synergistic::SynergisticFamily;
@@ -71,7 +71,7 @@ fn the_plant_under_the_law_obeys_the_closed_loop_2_exactly() {
         let r = random_rotation(&mut g);
         let rate = random_in_ball(&mut g, 3.0);
         let fb = law.feedback(&r, &rate, &sample);
-        // Plant: M ṙ = u − J(r) M r. Error kinematics (NOTES.md): ė = ṙ + J(e)Eᵀd − Eᵀḋ.
+        // Plant: M ṙ = u − J(r) M r. Error kinematics (docs/theory.md): ė = ṙ + J(e)Eᵀd − Eᵀḋ.
         let rdot = body.acceleration(&rate, &fb.torque);
         let (e_mat, e) = (fb.e_mat, fb.e);
         let edot = rdot + e.cross(&(e_mat.transpose() * sample.rate))

@@ -1,7 +1,7 @@
 //! The SO(3) toolkit and the modified trace φ_T: exp/log accuracy near 0 and π, Haar
 //! sampling, quaternions; φ_T's derivatives against central differences along
 //! `R·exp(s J(η))` (proptest), its critical points and Hessian indices against the closed
-//! forms of NOTES.md §2, and the "not a Morse function" errors.
+//! forms of `docs/theory.md` ("Satellite attitude on SO(3)"), and the "not a Morse function" errors.
 
 use std::f64::consts::PI;
 

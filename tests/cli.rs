@@ -303,3 +303,32 @@ fn sim_accepts_an_arm_in_place_of_a_world() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn command_line_errors_are_one_line_naming_the_flag_and_exit_2() {
+    for (args, want) in [
+        (vec!["sim", "worlds/me570.toml", "--bogus"], "--bogus"),
+        (vec!["sim"], "<WORLD>"),
+        (
+            vec!["check", "worlds/me570.toml", "--census-starts", "x"],
+            "--census-starts",
+        ),
+        (vec!["attitude", "census", "--samples"], "--samples"),
+        (vec!["frobnicate"], "frobnicate"),
+        (vec!["cspace", "robots/rr.urdf"], "--obstacles"),
+    ] {
+        let out = natmo().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(want),
+            "{args:?}: {err}"
+        );
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+    // --help stays as clap renders it.
+    let out = natmo().args(["sim", "--help"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).lines().count() > 10);
+}

@@ -44,10 +44,9 @@ fn robot_json_has_the_contract_fields() {
 
 #[test]
 fn ur5_meshes_resolve_through_package_path() {
-    let shared =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/urdf/example-robot-data");
-    let urdf = shared.join("robots/ur_description/urdf/ur5_robot.urdf");
-    let pp = format!("example-robot-data={}", shared.display());
+    let erd = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/urdf/example-robot-data");
+    let urdf = erd.join("robots/ur_description/urdf/ur5_robot.urdf");
+    let pp = format!("example-robot-data={}", erd.display());
     let (c, _, err) = natmo(&[
         "robot",
         urdf.to_str().unwrap(),
@@ -60,6 +59,60 @@ fn ur5_meshes_resolve_through_package_path() {
     assert_eq!(c, 0, "{err}");
     let (c, _, err) = natmo(&["robot", "robots/ur5.urdf", "--json"]);
     assert_eq!(c, 0, "{err}");
+}
+
+#[test]
+fn urdfs_with_several_leaves_print_fk_without_ee_and_name_the_link() {
+    for (urdf, want) in [
+        ("tests/data/urdf/natmo/ur3_like.urdf", "ee_link"),
+        (
+            "tests/data/urdf/natmo/kinova_like.urdf",
+            "j2n6s300_link_finger_tip_1",
+        ),
+    ] {
+        let (c, out, err) = natmo(&["robot", urdf, "--json"]);
+        assert_eq!(c, 0, "{urdf}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["ee"], want, "{urdf}");
+        assert!(
+            v["links"].as_object().unwrap().len() > 8,
+            "{urdf}: FK of every link"
+        );
+        assert!(
+            err.contains(&format!("end effector \"{want}\"")),
+            "{urdf}: the choice is said on stderr: {err}"
+        );
+        // --ee still overrides.
+        let (c, out, _) = natmo(&["robot", urdf, "--ee", "tool0", "--json"]);
+        if urdf.contains("ur3") {
+            assert_eq!(c, 0);
+            let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+            assert_eq!(v["ee"], "tool0");
+        } else {
+            assert_eq!(c, 2, "no such link");
+        }
+    }
+}
+
+#[test]
+fn a_census_with_an_unreachable_target_exits_1_and_names_the_limits() {
+    let (c, out, _) = natmo(&[
+        "robot",
+        "tests/data/urdf/natmo/rr_limited.urdf",
+        "--target",
+        "-0.9,0.7,0",
+        "--census",
+        "--json",
+    ]);
+    assert_eq!(c, 1);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["census"]["reachable_within_limits"], false);
+    assert!(
+        !v["census"]["boundary_minimum"]["limits"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
 }
 
 #[test]

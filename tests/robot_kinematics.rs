@@ -7,7 +7,7 @@ use natmo::robot::{self, Arm, LoadOptions};
 
 fn data(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/urdf")
+        .join("tests/data/urdf")
         .join(rel)
 }
 

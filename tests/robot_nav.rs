@@ -1,5 +1,5 @@
 //! Navigation through the kinematics: Proposition 3 on the RR arm, bundled arms reaching
-//! their targets, and every shared URDF loading or failing with a named reason.
+//! their targets, and every bundled test URDF loading or failing with a named reason.
 
 use std::path::{Path, PathBuf};
 
@@ -43,12 +43,91 @@ fn rr_census_reproduces_proposition_3_on_a_grid_of_targets() {
             }
             assert_eq!(others.iter().filter(|p| p.index == 2).count(), 1);
             assert_eq!(c.morse_sum, 0, "Euler characteristic of the torus");
+            assert_eq!(c.euler_characteristic, 0);
+            assert_eq!(c.faces, 1, "continuous joints: no limits, no faces");
             assert_eq!(c.spurious_minima, 0);
+            assert!(c.holds(), "{:?}", c.violations);
             assert!(r > (l1 - l2) && r < l1 + l2);
             n += 1;
         }
     }
     assert_eq!(n, 30);
+}
+
+fn rr_limited() -> robot::Arm {
+    robot::load(
+        &root().join("tests/data/urdf/natmo/rr_limited.urdf"),
+        &LoadOptions::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_target_outside_the_joint_limits_is_unreachable_with_its_boundary_minimum() {
+    // Shoulder in [-0.5, 0.5], elbow in [0.2, 2.0]: the target behind the arm is in the
+    // annulus, but no configuration within the limits reaches it.
+    let arm = rr_limited();
+    let t = nalgebra::Vector3::new(-0.9, 0.7, 0.0);
+    let nav = KinematicNav::new(&arm, Task::Hooke { target: t });
+    let c = kinematic::census::<2>(&nav, &KinCensusOptions::default());
+    assert!(!c.reachable_within_limits);
+    assert!(!c.holds());
+    assert_eq!(
+        c.faces, 9,
+        "the interior, four edges and four corners of the box"
+    );
+    assert_eq!(c.euler_characteristic, 1);
+    assert_eq!(c.morse_sum, 1, "{:?}", c.critical_points);
+    let b = c.boundary_minimum.as_ref().expect("a boundary minimum");
+    assert_eq!(b.index, 0);
+    assert!(!b.limits.is_empty(), "{b:?}");
+    assert!(b.phi > 0.1, "{b:?}");
+    // It is the lowest point of φ̂ on the box: no sample of the box does better.
+    let mut best = f64::INFINITY;
+    for i in 0..=100 {
+        for j in 0..=100 {
+            let q = [-0.5 + i as f64 * 0.01, 0.2 + j as f64 * 0.018];
+            best = best.min(nav.value(&q));
+        }
+    }
+    assert!(b.phi <= best + 1e-12, "{} > {best}", b.phi);
+    // −∇φ̂ points out through every pinned limit.
+    let (_, g, _) = nav.gradient(&b.q);
+    for l in &b.limits {
+        let (name, side) = l.split_once('=').unwrap();
+        let i = arm.dofs.iter().position(|d| d.name == name).unwrap();
+        match side {
+            "upper" => assert!(g[i] < 0.0, "{l}: {}", g[i]),
+            "lower" => assert!(g[i] > 0.0, "{l}: {}", g[i]),
+            _ => panic!("{l}"),
+        }
+    }
+    assert!(c.violations[0].contains("unreachable within the joint limits"));
+}
+
+#[test]
+fn a_reachable_target_within_the_limits_passes_with_the_box_morse_relation() {
+    let arm = rr_limited();
+    for t in [[0.9, 0.7, 0.0], [1.2, 0.3, 0.0], [1.1158, 0.8736, 0.0]] {
+        let nav = KinematicNav::new(
+            &arm,
+            Task::Hooke {
+                target: nalgebra::Vector3::from(t),
+            },
+        );
+        let c = kinematic::census::<2>(&nav, &KinCensusOptions::default());
+        assert!(c.reachable_within_limits, "{t:?}");
+        assert_eq!(
+            c.ik_solutions, 1,
+            "{t:?}: the elbow-down solution is outside the limits"
+        );
+        assert_eq!(
+            c.morse_sum, c.euler_characteristic,
+            "{t:?}: {:?}",
+            c.critical_points
+        );
+        assert!(c.holds(), "{t:?}: {:?}", c.violations);
+    }
 }
 
 #[test]
@@ -96,44 +175,46 @@ fn all_urdfs(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 #[test]
-fn every_shared_urdf_loads_or_fails_with_its_reason() {
-    let dir = root().join("../shared/data/urdf");
+fn every_bundled_test_urdf_loads_or_fails_with_its_reason() {
+    let dir = root().join("tests/data/urdf");
     let mut files = Vec::new();
     all_urdfs(&dir, &mut files);
     files.sort();
     assert!(files.len() >= 20, "{} URDFs", files.len());
     let mut loaded = 0;
+    let mut several_leaves = 0;
     for f in &files {
         let opts = LoadOptions {
             ignore_ros_package_path: true,
             ..Default::default()
         };
-        let mut res = robot::load(f, &opts);
-        if let Err(e) = &res {
-            // Several leaves: name the first one as the end effector and load again.
-            let s = e.to_string();
-            if let Some(list) = s.split_once(" leaf links (").map(|(_, r)| r) {
-                let first = list.split([',', ')']).next().unwrap().trim().to_string();
-                let o = LoadOptions {
-                    ee: Some(first),
-                    ignore_ros_package_path: true,
-                    ..Default::default()
-                };
-                res = robot::load(f, &o);
-            }
-        }
-        match res {
+        match robot::load(f, &opts) {
             Ok(a) => {
                 loaded += 1;
                 let q = a.home();
                 let m = a.mass_matrix(&q);
                 assert!(m.iter().all(|v| v.is_finite()), "{}", f.display());
+                // No --ee needed: the default is a leaf, and when there are several the
+                // choice is noted.
+                let leaves = a.leaves();
+                assert!(leaves.contains(&a.ee), "{}", f.display());
+                if leaves.len() > 1 {
+                    several_leaves += 1;
+                    let ee = &a.links[a.ee].name;
+                    assert!(
+                        a.notes
+                            .iter()
+                            .any(|n| n.starts_with(&format!("end effector \"{ee}\""))),
+                        "{}: {:?}",
+                        f.display(),
+                        a.notes
+                    );
+                }
             }
             Err(e) => {
                 let s = e.to_string();
                 assert!(!s.contains('\n'));
-                let known = s.contains("leaf links")
-                    || s.contains("not found")
+                let known = s.contains("not found")
                     || s.contains("roots")
                     || s.contains("not supported")
                     || s.contains("malformed URDF")
@@ -143,5 +224,9 @@ fn every_shared_urdf_loads_or_fails_with_its_reason() {
             }
         }
     }
-    assert!(loaded >= 12, "only {loaded} of {} loaded", files.len());
+    assert!(loaded >= 14, "only {loaded} of {} loaded", files.len());
+    assert!(
+        several_leaves >= 3,
+        "{several_leaves} URDFs with several leaves"
+    );
 }

@@ -50,7 +50,7 @@ impl Default for CensusOptions {
             seed: 0,
             noise: 0.0,
             controllers: ControllerName::CONTRACT.to_vec(),
-            duration: 20.0,
+            duration: super::satellite::MIN_HORIZON_S,
             omega_max: 0.5,
             reference: Reference::default(),
             dt: None,
@@ -105,6 +105,10 @@ pub struct ControllerCensus {
     pub failures_total: usize,
     /// The first 20 of those, with their initial states.
     pub failures: Vec<Failure>,
+    /// Indices of the starts whose runs ended `unsettled` (all of them; see
+    /// [`cover_unsettled`]).
+    #[serde(skip)]
+    pub unsettled_samples: Vec<usize>,
 }
 
 /// The census of one satellite.
@@ -120,6 +124,9 @@ pub struct CensusReport {
     pub noise: f64,
     /// Simulated time per run, s.
     pub duration_s: f64,
+    /// Time constant of the slowest mode of the modified-trace loop at the identity, s
+    /// (the default horizon is ten of them, at least 20 s).
+    pub slowest_time_constant_s: f64,
     /// Step, s.
     pub dt_s: f64,
     /// Initial rate bound, rad/s.
@@ -172,14 +179,91 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     })
 }
 
-/// Run the census; `progress` (if any) advances once per run.
-pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>) -> CensusReport {
-    let mut ro = RunOptions::for_satellite(sat, o.duration, o.noise);
+/// The noise seed of run `i` of controller `c`.
+fn run_seed(seed: u64, i: usize, c: usize) -> u64 {
+    seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ((c as u64) << 56)
+}
+
+fn run_options(sat: &Satellite, o: &CensusOptions, duration: f64) -> RunOptions {
+    let mut ro = RunOptions::for_satellite(sat, duration, o.noise);
     if let Some(dt) = o.dt {
         ro.dt = dt;
     }
     ro.stop_when_settled = o.stop_when_settled;
     ro.tolerance = o.tolerance;
+    ro
+}
+
+/// A horizon that lets the runs a census left `unsettled` settle.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cover {
+    /// Runs that had ended unsettled (all controllers).
+    pub runs: usize,
+    /// The horizon at which every one of them ended somewhere (at the identity or at a
+    /// critical point), s; `None` when [`COVER_LIMIT_S`] did not suffice.
+    pub duration_s: Option<f64>,
+    /// Of those runs, how many ended at the identity at that horizon.
+    pub reached_identity: usize,
+}
+
+/// The longest horizon [`cover_unsettled`] tries, s.
+pub const COVER_LIMIT_S: f64 = 1e5;
+
+/// Run every start that ended `unsettled` in `report` again (same controller, start and
+/// noise seed), doubling the horizon until each ends settled; `None` when none was
+/// unsettled.
+pub fn cover_unsettled(sat: &Satellite, o: &CensusOptions, report: &CensusReport) -> Option<Cover> {
+    let jobs: Vec<(usize, usize)> = report
+        .controllers
+        .iter()
+        .enumerate()
+        .flat_map(|(c, cc)| cc.unsettled_samples.iter().map(move |&i| (c, i)))
+        .collect();
+    if jobs.is_empty() {
+        return None;
+    }
+    let starts = starts(o.samples, o.seed, o.omega_max);
+    let controllers: Vec<_> = o.controllers.iter().map(|&c| sat.controller(c)).collect();
+    let mut duration = o.duration;
+    while duration < COVER_LIMIT_S {
+        duration = (2.0 * duration).min(COVER_LIMIT_S);
+        let ro = run_options(sat, o, duration);
+        let ends: Vec<&'static str> = jobs
+            .par_iter()
+            .map(|&(c, i)| {
+                run(
+                    sat,
+                    &controllers[c],
+                    &o.reference,
+                    &starts[i],
+                    &ro,
+                    run_seed(o.seed, i, c),
+                )
+                .ended_at
+            })
+            .collect();
+        let unsettled = super::run::EndState::Unsettled.name();
+        if ends.iter().all(|e| *e != unsettled) {
+            return Some(Cover {
+                runs: jobs.len(),
+                duration_s: Some(duration),
+                reached_identity: ends
+                    .iter()
+                    .filter(|e| **e == super::run::EndState::Identity.name())
+                    .count(),
+            });
+        }
+    }
+    Some(Cover {
+        runs: jobs.len(),
+        duration_s: None,
+        reached_identity: 0,
+    })
+}
+
+/// Run the census; `progress` (if any) advances once per run.
+pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>) -> CensusReport {
+    let ro = run_options(sat, o, o.duration);
     let starts = starts(o.samples, o.seed, o.omega_max);
     let controllers: Vec<_> = o.controllers.iter().map(|&c| sat.controller(c)).collect();
     let jobs: Vec<(usize, usize)> = (0..controllers.len())
@@ -188,8 +272,14 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
     let reports: Vec<RunReport> = jobs
         .par_iter()
         .map(|&(c, i)| {
-            let seed = o.seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ((c as u64) << 56);
-            let r = run(sat, &controllers[c], &o.reference, &starts[i], &ro, seed);
+            let r = run(
+                sat,
+                &controllers[c],
+                &o.reference,
+                &starts[i],
+                &ro,
+                run_seed(o.seed, i, c),
+            );
             if let Some(pb) = progress {
                 pb.inc(1);
             }
@@ -235,6 +325,11 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
                 median_peak_torque: median(rs.iter().map(|r| r.peak_torque).collect())
                     .unwrap_or(0.0),
                 failures_total: failures_all.len(),
+                unsettled_samples: failures_all
+                    .iter()
+                    .filter(|f| f.ended_at == super::run::EndState::Unsettled.name())
+                    .map(|f| f.sample)
+                    .collect(),
                 failures: failures_all.into_iter().take(20).collect(),
             }
         })
@@ -245,6 +340,7 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
         seed: o.seed,
         noise: o.noise,
         duration_s: o.duration,
+        slowest_time_constant_s: 1.0 / sat.slowest_rate(),
         dt_s: ro.dt,
         omega_max: o.omega_max,
         tolerance_deg: o.tolerance.to_degrees(),
@@ -255,8 +351,16 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
 /// The readable table.
 pub fn table(r: &CensusReport) -> String {
     let mut out = format!(
-        "attitude census: satellite {}, {} starts (seed {}), |ω₀| ≤ {} rad/s, noise {}, {} s at dt = {:.4} s, identity within {}°\n",
-        r.satellite, r.samples, r.seed, r.omega_max, r.noise, r.duration_s, r.dt_s, r.tolerance_deg
+        "attitude census: satellite {}, {} starts (seed {}), |ω₀| ≤ {} rad/s, noise {}, {} s at dt = {:.4} s (slowest time constant {:.2} s), identity within {}°\n",
+        r.satellite,
+        r.samples,
+        r.seed,
+        r.omega_max,
+        r.noise,
+        r.duration_s,
+        r.dt_s,
+        r.slowest_time_constant_s,
+        r.tolerance_deg
     );
     out += &format!(
         "{:<18} {:>11} {:>8} {:>9} {:>8} {:>7} {:>7} {:>9}  ended at\n",

@@ -1,4 +1,4 @@
-//! Satellite files `robots/*.satellite.toml` (CONTRACT.md): the inertia `M`, the potential
+//! Satellite files `robots/*.satellite.toml` (docs/interface.md): the inertia `M`, the potential
 //! matrix `P` of the modified trace and the damping `K₂`, validated with one-line errors that
 //! name the file, the satellite and the field.
 //!
@@ -130,9 +130,10 @@ impl Satellite {
         })
     }
 
-    /// The fastest rate (1/s) of the modified-trace closed loop linearised at the identity:
-    /// the spectral radius of `[[0, I], [−k_p M⁻¹H(I), −M⁻¹K₂]]`. Sets the integration step.
-    pub fn fastest_rate(&self) -> f64 {
+    /// The modified-trace closed loop (2) linearised at the identity, in the state
+    /// `(θ, e)` with `E = exp(J(θ))`: `[[0, I], [−k_p M⁻¹H(I), −M⁻¹K₂]]`, `H(I)` the
+    /// Hessian of `φ_T` there (`(tr P·I − P)/c`).
+    fn linearised(&self) -> nalgebra::Matrix6<f64> {
         let minv = self.body.inertia_inv();
         let stiff = -(minv * self.potential.hessian(&Mat3::identity())) * self.stiffness;
         let damp = -(minv * self.damping);
@@ -144,6 +145,13 @@ impl Satellite {
                 a[(i + 3, j + 3)] = damp[(i, j)];
             }
         }
+        a
+    }
+
+    /// The fastest rate (1/s) of the modified-trace closed loop linearised at the identity:
+    /// the spectral radius of its matrix. Sets the integration step.
+    pub fn fastest_rate(&self) -> f64 {
+        let a = self.linearised();
         let radius = a
             .complex_eigenvalues()
             .iter()
@@ -156,7 +164,43 @@ impl Satellite {
             a.norm()
         }
     }
+
+    /// The decay rate (1/s) of the slowest mode of the linearised closed loop: the smallest
+    /// `−Re s` over its eigenvalues `s` (all in the open left half-plane, since `M`, `K₂`
+    /// and `H(I)` are positive definite). Its reciprocal is the loop's time constant.
+    pub fn slowest_rate(&self) -> f64 {
+        let r = self
+            .linearised()
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| -z.re)
+            .fold(f64::INFINITY, f64::min);
+        if r.is_finite() && r > 0.0 {
+            r
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// The default census horizon, s: [`HORIZON_TIME_CONSTANTS`] time constants of the
+    /// slowest mode at the identity ([`Satellite::slowest_rate`]), at least
+    /// [`MIN_HORIZON_S`], rounded up to a whole second. Ten would bring a start at the
+    /// identity's doorstep within 1°; a Haar-random start may first linger near a half turn
+    /// (a saddle of `φ_T`) for several more, which the other ten cover.
+    pub fn census_horizon(&self) -> f64 {
+        let r = self.slowest_rate();
+        if !r.is_finite() {
+            return MIN_HORIZON_S;
+        }
+        (HORIZON_TIME_CONSTANTS / r).ceil().max(MIN_HORIZON_S)
+    }
 }
+
+/// Time constants of the slowest mode in the default census horizon.
+pub const HORIZON_TIME_CONSTANTS: f64 = 20.0;
+
+/// The shortest default census horizon, s.
+pub const MIN_HORIZON_S: f64 = 20.0;
 
 /// Parse and validate satellite TOML text. `file` labels errors; `stem` is the default name.
 pub fn parse(text: &str, file: &str, stem: &str) -> Result<Satellite, SatelliteError> {

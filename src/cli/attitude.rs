@@ -1,4 +1,4 @@
-//! `natmo attitude census` and `natmo attitude compare` (CONTRACT.md).
+//! `natmo attitude census` and `natmo attitude compare` (docs/interface.md).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -60,9 +60,10 @@ pub struct CensusArgs {
     /// Comma-separated controller names, or `all` (default: the contract's six).
     #[arg(long, value_delimiter = ',')]
     pub controllers: Vec<String>,
-    /// Simulated time per run, s.
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-    pub duration: f64,
+    /// Simulated time per run, s (default: twenty time constants of the satellite's slowest
+    /// closed-loop mode at the identity, at least 20 s; printed in the header).
+    #[arg(long, allow_negative_numbers = true)]
+    pub duration: Option<f64>,
     /// Initial body rates are uniform in the ball of this radius, rad/s.
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub omega_max: f64,
@@ -175,26 +176,17 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
     check(a.noise.is_finite() && (0.0..1.0).contains(&a.noise), || {
         format!("--noise: must be a number in [0, 1), got {}", a.noise)
     })?;
-    check(
-        a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1e5,
-        || {
-            format!(
-                "--duration: must be a number in (0, 1e5] s, got {}",
-                a.duration
-            )
-        },
-    )?;
+    if let Some(d) = a.duration {
+        check(d.is_finite() && d > 0.0 && d <= 1e5, || {
+            format!("--duration: must be a number in (0, 1e5] s, got {d}")
+        })?;
+    }
     check(a.omega_max.is_finite() && a.omega_max >= 0.0, || {
         format!(
             "--omega-max: must be a finite number ≥ 0, got {}",
             a.omega_max
         )
     })?;
-    if let Some(dt) = a.dt {
-        check(dt.is_finite() && dt >= 1e-6 && dt <= a.duration, || {
-            format!("--dt: must be in [1e-6, duration] s, got {dt}")
-        })?;
-    }
     check(
         a.tolerance.is_finite() && a.tolerance > 0.0 && a.tolerance < 180.0,
         || {
@@ -207,10 +199,16 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
     let mut controllers = controllers(&a.controllers, &ControllerName::CONTRACT)?;
     let sat = resolve(&a.satellite, &a.robots).map_err(|e| CliError::usage(e.to_string()))?;
     usable(&sat, &mut controllers, a.controllers.is_empty())?;
-    let dt = a.dt.unwrap_or_else(|| {
-        crate::attitude::RunOptions::for_satellite(&sat, a.duration, a.noise).dt
-    });
-    let steps = a.duration / dt;
+    let duration = a.duration.unwrap_or_else(|| sat.census_horizon());
+    if let Some(dt) = a.dt {
+        check(dt.is_finite() && dt >= 1e-6 && dt <= duration, || {
+            format!("--dt: must be in [1e-6, duration = {duration}] s, got {dt}")
+        })?;
+    }
+    let dt = a
+        .dt
+        .unwrap_or_else(|| crate::attitude::RunOptions::for_satellite(&sat, duration, a.noise).dt);
+    let steps = duration / dt;
     check(steps <= 1e8, || {
         format!(
             "--dt: satellite \"{}\" would need {steps:.3e} steps of {dt:.3e} s per run \
@@ -232,7 +230,7 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
         seed: a.seed,
         noise: a.noise,
         controllers: controllers.clone(),
-        duration: a.duration,
+        duration,
         omega_max: a.omega_max,
         reference,
         dt: a.dt,
@@ -254,6 +252,20 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
         println!("{text}");
     } else {
         print!("{}", census::table(&report));
+    }
+    if let Some(cover) = census::cover_unsettled(&sat, &opts, &report) {
+        match cover.duration_s {
+            Some(d) => eprintln!(
+                "natmo: {} runs ended unsettled after {} s; --duration {d} covers them (re-run at {d} s: all settled, {} at the identity)",
+                cover.runs, report.duration_s, cover.reached_identity
+            ),
+            None => eprintln!(
+                "natmo: {} runs ended unsettled after {} s and some are still unsettled after {} s",
+                cover.runs,
+                report.duration_s,
+                census::COVER_LIMIT_S
+            ),
+        }
     }
     if report.property_holds() {
         return Ok(ExitCode::SUCCESS);

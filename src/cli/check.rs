@@ -68,7 +68,7 @@ fn boundary_json<const D: usize>(b: &Boundary<D>) -> Value {
     })
 }
 
-/// The `natmo check --json` report (CONTRACT.md, extended).
+/// The `natmo check --json` report (docs/interface.md, extended).
 pub fn check_report<const D: usize>(w: &World<D>, t: &Tuned<D>, elapsed_s: f64) -> Value {
     let cps: Vec<Value> = t
         .census

@@ -79,10 +79,14 @@ fn demo_satellite(dir: &std::path::Path) -> Result<bool, CliError> {
         .map_err(|e| CliError::usage(e.to_string()))?;
     let o = crate::attitude::census::CensusOptions {
         samples: 1000,
+        duration: sat.census_horizon(),
         ..Default::default()
     };
     let report = crate::attitude::census::census(&sat, &o, None);
-    println!("\nsatellite {} (1000 Haar-random starts, 20 s):", sat.name);
+    println!(
+        "\nsatellite {} (1000 Haar-random starts, {} s):",
+        sat.name, o.duration
+    );
     print!("{}", crate::attitude::census::table(&report));
     let mt = report
         .controllers

@@ -1,4 +1,4 @@
-//! The command line (CONTRACT.md "Commands"). One file per subcommand.
+//! The command line (docs/interface.md "Commands"). One file per subcommand.
 
 mod attitude;
 mod bench;
@@ -47,8 +47,8 @@ pub enum Command {
     Robot(robot::RobotArgs),
     /// Simulate a URDF arm under the natural-motion law toward a workspace target.
     ArmSim(robot::ArmSimArgs),
-    /// A two-joint arm among workspace obstacles: fit the C-space star world, certify it
-    /// and drive the arm to a goal configuration.
+    /// A two- or three-joint arm among workspace obstacles: fit the C-space star world,
+    /// certify it and drive the arm to a goal configuration.
     Cspace(cspace::CSpaceArgs),
 }
 
@@ -62,7 +62,7 @@ pub struct TuneArgs {
     #[arg(long, default_value_t = 1)]
     pub census_seed: u64,
     /// Natural frequency of the tuned gains at the destination, rad/s (default: chosen so
-    /// that the motion's time scale over free space is about 10 s).
+    /// that the slowest of 16 trial runs from random starts reaches the goal in about 30 s).
     #[arg(long)]
     pub omega: Option<f64>,
 }
@@ -145,7 +145,10 @@ pub fn spinner(msg: &str) -> indicatif::ProgressBar {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => return parse_error(e),
+    };
     init_tracing();
     let result = match cli.command {
         Command::Demo(a) => demo::run(a),
@@ -165,6 +168,60 @@ pub fn main() -> ExitCode {
             eprintln!("error: {}", e.message);
             ExitCode::from(e.code)
         }
+    }
+}
+
+/// A command-line parse error as one line naming the flag (exit 2); `--help` and `--version`
+/// print as clap renders them (exit 0).
+fn parse_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind as K;
+    if matches!(
+        e.kind(),
+        K::DisplayHelp | K::DisplayVersion | K::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let code = e.exit_code();
+        let _ = e.print();
+        return ExitCode::from(code.clamp(0, 255) as u8);
+    }
+    eprintln!("error: {}", one_line(&e));
+    ExitCode::from(2)
+}
+
+/// The first line of clap's rendering without its `error: ` prefix, plus the subcommand's
+/// help pointer taken from the usage line.
+fn one_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut lines = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("tip:"));
+    let mut first = lines
+        .next()
+        .unwrap_or("invalid command line")
+        .trim_start_matches("error:")
+        .trim()
+        .to_string();
+    if first.ends_with(':') {
+        // "the following required arguments were not provided:" and the list below it.
+        let rest: Vec<&str> = lines.collect();
+        first = format!("{} {}", first, rest.join(", "));
+    }
+    let usage = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("Usage:"))
+        .map(str::trim);
+    let cmd: Vec<&str> = usage
+        .map(|u| {
+            u.split_whitespace()
+                .take_while(|w| !w.starts_with(['[', '<', '-']))
+                .collect()
+        })
+        .unwrap_or_default();
+    if cmd.is_empty() {
+        first
+    } else {
+        format!("{first} (see `{} --help`)", cmd.join(" "))
     }
 }
 

@@ -18,7 +18,8 @@ use crate::sim::arm::{self, ArmGains, ArmSimOptions};
 pub struct ArmArgs {
     /// The URDF file (a `<stem>.arm.toml` beside it gives defaults).
     pub urdf: PathBuf,
-    /// End-effector link (default: the .arm.toml's `ee`, else the single leaf).
+    /// End-effector link (default: the .arm.toml's `ee`, else the leaf at the end of the
+    /// longest chain of movable joints; the choice is noted on stderr).
     #[arg(long)]
     pub ee: Option<String>,
     /// Resolve `package://NAME/` to DIR (repeatable; tried before ROS_PACKAGE_PATH).
@@ -40,7 +41,9 @@ pub struct RobotArgs {
     /// Joint configuration `a,b,...` in the order of `joints` (default: zeros).
     #[arg(long, value_name = "A,B,...", allow_hyphen_values = true)]
     pub q: Option<String>,
-    /// Run the critical-point census of φ̂ = ½‖g(q) − target‖² in joint space (needs --target).
+    /// Run the critical-point census of φ̂ = ½‖g(q) − target‖² in joint space, joint-limit
+    /// faces included (needs --target); exit 1 when it finds a spurious minimum, an
+    /// unreachable target, a degenerate point or a failed Morse relation.
     #[arg(long)]
     pub census: bool,
     /// Random starts of the census.
@@ -107,6 +110,9 @@ pub fn load_arm(a: &ArmArgs) -> Result<(Arm, ArmConfig), CliError> {
         ignore_ros_package_path: false,
     };
     let arm = crate::robot::load(&a.urdf, &opts).map_err(|e| CliError::usage(e.to_string()))?;
+    for n in &arm.notes {
+        eprintln!("note: {}: {n}", a.urdf.display());
+    }
     Ok((arm, cfg))
 }
 
@@ -178,7 +184,7 @@ pub fn run(a: RobotArgs) -> Result<ExitCode, CliError> {
             ..Default::default()
         };
         let c = run_census(&nav, &opts).map_err(CliError::usage)?;
-        if c.spurious_minima > 0 {
+        if !c.holds() {
             code = ExitCode::from(1);
         }
         out["census"] = serde_json::to_value(&c).unwrap_or_default();
@@ -233,19 +239,33 @@ fn print_human(arm: &Arm, out: &serde_json::Value) {
             c["spurious_minima"],
             c["morse_sum"]
         );
+        println!(
+            "  {} faces of the joint box examined, chi = {}",
+            c["faces"], c["euler_characteristic"]
+        );
         for p in c["critical_points"].as_array().into_iter().flatten() {
             println!(
-                "  index {} phi {:.6} q {} singular {} spurious {}",
+                "  index {} phi {:.6} q {} singular {} spurious {}{}",
                 p["index"],
                 p["phi"].as_f64().unwrap_or(f64::NAN),
                 p["q"],
                 p["singular"],
-                p["spurious"]
+                p["spurious"],
+                match p["limits"].as_array() {
+                    Some(l) if !l.is_empty() => format!(
+                        " on limits {}",
+                        l.iter()
+                            .filter_map(|v| v.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    _ => String::new(),
+                }
             );
         }
-    }
-    for n in &arm.notes {
-        println!("note: {n}");
+        for v in c["violations"].as_array().into_iter().flatten() {
+            println!("  violation: {}", v.as_str().unwrap_or("?"));
+        }
     }
 }
 

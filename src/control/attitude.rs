@@ -1,5 +1,5 @@
 //! The §2.4 attitude tracking law, derived so that the error coordinates obey the closed
-//! loop (2) exactly (NOTES.md §2; the printed Coriolis term is garbled).
+//! loop (2) exactly (`docs/theory.md`, "Satellite attitude on SO(3)"; the printed Coriolis term is garbled).
 //!
 //! Frames and units: `R` maps body to world; `r` is the body angular velocity (rad/s) with
 //! `Ṙ = R J(r)`; the plant is `M ṙ = u − J(r) M r` with `M` the inertia (kg·m²) and `u` the

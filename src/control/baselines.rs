@@ -2,8 +2,10 @@
 //!
 //! All share the paper's feed-forward ([`feedforward`]), so that with `u = u_ff + τ` the
 //! error obeys `M ė = −J(e) M e + τ`, and differ only in the feedback `τ` (stiffness `k_p`
-//! and damping `K₂` from the satellite; the small-angle stiffness of every one is `k_p/2`
-//! per radian, like the plain trace):
+//! and damping `K₂` from the satellite). The small-angle stiffness is `k_p/2` per radian for
+//! the trace, quaternion and Euler controllers; for `modified_trace` and `hybrid` it is the
+//! matrix `k_p (tr P·I − P)/c`, `k_p/2` about P's first eigenvector and less about the
+//! other two (`docs/theory.md`, "Satellite attitude on SO(3)"):
 //!
 //! | name | `τ` | known weakness |
 //! | --- | --- | --- |
@@ -12,7 +14,7 @@
 //! | `lee` | Lee 2010's moment `−(k_p/2) e_R − K₂e + r×Mr − M(r×Eᵀd − Eᵀḋ)` | the same potential as `trace` |
 //! | `quaternion_fixed` | `−k_p q_v − K₂e`, `q` the continuous lift of E | unwinding: `q = −1` is repelling |
 //! | `quaternion_switch` | `−k_p sign(q_w) q_v − K₂e` (memoryless) | chatters under noise near `q_w = 0` |
-//! | `quaternion_hybrid` | `−k_p h q_v − K₂e`, `h` flips when `h q_w < −δ` (Mayhew–Sanfelice–Teel) | none (robustly global) |
+//! | `quaternion_hybrid` | `−k_p h q_v − K₂e`, `h` flips when `h q_w < −δ` (Mayhew–Sanfelice–Teel) | bounded unwinding of starts with `q_w ∈ (−δ, 0)` (h = 1 at the start) |
 //! | `euler` | `−(k_p/2)·(roll, pitch, yaw)(E) − K₂e` (Z-Y-X) | the chart is singular at pitch ±90° and cut at ±180° |
 //! | `hybrid` | `−K₂e − k_p dV_q(E)`, `q` switched with hysteresis in a synergistic warped-modified-trace family | none (robustly global) |
 
@@ -23,7 +25,7 @@ use super::synergistic::SynergisticFamily;
 use crate::nav::so3::ModifiedTrace;
 use crate::so3::{Mat3, Vec3, euler_zyx, rotation_to_quat, vee};
 
-/// The controllers by name (CONTRACT.md `--controllers`; `lee` and `quaternion_hybrid` are
+/// The controllers by name (docs/interface.md `--controllers`; `lee` and `quaternion_hybrid` are
 /// extensions).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]

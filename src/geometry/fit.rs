@@ -9,7 +9,8 @@
 //!    the directions of the shape's corners. The cast from the centre outwards must meet the
 //!    boundary at the same point; otherwise the ray crosses the boundary more than once and
 //!    the shape is not star-shaped about that centre.
-//! 2. [`RadialFn`] least squares (SVD of the column-scaled monomial matrix) for degrees
+//! 2. [`RadialFn`] least squares (normal equations solved by Cholesky, in the Fourier basis
+//!    in 2-D and the column-scaled monomial basis in 3-D; see `geometry/lsq.rs`) for degrees
 //!    `L` in a range; the smallest `L` whose largest error is below
 //!    [`FitOptions::target_rel`] of the mean radius is taken, else the most accurate.
 //! 3. Inflation: `δ = max_u (r(u) − r̂(u)) + safety`, added to the constant part expressed in

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::scalar::Jet2;
 
-/// Which monotone function of `x = γ^k/β` is served (CONTRACT.md `form`).
+/// Which monotone function of `x = γ^k/β` is served (docs/interface.md `form`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Form {

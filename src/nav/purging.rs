@@ -1,5 +1,5 @@
 //! The purging map `h_λ` from a star world onto its model sphere world (the paper's
-//! eqs. 4–6, in the reading of NOTES.md §3.2).
+//! eqs. 4–6, as written out in `docs/theory.md`, "Star worlds and the purging map").
 //!
 //! For each boundary `j` (the workspace `j = 0` and the obstacles) with star centre `c_j`,
 //! implicit function `β_j` (positive in free space) and model ball `(c_j, ρ_j)`:

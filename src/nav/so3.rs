@@ -2,7 +2,8 @@
 //! Chillingworth–Marsden–Wan), a navigation function when `P` is symmetric positive definite
 //! with distinct eigenvalues `π₁ < π₂ < π₃`.
 //!
-//! Contracts (NOTES.md §2, the ground truth where the printed formulas are garbled):
+//! Contracts (`docs/theory.md`, "Satellite attitude on SO(3)", where the printed formulas are
+//! corrected):
 //! - normalisation `c = 2(π₂ + π₃)`, so `φ_T(SO(3)) = [0, 1]`;
 //! - differential along `R·exp(s J(η))`: `dφ_T(R)[η] = vee(P R − Rᵀ P) · η / c` — a body-frame
 //!   covector (torque-like); the Riemannian gradient in the kinetic-energy metric `M` is

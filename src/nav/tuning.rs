@@ -1,18 +1,29 @@
-//! Certified tuning: the smallest `k` (and `λ`) for which the census certifies a
-//! navigation function, the form to serve, and natural-motion gains.
+//! Certified tuning: the smallest `k` (and a `λ`) for which the census certifies a
+//! navigation function, the form to serve, and natural-motion gains
+//! (`docs/theory.md`, "Tuning k, λ, the form and the gains").
 //!
-//! 1. `k` is searched on the model sphere world (cheap): `2, 3, 4, 5, 6, 8, 10, …` with a
-//!    quick census at each, then a full census at the first that passes.
-//! 2. For a star world, `λ` runs over powers of ten until `h_λ` is a diffeomorphism on
-//!    samples: `det Dh_λ > 0` everywhere sampled, free space lands in the model free space,
-//!    and boundary samples land on the model spheres. Then the census is run on `φ ∘ h_λ`
-//!    itself; if it fails, `λ` grows further.
-//! 3. The form: `koditschek_rimon` unless its gradient is numerically flat (median
-//!    `‖∇φ‖·scale < 1e-4` over free space), in which case `conditioned`.
+//! 1. `k` is searched on the model sphere world (cheap), with a quick census (a tenth of
+//!    the starts, at least 200) at each candidate: up the ladder `2, 3, 4, 6, 8, 12, 16,
+//!    24, …, 384` ([`K_LADDER`]) to the first that passes, then by bisection over the
+//!    integers between it and the last that failed.
+//! 2. For a star world, `λ` runs over the powers of ten `1, 10, …, 10^40` until `h_λ` is a
+//!    diffeomorphism on samples ([`check_diffeo`]: `det Dh_λ > 0` at every free sample, free
+//!    space lands in the model free space, boundary samples land on the model spheres) and
+//!    the full census of `φ ∘ h_λ` ([`certify`]) passes.
+//! 3. Both forms share the census function, so the certificate covers both. The form served
+//!    is chosen from 16 trial runs from random starts at `ω = 1`: `conditioned` unless the
+//!    paper's `koditschek_rimon` brings its slowest trial to the goal sooner.
 //! 4. Gains: `K_p = ω²/μ` with `μ` the smallest eigenvalue of `φ`'s Hessian at the
-//!    destination, `K_d = 2ω` (critical damping of the slowest mode there).
+//!    destination, `K_d = 2ω` (critical damping of the slowest mode there). A run's time to
+//!    the goal scales exactly as `1/ω`, so `ω ≥ 1` is picked to bring the slowest trial
+//!    run to the goal in about [`TuningOptions::target_time_s`] (30 s), unless given.
 //!
-//! Explicit `[tuning]` values from the world file are checked the same way, not trusted.
+//! Explicit `[tuning]` values from the world file are checked, not trusted: a given `k` is
+//! used after one quick census of the model world, a given `λ` is the only one tried, and
+//! both are then certified (or not) by the same full census and diffeomorphism check, whose
+//! verdict `certified` reports.
+//! What the census checks, and what it cannot see, is in `docs/theory.md` ("The
+//! critical-point census").
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -355,7 +366,8 @@ pub fn check_diffeo<const D: usize>(
     }
 }
 
-/// Points just inside free space next to every fitted boundary (`j = 0` the workspace).
+/// Points on every fitted boundary, `c + r̂(u)·u` for random directions `u` (`j = 0` the
+/// workspace).
 fn boundary_samples<const D: usize>(
     map: &PurgingMap<D>,
     per: usize,
@@ -388,7 +400,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-const K_LADDER: [f64; 16] = [
+/// The ladder of `k` values tried before bisection.
+pub const K_LADDER: [f64; 16] = [
     2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0, 96.0, 128.0, 192.0, 256.0, 384.0,
 ];
 

@@ -1,4 +1,4 @@
-//! `robots/<stem>.arm.toml`: per-arm defaults beside a URDF (CONTRACT.md "Robots").
+//! `robots/<stem>.arm.toml`: per-arm defaults beside a URDF (docs/interface.md "Robots").
 //!
 //! ```toml
 //! ee = "tool0"                                   # end-effector link

@@ -235,6 +235,33 @@ impl Arm {
             .collect()
     }
 
+    /// The default end effector: the leaf at the end of the longest chain of movable joints
+    /// (revolute, continuous, prismatic; mimic joints count, they move the link) from the
+    /// root. Ties go to the leaf with more joints in all (fixed ones included), then to the
+    /// leaf whose name sorts first. FK needs no end effector; this one is what `ee` reports
+    /// unless `--ee` or the `.arm.toml` names another.
+    pub fn default_ee(&self) -> usize {
+        let depth = |mut i: usize| {
+            let (mut movable, mut all) = (0usize, 0usize);
+            while let Some(p) = self.links[i].parent {
+                all += 1;
+                if self.links[i].kind != JointKind::Fixed {
+                    movable += 1;
+                }
+                i = p;
+            }
+            (movable, all)
+        };
+        self.leaves()
+            .into_iter()
+            .max_by(|&a, &b| {
+                depth(a)
+                    .cmp(&depth(b))
+                    .then_with(|| self.links[b].name.cmp(&self.links[a].name))
+            })
+            .unwrap_or(0)
+    }
+
     /// Whether link `a` is `b` or one of its ancestors.
     pub fn is_ancestor(&self, a: usize, mut b: usize) -> bool {
         loop {

@@ -1,4 +1,4 @@
-//! The JSON replies of `natmo/robot/{robot}` and `natmo/arm/{robot}` (CONTRACT.md), as pure
+//! The JSON replies of `natmo/robot/{robot}` and `natmo/arm/{robot}` (docs/interface.md), as pure
 //! functions so that the command line and a bus server produce the same bytes.
 
 use serde::Deserialize;

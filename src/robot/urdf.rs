@@ -55,7 +55,7 @@ impl RobotError {
 pub struct LoadOptions {
     /// `package://NAME/…` → `DIR/…`, tried first.
     pub package_paths: Vec<(String, PathBuf)>,
-    /// The end-effector link; default: the single leaf.
+    /// The end-effector link; default: [`super::Arm::default_ee`].
     pub ee: Option<String>,
     /// Do not consult `ROS_PACKAGE_PATH` (for reproducible tests).
     pub ignore_ros_package_path: bool,
@@ -315,21 +315,23 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
     match &opts.ee {
         Some(e) => arm.set_ee(e).map_err(err)?,
         None => {
+            arm.ee = arm.default_ee();
             let leaves = arm.leaves();
-            if leaves.len() != 1 {
-                let list: Vec<&str> = leaves
+            if leaves.len() > 1 {
+                let others: Vec<&str> = leaves
                     .iter()
+                    .filter(|&&i| i != arm.ee)
                     .take(6)
                     .map(|&i| arm.links[i].name.as_str())
                     .collect();
-                return Err(err(format!(
-                    "{} leaf links ({}{}): name the end effector with --ee LINK",
+                arm.notes.push(format!(
+                    "end effector \"{}\": the end of the longest chain of movable joints among {} leaf links (others: {}{}); --ee LINK picks another",
+                    arm.links[arm.ee].name,
                     leaves.len(),
-                    list.join(", "),
-                    if leaves.len() > 6 { ", ..." } else { "" }
-                )));
+                    others.join(", "),
+                    if leaves.len() > 7 { ", ..." } else { "" }
+                ));
             }
-            arm.ee = leaves[0];
         }
     }
     Ok(arm)

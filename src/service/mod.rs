@@ -1,6 +1,6 @@
 //! Request handling shared by the command line (`natmo nav`) and the bus: one tuned,
 //! certified navigation function per world (and per overridden goal), answering the
-//! CONTRACT.md `nav` request `{"q", "dq"?, "goal"?, "kp"?, "kd"?}` with
+//! docs/interface.md `nav` request `{"q", "dq"?, "goal"?, "kp"?, "kd"?}` with
 //! `{"phi", "grad", "u", "energy", "free"}`.
 
 use std::collections::HashMap;
@@ -14,7 +14,7 @@ use crate::nav::NavigationFunction;
 use crate::nav::tuning::{self, Tuned, TuningOptions};
 use crate::world::{AnyWorld, World};
 
-/// What kind of failure a request met (CONTRACT.md `kind`).
+/// What kind of failure a request met (docs/interface.md `kind`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErrorKind {
     /// The request is malformed or asks for something impossible (a `q` in an obstacle).

@@ -44,7 +44,7 @@ pub struct ArmGains {
 impl ArmGains {
     /// Default gains for a Hooke task: a closed-loop natural frequency of about `omega`
     /// rad/s at the home configuration (largest mass-matrix eigenvalue over the largest
-    /// eigenvalue of `J_vᵀ J_v`), damping `2·omega` times the largest mass eigenvalue.
+    /// eigenvalue of `J_vᵀ J_v`), damping `1.2·omega` times the largest mass eigenvalue.
     pub fn hooke_default(arm: &Arm, omega: f64) -> Self {
         let q = arm.home();
         let m = arm.mass_matrix(&q);

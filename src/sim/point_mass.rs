@@ -1,10 +1,10 @@
 //! A unit point mass under the natural-motion law `q̈ = −K_p ∇φ(q) − K_d q̇`.
 //!
 //! Integrated by the Dormand–Prince 5(4) pair with error control. A step is rejected (and
-//! halved) when any of its stages leaves the fitted free space, so the integrator never
+//! quartered) when any of its stages leaves the fitted free space, so the integrator never
 //! steps through a boundary; the energy argument (`½|q̇|² + K_p φ < K_p` from rest) says the
 //! exact motion never reaches one. Clearance is measured against the *true* shapes at every
-//! accepted step and at its midpoint.
+//! accepted step and at the Euler predictor of its midpoint (`q + (h/2)·q̇`).
 
 use serde::Serialize;
 

@@ -1,4 +1,4 @@
-//! The world file format of CONTRACT.md ("World files"), as serde structures, and the first
+//! The world file format of docs/interface.md ("World files"), as serde structures, and the first
 //! parsing stage: TOML syntax, known keys, types. Each table is deserialized on its own so that
 //! every error names the object it is about.
 //!

@@ -25,7 +25,7 @@ use crate::geometry::shape2d::Solid2;
 use crate::geometry::shapes::{Clearance, certify_boundary, size};
 use crate::geometry::{Implicit, la};
 
-/// Read and load the world file at `path` (see CONTRACT.md, "World files").
+/// Read and load the world file at `path` (see docs/interface.md, "World files").
 pub fn load(path: &Path) -> Result<AnyWorld, WorldError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         WorldError::new(

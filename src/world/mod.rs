@@ -1,4 +1,4 @@
-//! Obstacle worlds: the file format (CONTRACT.md), validation with named errors, and the
+//! Obstacle worlds: the file format (docs/interface.md), validation with named errors, and the
 //! fitted world that the navigation functions are built on.
 //!
 //! [`load`] reads a world file, [`parse`] takes its text; both return an [`AnyWorld`] or a
