@@ -4,8 +4,9 @@
 //! `cargo bench --bench nav`
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use natmo::certify::base;
+use natmo::nav::Nav;
 use natmo::nav::sphere_world::random_disk_world;
-use natmo::nav::tuning::{Nav, base};
 use natmo::nav::{Form, NavigationFunction};
 use std::hint::black_box;
 

@@ -4,7 +4,9 @@
 // `!(x > 0.0)` is the NaN-rejecting comparison meant wherever it appears.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 pub mod attitude;
-pub mod cli;
+#[cfg(feature = "bus")]
+pub mod bus;
+pub mod certify;
 pub mod control;
 pub mod geometry;
 pub mod linalg;

@@ -1,4 +1,8 @@
-//! The `natmo` binary: see `natmo --help` and the README.
+//! The `natmo` binary: the command line (see `natmo --help`, the README and
+//! `docs/interface.md`). The library never depends on it.
+
+mod cli;
+
 fn main() -> std::process::ExitCode {
-    natmo::cli::main()
+    cli::main()
 }

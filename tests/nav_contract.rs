@@ -4,9 +4,10 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use natmo::certify::certify;
 use natmo::geometry::{Implicit, RadialFn};
+use natmo::nav::Nav;
 use natmo::nav::census::{self, CensusOptions, Region};
-use natmo::nav::tuning::{Nav, certify};
 use natmo::nav::{Form, NavigationFunction, PurgingMap, SphereWorld, StarWorld};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -253,7 +254,7 @@ fn census_finds_the_saddles_of_me570() {
 /// radial envelopes (trigonometric in 2-D, spherical harmonics in 3-D) under h_λ.
 #[test]
 fn bundled_worlds_contract() {
-    use natmo::nav::tuning::{TuningOptions, region, tune};
+    use natmo::certify::{TuningOptions, region, tune};
     use natmo::world::AnyWorld;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
     for name in ["star_boxes.toml", "me570.toml", "spatial.toml"] {

@@ -48,6 +48,7 @@ fn ur5_stl_meshes_pose_and_self_collide() {
             package_paths: pkgs,
             ee: cfg.ee,
             ignore_ros_package_path: true,
+            ..Default::default()
         },
     )
     .unwrap();

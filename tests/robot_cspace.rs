@@ -6,8 +6,8 @@
 use std::path::Path;
 use std::time::Instant;
 
+use natmo::certify::{TuningOptions, tune};
 use natmo::nav::NavigationFunction;
-use natmo::nav::tuning::{TuningOptions, tune};
 use natmo::robot::cspace::{self, CSpaceError, CSpaceOptions, Scene};
 use natmo::robot::{LoadOptions, load};
 use natmo::sim::arm::ArmSimOptions;

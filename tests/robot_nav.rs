@@ -139,6 +139,7 @@ fn bundled_arms_reach_their_targets_within_10_s() {
             package_paths: pkgs,
             ee: cfg.ee.clone(),
             ignore_ros_package_path: true,
+            ..Default::default()
         };
         let arm = robot::load(&urdf, &opts).unwrap();
         let target = cfg.target.unwrap();

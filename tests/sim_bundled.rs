@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
+use natmo::certify::{TuningOptions, tune};
 use natmo::nav::NavigationFunction;
-use natmo::nav::tuning::{TuningOptions, tune};
 use natmo::sim::{SimOptions, random_free_starts, simulate};
 use natmo::world::{AnyWorld, World};
 

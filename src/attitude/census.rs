@@ -7,7 +7,6 @@
 
 use std::collections::BTreeMap;
 
-use indicatif::ProgressBar;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rayon::prelude::*;
@@ -261,8 +260,13 @@ pub fn cover_unsettled(sat: &Satellite, o: &CensusOptions, report: &CensusReport
     })
 }
 
-/// Run the census; `progress` (if any) advances once per run.
-pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>) -> CensusReport {
+/// Run the census; `progress` (if any) is called once per finished run, from the worker
+/// threads.
+pub fn census(
+    sat: &Satellite,
+    o: &CensusOptions,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> CensusReport {
     let ro = run_options(sat, o, o.duration);
     let starts = starts(o.samples, o.seed, o.omega_max);
     let controllers: Vec<_> = o.controllers.iter().map(|&c| sat.controller(c)).collect();
@@ -280,8 +284,8 @@ pub fn census(sat: &Satellite, o: &CensusOptions, progress: Option<&ProgressBar>
                 &ro,
                 run_seed(o.seed, i, c),
             );
-            if let Some(pb) = progress {
-                pb.inc(1);
+            if let Some(p) = progress {
+                p();
             }
             r
         })

@@ -11,6 +11,7 @@ pub mod feedback;
 pub mod parse;
 pub mod run;
 pub mod satellite;
+pub mod track;
 
 pub use census::{CensusOptions, CensusReport, census};
 pub use feedback::{FeedbackError, attitude_feedback};

@@ -15,7 +15,7 @@ use crate::sim::rigid_body::{BodyState, rkmk4_step};
 use crate::so3::{Mat3, Vec3, angle, distance, quat_to_rotation, rotation_to_quat, vee};
 
 /// A start: attitude as a unit quaternion (its sign starts the quaternion lift) and rate.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Start {
     /// `[w, x, y, z]` of `R(0)`.
     pub quat: [f64; 4],

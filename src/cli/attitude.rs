@@ -1,4 +1,5 @@
-//! `natmo attitude census` and `natmo attitude compare` (docs/interface.md).
+//! `natmo attitude census`, `natmo attitude compare` and `natmo attitude run`
+//! (docs/interface.md).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -6,10 +7,10 @@ use std::process::ExitCode;
 use clap::{Args, Subcommand, ValueEnum};
 
 use super::CliError;
-use crate::attitude::census::{self, CensusOptions};
-use crate::attitude::{compare, resolve};
-use crate::control::{ControllerName, Reference, Sinusoid};
-use crate::so3::{Mat3, Vec3};
+use natmo::attitude::census::{self, CensusOptions};
+use natmo::attitude::{compare, resolve};
+use natmo::control::{ControllerName, Reference, Sinusoid};
+use natmo::so3::{Mat3, Vec3};
 
 /// Arguments of `natmo attitude`.
 #[derive(Args, Debug)]
@@ -26,6 +27,45 @@ pub enum AttitudeCommand {
     Census(CensusArgs),
     /// The published cases (Mayhew–Sanfelice–Teel 2011, Lee 2010) for every controller.
     Compare(CompareArgs),
+    /// One run of the paper's tracking law, with its trajectory (in process, or with the
+    /// torque asked of a running service: --remote).
+    Run(RunArgs),
+}
+
+/// Arguments of `natmo attitude run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// A satellite name from --robots (or bundled: mst2011, lee2010) or a .satellite.toml path.
+    #[arg(long, default_value = "lee2010")]
+    pub satellite: String,
+    /// Directory of satellite files.
+    #[arg(long, default_value = "robots")]
+    pub robots: PathBuf,
+    /// The initial attitude `w,x,y,z` (default: a Haar-random one from --seed).
+    #[arg(long, value_name = "W,X,Y,Z", allow_hyphen_values = true)]
+    pub quat: Option<String>,
+    /// The initial body rate `x,y,z`, rad/s (default: random in the 0.5 rad/s ball from --seed).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub omega: Option<String>,
+    /// Seed of the random start (the census's first start for that seed).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Simulated time, s (default: the census horizon of the satellite).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Step, s (default: from the satellite's fastest closed-loop rate).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// The reference to track.
+    #[arg(long, value_enum, default_value_t = ReferenceKind::Constant)]
+    pub reference: ReferenceKind,
+    /// Integrate here and ask the torque of a running `natmo serve` at this endpoint at every
+    /// stage (the satellite's name on the bus is its `name`).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub remote: Option<String>,
+    /// Print the run with its trajectory as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Reference trajectories of the census.
@@ -109,6 +149,7 @@ pub fn run(a: AttitudeArgs) -> Result<ExitCode, CliError> {
     match a.command {
         AttitudeCommand::Census(c) => run_census(c),
         AttitudeCommand::Compare(c) => run_compare(c),
+        AttitudeCommand::Run(c) => run_one(c),
     }
 }
 
@@ -142,7 +183,7 @@ fn controllers(
 /// Refuse (explicitly asked for) or leave out (by default, with a note) the controllers the
 /// satellite cannot run.
 fn usable(
-    sat: &crate::attitude::Satellite,
+    sat: &natmo::attitude::Satellite,
     controllers: &mut Vec<ControllerName>,
     defaulted: bool,
 ) -> Result<(), CliError> {
@@ -207,7 +248,7 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
     }
     let dt = a
         .dt
-        .unwrap_or_else(|| crate::attitude::RunOptions::for_satellite(&sat, duration, a.noise).dt);
+        .unwrap_or_else(|| natmo::attitude::RunOptions::for_satellite(&sat, duration, a.noise).dt);
     let steps = duration / dt;
     check(steps <= 1e8, || {
         format!(
@@ -244,7 +285,7 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
     ) {
         pb.set_style(style);
     }
-    let report = census::census(&sat, &opts, Some(&pb));
+    let report = census::census(&sat, &opts, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     if a.json {
         let text = serde_json::to_string_pretty(&report)
@@ -314,4 +355,115 @@ fn run_compare(a: CompareArgs) -> Result<ExitCode, CliError> {
     // A report, not a check: the published horizons are kept even where a slow body has not
     // settled within them (MST 2011 at k_p = k_d = 1 after 70 s).
     Ok(ExitCode::SUCCESS)
+}
+
+fn numbers<const N: usize>(s: &str, flag: &str) -> Result<[f64; N], CliError> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            CliError::usage(format!("{flag} {s}: expected {N} comma-separated numbers"))
+        })?;
+    if v.len() != N || v.iter().any(|x| !x.is_finite()) {
+        return Err(CliError::usage(format!(
+            "{flag} {s}: expected {N} finite comma-separated numbers"
+        )));
+    }
+    Ok(std::array::from_fn(|i| v[i]))
+}
+
+/// The request's `reference` object of a reference kind (`None`: the identity).
+fn reference_json(k: ReferenceKind) -> Option<serde_json::Value> {
+    match k {
+        ReferenceKind::Constant => None,
+        ReferenceKind::Spin => Some(serde_json::json!({
+            "kind": "spin", "omega": [0.3, -0.2, 0.5]
+        })),
+        ReferenceKind::Sinusoid => {
+            let s = Sinusoid::default();
+            Some(serde_json::json!({
+                "kind": "sinusoid",
+                "u": [s.u.x, s.u.y, s.u.z], "amp_u": s.amp_u, "freq_u": s.freq_u,
+                "v": [s.v.x, s.v.y, s.v.z], "amp_v": s.amp_v, "freq_v": s.freq_v,
+            }))
+        }
+    }
+}
+
+fn run_one(a: RunArgs) -> Result<ExitCode, CliError> {
+    use natmo::attitude::track::{LocalAttitude, track};
+    let sat = resolve(&a.satellite, &a.robots).map_err(|e| CliError::usage(e.to_string()))?;
+    let duration = a.duration.unwrap_or_else(|| sat.census_horizon());
+    check(
+        duration.is_finite() && duration > 0.0 && duration <= 1e5,
+        || format!("--duration: must be a number in (0, 1e5] s, got {duration}"),
+    )?;
+    let dt =
+        a.dt.unwrap_or_else(|| natmo::attitude::RunOptions::for_satellite(&sat, duration, 0.0).dt);
+    check(
+        dt.is_finite() && dt >= 1e-6 && dt <= duration && duration / dt <= 1e7,
+        || format!("--dt: must be in [1e-6, duration] s with at most 1e7 steps, got {dt}"),
+    )?;
+    let random = census::starts(1, a.seed, 0.5)[0];
+    let quat = match &a.quat {
+        Some(s) => {
+            let q = numbers::<4>(s, "--quat")?;
+            natmo::so3::quat_checked(&q, 1e-6)
+                .map_err(|e| CliError::usage(format!("--quat {s}: {e}")))?
+        }
+        None => random.quat,
+    };
+    let omega = match &a.omega {
+        Some(s) => numbers::<3>(s, "--omega")?,
+        None => random.omega,
+    };
+    let start = natmo::attitude::Start { quat, omega };
+    let reference = reference_json(a.reference);
+    let run = match &a.remote {
+        None => track(
+            &sat,
+            &LocalAttitude { satellite: &sat },
+            reference.as_ref(),
+            &start,
+            dt,
+            duration,
+        ),
+        Some(endpoint) => {
+            let client = super::serve::client(endpoint, None, 30.0)?;
+            let fb = natmo::bus::RemoteAttitude {
+                client: &client,
+                satellite: sat.name.clone(),
+            };
+            let run = track(&sat, &fb, reference.as_ref(), &start, dt, duration);
+            if let Some(f) = &run.failure {
+                return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
+            }
+            run
+        }
+    };
+    let last = run.samples.last();
+    let final_angle = last.map_or(f64::NAN, |s| s.error_angle);
+    if a.json {
+        let text = serde_json::to_string(&run)
+            .map_err(|e| CliError::usage(format!("cannot encode the run: {e}")))?;
+        println!("{text}");
+    } else {
+        println!(
+            "satellite {}: {} steps of {:.4} s, error angle {:.3}° at the start of the last step, |omega| {:.2e} rad/s at the end",
+            run.satellite,
+            run.samples.len(),
+            run.dt,
+            final_angle.to_degrees(),
+            last.map_or(f64::NAN, |s| (s.omega[0].powi(2)
+                + s.omega[1].powi(2)
+                + s.omega[2].powi(2))
+            .sqrt())
+        );
+    }
+    Ok(if final_angle < 1f64.to_radians() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

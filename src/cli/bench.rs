@@ -12,9 +12,9 @@ use clap::{Args, Subcommand};
 use serde_json::{Value, json};
 
 use super::{CliError, TuneArgs, load_world};
-use crate::nav::NavigationFunction;
-use crate::nav::tuning::{self, Tuned};
-use crate::world::{AnyWorld, World};
+use natmo::certify::{self, Tuned};
+use natmo::nav::NavigationFunction;
+use natmo::world::{AnyWorld, World};
 
 /// Arguments of `natmo bench`.
 #[derive(Args, Debug)]
@@ -50,7 +50,7 @@ pub enum BenchCommand {
 }
 
 fn time_eval<const D: usize>(t: &Tuned<D>, w: &World<D>) -> Value {
-    let pts = crate::sim::random_free_starts(w, &t.nav, t.region.lo, t.region.hi, 256, 3, 0.0);
+    let pts = natmo::sim::random_free_starts(w, &t.nav, t.region.lo, t.region.hi, 256, 3, 0.0);
     let mut batches = Vec::new();
     let mut sink = 0.0;
     for _ in 0..31 {
@@ -77,7 +77,7 @@ fn time_eval<const D: usize>(t: &Tuned<D>, w: &World<D>) -> Value {
 }
 
 fn eval_world<const D: usize>(w: &World<D>, tune: &TuneArgs) -> Result<Value, CliError> {
-    let t = tuning::tune(w, &tune.options(D)?, &mut |_| {});
+    let t = certify::tune(w, &tune.options(D)?, &mut |_| {});
     Ok(time_eval(&t, w))
 }
 
@@ -112,7 +112,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
 fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliError> {
     let radius = 10.0;
     let sw =
-        crate::nav::sphere_world::random_disk_world(n, radius, 0.3, seed).ok_or_else(|| {
+        natmo::nav::sphere_world::random_disk_world(n, radius, 0.3, seed).ok_or_else(|| {
             CliError::usage(format!("--obstacles {n}: could not place that many disks"))
         })?;
     let mut text = format!(
@@ -125,13 +125,13 @@ fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliErr
             c[0], c[1]
         );
     }
-    let w = match crate::world::parse(&text, std::path::Path::new("random.toml"))? {
+    let w = match natmo::world::parse(&text, std::path::Path::new("random.toml"))? {
         AnyWorld::D2(w) => w,
         AnyWorld::D3(_) => unreachable!("a 2-D world"),
     };
-    let t = tuning::tune(&w, &tune.options(2)?, &mut |_| {});
-    let pts = crate::sim::random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 4000, seed, 0.0);
-    let median = |f: crate::nav::Form| {
+    let t = certify::tune(&w, &tune.options(2)?, &mut |_| {});
+    let pts = natmo::sim::random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 4000, seed, 0.0);
+    let median = |f: natmo::nav::Form| {
         let nav = t.nav.retuned(t.nav.k(), f);
         let mut g: Vec<f64> = pts
             .iter()
@@ -151,8 +151,8 @@ fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliErr
         "k": t.nav.k(),
         "samples": pts.len(),
         "median_grad": {
-            "koditschek_rimon": median(crate::nav::Form::KoditschekRimon),
-            "conditioned": median(crate::nav::Form::Conditioned),
+            "koditschek_rimon": median(natmo::nav::Form::KoditschekRimon),
+            "conditioned": median(natmo::nav::Form::Conditioned),
         },
         "served_form": t.nav.form().name(),
         "kp": t.kp,

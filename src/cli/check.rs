@@ -4,12 +4,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Args;
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use super::{CliError, TuneArgs, load_world, spinner};
-use crate::nav::NavigationFunction;
-use crate::nav::tuning::{self, Tuned};
-use crate::world::{AnyWorld, Boundary, World};
+use natmo::certify;
+use natmo::world::{AnyWorld, World};
 
 /// Arguments of `natmo check`.
 #[derive(Args, Debug)]
@@ -47,81 +46,15 @@ fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bo
     let opts = a.tune.options(D)?;
     let t0 = Instant::now();
     let pb = spinner(&format!("tuning {}", w.name));
-    let tuned = tuning::tune(w, &opts, &mut |line| {
+    let tuned = certify::tune(w, &opts, &mut |line| {
         pb.set_message(line.to_string());
         tracing::info!("{}: {line}", w.name);
     });
     pb.finish_and_clear();
-    let report = check_report(w, &tuned, t0.elapsed().as_secs_f64());
+    let report = natmo::certify::CheckReport::new(w, &tuned, t0.elapsed().as_secs_f64());
+    let report = serde_json::to_value(report)
+        .map_err(|e| CliError::usage(format!("cannot encode the report: {e}")))?;
     Ok((report, tuned.certified))
-}
-
-fn boundary_json<const D: usize>(b: &Boundary<D>) -> Value {
-    json!({
-        "name": b.name,
-        "shape": b.shape,
-        "center": b.implicit.center().to_vec(),
-        "rho": b.rho,
-        "fit_error": b.fit_error,
-        "margin": b.margin,
-        "exact": b.exact,
-    })
-}
-
-/// The `natmo check --json` report (docs/interface.md, extended).
-pub fn check_report<const D: usize>(w: &World<D>, t: &Tuned<D>, elapsed_s: f64) -> Value {
-    let cps: Vec<Value> = t
-        .census
-        .critical_points
-        .iter()
-        .map(|p| {
-            json!({
-                "q": p.q.to_vec(),
-                "index": p.index,
-                "phi": p.phi,
-                "eigenvalues": p.eigenvalues.to_vec(),
-                "degenerate": p.degenerate,
-                "destination": p.destination,
-            })
-        })
-        .collect();
-    json!({
-        "world": w.name,
-        "path": w.path.display().to_string(),
-        "dim": D,
-        "certified": t.certified,
-        "form": t.nav.form().name(),
-        "k": t.nav.k(),
-        "lambda": t.nav.lambda(),
-        "kp": t.kp,
-        "kd": t.kd,
-        "destination": w.destination.to_vec(),
-        "euler_characteristic": t.census.euler_characteristic,
-        "morse_sum": t.census.morse_sum,
-        "critical_points": cps,
-        "violations": t.census.violations,
-        "census": {"starts": t.census.starts, "seeds": t.census.seeds, "converged": t.census.converged},
-        "model_census": t.model_census.as_ref().map(|m| json!({
-            "starts": m.starts,
-            "converged": m.converged,
-            "counts_by_index": m.counts(),
-            "certified": m.certified(),
-        })),
-        "diffeomorphism": t.diffeo,
-        "omega": t.omega,
-        "median_gradient": {
-            "koditschek_rimon": t.median_gradient[0].1,
-            "conditioned": t.median_gradient[1].1,
-        },
-        "trial_time_at_omega_1_s": {
-            "koditschek_rimon": t.trial_time_s[0].1,
-            "conditioned": t.trial_time_s[1].1,
-        },
-        "workspace": boundary_json(&w.workspace),
-        "obstacles": w.obstacles.iter().map(boundary_json).collect::<Vec<_>>(),
-        "tuning_steps": t.steps,
-        "elapsed_s": elapsed_s,
-    })
 }
 
 fn num(v: &Value) -> String {

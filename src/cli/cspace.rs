@@ -14,12 +14,12 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use super::{CliError, TuneArgs};
-use crate::nav::NavigationFunction;
-use crate::nav::tuning::tune;
-use crate::robot::cspace::Scene as ArmScene;
-use crate::robot::cspace::{self, CSpaceOptions};
-use crate::robot::{LoadOptions, load};
-use crate::sim::arm::ArmSimOptions;
+use natmo::certify::tune;
+use natmo::nav::NavigationFunction;
+use natmo::robot::cspace::Scene as ArmScene;
+use natmo::robot::cspace::{self, CSpaceOptions};
+use natmo::robot::{LoadOptions, load};
+use natmo::sim::arm::ArmSimOptions;
 
 /// Arguments of `natmo cspace`.
 #[derive(Args, Debug)]

@@ -11,10 +11,10 @@ use clap::Args;
 
 use super::sim::{random_starts, run_all};
 use super::{CliError, TuneArgs, load_world};
-use crate::nav::NavigationFunction;
-use crate::nav::tuning;
-use crate::sim::SimOptions;
-use crate::world::{AnyWorld, World};
+use natmo::certify;
+use natmo::nav::NavigationFunction;
+use natmo::sim::SimOptions;
+use natmo::world::{AnyWorld, World};
 
 /// Arguments of `natmo demo`.
 #[derive(Args, Debug)]
@@ -67,6 +67,7 @@ fn demo_arms(dir: &std::path::Path) -> Result<bool, CliError> {
             max_time: 10.0,
             tolerance: 1e-3,
             no_trajectory: true,
+            remote: None,
         };
         ok &= super::robot::run_sim(args)? == ExitCode::SUCCESS;
     }
@@ -75,23 +76,23 @@ fn demo_arms(dir: &std::path::Path) -> Result<bool, CliError> {
 
 /// A short attitude census of the lee2010 satellite for every contract controller.
 fn demo_satellite(dir: &std::path::Path) -> Result<bool, CliError> {
-    let sat = crate::attitude::satellite::resolve("lee2010", dir)
+    let sat = natmo::attitude::satellite::resolve("lee2010", dir)
         .map_err(|e| CliError::usage(e.to_string()))?;
-    let o = crate::attitude::census::CensusOptions {
+    let o = natmo::attitude::census::CensusOptions {
         samples: 1000,
         duration: sat.census_horizon(),
         ..Default::default()
     };
-    let report = crate::attitude::census::census(&sat, &o, None);
+    let report = natmo::attitude::census::census(&sat, &o, None);
     println!(
         "\nsatellite {} (1000 Haar-random starts, {} s):",
         sat.name, o.duration
     );
-    print!("{}", crate::attitude::census::table(&report));
+    print!("{}", natmo::attitude::census::table(&report));
     let mt = report
         .controllers
         .iter()
-        .find(|c| c.name == crate::control::baselines::ControllerName::ModifiedTrace.name());
+        .find(|c| c.name == natmo::control::baselines::ControllerName::ModifiedTrace.name());
     Ok(mt.is_none_or(|c| c.converged == c.runs))
 }
 
@@ -120,7 +121,7 @@ fn demo_world<const D: usize>(w: &World<D>, a: &DemoArgs) -> Result<Row, CliErro
         D,
         w.obstacles.len()
     );
-    let t = tuning::tune(w, &opts, &mut |l| tracing::info!("{}: {l}", w.name));
+    let t = certify::tune(w, &opts, &mut |l| tracing::info!("{}: {l}", w.name));
     let starts = random_starts(w, &t, a.starts, 0, 1e-3);
     let o = SimOptions {
         kp: t.kp,

@@ -8,14 +8,13 @@ mod demo;
 mod nav;
 mod plot;
 mod robot;
+mod serve;
 mod sim;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-
-pub use check::check_report;
 
 /// Navigation functions from natural motion control: certified, served, compared.
 #[derive(Parser, Debug)]
@@ -29,8 +28,12 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Run the bundled scenarios and print their summary.
+    /// Run the bundled scenarios against the service over Zenoh and print their summary.
     Demo(demo::DemoArgs),
+    /// Serve the worlds, arms and satellites of the folders over Zenoh.
+    Serve(serve::ServeArgs),
+    /// Ask a running service: print the reply to KEY as JSON (exit 2 on an error reply).
+    Query(serve::QueryArgs),
     /// Validate a world, fit its obstacles, tune k (and lambda) and certify the result.
     Check(check::CheckArgs),
     /// Evaluate a world's navigation function on JSON lines from stdin.
@@ -69,13 +72,13 @@ pub struct TuneArgs {
 
 impl TuneArgs {
     /// Tuning options for a world of dimension `dim`.
-    pub fn options(&self, dim: usize) -> Result<crate::nav::tuning::TuningOptions, CliError> {
+    pub fn options(&self, dim: usize) -> Result<natmo::certify::TuningOptions, CliError> {
         if let Some(w) = self.omega.filter(|w| !(w.is_finite() && *w > 0.0)) {
             return Err(CliError::usage(format!(
                 "--omega {w}: must be a finite number > 0"
             )));
         }
-        let mut o = crate::nav::tuning::TuningOptions::default();
+        let mut o = natmo::certify::TuningOptions::default();
         o.census.starts = self
             .census_starts
             .unwrap_or(if dim == 2 { 3000 } else { 6000 });
@@ -107,8 +110,8 @@ impl CliError {
     }
 }
 
-impl From<crate::world::WorldError> for CliError {
-    fn from(e: crate::world::WorldError) -> Self {
+impl From<natmo::world::WorldError> for CliError {
+    fn from(e: natmo::world::WorldError) -> Self {
         CliError::usage(e.to_string())
     }
 }
@@ -130,8 +133,8 @@ pub fn world_files(dir: &std::path::Path) -> Result<Vec<PathBuf>, CliError> {
 }
 
 /// Load a world file, mapping its error to exit code 2.
-pub fn load_world(path: &std::path::Path) -> Result<crate::world::AnyWorld, CliError> {
-    Ok(crate::world::load(path)?)
+pub fn load_world(path: &std::path::Path) -> Result<natmo::world::AnyWorld, CliError> {
+    Ok(natmo::world::load(path)?)
 }
 
 /// A spinner on stderr for long work (hidden when stderr is not a terminal).
@@ -152,6 +155,8 @@ pub fn main() -> ExitCode {
     init_tracing();
     let result = match cli.command {
         Command::Demo(a) => demo::run(a),
+        Command::Serve(a) => serve::run(a),
+        Command::Query(a) => serve::run_query(a),
         Command::Check(a) => check::run(a),
         Command::Nav(a) => nav::run(a),
         Command::Sim(a) => sim::run(a),
@@ -226,8 +231,9 @@ fn one_line(e: &clap::Error) -> String {
 }
 
 fn init_tracing() {
-    let filter = tracing_subscriber::EnvFilter::try_from_env("NATMO_LOG")
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let filter = tracing_subscriber::EnvFilter::try_from_env("NATMO_LOG").unwrap_or_else(|_| {
+        tracing_subscriber::EnvFilter::new("warn,zenoh::net::routing::hat=error")
+    });
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

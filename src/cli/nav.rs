@@ -6,8 +6,9 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::{CliError, TuneArgs, load_world, spinner};
-use crate::service::AnyService;
-use crate::world::AnyWorld;
+use natmo::service::nav::{AnyService, NavRequest};
+use natmo::service::{Limits, ServiceError, from_value, json_payload, one_or_batch};
+use natmo::world::AnyWorld;
 
 /// Arguments of `natmo nav`.
 #[derive(Args, Debug)]
@@ -28,7 +29,8 @@ pub fn run(a: NavArgs) -> Result<ExitCode, CliError> {
     };
     let opts = a.tune.options(dim)?;
     let pb = spinner("tuning");
-    let service = AnyService::new(world, opts, &mut |l| pb.set_message(l.to_string()));
+    let service = AnyService::tune(world, opts, &mut |l| pb.set_message(l.to_string()));
+    let limits = Limits::default();
     pb.finish_and_clear();
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
@@ -37,14 +39,18 @@ pub fn run(a: NavArgs) -> Result<ExitCode, CliError> {
         if line.trim().is_empty() {
             continue;
         }
-        let reply = match serde_json::from_str::<serde_json::Value>(&line) {
-            Ok(req) => match service.nav(&req) {
-                Ok(v) => v,
-                Err(e) => e.to_json(),
-            },
-            Err(e) => crate::service::ServiceError::bad(format!("line {}: not JSON: {e}", n + 1))
-                .to_json(),
-        };
+        // The same parsing and batches as `natmo/nav/{world}`.
+        let reply = json_payload(line.as_bytes(), &limits)
+            .and_then(|v| {
+                one_or_batch(v, &limits, |item| {
+                    let r: NavRequest = from_value(item, "nav request")?;
+                    let reply = service.nav(&r, &limits)?;
+                    serde_json::to_value(reply).map_err(|e| ServiceError::internal(e.to_string()))
+                })
+            })
+            .unwrap_or_else(|e| {
+                ServiceError::new(e.kind, format!("line {}: {}", n + 1, e.error)).to_json()
+            });
         writeln!(out, "{reply}").map_err(|e| CliError::usage(format!("stdout: {e}")))?;
     }
     Ok(ExitCode::SUCCESS)

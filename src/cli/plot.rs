@@ -7,9 +7,9 @@ use clap::Args;
 
 use super::sim::{random_starts, run_all};
 use super::{CliError, TuneArgs, load_world, spinner};
-use crate::sim::SimOptions;
-use crate::viz::svg::{Picture, world_svg};
-use crate::world::AnyWorld;
+use natmo::sim::SimOptions;
+use natmo::viz::svg::{Picture, world_svg};
+use natmo::world::AnyWorld;
 
 /// Arguments of `natmo plot`.
 #[derive(Args, Debug)]
@@ -52,7 +52,7 @@ pub fn run(a: PlotArgs) -> Result<ExitCode, CliError> {
         )));
     }
     let pb = spinner(&format!("tuning {}", w.name));
-    let t = crate::nav::tuning::tune(&w, &a.tune.options(2)?, &mut |l| {
+    let t = natmo::certify::tune(&w, &a.tune.options(2)?, &mut |l| {
         pb.set_message(l.to_string())
     });
     pb.finish_and_clear();

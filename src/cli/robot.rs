@@ -8,10 +8,11 @@ use clap::Args;
 use serde_json::json;
 
 use super::CliError;
-use crate::nav::kinematic::{self, KinCensus, KinCensusOptions, KinematicNav, Task};
-use crate::robot::config::{ArmConfig, read_config};
-use crate::robot::{Arm, LoadOptions, reply};
-use crate::sim::arm::{self, ArmGains, ArmSimOptions};
+use natmo::nav::kinematic::{self, KinCensus, KinCensusOptions, KinematicNav, Task};
+use natmo::robot::config::{ArmConfig, read_config};
+use natmo::robot::{Arm, LoadOptions};
+use natmo::service::arm::{self as arm_service, ArmEntry, ArmRequest};
+use natmo::sim::arm::{self, ArmGains, ArmSimOptions};
 
 /// Flags shared by the arm commands.
 #[derive(Args, Debug, Clone)]
@@ -77,6 +78,10 @@ pub struct ArmSimArgs {
     /// Leave the trajectory out of the JSON.
     #[arg(long)]
     pub no_trajectory: bool,
+    /// Integrate the arm here and ask the torques of a running `natmo serve` at this endpoint
+    /// at every step (the robot's name on the bus is the URDF's file stem).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub remote: Option<String>,
 }
 
 fn numbers(s: &str, flag: &str) -> Result<Vec<f64>, CliError> {
@@ -107,9 +112,9 @@ pub fn load_arm(a: &ArmArgs) -> Result<(Arm, ArmConfig), CliError> {
     let opts = LoadOptions {
         package_paths: pkgs,
         ee: a.ee.clone().or(cfg.ee.clone()),
-        ignore_ros_package_path: false,
+        ..Default::default()
     };
-    let arm = crate::robot::load(&a.urdf, &opts).map_err(|e| CliError::usage(e.to_string()))?;
+    let arm = natmo::robot::load(&a.urdf, &opts).map_err(|e| CliError::usage(e.to_string()))?;
     for n in &arm.notes {
         eprintln!("note: {}: {n}", a.urdf.display());
     }
@@ -154,21 +159,27 @@ pub fn run(a: RobotArgs) -> Result<ExitCode, CliError> {
         None => vec![0.0; arm.n()],
     };
     arm.check_q(&q, "--q").map_err(CliError::usage)?;
-    let mut out = reply::robot_reply(&arm, &q);
+    let mut out = serde_json::to_value(arm_service::robot_at(&arm, &q))
+        .map_err(|e| CliError::usage(format!("cannot encode the reply: {e}")))?;
     let mut code = ExitCode::SUCCESS;
     let tgt = target(&a.arm, &cfg)?;
     if let Some(t) = tgt {
         let gains = gains(&arm, &cfg, None, None)?;
-        let req = reply::ArmRequest {
+        let req = ArmRequest {
             q: q.clone(),
-            dq: None,
             target: Some(t),
-            world: None,
-            kp: None,
-            kd: None,
             gravity: Some(true),
+            ..Default::default()
         };
-        out["arm"] = reply::arm_reply(&arm, &req, None, gains).map_err(CliError::usage)?;
+        let entry = ArmEntry {
+            arm: arm.clone(),
+            gains,
+            config: cfg.clone(),
+        };
+        let reply = arm_service::arm(&entry, &req, None, &Default::default())
+            .map_err(|e| CliError::usage(e.error))?;
+        out["arm"] = serde_json::to_value(reply)
+            .map_err(|e| CliError::usage(format!("cannot encode the reply: {e}")))?;
     }
     if a.census {
         let t = tgt.ok_or_else(|| {
@@ -311,7 +322,31 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
         tolerance: a.tolerance,
         ..Default::default()
     };
-    let mut run = arm::simulate(&arm, &nav, g, &start, &opts, None);
+    let mut run = match &a.remote {
+        None => arm::simulate(&arm, &nav, g, &start, &opts, None),
+        Some(endpoint) => {
+            let name = a
+                .arm
+                .urdf
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let client = super::serve::client(endpoint, None, 30.0)?;
+            let ctl = natmo::bus::RemoteArm {
+                client: &client,
+                robot: name,
+                target: t,
+                gravity: opts.gravity,
+                kp: a.kp,
+                kd: a.kd,
+            };
+            let run = arm::simulate_with(&arm, &ctl, &nav, &start, &opts, None);
+            if let Some(f) = &run.failure {
+                return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
+            }
+            run
+        }
+    };
     if a.no_trajectory {
         run.trajectory.clear();
     }

@@ -7,10 +7,10 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use super::{CliError, TuneArgs, load_world, spinner};
-use crate::nav::NavigationFunction;
-use crate::nav::tuning::{self, Tuned};
-use crate::sim::{Run, SimOptions, simulate};
-use crate::world::{AnyWorld, World};
+use natmo::certify::{self, Tuned};
+use natmo::nav::NavigationFunction;
+use natmo::sim::{Run, SimOptions};
+use natmo::world::{AnyWorld, World};
 
 /// Arguments of `natmo sim`.
 #[derive(Args, Debug)]
@@ -54,6 +54,10 @@ pub struct SimArgs {
     /// Arms: resolve `package://NAME/` to `DIR` (repeatable).
     #[arg(long, value_name = "NAME=DIR")]
     pub package_path: Vec<String>,
+    /// Integrate the plant here and ask the control of a running `natmo serve` at this
+    /// endpoint at every step (the world's name on the bus is its `name`).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub remote: Option<String>,
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
@@ -81,6 +85,7 @@ fn sim_arm(a: SimArgs) -> Result<ExitCode, CliError> {
         max_time: a.max_time,
         tolerance: a.tolerance,
         no_trajectory: a.no_trajectory,
+        remote: a.remote,
     };
     super::robot::run_sim(args)
 }
@@ -127,13 +132,28 @@ pub fn random_starts<const D: usize>(
     seed: u64,
     tol: f64,
 ) -> Vec<[f64; D]> {
-    crate::sim::random_free_starts(w, &t.nav, t.region.lo, t.region.hi, n, seed, tol)
+    natmo::sim::random_free_starts(w, &t.nav, t.region.lo, t.region.hi, n, seed, tol)
 }
 
 /// Simulate runs in parallel with a progress bar.
 pub fn run_all<const D: usize>(
     w: &World<D>,
     t: &Tuned<D>,
+    starts: &[[f64; D]],
+    o: &SimOptions,
+) -> Vec<Run> {
+    let f = natmo::sim::NaturalMotion {
+        nav: &t.nav,
+        kp: o.kp,
+        kd: o.kd,
+    };
+    run_all_with(w, &f, starts, o)
+}
+
+/// Simulate runs under any feedback, in parallel with a progress bar.
+pub fn run_all_with<const D: usize, F: natmo::sim::PointFeedback<D>>(
+    w: &World<D>,
+    f: &F,
     starts: &[[f64; D]],
     o: &SimOptions,
 ) -> Vec<Run> {
@@ -147,7 +167,7 @@ pub fn run_all<const D: usize>(
     let runs: Vec<Run> = starts
         .par_iter()
         .map(|s| {
-            let r = simulate(&t.nav, &clearance, s, o);
+            let r = natmo::sim::simulate_with(f, w.destination, &clearance, s, o);
             pb.inc(1);
             r
         })
@@ -167,55 +187,111 @@ fn sim_world<const D: usize>(
         .iter()
         .map(|s| parse_point::<D>(s, "--start"))
         .collect::<Result<_, _>>()?;
-    let opts = a.tune.options(D)?;
-    let pb = spinner(&format!("tuning {}", w.name));
-    let t = tuning::tune(w, &opts, &mut |l| pb.set_message(l.to_string()));
-    pb.finish_and_clear();
-    if !t.certified {
-        tracing::warn!(
-            "{}: the navigation function is not certified: {}",
-            w.name,
-            t.census.violations.first().cloned().unwrap_or_default()
-        );
-    }
-    for s in &given {
-        if let Some(b) = t.nav.blocking(s) {
-            let what = match b {
-                None => "outside the workspace".to_string(),
-                Some(i) => format!(
-                    "inside obstacle \"{}\" (fitted envelope)",
-                    w.obstacles[i].name
-                ),
-            };
-            return Err(CliError::usage(format!(
-                "--start {}: not in free space of {}: {what}",
-                crate::nav::census::fmt_point(s),
-                w.path.display()
-            )));
-        }
-    }
-    let starts = if given.is_empty() {
-        random_starts(w, &t, a.starts, a.seed, tolerance)
-    } else {
-        given
+    let kp = a.kp.map(|v| positive(v, "--kp")).transpose()?;
+    let kd = a.kd.map(|v| positive(v, "--kd")).transpose()?;
+    let not_free = |s: &[f64; D], what: String| {
+        CliError::usage(format!(
+            "--start {}: not in free space of {}: {what}",
+            natmo::nav::census::fmt_point(s),
+            w.path.display()
+        ))
     };
-    let o = SimOptions {
-        kp: a
-            .kp
-            .map(|v| positive(v, "--kp"))
-            .transpose()?
-            .unwrap_or(t.kp),
-        kd: a
-            .kd
-            .map(|v| positive(v, "--kd"))
-            .transpose()?
-            .unwrap_or(t.kd),
+    let mut o = SimOptions {
         tolerance,
         max_time_s: max_time,
         record: a.json && !a.no_trajectory,
         ..SimOptions::default()
     };
-    let runs = run_all(w, &t, &starts, &o);
+    let (runs, meta) = if let Some(endpoint) = &a.remote {
+        // The plant here, the control from the service.
+        let client = super::serve::client(endpoint, None, 30.0)?;
+        let report = client.world(&w.name).map_err(|e| {
+            CliError::usage(format!("--remote {endpoint}: world \"{}\": {e}", w.name))
+        })?;
+        if report.dim != D || report.destination != w.destination.to_vec() {
+            return Err(CliError::usage(format!(
+                "--remote {endpoint}: world \"{}\" on the service ({}-D, destination {:?}) is not the one in {} ({D}-D, destination {:?})",
+                w.name,
+                report.dim,
+                report.destination,
+                w.path.display(),
+                w.destination
+            )));
+        }
+        o.kp = kp.unwrap_or(report.kp);
+        o.kd = kd.unwrap_or(report.kd);
+        let fb = natmo::bus::RemoteNav {
+            client: &client,
+            world: w.name.clone(),
+            kp,
+            kd,
+        };
+        let mut free = |q: &[f64; D]| -> Result<bool, String> {
+            let c = natmo::sim::PointFeedback::<D>::feedback(&fb, q, &[0.0; D])?;
+            Ok(c.is_some())
+        };
+        for s in &given {
+            if !free(s).map_err(CliError::usage)? {
+                return Err(not_free(s, "the service refuses it".into()));
+            }
+        }
+        let starts = if given.is_empty() {
+            let region = natmo::certify::region(w);
+            natmo::sim::random_starts_where(
+                w, region.lo, region.hi, a.starts, a.seed, tolerance, &mut free,
+            )
+            .map_err(|e| CliError::usage(format!("--remote {endpoint}: {e}")))?
+        } else {
+            given
+        };
+        let runs = run_all_with(w, &fb, &starts, &o);
+        if let Some(f) = runs.iter().find_map(|r| r.failure.clone()) {
+            return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
+        }
+        let meta = (
+            report.form.name(),
+            report.k,
+            report.lambda,
+            report.certified,
+        );
+        (runs, meta)
+    } else {
+        let opts = a.tune.options(D)?;
+        let pb = spinner(&format!("tuning {}", w.name));
+        let t = certify::tune(w, &opts, &mut |l| pb.set_message(l.to_string()));
+        pb.finish_and_clear();
+        if !t.certified {
+            tracing::warn!(
+                "{}: the navigation function is not certified: {}",
+                w.name,
+                t.census.violations.first().cloned().unwrap_or_default()
+            );
+        }
+        for s in &given {
+            if let Some(b) = t.nav.blocking(s) {
+                let what = match b {
+                    None => "outside the workspace".to_string(),
+                    Some(i) => format!(
+                        "inside obstacle \"{}\" (fitted envelope)",
+                        w.obstacles[i].name
+                    ),
+                };
+                return Err(not_free(s, what));
+            }
+        }
+        let starts = if given.is_empty() {
+            random_starts(w, &t, a.starts, a.seed, tolerance)
+        } else {
+            given
+        };
+        o.kp = kp.unwrap_or(t.kp);
+        o.kd = kd.unwrap_or(t.kd);
+        let runs = run_all(w, &t, &starts, &o);
+        (
+            runs,
+            (t.nav.form().name(), t.nav.k(), t.nav.lambda(), t.certified),
+        )
+    };
     let reached = runs.iter().filter(|r| r.reached).count();
     let collided = runs.iter().filter(|r| r.collided).count();
     let mut times: Vec<f64> = runs
@@ -233,12 +309,13 @@ fn sim_world<const D: usize>(
     Ok((
         json!({
             "world": w.name,
-            "form": t.nav.form().name(),
-            "k": t.nav.k(),
-            "lambda": t.nav.lambda(),
+            "form": meta.0,
+            "k": meta.1,
+            "lambda": meta.2,
             "kp": o.kp,
             "kd": o.kd,
-            "certified": t.certified,
+            "certified": meta.3,
+            "remote": a.remote,
             "summary": {
                 "runs": runs.len(),
                 "reached": reached,

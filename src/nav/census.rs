@@ -18,7 +18,7 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::NavigationFunction;
 use crate::linalg::{norm, solve, symmetric_eigenvalues};
@@ -49,7 +49,7 @@ impl Default for CensusOptions {
 }
 
 /// One critical point.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CriticalPoint<const D: usize> {
     /// Where it is.
     #[serde(with = "crate::nav::census::arr")]
@@ -69,16 +69,26 @@ pub struct CriticalPoint<const D: usize> {
     pub hits: usize,
 }
 
-/// serde for fixed arrays of any length.
-pub(crate) mod arr {
-    use serde::Serializer;
+/// serde for fixed arrays of any length (`#[serde(with = "crate::nav::census::arr")]`).
+pub mod arr {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error};
+    /// Serialize as a sequence.
     pub fn serialize<S: Serializer, const D: usize>(a: &[f64; D], s: S) -> Result<S::Ok, S::Error> {
         s.collect_seq(a.iter())
+    }
+    /// Deserialize a sequence of exactly `D` numbers.
+    pub fn deserialize<'de, De: Deserializer<'de>, const D: usize>(
+        d: De,
+    ) -> Result<[f64; D], De::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        let n = v.len();
+        v.try_into()
+            .map_err(|_| De::Error::custom(format!("expected {D} numbers, got {n}")))
     }
 }
 
 /// The census result.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Census<const D: usize> {
     /// Every critical point found, destination first.
     pub critical_points: Vec<CriticalPoint<D>>,
@@ -259,7 +269,8 @@ fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
     std::array::from_fn(|i| a[i] - b[i])
 }
 
-pub(crate) fn fmt_point<const D: usize>(q: &[f64; D]) -> String {
+/// A point as `(x, y[, z])` with four decimals, for messages.
+pub fn fmt_point<const D: usize>(q: &[f64; D]) -> String {
     let parts: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
     format!("({})", parts.join(", "))
 }

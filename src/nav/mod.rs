@@ -10,16 +10,20 @@
 //! - [`StarWorld`]: the same pulled back through the purging map `h_λ` ([`PurgingMap`]) from
 //!   a world of star-shaped obstacles onto its model sphere world (eqs. 4–6).
 //! - [`census`]: finds every critical point and checks the navigation-function properties.
-//! - [`tuning`]: picks the smallest certified `k` (and `λ`).
+//! - [`Nav`]: either kind behind one type.
+//!
+//! Tuning `k` and `λ` runs trial simulations, so it lives a layer above, in
+//! [`crate::certify`].
 
+mod any;
 pub mod census;
 pub mod kinematic;
 pub mod purging;
 pub mod so3;
 pub mod sphere_world;
 pub mod star_world;
-pub mod tuning;
 
+pub use any::Nav;
 pub use census::{Census, CensusOptions, CriticalPoint};
 pub use purging::PurgingMap;
 pub use sphere_world::SphereWorld;

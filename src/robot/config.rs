@@ -47,6 +47,34 @@ pub fn config_path(urdf: &Path) -> PathBuf {
     urdf.with_file_name(format!("{stem}.arm.toml"))
 }
 
+/// Parse and check `.arm.toml` text (package paths unresolved); the error is one line.
+pub fn parse_config(text: &str) -> Result<ArmConfig, String> {
+    let cfg: ArmConfig = toml::from_str(text).map_err(|e| {
+        e.to_string()
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ")
+    })?;
+    for (k, v) in [("kp", cfg.kp), ("kd", cfg.kd)] {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(format!("{k}: must be a finite number > 0, got {v}"));
+        }
+    }
+    if let Some(t) = cfg.target.filter(|t| t.iter().any(|v| !v.is_finite())) {
+        return Err(format!("target: values must be finite, got {t:?}"));
+    }
+    if let Some(h) = cfg
+        .home
+        .as_ref()
+        .filter(|h| h.iter().any(|v| !v.is_finite()))
+    {
+        return Err(format!("home: values must be finite, got {h:?}"));
+    }
+    Ok(cfg)
+}
+
 /// Read the `.arm.toml` beside `urdf`, if there is one; package paths come back resolved.
 pub fn read_config(urdf: &Path) -> Result<Option<(ArmConfig, PackagePaths)>, RobotError> {
     let p = config_path(urdf);
@@ -63,12 +91,7 @@ pub fn read_config(urdf: &Path) -> Result<Option<(ArmConfig, PackagePaths)>, Rob
             .join(" "),
     };
     let text = std::fs::read_to_string(&p).map_err(|e| err(format!("cannot read: {e}")))?;
-    let cfg: ArmConfig = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
-    for (k, v) in [("kp", cfg.kp), ("kd", cfg.kd)] {
-        if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(err(format!("{k}: must be a finite number > 0, got {v}")));
-        }
-    }
+    let cfg = parse_config(&text).map_err(err)?;
     let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
     let pkgs = cfg
         .package_paths

@@ -14,7 +14,6 @@ pub mod config;
 pub mod cspace;
 pub mod dynamics;
 pub mod kinematics;
-pub mod reply;
 pub mod urdf;
 
 use std::path::PathBuf;

@@ -59,6 +59,9 @@ pub struct LoadOptions {
     pub ee: Option<String>,
     /// Do not consult `ROS_PACKAGE_PATH` (for reproducible tests).
     pub ignore_ros_package_path: bool,
+    /// Read no file on the URDF's behalf: a mesh is refused (primitives only). For URDF text
+    /// received from a client over the bus.
+    pub no_files: bool,
 }
 
 /// Load a URDF file.
@@ -542,6 +545,11 @@ fn collision(
                 Geometry::Sphere { radius: r }
             }
             urdf_rs::Geometry::Mesh { filename, scale } => {
+                if opts.no_files {
+                    return Err(ctx(format!(
+                        "mesh \"{filename}\": no file is read for a URDF loaded over the bus (primitives only: box, cylinder, capsule, sphere)"
+                    )));
+                }
                 let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
                 finite3(&scale, "mesh scale").map_err(ctx)?;
                 let p = resolve(filename, path, dir, opts).map_err(ctx)?;

@@ -1,29 +1,36 @@
-//! Request handling shared by the command line (`natmo nav`) and the bus: one tuned,
-//! certified navigation function per world (and per overridden goal), answering the
-//! docs/interface.md `nav` request `{"q", "dq"?, "goal"?, "kp"?, "kd"?}` with
-//! `{"phi", "grad", "u", "energy", "free"}`.
+//! The requests natmo answers, as pure functions: a request in, a reply or a
+//! [`ServiceError`] out. The Zenoh service ([`crate::bus`]), the command line (`natmo nav`,
+//! `natmo robot`) and the tests all call these; none of them knows a transport.
+//!
+//! One module per key of `docs/interface.md` ("Zenoh keys"): [`nav`] (`natmo/nav/{world}`),
+//! [`arm`] (`natmo/arm/{robot}`, `natmo/robot/{robot}`), [`attitude`]
+//! (`natmo/attitude/{satellite}`, `natmo/satellite/{satellite}`), and the [`Catalog`] of
+//! everything served, which parses a key and its JSON payload, dispatches, handles batches,
+//! `natmo/info`, `natmo/world/{world}` and the loads. Requests and replies are public serde
+//! types, so a Rust client can build the one and read the other.
 
-use std::collections::HashMap;
-use std::fmt;
-use std::sync::{Arc, Mutex};
+pub mod arm;
+pub mod attitude;
+pub mod catalog;
+pub mod nav;
 
-use serde::Deserialize;
-use serde_json::{Value, json};
+pub use catalog::{Added, Catalog, CatalogOptions, Handled, InfoReply, Key, LoadReport};
 
-use crate::nav::NavigationFunction;
-use crate::nav::tuning::{self, Tuned, TuningOptions};
-use crate::world::{AnyWorld, World};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
-/// What kind of failure a request met (docs/interface.md `kind`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// What kind of failure a request met (the `kind` of a `reply_err`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ErrorKind {
     /// The request is malformed or asks for something impossible (a `q` in an obstacle).
     BadRequest,
-    /// No such world, robot or planner.
+    /// No such world, robot, satellite or planner.
     NotFound,
-    /// The request is well formed but has no solution (an uncertifiable goal).
+    /// The request is well formed but has no solution (an uncertifiable goal or world).
     Infeasible,
-    /// A bug.
+    /// A bug, or a non-finite result.
     Internal,
 }
 
@@ -39,235 +46,195 @@ impl ErrorKind {
     }
 }
 
-/// A failed request: a one-line reason and its kind.
-#[derive(Clone, Debug, PartialEq)]
+/// A failed request: a one-line reason naming the field and the object, and its kind. On
+/// the wire `{"error": "<reason>", "kind": "<kind>"}`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
+#[error("{error}")]
 pub struct ServiceError {
+    /// The reason, one line.
+    pub error: String,
     /// The kind.
     pub kind: ErrorKind,
-    /// One line naming the field and the object.
-    pub message: String,
 }
 
 impl ServiceError {
+    /// An error of this kind; the message is folded onto one line.
+    pub fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
+        let m: String = message.into();
+        let error = if m.contains('\n') {
+            m.lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect::<Vec<_>>()
+                .join(" ")
+        } else {
+            m
+        };
+        ServiceError { error, kind }
+    }
     /// A `bad_request`.
     pub fn bad(message: impl Into<String>) -> Self {
-        ServiceError {
-            kind: ErrorKind::BadRequest,
-            message: message.into(),
+        Self::new(ErrorKind::BadRequest, message)
+    }
+    /// A `not_found`.
+    pub fn not_found(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::NotFound, message)
+    }
+    /// An `infeasible`.
+    pub fn infeasible(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::Infeasible, message)
+    }
+    /// An `internal`.
+    pub fn internal(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::Internal, message)
+    }
+    /// The JSON payload.
+    pub fn to_json(&self) -> Value {
+        serde_json::json!({"error": self.error, "kind": self.kind.name()})
+    }
+    /// The JSON payload as bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        serde_json::to_vec(&self.to_json()).unwrap_or_else(|_| b"{\"error\":\"?\"}".to_vec())
+    }
+}
+
+/// Caps on what a request may carry; exceeding one is a `bad_request` naming it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Bytes of one request payload (every key but the loads).
+    pub max_payload_bytes: usize,
+    /// Bytes of a `natmo/load/...` payload.
+    pub max_load_bytes: usize,
+    /// Items in one `{"batch": [...]}`.
+    pub max_batch: usize,
+    /// Numbers in one vector field (`q`, `dq`, `goal`, ...).
+    pub max_array: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_payload_bytes: 4 << 20,
+            max_load_bytes: 8 << 20,
+            max_batch: 10_000,
+            max_array: 64,
         }
     }
-    /// The JSON error payload.
-    pub fn to_json(&self) -> Value {
-        json!({"error": self.message, "kind": self.kind.name()})
-    }
 }
 
-impl fmt::Display for ServiceError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
-    }
+/// Parse a JSON value into a request type, naming the field that fails
+/// (`nav request: q[1]: invalid type: string "x", expected f64`).
+pub fn from_value<T: DeserializeOwned>(v: Value, what: &str) -> Result<T, ServiceError> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        if path == "." || path.is_empty() {
+            ServiceError::bad(format!("{what}: {inner}"))
+        } else {
+            ServiceError::bad(format!("{what}: field \"{path}\": {inner}"))
+        }
+    })
 }
 
-impl std::error::Error for ServiceError {}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct NavRequest {
-    q: Value,
-    #[serde(default)]
-    dq: Option<Value>,
-    #[serde(default)]
-    goal: Option<Value>,
-    #[serde(default)]
-    kp: Option<Value>,
-    #[serde(default)]
-    kd: Option<Value>,
-}
-
-/// Parse a JSON array of `D` finite numbers.
-pub fn vector<const D: usize>(v: &Value, field: &str) -> Result<[f64; D], ServiceError> {
-    let arr = v.as_array().ok_or_else(|| {
-        ServiceError::bad(format!(
-            "field \"{field}\": expected an array of {D} numbers"
-        ))
-    })?;
-    if arr.len() != D {
+/// Parse a JSON payload into a value, with the size cap.
+pub fn json_payload(bytes: &[u8], limits: &Limits) -> Result<Value, ServiceError> {
+    if bytes.len() > limits.max_payload_bytes {
         return Err(ServiceError::bad(format!(
-            "field \"{field}\": expected {D} numbers, got {}",
-            arr.len()
+            "payload of {} bytes exceeds the limit of {} bytes",
+            bytes.len(),
+            limits.max_payload_bytes
         )));
     }
-    let mut out = [0.0; D];
-    for (i, x) in arr.iter().enumerate() {
-        let f = x
-            .as_f64()
-            .ok_or_else(|| ServiceError::bad(format!("field \"{field}\"[{i}]: not a number")))?;
-        if !f.is_finite() {
-            return Err(ServiceError::bad(format!(
-                "field \"{field}\"[{i}]: not finite"
-            )));
-        }
-        out[i] = f;
+    if bytes.iter().all(u8::is_ascii_whitespace) {
+        return Ok(Value::Object(Default::default()));
     }
-    Ok(out)
+    serde_json::from_slice(bytes)
+        .map_err(|e| ServiceError::bad(format!("payload is not JSON: {e}")))
 }
 
-fn gain(v: &Option<Value>, field: &str, default: f64) -> Result<f64, ServiceError> {
+/// Check a vector field: finite numbers, at most `limits.max_array`, and (when `n` is given)
+/// exactly `n` of them.
+pub fn check_vector(
+    v: &[f64],
+    field: &str,
+    n: Option<usize>,
+    limits: &Limits,
+) -> Result<(), ServiceError> {
+    if v.len() > limits.max_array {
+        return Err(ServiceError::bad(format!(
+            "field \"{field}\": {} numbers exceed the limit of {}",
+            v.len(),
+            limits.max_array
+        )));
+    }
+    if let Some(n) = n.filter(|n| *n != v.len()) {
+        return Err(ServiceError::bad(format!(
+            "field \"{field}\": expected {n} numbers, got {}",
+            v.len()
+        )));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(ServiceError::bad(format!(
+            "field \"{field}\"[{i}]: not a finite number"
+        )));
+    }
+    Ok(())
+}
+
+/// Check an optional scalar: finite and `>= 0`.
+pub fn check_gain(v: Option<f64>, field: &str) -> Result<(), ServiceError> {
     match v {
-        None | Some(Value::Null) => Ok(default),
-        Some(x) => match x.as_f64() {
-            Some(f) if f.is_finite() && f >= 0.0 => Ok(f),
-            _ => Err(ServiceError::bad(format!(
-                "field \"{field}\": must be a finite number >= 0"
-            ))),
-        },
+        Some(x) if !(x.is_finite() && x >= 0.0) => Err(ServiceError::bad(format!(
+            "field \"{field}\": must be a finite number >= 0, got {x}"
+        ))),
+        _ => Ok(()),
     }
 }
 
-/// A world being served: its tuned navigation function and those of overridden goals.
-pub struct WorldService<const D: usize> {
-    /// The world.
-    pub world: World<D>,
-    /// Its tuned function.
-    pub tuned: Arc<Tuned<D>>,
-    opts: TuningOptions,
-    goals: Mutex<HashMap<[u64; D], Arc<Tuned<D>>>>,
-}
-
-impl<const D: usize> WorldService<D> {
-    /// Tune the world (runs the census; seconds).
-    pub fn new(world: World<D>, opts: TuningOptions, progress: &mut dyn FnMut(&str)) -> Self {
-        let tuned = Arc::new(tuning::tune(&world, &opts, progress));
-        WorldService {
-            world,
-            tuned,
-            opts,
-            goals: Mutex::new(HashMap::new()),
-        }
+/// Run `one` on a request, or on every item of `{"batch": [...]}`: the batch's reply is
+/// `{"batch": [reply or {"error", "kind"}, ...]}` in the same order, one bad item failing
+/// only itself.
+pub fn one_or_batch<F>(v: Value, limits: &Limits, one: F) -> Result<Value, ServiceError>
+where
+    F: Fn(Value) -> Result<Value, ServiceError> + Sync,
+{
+    let is_batch = v.as_object().is_some_and(|o| o.contains_key("batch"));
+    if !is_batch {
+        return one(v);
     }
-
-    /// The tuned function for a goal (the world's destination when `None`), tuning and
-    /// caching it on first use.
-    pub fn for_goal(&self, goal: Option<[f64; D]>) -> Result<Arc<Tuned<D>>, ServiceError> {
-        let Some(g) = goal else {
-            return Ok(self.tuned.clone());
-        };
-        if g == self.world.destination {
-            return Ok(self.tuned.clone());
-        }
-        let key = g.map(f64::to_bits);
-        if let Some(t) = self.goals.lock().map_err(poisoned)?.get(&key) {
-            return Ok(t.clone());
-        }
-        if let Some(b) = self.tuned.nav.blocking(&g) {
-            return Err(ServiceError::bad(format!(
-                "field \"goal\": {} is not in free space: {}",
-                crate::nav::census::fmt_point(&g),
-                self.boundary_name(b)
-            )));
-        }
-        let mut w = self.world.clone();
-        w.destination = g;
-        let t = Arc::new(tuning::tune(&w, &self.opts, &mut |_| {}));
-        if !t.certified {
-            return Err(ServiceError {
-                kind: ErrorKind::Infeasible,
-                message: format!(
-                    "field \"goal\": no certified navigation function for goal {} in world \"{}\": {}",
-                    crate::nav::census::fmt_point(&g),
-                    self.world.name,
-                    t.census.violations.first().cloned().unwrap_or_default()
-                ),
-            });
-        }
-        self.goals.lock().map_err(poisoned)?.insert(key, t.clone());
-        Ok(t)
+    let Value::Object(mut o) = v else {
+        unreachable!("checked above")
+    };
+    if o.len() != 1 {
+        let other: Vec<&String> = o.keys().filter(|k| *k != "batch").collect();
+        return Err(ServiceError::bad(format!(
+            "batch request: unknown field \"{}\" beside \"batch\"",
+            other.first().map(|s| s.as_str()).unwrap_or("?")
+        )));
     }
-
-    /// Name of a boundary as reported by [`NavigationFunction::blocking`].
-    pub fn boundary_name(&self, b: Option<usize>) -> String {
-        match b {
-            None => "outside the workspace".to_string(),
-            Some(i) => format!("inside obstacle \"{}\"", self.world.obstacles[i].name),
+    let items = match o.remove("batch") {
+        Some(Value::Array(a)) => a,
+        _ => {
+            return Err(ServiceError::bad(
+                "field \"batch\": expected an array of requests",
+            ));
         }
+    };
+    if items.len() > limits.max_batch {
+        return Err(ServiceError::bad(format!(
+            "field \"batch\": {} items exceed the limit of {}",
+            items.len(),
+            limits.max_batch
+        )));
     }
-
-    /// Answer a `nav` request.
-    pub fn nav(&self, req: &Value) -> Result<Value, ServiceError> {
-        let r: NavRequest = serde_json::from_value(req.clone())
-            .map_err(|e| ServiceError::bad(format!("nav request: {e}")))?;
-        let q: [f64; D] = vector(&r.q, "q")?;
-        let dq: [f64; D] = match &r.dq {
-            None | Some(Value::Null) => [0.0; D],
-            Some(v) => vector(v, "dq")?,
-        };
-        let goal = match &r.goal {
-            None | Some(Value::Null) => None,
-            Some(v) => Some(vector::<D>(v, "goal")?),
-        };
-        let t = self.for_goal(goal)?;
-        let kp = gain(&r.kp, "kp", t.kp)?;
-        let kd = gain(&r.kd, "kd", t.kd)?;
-        if let Some(b) = t.nav.blocking(&q) {
-            return Err(ServiceError::bad(format!(
-                "field \"q\": {} is not in free space of world \"{}\": {}",
-                crate::nav::census::fmt_point(&q),
-                self.world.name,
-                self.boundary_name(b)
-            )));
-        }
-        let (phi, grad) = t.nav.gradient(&q);
-        if !phi.is_finite() || grad.iter().any(|g| !g.is_finite()) {
-            return Err(ServiceError {
-                kind: ErrorKind::Internal,
-                message: format!(
-                    "world \"{}\": navigation function not finite at {}",
-                    self.world.name,
-                    crate::nav::census::fmt_point(&q)
-                ),
-            });
-        }
-        let u: Vec<f64> = (0..D).map(|i| -kp * grad[i] - kd * dq[i]).collect();
-        let v2: f64 = dq.iter().map(|v| v * v).sum();
-        Ok(json!({
-            "phi": phi,
-            "grad": grad.to_vec(),
-            "u": u,
-            "energy": 0.5 * v2 + kp * phi,
-            "free": true,
-        }))
-    }
-}
-
-fn poisoned<T>(_: T) -> ServiceError {
-    ServiceError {
-        kind: ErrorKind::Internal,
-        message: "goal cache lock poisoned".into(),
-    }
-}
-
-/// A served world of either dimension.
-pub enum AnyService {
-    /// Planar.
-    D2(WorldService<2>),
-    /// Spatial.
-    D3(WorldService<3>),
-}
-
-impl AnyService {
-    /// Tune a loaded world.
-    pub fn new(world: AnyWorld, opts: TuningOptions, progress: &mut dyn FnMut(&str)) -> Self {
-        match world {
-            AnyWorld::D2(w) => AnyService::D2(WorldService::new(w, opts, progress)),
-            AnyWorld::D3(w) => AnyService::D3(WorldService::new(w, opts, progress)),
-        }
-    }
-
-    /// Answer a `nav` request.
-    pub fn nav(&self, req: &Value) -> Result<Value, ServiceError> {
-        match self {
-            AnyService::D2(s) => s.nav(req),
-            AnyService::D3(s) => s.nav(req),
-        }
-    }
+    let out: Vec<Value> = items
+        .into_iter()
+        .enumerate()
+        .map(|(i, item)| {
+            one(item).unwrap_or_else(|e| {
+                ServiceError::new(e.kind, format!("batch[{i}]: {}", e.error)).to_json()
+            })
+        })
+        .collect();
+    Ok(serde_json::json!({ "batch": out }))
 }

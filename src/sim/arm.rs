@@ -9,10 +9,11 @@
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::{DVector, Matrix6xX};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::nav::kinematic::KinematicNav;
 use crate::robot::Arm;
+use crate::service::arm::natural_motion_torque;
 
 /// A potential in joint space and the distance to its goal.
 pub trait JointPotential: Sync {
@@ -33,7 +34,7 @@ impl JointPotential for KinematicNav<'_> {
 }
 
 /// Gains of the law.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmGains {
     /// `K_p` (N·m per unit gradient).
     pub kp: f64,
@@ -95,7 +96,7 @@ impl Default for ArmSimOptions {
 }
 
 /// One run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmRun {
     /// Start configuration.
     pub start: Vec<f64>,
@@ -115,6 +116,9 @@ pub struct ArmRun {
     pub q: Vec<f64>,
     /// Configurations every `sample_dt`.
     pub trajectory: Vec<Vec<f64>>,
+    /// Why the run stopped early, when its controller failed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
 }
 
 const A: [[f64; 6]; 7] = [
@@ -157,34 +161,68 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
-/// The closed-loop vector field `(q̇, q̈)`.
+/// Where an arm's joint torques come from: computed in process ([`NaturalMotionArm`]) or
+/// asked of a service over the bus (`natmo::bus::RemoteArm`).
+pub trait ArmController: Sync {
+    /// The torques at `(q, q̇)`, N·m; `Err` when the controller cannot answer (the run stops
+    /// with that error).
+    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, String>;
+}
+
+/// The natural-motion law `τ = −K_p ∇φ̂ − K_d q̇ (+ g(q))` in process: the same expression
+/// as the `natmo/arm/{robot}` service ([`natural_motion_torque`]).
+pub struct NaturalMotionArm<'a> {
+    /// The arm.
+    pub arm: &'a Arm,
+    /// The potential in joint space.
+    pub pot: &'a dyn JointPotential,
+    /// The gains.
+    pub gains: ArmGains,
+    /// Add the gravity torque (compensation).
+    pub gravity: bool,
+}
+
+impl ArmController for NaturalMotionArm<'_> {
+    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, String> {
+        let (_, grad) = self.pot.potential(q);
+        Ok(natural_motion_torque(
+            self.arm,
+            &grad,
+            q,
+            dq,
+            self.gains,
+            self.gravity,
+        ))
+    }
+}
+
+/// The closed-loop vector field `(q̇, q̈)` of the plant `M q̈ + c + g = τ` under `ctl`.
 pub fn closed_loop(
     arm: &Arm,
-    pot: &dyn JointPotential,
-    gains: ArmGains,
+    ctl: &dyn ArmController,
     gravity: bool,
     y: &DVector<f64>,
-) -> DVector<f64> {
+) -> Result<DVector<f64>, String> {
     let n = arm.n();
     let q = y.rows(0, n);
     let qd = y.rows(n, n);
     let (qs, qds): (Vec<f64>, Vec<f64>) =
         (q.iter().copied().collect(), qd.iter().copied().collect());
-    let (_, grad) = pot.potential(&qs);
+    let tau = DVector::from_vec(ctl.torque(&qs, &qds)?);
+    if tau.len() != n {
+        return Err(format!(
+            "the controller gave {} torques for {n} joints",
+            tau.len()
+        ));
+    }
     let g = if gravity {
         crate::robot::GRAVITY
     } else {
         [0.0; 3]
     };
     let zero = vec![0.0; n];
-    // c + g of the plant; the law adds g back (compensation), leaving −c.
+    // c + g of the plant.
     let cg = arm.inverse_dynamics(&qs, &qds, &zero, g);
-    let comp = if gravity {
-        arm.gravity(&qs)
-    } else {
-        DVector::zeros(n)
-    };
-    let tau = -grad * gains.kp - DVector::from_column_slice(&qds) * gains.kd + comp;
     let m = arm.mass_matrix(&qs);
     let qdd = m
         .cholesky()
@@ -193,14 +231,15 @@ pub fn closed_loop(
     let mut out = DVector::zeros(2 * n);
     out.rows_mut(0, n).copy_from(&qd);
     out.rows_mut(n, n).copy_from(&qdd);
-    out
+    Ok(out)
 }
 
 /// A clearance function of the configuration (negative: collision).
 pub type Clearance<'a> = &'a dyn Fn(&[f64]) -> f64;
 
-/// Simulate from rest at `start`. `check(q)` (optional) returns a clearance: negative means
-/// a collision; it is evaluated at every accepted step.
+/// Simulate from rest at `start` under [`NaturalMotionArm`] (with gravity compensation when
+/// the plant feels gravity). `check(q)` (optional) returns a clearance: negative means a
+/// collision; it is evaluated at every accepted step.
 pub fn simulate(
     arm: &Arm,
     pot: &dyn JointPotential,
@@ -209,10 +248,36 @@ pub fn simulate(
     opts: &ArmSimOptions,
     check: Option<Clearance>,
 ) -> ArmRun {
+    let ctl = NaturalMotionArm {
+        arm,
+        pot,
+        gains,
+        gravity: opts.gravity,
+    };
+    simulate_with(arm, &ctl, pot, start, opts, check)
+}
+
+/// Simulate from rest at `start` under any [`ArmController`]; `pot` measures the distance to
+/// the goal.
+pub fn simulate_with(
+    arm: &Arm,
+    ctl: &dyn ArmController,
+    pot: &dyn JointPotential,
+    start: &[f64],
+    opts: &ArmSimOptions,
+    check: Option<Clearance>,
+) -> ArmRun {
     let n = arm.n();
     let mut y = DVector::zeros(2 * n);
     y.rows_mut(0, n).copy_from_slice(start);
-    let f = |y: &DVector<f64>| closed_loop(arm, pot, gains, opts.gravity, y);
+    let failure: std::cell::RefCell<Option<String>> = Default::default();
+    let f = |y: &DVector<f64>| match closed_loop(arm, ctl, opts.gravity, y) {
+        Ok(v) => v,
+        Err(e) => {
+            failure.borrow_mut().get_or_insert(e);
+            DVector::from_element(2 * n, f64::NAN)
+        }
+    };
     let mut t = 0.0;
     let mut h: f64 = 1e-3;
     let mut steps = 0;
@@ -223,6 +288,9 @@ pub fn simulate(
     let mut reached = false;
     let qv = |y: &DVector<f64>| y.rows(0, n).iter().copied().collect::<Vec<f64>>();
     while t < opts.t_max && steps < 2_000_000 {
+        if failure.borrow().is_some() {
+            break;
+        }
         h = h.min(opts.t_max - t).max(1e-12);
         let mut k: Vec<DVector<f64>> = vec![k1.clone()];
         for s in 1..6 {
@@ -297,6 +365,7 @@ pub fn simulate(
         min_clearance: min_clear,
         q,
         trajectory: traj,
+        failure: failure.into_inner(),
     }
 }
 

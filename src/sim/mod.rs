@@ -4,7 +4,9 @@ pub mod arm;
 pub mod point_mass;
 pub mod rigid_body;
 
-pub use point_mass::{Run, SimOptions, simulate};
+pub use point_mass::{
+    NaturalMotion, PointControl, PointFeedback, Run, SimOptions, simulate, simulate_with,
+};
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -24,6 +26,21 @@ pub fn random_free_starts<const D: usize, N: NavigationFunction<D> + ?Sized>(
     seed: u64,
     tol: f64,
 ) -> Vec<[f64; D]> {
+    random_starts_where(w, lo, hi, n, seed, tol, &mut |q| Ok(nav.is_free(q))).unwrap_or_default()
+}
+
+/// [`random_free_starts`] with the free-space test given as a function (a remote service's
+/// answer, say); the draws and so the starts are the same for the same test. An error of the
+/// test stops the sampling with it.
+pub fn random_starts_where<const D: usize>(
+    w: &World<D>,
+    lo: [f64; D],
+    hi: [f64; D],
+    n: usize,
+    seed: u64,
+    tol: f64,
+    is_free: &mut dyn FnMut(&[f64; D]) -> Result<bool, String>,
+) -> Result<Vec<[f64; D]>, String> {
     let mut rng = StdRng::seed_from_u64(seed);
     let goal = w.destination;
     let mut out = Vec::with_capacity(n);
@@ -32,9 +49,9 @@ pub fn random_free_starts<const D: usize, N: NavigationFunction<D> + ?Sized>(
         tries += 1;
         let q: [f64; D] = std::array::from_fn(|i| rng.random_range(lo[i]..hi[i]));
         let d: f64 = (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
-        if nav.is_free(&q) && w.clearance(&q).0 > 0.0 && d > tol {
+        if d > tol && w.clearance(&q).0 > 0.0 && is_free(&q)? {
             out.push(q);
         }
     }
-    out
+    Ok(out)
 }

@@ -6,9 +6,55 @@
 //! exact motion never reaches one. Clearance is measured against the *true* shapes at every
 //! accepted step and at the Euler predictor of its midpoint (`q + (h/2)·q̇`).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::nav::NavigationFunction;
+use crate::service::nav::natural_motion;
+
+/// The control of a unit point mass at one state, and `φ` there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointControl<const D: usize> {
+    /// The acceleration command, m/s².
+    pub u: [f64; D],
+    /// The navigation function at the state.
+    pub phi: f64,
+}
+
+/// Where the control of a point mass comes from: computed in process ([`NaturalMotion`]) or
+/// asked of a service over the bus (`natmo::bus::RemoteNav`).
+pub trait PointFeedback<const D: usize>: Sync {
+    /// The control at `(q, dq)`: `Ok(None)` when `q` is outside free space (the
+    /// integrator rejects the stage and shortens the step), `Err` when the controller cannot
+    /// answer (the run stops with that error).
+    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String>;
+}
+
+/// The natural-motion law `u = −K_p ∇φ − K_d q̇` of a navigation function, in process: the
+/// same expression as the `natmo/nav/{world}` service ([`natural_motion`]).
+pub struct NaturalMotion<'a, N: ?Sized> {
+    /// The navigation function.
+    pub nav: &'a N,
+    /// `K_p`.
+    pub kp: f64,
+    /// `K_d`.
+    pub kd: f64,
+}
+
+impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for NaturalMotion<'_, N> {
+    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+        if !self.nav.is_free(q) {
+            return Ok(None);
+        }
+        let (phi, g) = self.nav.gradient(q);
+        if !phi.is_finite() || g.iter().any(|v| !v.is_finite()) {
+            return Ok(None);
+        }
+        Ok(Some(PointControl {
+            u: natural_motion(self.kp, self.kd, &g, dq),
+            phi,
+        }))
+    }
+}
 
 /// Simulation settings.
 #[derive(Clone, Debug)]
@@ -47,7 +93,7 @@ impl Default for SimOptions {
 }
 
 /// One simulated run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Run {
     /// Where it started (at rest).
     pub start: Vec<f64>,
@@ -67,23 +113,30 @@ pub struct Run {
     pub trajectory: Vec<Vec<f64>>,
     /// Largest energy `½|q̇|² + K_p φ` seen, divided by `K_p` (stays below 1).
     pub max_energy_ratio: f64,
+    /// Why the run stopped early, when its controller failed (a remote service that did not
+    /// answer).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
 }
 
 type State<const D: usize> = ([f64; D], [f64; D]);
 
-fn deriv<const D: usize, N: NavigationFunction<D> + ?Sized>(
-    nav: &N,
+/// A stage: the state derivative and `φ`, `None` outside free space.
+type Stage<const D: usize> = Option<(State<D>, f64)>;
+
+fn deriv<const D: usize, F: PointFeedback<D> + ?Sized>(
+    f: &F,
     s: &State<D>,
-    o: &SimOptions,
-) -> Option<State<D>> {
-    if !nav.is_free(&s.0) {
-        return None;
+    failure: &mut Option<String>,
+) -> Stage<D> {
+    match f.feedback(&s.0, &s.1) {
+        Ok(Some(c)) => Some(((s.1, c.u), c.phi)),
+        Ok(None) => None,
+        Err(e) => {
+            failure.get_or_insert(e);
+            None
+        }
     }
-    let (_, g) = nav.gradient(&s.0);
-    if g.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    Some((s.1, std::array::from_fn(|i| -o.kp * g[i] - o.kd * s.1[i])))
 }
 
 fn axpy<const D: usize>(s: &State<D>, terms: &[(f64, &State<D>)], h: f64) -> State<D> {
@@ -97,15 +150,33 @@ fn axpy<const D: usize>(s: &State<D>, terms: &[(f64, &State<D>)], h: f64) -> Sta
     out
 }
 
-/// Simulate from rest at `start` toward the navigation function's destination. `clearance`
-/// gives the signed distance to the nearest true boundary (negative in collision).
+/// Simulate from rest at `start` toward the navigation function's destination, under
+/// [`NaturalMotion`] with `o.kp`, `o.kd`. `clearance` gives the signed distance to the
+/// nearest true boundary (negative in collision).
 pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
     nav: &N,
     clearance: &dyn Fn(&[f64; D]) -> f64,
     start: &[f64; D],
     o: &SimOptions,
 ) -> Run {
-    let goal = nav.destination();
+    let f = NaturalMotion {
+        nav,
+        kp: o.kp,
+        kd: o.kd,
+    };
+    simulate_with(&f, nav.destination(), clearance, start, o)
+}
+
+/// Simulate from rest at `start` toward `goal` under any [`PointFeedback`] (`o.kp` scales the
+/// energy ratio; the gains are the feedback's own).
+pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
+    f: &F,
+    goal: [f64; D],
+    clearance: &dyn Fn(&[f64; D]) -> f64,
+    start: &[f64; D],
+    o: &SimOptions,
+) -> Run {
+    let mut failure: Option<String> = None;
     let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
     let mut s: State<D> = (*start, [0.0; D]);
     let mut t = 0.0;
@@ -114,10 +185,9 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
     let mut min_clearance = clearance(start);
     let mut traj = vec![start.to_vec()];
     let mut last_rec = 0.0;
-    let mut max_energy: f64 = 0.0;
     let mut reached = dist(start) < o.tolerance;
     let scale = o.atol.max(1e-300);
-    let Some(mut k1) = deriv(nav, &s, o) else {
+    let Some((mut k1, phi0)) = deriv(f, &s, &mut failure) else {
         return Run {
             start: start.to_vec(),
             reached: false,
@@ -128,8 +198,10 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
             final_distance: dist(start),
             trajectory: traj,
             max_energy_ratio: f64::NAN,
+            failure,
         };
     };
+    let mut max_energy: f64 = phi0;
     // Dormand–Prince coefficients.
     const A21: f64 = 1.0 / 5.0;
     const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
@@ -164,27 +236,29 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
         22.0 / 525.0,
         -1.0 / 40.0,
     ];
-    while !reached && t < o.max_time_s {
+    while !reached && t < o.max_time_s && failure.is_none() {
         h = h.min(o.max_step_s).min(o.max_time_s - t).max(1e-12);
         let stages = (|| {
-            let k2 = deriv(nav, &axpy(&s, &[(A21, &k1)], h), o)?;
-            let k3 = deriv(nav, &axpy(&s, &[(A3[0], &k1), (A3[1], &k2)], h), o)?;
+            let k2 = deriv(f, &axpy(&s, &[(A21, &k1)], h), &mut failure)?.0;
+            let k3 = deriv(f, &axpy(&s, &[(A3[0], &k1), (A3[1], &k2)], h), &mut failure)?.0;
             let k4 = deriv(
-                nav,
+                f,
                 &axpy(&s, &[(A4[0], &k1), (A4[1], &k2), (A4[2], &k3)], h),
-                o,
-            )?;
+                &mut failure,
+            )?
+            .0;
             let k5 = deriv(
-                nav,
+                f,
                 &axpy(
                     &s,
                     &[(A5[0], &k1), (A5[1], &k2), (A5[2], &k3), (A5[3], &k4)],
                     h,
                 ),
-                o,
-            )?;
+                &mut failure,
+            )?
+            .0;
             let k6 = deriv(
-                nav,
+                f,
                 &axpy(
                     &s,
                     &[
@@ -196,8 +270,9 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
                     ],
                     h,
                 ),
-                o,
-            )?;
+                &mut failure,
+            )?
+            .0;
             let next = axpy(
                 &s,
                 &[
@@ -209,10 +284,13 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
                 ],
                 h,
             );
-            let k7 = deriv(nav, &next, o)?;
-            Some((next, [k2, k3, k4, k5, k6, k7]))
+            let (k7, phi7) = deriv(f, &next, &mut failure)?;
+            Some((next, [k2, k3, k4, k5, k6, k7], phi7))
         })();
-        let Some((next, ks)) = stages else {
+        let Some((next, ks, phi)) = stages else {
+            if failure.is_some() {
+                break;
+            }
             h *= 0.25;
             if h < 1e-12 {
                 break;
@@ -243,7 +321,6 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
         k1 = ks[5];
         t += h;
         steps += 1;
-        let phi = nav.value(&s.0);
         let v2: f64 = s.1.iter().map(|v| v * v).sum();
         max_energy = max_energy.max((0.5 * v2 + o.kp * phi) / o.kp);
         if o.record && t - last_rec >= o.max_step_s * 0.999 {
@@ -273,5 +350,6 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
         final_distance: dist(&s.0),
         trajectory: traj,
         max_energy_ratio: max_energy,
+        failure,
     }
 }

@@ -8,8 +8,8 @@
 
 use std::fmt::Write;
 
+use crate::certify::Tuned;
 use crate::nav::NavigationFunction;
-use crate::nav::tuning::Tuned;
 use crate::world::World;
 
 /// What to draw besides the world and φ.

@@ -47,6 +47,29 @@ pub fn parse(text: &str, path: &Path) -> Result<AnyWorld, WorldError> {
     }
 }
 
+/// [`parse`] for text received from a client: no file is read on its behalf, so a `mesh`
+/// shape (which names a file) is refused.
+pub fn parse_untrusted(text: &str, path: &Path) -> Result<AnyWorld, WorldError> {
+    let file = parse_file(text, path)?;
+    for (n, object) in std::iter::once((&file.workspace, Object::Workspace)).chain(
+        file.obstacles
+            .iter()
+            .map(|o| (o, Object::Obstacle(o.name.clone()))),
+    ) {
+        if matches!(n.shape, crate::world::file::ShapeSpec::Mesh(_)) {
+            return Err(WorldError::new(
+                path,
+                object,
+                "shape \"mesh\": no file is read for a world loaded over the bus (use polyhedron, or the other shapes)".to_string(),
+            ));
+        }
+    }
+    match file.dim {
+        2 => build_world::<2, Solid2>(&file, path).map(AnyWorld::D2),
+        _ => build_world::<3, crate::geometry::shape3d::Solid3>(&file, path).map(AnyWorld::D3),
+    }
+}
+
 /// Points in messages: four decimals.
 pub(crate) fn fmt_point<const D: usize>(p: &[f64; D]) -> String {
     let parts: Vec<String> = p

@@ -18,7 +18,7 @@ pub mod file;
 mod load;
 
 pub use error::{Object, WorldError};
-pub use load::{load, parse};
+pub use load::{load, parse, parse_untrusted};
 
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -14,8 +14,8 @@ pub use census::{KinCensus, KinCensusOptions, KinCriticalPoint, census, joint_bo
 
 use nalgebra::{DVector, Matrix6xX, Point3, Vector3};
 
+use super::Nav;
 use super::NavigationFunction;
-use super::tuning::Nav;
 use crate::robot::Arm;
 use crate::scalar::{Jet2, Scalar};
 

@@ -7,7 +7,7 @@ use crate::robot::Arm;
 /// NaN outside the fitted free space (the integrator then shortens its step), error in rad.
 pub struct NavPotential<'a, const D: usize = 2> {
     /// The tuned function.
-    pub nav: &'a crate::nav::tuning::Nav<D>,
+    pub nav: &'a crate::nav::Nav<D>,
 }
 
 impl<const D: usize> crate::sim::arm::JointPotential for NavPotential<'_, D> {
@@ -31,7 +31,7 @@ impl<const D: usize> crate::sim::arm::JointPotential for NavPotential<'_, D> {
 /// mass matrix at the goal.
 pub fn arm_gains<const D: usize>(
     arm: &Arm,
-    tuned: &crate::nav::tuning::Tuned<D>,
+    tuned: &crate::certify::Tuned<D>,
 ) -> crate::sim::arm::ArmGains {
     use crate::nav::NavigationFunction;
     let goal = tuned.nav.destination();
@@ -52,7 +52,7 @@ pub fn arm_gains<const D: usize>(
 /// the true link shapes at every accepted step (`collided` when it is ≤ 0).
 pub fn drive(
     cs: &CSpaceWorld,
-    tuned: &crate::nav::tuning::Tuned<2>,
+    tuned: &crate::certify::Tuned<2>,
     start: [f64; 2],
     opts: &crate::sim::arm::ArmSimOptions,
 ) -> crate::sim::arm::ArmRun {
@@ -63,7 +63,7 @@ pub fn drive(
 /// joint space.
 pub fn drive_scene<const D: usize>(
     scene: &Scene,
-    tuned: &crate::nav::tuning::Tuned<D>,
+    tuned: &crate::certify::Tuned<D>,
     start: [f64; D],
     opts: &crate::sim::arm::ArmSimOptions,
 ) -> crate::sim::arm::ArmRun {

@@ -1,7 +1,7 @@
 //! C-space star worlds for planar-chart arms with two joints: the configurations in which the
 //! arm touches its surroundings, sampled with parry, wrapped in smooth star-shaped
 //! C-obstacles, and turned into a [`World<2>`] in joint space that the star-world tuner
-//! ([`crate::nav::tuning::tune`]) certifies like any other world. Three-joint arms get the
+//! ([`crate::certify::tune`]) certifies like any other world. Three-joint arms get the
 //! same construction in 3-D from [`build3`] (a [`World<3>`] of spherical-harmonic stars).
 //!
 //! Contract of [`build`]:

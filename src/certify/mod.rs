@@ -25,79 +25,21 @@
 //! What the census checks, and what it cannot see, is in `docs/theory.md` ("The
 //! critical-point census").
 
+pub mod cache;
+pub mod report;
+
+pub use report::CheckReport;
+
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use super::census::{self, Census, CensusOptions, Region};
-use super::purging::determinant;
-use super::{Form, NavigationFunction, PurgingMap, SphereWorld, StarWorld};
 use crate::linalg::{norm, symmetric_eigenvalues};
-use crate::scalar::Jet2;
+use crate::nav::census::{self, Census, CensusOptions, Region};
+use crate::nav::purging::determinant;
+use crate::nav::{Form, Nav, NavigationFunction, PurgingMap, SphereWorld, StarWorld};
 use crate::world::World;
-
-/// A navigation function of either kind.
-#[derive(Clone, Debug)]
-pub enum Nav<const D: usize> {
-    /// A sphere world (no purging map).
-    Sphere(SphereWorld<D>),
-    /// A star world through `h_λ`.
-    Star(StarWorld<D>),
-}
-
-macro_rules! delegate {
-    ($self:ident, $n:ident => $e:expr) => {
-        match $self {
-            Nav::Sphere($n) => $e,
-            Nav::Star($n) => $e,
-        }
-    };
-}
-
-impl<const D: usize> NavigationFunction<D> for Nav<D> {
-    fn destination(&self) -> [f64; D] {
-        delegate!(self, n => n.destination())
-    }
-    fn form(&self) -> Form {
-        delegate!(self, n => n.form())
-    }
-    fn k(&self) -> f64 {
-        delegate!(self, n => n.k())
-    }
-    fn value(&self, q: &[f64; D]) -> f64 {
-        delegate!(self, n => n.value(q))
-    }
-    fn gradient(&self, q: &[f64; D]) -> (f64, [f64; D]) {
-        delegate!(self, n => n.gradient(q))
-    }
-    fn hessian(&self, q: &[f64; D]) -> Jet2<D> {
-        delegate!(self, n => n.hessian(q))
-    }
-    fn census_function(&self, q: &[f64; D]) -> Jet2<D> {
-        delegate!(self, n => n.census_function(q))
-    }
-    fn blocking(&self, q: &[f64; D]) -> Option<Option<usize>> {
-        delegate!(self, n => n.blocking(q))
-    }
-}
-
-impl<const D: usize> Nav<D> {
-    /// `λ` for star worlds.
-    pub fn lambda(&self) -> Option<f64> {
-        match self {
-            Nav::Sphere(_) => None,
-            Nav::Star(s) => Some(s.lambda()),
-        }
-    }
-    /// The same function with another `k` and form.
-    pub fn retuned(&self, k: f64, form: Form) -> Self {
-        match self {
-            Nav::Sphere(s) => Nav::Sphere(s.with_tuning(k, form)),
-            Nav::Star(s) => Nav::Star(StarWorld::new(s.map.clone(), k, form)),
-        }
-    }
-}
 
 /// Run the census of a navigation function. For a star world the model sphere world's
 /// critical points are found first (full multi-start census) and pulled back through `h_λ`
@@ -175,7 +117,7 @@ impl Default for TuningOptions {
 }
 
 /// Result of the diffeomorphism check of `h_λ` on samples.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DiffeoCheck {
     /// Free-space samples checked.
     pub samples: usize,
@@ -186,8 +128,10 @@ pub struct DiffeoCheck {
     /// Largest distance of a mapped boundary sample from its model sphere, relative to the
     /// sphere's radius (on boundary `j`, `h_λ = T_j` exactly; this checks the scaling and
     /// that no other boundary touches it: a touching sample counts as infinite error).
+    #[serde(deserialize_with = "report::nan_if_null")]
     pub boundary_error: f64,
     /// Smallest `det Dh_λ` seen.
+    #[serde(deserialize_with = "report::nan_if_null")]
     pub min_det: f64,
 }
 
@@ -199,7 +143,7 @@ impl DiffeoCheck {
 }
 
 /// One step of the search, for the report.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TuneStep {
     /// `k` tried.
     pub k: f64,
@@ -298,6 +242,24 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
             rho: world.obstacles.iter().map(|o| o.rho).collect(),
         };
         Nav::Star(StarWorld::new(map, 2.0, Form::KoditschekRimon))
+    }
+}
+
+/// The world's function at a given `k`, `λ` (star worlds) and form, without tuning or
+/// certifying: what a cached or given tuning serves.
+pub fn rebuild<const D: usize>(
+    world: &World<D>,
+    k: f64,
+    lambda: Option<f64>,
+    form: Form,
+) -> Nav<D> {
+    match base(world) {
+        Nav::Sphere(s) => Nav::Sphere(s.with_tuning(k, form)),
+        Nav::Star(s) => Nav::Star(StarWorld::new(
+            s.map.with_lambda(lambda.unwrap_or(1.0)),
+            k,
+            form,
+        )),
     }
 }
 

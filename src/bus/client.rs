@@ -1,0 +1,245 @@
+//! A blocking client of a natmo service: one call per key, typed requests and replies from
+//! [`crate::service`], errors as the service sent them.
+//!
+//! ```no_run
+//! use natmo::bus::Client;
+//! use natmo::service::nav::NavRequest;
+//!
+//! let client = Client::connect("tcp/127.0.0.1:7447").unwrap();
+//! let reply = client
+//!     .nav("me570", &NavRequest { q: vec![-7.0, 1.0], ..Default::default() })
+//!     .unwrap();
+//! println!("phi {} u {:?}", reply.phi, reply.u);
+//! ```
+//!
+//! Calls block the calling thread (they use Zenoh's synchronous API), so call them from
+//! ordinary threads, not from inside an async task.
+
+use std::time::Duration;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use zenoh::Wait;
+use zenoh::bytes::Encoding;
+use zenoh::session::Session;
+
+use super::{ALIVE, BusConfig, BusError, err};
+use crate::certify::CheckReport;
+use crate::service::arm::{ArmReply, ArmRequest, RobotReply, RobotRequest};
+use crate::service::attitude::{AttitudeReply, AttitudeRequest, SatelliteReply};
+use crate::service::nav::{NavReply, NavRequest};
+use crate::service::{InfoReply, ServiceError};
+
+/// Why a call failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ClientError {
+    /// The service answered with an error.
+    #[error("{}: {}", .0.kind.name(), .0.error)]
+    Service(ServiceError),
+    /// No answer (no service serves the key, it timed out, the session is closed), or an
+    /// answer that is not what the key promises.
+    #[error("{0}")]
+    Transport(String),
+}
+
+/// Default timeout of a call.
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// A client session.
+#[derive(Clone)]
+pub struct Client {
+    session: Session,
+    timeout: Duration,
+}
+
+impl Client {
+    /// Connect to a service at `endpoint` (e.g. `tcp/127.0.0.1:7447`), as a Zenoh client
+    /// with scouting off.
+    pub fn connect(endpoint: &str) -> Result<Client, BusError> {
+        Self::open(&BusConfig::client(endpoint))
+    }
+
+    /// Open a session with a configuration (`--config` files, credentials).
+    pub fn open(cfg: &BusConfig) -> Result<Client, BusError> {
+        let c = cfg.zenoh(&[])?;
+        let session = zenoh::open(c)
+            .wait()
+            .map_err(|e| err("cannot open the Zenoh session", e))?;
+        Ok(Client {
+            session,
+            timeout: DEFAULT_TIMEOUT,
+        })
+    }
+
+    /// A client on an open session.
+    pub fn from_session(session: Session) -> Client {
+        Client {
+            session,
+            timeout: DEFAULT_TIMEOUT,
+        }
+    }
+
+    /// The same client with another timeout per call.
+    pub fn with_timeout(mut self, timeout: Duration) -> Client {
+        self.timeout = timeout;
+        self
+    }
+
+    /// The session.
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// Send `payload` (JSON, or TOML text for `natmo/load/world/...`) to `key` and return
+    /// the reply's payload. With several replies (replicas), the first success wins.
+    pub fn request(&self, key: &str, payload: &[u8]) -> Result<Vec<u8>, ClientError> {
+        let replies = self
+            .session
+            .get(key)
+            .payload(payload.to_vec())
+            .encoding(Encoding::APPLICATION_JSON)
+            .timeout(self.timeout)
+            .wait()
+            .map_err(|e| ClientError::Transport(format!("{key}: {e}")))?;
+        let mut first_err = None;
+        while let Ok(r) = replies.recv() {
+            match r.result() {
+                Ok(sample) => return Ok(sample.payload().to_bytes().into_owned()),
+                Err(e) => {
+                    if first_err.is_none() {
+                        let bytes = e.payload().to_bytes();
+                        first_err = Some(match serde_json::from_slice::<ServiceError>(&bytes) {
+                            Ok(se) => ClientError::Service(se),
+                            Err(_) => ClientError::Transport(format!(
+                                "{key}: {}",
+                                String::from_utf8_lossy(&bytes)
+                            )),
+                        });
+                    }
+                }
+            }
+        }
+        Err(first_err.unwrap_or_else(|| {
+            ClientError::Transport(format!("{key}: no reply (is a natmo service serving it?)"))
+        }))
+    }
+
+    /// [`Client::request`] with typed request and reply.
+    pub fn call<Req: Serialize + ?Sized, Rep: DeserializeOwned>(
+        &self,
+        key: &str,
+        req: &Req,
+    ) -> Result<Rep, ClientError> {
+        let body =
+            serde_json::to_vec(req).map_err(|e| ClientError::Transport(format!("{key}: {e}")))?;
+        let bytes = self.request(key, &body)?;
+        serde_json::from_slice(&bytes)
+            .map_err(|e| ClientError::Transport(format!("{key}: unexpected reply: {e}")))
+    }
+
+    /// `natmo/info`.
+    pub fn info(&self) -> Result<InfoReply, ClientError> {
+        self.call("natmo/info", &serde_json::json!({}))
+    }
+
+    /// `natmo/world/{world}`.
+    pub fn world(&self, world: &str) -> Result<CheckReport, ClientError> {
+        self.call(&format!("natmo/world/{world}"), &serde_json::json!({}))
+    }
+
+    /// `natmo/nav/{world}`.
+    pub fn nav(&self, world: &str, req: &NavRequest) -> Result<NavReply, ClientError> {
+        self.call(&format!("natmo/nav/{world}"), req)
+    }
+
+    /// `natmo/nav/{world}` with a batch: one reply (or error) per request, in order.
+    pub fn nav_batch(
+        &self,
+        world: &str,
+        reqs: &[NavRequest],
+    ) -> Result<Vec<Result<NavReply, ServiceError>>, ClientError> {
+        self.batch(&format!("natmo/nav/{world}"), reqs)
+    }
+
+    /// Any batch key.
+    pub fn batch<Req: Serialize, Rep: DeserializeOwned>(
+        &self,
+        key: &str,
+        reqs: &[Req],
+    ) -> Result<Vec<Result<Rep, ServiceError>>, ClientError> {
+        #[derive(serde::Deserialize)]
+        struct Batch {
+            batch: Vec<serde_json::Value>,
+        }
+        let b: Batch = self.call(key, &serde_json::json!({ "batch": reqs }))?;
+        Ok(b.batch
+            .into_iter()
+            .map(|v| {
+                if v.get("error").is_some() {
+                    Err(serde_json::from_value(v).unwrap_or_else(|e| {
+                        ServiceError::internal(format!("unreadable error item: {e}"))
+                    }))
+                } else {
+                    serde_json::from_value(v)
+                        .map_err(|e| ServiceError::internal(format!("unexpected reply item: {e}")))
+                }
+            })
+            .collect())
+    }
+
+    /// `natmo/arm/{robot}`.
+    pub fn arm(&self, robot: &str, req: &ArmRequest) -> Result<ArmReply, ClientError> {
+        self.call(&format!("natmo/arm/{robot}"), req)
+    }
+
+    /// `natmo/robot/{robot}`.
+    pub fn robot(&self, robot: &str, req: &RobotRequest) -> Result<RobotReply, ClientError> {
+        self.call(&format!("natmo/robot/{robot}"), req)
+    }
+
+    /// `natmo/satellite/{satellite}`.
+    pub fn satellite(&self, satellite: &str) -> Result<SatelliteReply, ClientError> {
+        self.call(
+            &format!("natmo/satellite/{satellite}"),
+            &serde_json::json!({}),
+        )
+    }
+
+    /// `natmo/attitude/{satellite}`.
+    pub fn attitude(
+        &self,
+        satellite: &str,
+        req: &AttitudeRequest,
+    ) -> Result<AttitudeReply, ClientError> {
+        self.call(&format!("natmo/attitude/{satellite}"), req)
+    }
+
+    /// The instances alive on the bus (their liveliness tokens).
+    pub fn alive(&self) -> Result<Vec<String>, ClientError> {
+        let replies = self
+            .session
+            .liveliness()
+            .get(format!("{ALIVE}/*"))
+            .timeout(self.timeout.min(Duration::from_secs(2)))
+            .wait()
+            .map_err(|e| ClientError::Transport(e.to_string()))?;
+        let mut out = Vec::new();
+        while let Ok(r) = replies.recv() {
+            if let Ok(s) = r.result()
+                && let Some(id) = s.key_expr().as_str().rsplit('/').next()
+            {
+                out.push(id.to_string());
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+
+    /// Close the session.
+    pub fn close(self) -> Result<(), BusError> {
+        self.session
+            .close()
+            .wait()
+            .map_err(|e| err("cannot close the Zenoh session", e))
+    }
+}

@@ -1,0 +1,287 @@
+//! `natmo serve`: a [`Catalog`] on Zenoh.
+//!
+//! Every served name gets its own *complete* queryables (`natmo/nav/me570`,
+//! `natmo/world/me570`, ...), so that with several instances behind a router a query reaches
+//! exactly one instance that serves the name (Zenoh's default `BestMatching` target) and the
+//! client gets one reply. Non-complete wildcard queryables (`natmo/nav/*`, ...) answer names
+//! nobody serves with `not_found`, and take the loads, which therefore reach every instance:
+//! replicas load the same world. The liveliness token `natmo/@alive/{instance}` says the
+//! instance is up.
+
+use std::collections::HashSet;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use zenoh::Wait;
+use zenoh::bytes::Encoding;
+use zenoh::liveliness::LivelinessToken;
+use zenoh::query::{Query, Queryable};
+use zenoh::session::Session;
+
+use super::{ALIVE, BusError, err};
+use crate::service::{Added, Catalog, Key};
+
+/// The key of the raw echo queryable declared for benchmarks (`natmo serve --echo`).
+pub const ECHO: &str = "natmo/bench/echo";
+
+struct Inner {
+    catalog: Arc<Catalog>,
+    session: Session,
+    instance: String,
+    /// Evaluations (`nav`, `arm`, `attitude`, ...): a pool of their own, so that tuning a
+    /// new goal or loading a world (on rayon's global pool) never delays them.
+    fast: rayon::ThreadPool,
+    declared: Mutex<HashSet<String>>,
+    queryables: Mutex<Vec<Queryable<()>>>,
+    served: AtomicU64,
+    failed: AtomicU64,
+}
+
+/// A running service; [`Server::close`] undeclares everything and closes the session.
+pub struct Server {
+    inner: Arc<Inner>,
+    token: Option<LivelinessToken>,
+}
+
+/// Counters of a running service.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ServerStats {
+    /// Replies sent.
+    pub served: u64,
+    /// Of which errors.
+    pub failed: u64,
+}
+
+fn reply(query: &Query, result: &Result<Vec<u8>, crate::service::ServiceError>) -> bool {
+    let ok = match result {
+        Ok(bytes) => query
+            .reply(query.key_expr().clone(), bytes.as_slice())
+            .encoding(Encoding::APPLICATION_JSON)
+            .wait()
+            .is_ok(),
+        Err(e) => query
+            .reply_err(e.to_bytes())
+            .encoding(Encoding::APPLICATION_JSON)
+            .wait()
+            .is_ok(),
+    };
+    if !ok {
+        // The querier is gone (timed out, disconnected): nothing to do.
+        tracing::debug!("reply to {} not delivered", query.key_expr());
+    }
+    ok
+}
+
+impl Inner {
+    fn handle(self: &Arc<Self>, query: Query) {
+        let key = query.key_expr().as_str().to_string();
+        let payload = query
+            .payload()
+            .map(|p| p.to_bytes().into_owned())
+            .unwrap_or_default();
+        let slow = Key::parse(&key).is_some_and(|k| k.is_slow(&payload));
+        let me = self.clone();
+        let job = move || {
+            let h = me.catalog.handle(&key, &payload, Some(&me.instance));
+            if h.reply.is_err() {
+                me.failed.fetch_add(1, Ordering::Relaxed);
+            }
+            me.served.fetch_add(1, Ordering::Relaxed);
+            reply(&query, &h.reply);
+            drop(query);
+            if let Some(a) = h.added
+                && let Err(e) = me.declare_added(&a)
+            {
+                tracing::warn!("{e}");
+            }
+        };
+        if slow {
+            rayon::spawn(job);
+        } else {
+            self.fast.spawn(job);
+        }
+    }
+
+    fn declare(self: &Arc<Self>, key: &str, complete: bool) -> Result<(), BusError> {
+        if !self
+            .declared
+            .lock()
+            .map_err(|_| BusError("poisoned".into()))?
+            .insert(key.to_string())
+        {
+            return Ok(());
+        }
+        let me = Arc::downgrade(self);
+        let q = self
+            .session
+            .declare_queryable(key.to_string())
+            .complete(complete)
+            .callback(move |query: Query| {
+                if let Some(me) = me.upgrade() {
+                    me.handle(query);
+                }
+            })
+            .wait()
+            .map_err(|e| err(&format!("cannot declare {key}"), e))?;
+        self.queryables
+            .lock()
+            .map_err(|_| BusError("poisoned".into()))?
+            .push(q);
+        Ok(())
+    }
+
+    fn declare_world(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
+        self.declare(&format!("natmo/world/{name}"), true)?;
+        self.declare(&format!("natmo/nav/{name}"), true)
+    }
+
+    fn declare_robot(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
+        self.declare(&format!("natmo/robot/{name}"), true)?;
+        self.declare(&format!("natmo/arm/{name}"), true)
+    }
+
+    fn declare_satellite(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
+        self.declare(&format!("natmo/satellite/{name}"), true)?;
+        self.declare(&format!("natmo/attitude/{name}"), true)
+    }
+
+    fn declare_added(self: &Arc<Self>, a: &Added) -> Result<(), BusError> {
+        match a {
+            Added::World(n) => self.declare_world(n),
+            Added::Robot(n) => self.declare_robot(n),
+        }
+    }
+}
+
+impl Server {
+    /// Open a session with `config`, declare every key of the catalog (and, with `echo`, the
+    /// raw echo of [`ECHO`]) and the liveliness token. Returns once everything is declared.
+    pub async fn start(
+        catalog: Arc<Catalog>,
+        config: zenoh::Config,
+        echo: bool,
+    ) -> Result<Server, BusError> {
+        let session = zenoh::open(config)
+            .await
+            .map_err(|e| err("cannot open the Zenoh session", e))?;
+        let instance = session.zid().to_string();
+        let threads = std::thread::available_parallelism()
+            .map_or(2, |n| n.get())
+            .max(2);
+        let fast = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("natmo-serve-{i}"))
+            .build()
+            .map_err(|e| err("cannot start the worker pool", e))?;
+        let inner = Arc::new(Inner {
+            catalog: catalog.clone(),
+            session: session.clone(),
+            instance: instance.clone(),
+            fast,
+            declared: Mutex::new(HashSet::new()),
+            queryables: Mutex::new(Vec::new()),
+            served: AtomicU64::new(0),
+            failed: AtomicU64::new(0),
+        });
+        let (worlds, robots, satellites) = catalog.names();
+        for w in &worlds {
+            inner.declare_world(w)?;
+        }
+        for r in &robots {
+            inner.declare_robot(r)?;
+        }
+        for s in &satellites {
+            inner.declare_satellite(s)?;
+        }
+        inner.declare("natmo/info", false)?;
+        for k in [
+            "natmo/world/*",
+            "natmo/nav/*",
+            "natmo/robot/*",
+            "natmo/arm/*",
+            "natmo/satellite/*",
+            "natmo/attitude/*",
+            "natmo/plan/*/*",
+            "natmo/load/world/*",
+            "natmo/load/robot/*",
+        ] {
+            inner.declare(k, false)?;
+        }
+        if echo {
+            let q = session
+                .declare_queryable(ECHO)
+                .callback(|query: Query| {
+                    let p = query
+                        .payload()
+                        .map(|p| p.to_bytes().into_owned())
+                        .unwrap_or_default();
+                    let _ = query
+                        .reply(query.key_expr().clone(), p)
+                        .encoding(Encoding::APPLICATION_JSON)
+                        .wait();
+                })
+                .await
+                .map_err(|e| err("cannot declare the echo", e))?;
+            inner
+                .queryables
+                .lock()
+                .map_err(|_| BusError("poisoned".into()))?
+                .push(q);
+        }
+        let token = session
+            .liveliness()
+            .declare_token(format!("{ALIVE}/{instance}"))
+            .await
+            .map_err(|e| err("cannot declare the liveliness token", e))?;
+        Ok(Server {
+            inner,
+            token: Some(token),
+        })
+    }
+
+    /// This instance's id (the Zenoh session id).
+    pub fn instance(&self) -> &str {
+        &self.inner.instance
+    }
+
+    /// The Zenoh session (for declaring more, e.g. in examples).
+    pub fn session(&self) -> &Session {
+        &self.inner.session
+    }
+
+    /// The catalog served.
+    pub fn catalog(&self) -> &Arc<Catalog> {
+        &self.inner.catalog
+    }
+
+    /// Replies sent so far.
+    pub fn stats(&self) -> ServerStats {
+        ServerStats {
+            served: self.inner.served.load(Ordering::Relaxed),
+            failed: self.inner.failed.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Undeclare the token and every queryable, then close the session.
+    pub async fn close(mut self) -> Result<(), BusError> {
+        if let Some(t) = self.token.take() {
+            t.undeclare()
+                .await
+                .map_err(|e| err("cannot undeclare the liveliness token", e))?;
+        }
+        let qs: Vec<Queryable<()>> = self
+            .inner
+            .queryables
+            .lock()
+            .map(|mut v| std::mem::take(&mut *v))
+            .unwrap_or_default();
+        for q in qs {
+            let _ = q.undeclare().await;
+        }
+        self.inner
+            .session
+            .close()
+            .await
+            .map_err(|e| err("cannot close the Zenoh session", e))
+    }
+}

@@ -1,0 +1,232 @@
+//! A disk cache of certification results, so that a restarted service with unchanged worlds
+//! serves within a second.
+//!
+//! An entry is keyed by natmo's version, the world file's text and the tuning options; it
+//! holds what tuning found (`k`, `λ`, the form, the gains, the census and the
+//! diffeomorphism check), not the function itself, which is rebuilt from the world. Before an
+//! entry is trusted, `φ` is evaluated again at every cached critical point and must equal the
+//! cached value to `1e-12`: a world fitted differently (another natmo build, a changed mesh
+//! file) does not reuse a stale certificate. Anything unreadable is ignored and the world is
+//! tuned again.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::{DiffeoCheck, TuneStep, Tuned, TuningOptions, rebuild, region, tune};
+use crate::nav::{Census, Form, NavigationFunction};
+use crate::world::World;
+
+/// Where a tuned world came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Source {
+    /// Tuned now (and stored when a cache folder is set).
+    Tuned,
+    /// Rebuilt from the cache.
+    Cache,
+}
+
+/// The cache: a folder of JSON entries, or none.
+#[derive(Clone, Debug, Default)]
+pub struct CertCache {
+    dir: Option<PathBuf>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(bound = "")]
+struct Record<const D: usize> {
+    natmo: String,
+    key: String,
+    k: f64,
+    lambda: Option<f64>,
+    form: Form,
+    kp: f64,
+    kd: f64,
+    omega: f64,
+    certified: bool,
+    census: Census<D>,
+    model_census: Option<Census<D>>,
+    diffeo: Option<DiffeoCheck>,
+    median_gradient: [(Form, Option<f64>); 2],
+    trial_time_s: [(Form, Option<f64>); 2],
+    steps: Vec<TuneStep>,
+}
+
+/// FNV-1a, 64 bits: a stable hash (the standard library's is not stable across releases).
+fn fnv1a(parts: &[&[u8]]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for &b in *p {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        // Separate the parts so that ("ab", "c") and ("a", "bc") differ.
+        h ^= 0xff;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl CertCache {
+    /// A cache in `dir` (created on first store), or no cache.
+    pub fn new(dir: Option<PathBuf>) -> Self {
+        CertCache { dir }
+    }
+
+    /// The default folder: `$NATMO_CACHE_DIR`, else `$XDG_CACHE_HOME/natmo`, else
+    /// `$HOME/.cache/natmo`.
+    pub fn default_dir() -> Option<PathBuf> {
+        let env = |k: &str| {
+            std::env::var_os(k)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from)
+        };
+        env("NATMO_CACHE_DIR")
+            .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("natmo")))
+            .or_else(|| env("HOME").map(|d| d.join(".cache").join("natmo")))
+    }
+
+    /// The folder, if any.
+    pub fn dir(&self) -> Option<&Path> {
+        self.dir.as_deref()
+    }
+
+    fn key<const D: usize>(text: &str, opts: &TuningOptions) -> String {
+        let o = format!(
+            "{D}|{:?}|{}|{}|{}|{:?}|{}|{:?}",
+            opts.census,
+            opts.k_max,
+            opts.log10_lambda_max,
+            opts.diffeo_samples,
+            opts.omega,
+            opts.target_time_s,
+            opts.form
+        );
+        format!(
+            "{:016x}",
+            fnv1a(&[
+                env!("CARGO_PKG_VERSION").as_bytes(),
+                text.as_bytes(),
+                o.as_bytes()
+            ])
+        )
+    }
+
+    fn path(&self, name: &str, key: &str) -> Option<PathBuf> {
+        let safe: String = name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        self.dir
+            .as_ref()
+            .map(|d| d.join(format!("{safe}-{key}.json")))
+    }
+
+    /// Tune `world` (whose file text is `text`), or rebuild it from the cache.
+    pub fn tune<const D: usize>(
+        &self,
+        world: &World<D>,
+        text: &str,
+        opts: &TuningOptions,
+        progress: &mut dyn FnMut(&str),
+    ) -> (Tuned<D>, Source) {
+        let key = Self::key::<D>(text, opts);
+        let path = self.path(&world.name, &key);
+        if let Some(t) = path.as_ref().and_then(|p| self.load(world, p, &key)) {
+            progress("certificate read from the cache");
+            return (t, Source::Cache);
+        }
+        let t = tune(world, opts, progress);
+        if let Some(p) = &path
+            && let Err(e) = self.store(&t, p, &key)
+        {
+            tracing::warn!("{}: cannot write the certificate cache: {e}", p.display());
+        }
+        (t, Source::Tuned)
+    }
+
+    fn load<const D: usize>(&self, world: &World<D>, path: &Path, key: &str) -> Option<Tuned<D>> {
+        let text = std::fs::read_to_string(path).ok()?;
+        let r: Record<D> = serde_json::from_str(&text).ok()?;
+        if r.natmo != env!("CARGO_PKG_VERSION") || r.key != key {
+            return None;
+        }
+        let nav = rebuild(world, r.k, r.lambda, r.form);
+        // The function must be the one certified: φ at every critical point as cached.
+        let same = r.census.critical_points.iter().all(|p| {
+            let v = nav.value(&p.q);
+            (v - p.phi).abs() <= 1e-12 * p.phi.abs().max(1e-300) || v == p.phi
+        });
+        if !same {
+            tracing::info!(
+                "{}: cached certificate does not match the rebuilt function; tuning again",
+                world.name
+            );
+            return None;
+        }
+        let nan = |v: Option<f64>| v.unwrap_or(f64::INFINITY);
+        Some(Tuned {
+            nav,
+            census: r.census,
+            certified: r.certified,
+            diffeo: r.diffeo,
+            kp: r.kp,
+            kd: r.kd,
+            omega: r.omega,
+            median_gradient: r.median_gradient.map(|(f, v)| (f, v.unwrap_or(f64::NAN))),
+            trial_time_s: r.trial_time_s.map(|(f, v)| (f, nan(v))),
+            model_census: r.model_census,
+            steps: r.steps,
+            region: region(world),
+        })
+    }
+
+    fn store<const D: usize>(&self, t: &Tuned<D>, path: &Path, key: &str) -> std::io::Result<()> {
+        let r = Record::<D> {
+            natmo: env!("CARGO_PKG_VERSION").to_string(),
+            key: key.to_string(),
+            k: t.nav.k(),
+            lambda: t.nav.lambda(),
+            form: t.nav.form(),
+            kp: t.kp,
+            kd: t.kd,
+            omega: t.omega,
+            certified: t.certified,
+            census: t.census.clone(),
+            model_census: t.model_census.clone(),
+            diffeo: t.diffeo.clone(),
+            median_gradient: t.median_gradient.map(|(f, v)| (f, finite(v))),
+            trial_time_s: t.trial_time_s.map(|(f, v)| (f, finite(v))),
+            steps: t.steps.clone(),
+        };
+        let text = serde_json::to_string(&r).map_err(std::io::Error::other)?;
+        if let Some(d) = path.parent() {
+            std::fs::create_dir_all(d)?;
+        }
+        // Write then rename, so that a concurrent reader never sees half a file.
+        let tmp = path.with_extension(format!("json.{}.tmp", std::process::id()));
+        std::fs::write(&tmp, text)?;
+        std::fs::rename(&tmp, path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fnv1a;
+
+    #[test]
+    fn fnv1a_separates_parts_and_is_stable() {
+        assert_ne!(fnv1a(&[b"ab", b"c"]), fnv1a(&[b"a", b"bc"]));
+        assert_eq!(fnv1a(&[b"natmo"]), fnv1a(&[b"natmo"]));
+    }
+}

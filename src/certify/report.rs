@@ -1,0 +1,238 @@
+//! The certification report of a world: what `natmo check --json` prints and what
+//! `natmo/world/{world}` replies (`docs/interface.md`), as a typed value.
+
+use serde::{Deserialize, Serialize};
+
+use super::{DiffeoCheck, TuneStep, Tuned};
+use crate::nav::{Form, NavigationFunction};
+use crate::world::{Boundary, World};
+
+/// One boundary of the world as fitted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryReport {
+    /// The name from the file (`workspace` for the workspace).
+    pub name: String,
+    /// The shape keyword (`ball`, `cuboid`, `polygon`, …).
+    pub shape: String,
+    /// The star centre.
+    pub center: Vec<f64>,
+    /// The model ball's radius: the largest ball about the centre inside the fitted
+    /// envelope (obstacles), the smallest containing it (workspace).
+    pub rho: f64,
+    /// The largest radial error of the least-squares fit before inflation.
+    pub fit_error: f64,
+    /// The inflation that makes the envelope contain the true shape.
+    pub margin: f64,
+    /// Whether the envelope is the shape itself (balls, ellipses, ellipsoids).
+    pub exact: bool,
+    /// The shape's parameters as given in the file.
+    pub params: serde_json::Value,
+}
+
+impl BoundaryReport {
+    fn new<const D: usize>(b: &Boundary<D>) -> Self {
+        BoundaryReport {
+            name: b.name.clone(),
+            shape: b.shape.clone(),
+            center: b.implicit.center().to_vec(),
+            rho: b.rho,
+            fit_error: b.fit_error,
+            margin: b.margin,
+            exact: b.exact,
+            params: b.spec.clone(),
+        }
+    }
+}
+
+/// A critical point found by the census.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CriticalPointReport {
+    /// Where it is.
+    pub q: Vec<f64>,
+    /// Morse index.
+    pub index: usize,
+    /// `φ(q)`.
+    pub phi: f64,
+    /// Hessian eigenvalues of the census function (of `φ` at the destination), ascending.
+    pub eigenvalues: Vec<f64>,
+    /// Whether the Hessian is numerically singular.
+    pub degenerate: bool,
+    /// Whether it is the destination.
+    pub destination: bool,
+}
+
+/// The sizes of a census.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CensusSize {
+    /// Starts tried.
+    pub starts: usize,
+    /// Of which seeds.
+    pub seeds: usize,
+    /// Starts that converged.
+    pub converged: usize,
+}
+
+/// The model sphere world's census behind a star world's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelCensusReport {
+    /// Starts tried.
+    pub starts: usize,
+    /// Starts that converged.
+    pub converged: usize,
+    /// Critical points by Morse index.
+    pub counts_by_index: Vec<usize>,
+    /// Whether it certified the model world.
+    pub certified: bool,
+}
+
+/// A value per form (`null` on the wire, NaN here, when there is none: an unreached trial).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerForm {
+    /// The paper's form.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub koditschek_rimon: f64,
+    /// The conditioned form.
+    #[serde(deserialize_with = "nan_if_null")]
+    pub conditioned: f64,
+}
+
+/// JSON writes non-finite numbers as `null`; read them back as NaN.
+pub fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+impl PerForm {
+    fn new(v: &[(Form, f64); 2]) -> Self {
+        let get = |f: Form| {
+            v.iter()
+                .find(|(g, _)| *g == f)
+                .map_or(f64::NAN, |(_, x)| *x)
+        };
+        PerForm {
+            koditschek_rimon: get(Form::KoditschekRimon),
+            conditioned: get(Form::Conditioned),
+        }
+    }
+}
+
+/// The report (see the module docs). Non-finite numbers (an unreached trial time) are
+/// written as `null`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckReport {
+    /// The world's name (as `world` in `natmo check`, and as `name` on the bus).
+    pub world: String,
+    /// The same name, under the key the bus contract uses.
+    pub name: String,
+    /// The file it was loaded from (`bus:<name>` for a world loaded over the bus).
+    pub path: String,
+    /// 2 or 3.
+    pub dim: usize,
+    /// Whether the census (and for star worlds the diffeomorphism check) passed.
+    pub certified: bool,
+    /// The function served.
+    pub form: Form,
+    /// The exponent.
+    pub k: f64,
+    /// The purging map's parameter (`null` for sphere worlds).
+    pub lambda: Option<f64>,
+    /// Proportional gain.
+    pub kp: f64,
+    /// Damping gain.
+    pub kd: f64,
+    /// The destination.
+    pub destination: Vec<f64>,
+    /// `χ` of free space.
+    pub euler_characteristic: i64,
+    /// `Σ(−1)^index` over the critical points found.
+    pub morse_sum: i64,
+    /// The critical points, destination first.
+    pub critical_points: Vec<CriticalPointReport>,
+    /// What failed, one line each (empty when certified).
+    pub violations: Vec<String>,
+    /// The census's size.
+    pub census: CensusSize,
+    /// Star worlds: the model sphere world's census.
+    pub model_census: Option<ModelCensusReport>,
+    /// Star worlds: the sampled diffeomorphism check of `h_λ`.
+    pub diffeomorphism: Option<DiffeoCheck>,
+    /// Natural frequency of the gains at the destination, rad/s.
+    pub omega: f64,
+    /// Median `‖∇φ‖` at the trial starts, per form.
+    pub median_gradient: PerForm,
+    /// The slowest trial run's time to the goal at `ω = 1`, per form, s.
+    pub trial_time_at_omega_1_s: PerForm,
+    /// The workspace.
+    pub workspace: BoundaryReport,
+    /// The obstacles.
+    pub obstacles: Vec<BoundaryReport>,
+    /// The search log.
+    pub tuning_steps: Vec<TuneStep>,
+    /// Wall time of the tuning, s (0 when the result came from the cache).
+    pub elapsed_s: f64,
+}
+
+impl CheckReport {
+    /// The report of a tuned world.
+    pub fn new<const D: usize>(w: &World<D>, t: &Tuned<D>, elapsed_s: f64) -> Self {
+        let cps = t
+            .census
+            .critical_points
+            .iter()
+            .map(|p| CriticalPointReport {
+                q: p.q.to_vec(),
+                index: p.index,
+                phi: p.phi,
+                eigenvalues: p.eigenvalues.to_vec(),
+                degenerate: p.degenerate,
+                destination: p.destination,
+            })
+            .collect();
+        CheckReport {
+            world: w.name.clone(),
+            name: w.name.clone(),
+            path: w.path.display().to_string(),
+            dim: D,
+            certified: t.certified,
+            form: t.nav.form(),
+            k: t.nav.k(),
+            lambda: t.nav.lambda(),
+            kp: t.kp,
+            kd: t.kd,
+            destination: w.destination.to_vec(),
+            euler_characteristic: t.census.euler_characteristic,
+            morse_sum: t.census.morse_sum,
+            critical_points: cps,
+            violations: t.census.violations.clone(),
+            census: CensusSize {
+                starts: t.census.starts,
+                seeds: t.census.seeds,
+                converged: t.census.converged,
+            },
+            model_census: t.model_census.as_ref().map(|m| ModelCensusReport {
+                starts: m.starts,
+                converged: m.converged,
+                counts_by_index: m.counts(),
+                certified: m.certified(),
+            }),
+            diffeomorphism: t.diffeo.clone(),
+            omega: t.omega,
+            median_gradient: PerForm::new(&t.median_gradient),
+            trial_time_at_omega_1_s: PerForm::new(&t.trial_time_s),
+            workspace: BoundaryReport::new(&w.workspace),
+            obstacles: w.obstacles.iter().map(BoundaryReport::new).collect(),
+            tuning_steps: t.steps.clone(),
+            elapsed_s,
+        }
+    }
+
+    /// Critical points by Morse index `0..=dim`.
+    pub fn counts(&self) -> Vec<usize> {
+        let mut c = vec![0; self.dim + 1];
+        for p in &self.critical_points {
+            if p.index <= self.dim {
+                c[p.index] += 1;
+            }
+        }
+        c
+    }
+}

@@ -1,0 +1,292 @@
+//! `natmo/nav/{world}`: navigation-function feedback for a point robot of unit mass.
+//!
+//! Request `{"q", "dq"?, "goal"?, "kp"?, "kd"?, "a_max"?, "v_max"?}`, reply `{"phi", "grad",
+//! "u", "energy", "free"}` (`docs/interface.md`): `phi` and `grad` are the world's
+//! certified navigation function and its gradient at `q`, `u = −kp·grad − kd·dq` with the
+//! world's tuned gains unless the request gives its own, `energy = ½|dq|² + kp·phi`. A `goal`
+//! other than the world's destination is served by a function tuned and certified for that
+//! goal on first use and cached (bounded, least recently used, one tuning per goal even under
+//! concurrent requests, failures cached too).
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Limits, ServiceError, check_gain, check_vector};
+use crate::certify::{self, CheckReport, Tuned, TuningOptions};
+use crate::nav::NavigationFunction;
+use crate::nav::census::fmt_point;
+use crate::world::{AnyWorld, World};
+
+/// A `natmo/nav/{world}` request.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NavRequest {
+    /// Position, in free space.
+    pub q: Vec<f64>,
+    /// Velocity (default zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dq: Option<Vec<f64>>,
+    /// A destination other than the world's (tuned and cached on first use).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<Vec<f64>>,
+    /// Proportional gain (default: the world's tuned `kp`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kp: Option<f64>,
+    /// Damping gain (default: the world's tuned `kd`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kd: Option<f64>,
+    /// Acceleration bound: `|u| ≤ a_max` (m/s², unit mass).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_max: Option<f64>,
+    /// Speed bound: at `|dq| ≥ v_max` the part of `u` that would speed the robot up is
+    /// removed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_max: Option<f64>,
+}
+
+/// A `natmo/nav/{world}` reply.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NavReply {
+    /// `φ(q)` in `[0, 1)`.
+    pub phi: f64,
+    /// `∇φ(q)`.
+    pub grad: Vec<f64>,
+    /// The control `−kp·∇φ − kd·dq` (within `a_max`/`v_max` when given).
+    pub u: Vec<f64>,
+    /// `½|dq|² + kp·φ`; below `kp` the motion never reaches a boundary.
+    pub energy: f64,
+    /// Always `true`: a `q` outside free space is a `bad_request`.
+    pub free: bool,
+}
+
+/// The natural-motion law of a unit mass, `u = −kp·∇φ − kd·q̇`: the one expression every
+/// in-process simulation and the service use, so that they agree to the last bit.
+#[inline]
+pub fn natural_motion<const D: usize>(
+    kp: f64,
+    kd: f64,
+    grad: &[f64; D],
+    dq: &[f64; D],
+) -> [f64; D] {
+    std::array::from_fn(|i| -kp * grad[i] - kd * dq[i])
+}
+
+/// Bound `u` by the request's limits: first the speed bound (no acceleration along `dq` once
+/// `|dq| ≥ v_max`), then `|u| ≤ a_max` by scaling. A plain saturation: the energy argument
+/// does not survive it in general.
+pub fn limit<const D: usize>(
+    u: &mut [f64; D],
+    dq: &[f64; D],
+    a_max: Option<f64>,
+    v_max: Option<f64>,
+) {
+    if let Some(v) = v_max {
+        let s2: f64 = dq.iter().map(|x| x * x).sum();
+        let along: f64 = (0..D).map(|i| u[i] * dq[i]).sum();
+        if s2 > 0.0 && s2 >= v * v && along > 0.0 {
+            for i in 0..D {
+                u[i] -= along / s2 * dq[i];
+            }
+        }
+    }
+    if let Some(a) = a_max {
+        let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n > a && n > 0.0 {
+            for x in u.iter_mut() {
+                *x *= a / n;
+            }
+        }
+    }
+}
+
+/// The cache key of a goal: `-0.0` and `0.0` are the same goal.
+fn goal_key<const D: usize>(g: &[f64; D]) -> [u64; D] {
+    g.map(|x| {
+        if x == 0.0 {
+            0f64.to_bits()
+        } else {
+            x.to_bits()
+        }
+    })
+}
+
+/// Goals cached per world.
+pub const GOAL_CACHE_CAPACITY: u64 = 64;
+
+/// A world being served: its certified function, its report, and the functions of
+/// overridden goals.
+pub struct WorldService<const D: usize> {
+    /// The world.
+    pub world: World<D>,
+    /// Its tuned, certified function.
+    pub tuned: Arc<Tuned<D>>,
+    /// Its certification report (`natmo/world/{world}`).
+    pub report: CheckReport,
+    opts: TuningOptions,
+    goals: moka::sync::Cache<[u64; D], Result<Arc<Tuned<D>>, ServiceError>>,
+}
+
+impl<const D: usize> WorldService<D> {
+    /// Serve a tuned world.
+    pub fn new(world: World<D>, tuned: Tuned<D>, opts: TuningOptions, elapsed_s: f64) -> Self {
+        let report = CheckReport::new(&world, &tuned, elapsed_s);
+        WorldService {
+            world,
+            tuned: Arc::new(tuned),
+            report,
+            opts,
+            goals: moka::sync::Cache::new(GOAL_CACHE_CAPACITY),
+        }
+    }
+
+    /// Tune and serve a world (runs the census; seconds).
+    pub fn tune(world: World<D>, opts: TuningOptions, progress: &mut dyn FnMut(&str)) -> Self {
+        let t0 = std::time::Instant::now();
+        let tuned = certify::tune(&world, &opts, progress);
+        Self::new(world, tuned, opts, t0.elapsed().as_secs_f64())
+    }
+
+    /// Name of a boundary as reported by [`NavigationFunction::blocking`].
+    pub fn boundary_name(&self, b: Option<usize>) -> String {
+        match b {
+            None => "outside the workspace".to_string(),
+            Some(i) => format!("inside obstacle \"{}\"", self.world.obstacles[i].name),
+        }
+    }
+
+    /// The tuned function for a goal (the world's destination when `None`), tuning and
+    /// caching it on first use; a goal that cannot be certified is `infeasible` (and cached
+    /// as such).
+    pub fn for_goal(&self, goal: Option<[f64; D]>) -> Result<Arc<Tuned<D>>, ServiceError> {
+        let Some(g) = goal else {
+            return Ok(self.tuned.clone());
+        };
+        if goal_key(&g) == goal_key(&self.world.destination) {
+            return Ok(self.tuned.clone());
+        }
+        if let Some(b) = self.tuned.nav.blocking(&g) {
+            return Err(ServiceError::bad(format!(
+                "field \"goal\": {} is not in free space of world \"{}\": {}",
+                fmt_point(&g),
+                self.world.name,
+                self.boundary_name(b)
+            )));
+        }
+        // moka runs the closure once per key however many requests wait for it.
+        self.goals.get_with(goal_key(&g), || {
+            let mut w = self.world.clone();
+            w.destination = g;
+            let t = certify::tune(&w, &self.opts, &mut |_| {});
+            if t.certified {
+                Ok(Arc::new(t))
+            } else {
+                Err(ServiceError::infeasible(format!(
+                    "field \"goal\": no certified navigation function for goal {} in world \"{}\": {}",
+                    fmt_point(&g),
+                    self.world.name,
+                    t.census.violations.first().cloned().unwrap_or_default()
+                )))
+            }
+        })
+    }
+
+    /// Answer a `nav` request.
+    pub fn nav(&self, r: &NavRequest, limits: &Limits) -> Result<NavReply, ServiceError> {
+        check_vector(&r.q, "q", Some(D), limits)?;
+        if let Some(dq) = &r.dq {
+            check_vector(dq, "dq", Some(D), limits)?;
+        }
+        if let Some(g) = &r.goal {
+            check_vector(g, "goal", Some(D), limits)?;
+        }
+        check_gain(r.kp, "kp")?;
+        check_gain(r.kd, "kd")?;
+        for (v, f) in [(r.a_max, "a_max"), (r.v_max, "v_max")] {
+            if let Some(x) = v.filter(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(ServiceError::bad(format!(
+                    "field \"{f}\": must be a finite number > 0, got {x}"
+                )));
+            }
+        }
+        let q: [f64; D] = std::array::from_fn(|i| r.q[i]);
+        let dq: [f64; D] = match &r.dq {
+            Some(v) => std::array::from_fn(|i| v[i]),
+            None => [0.0; D],
+        };
+        let goal = r.goal.as_ref().map(|g| std::array::from_fn(|i| g[i]));
+        let t = self.for_goal(goal)?;
+        let kp = r.kp.unwrap_or(t.kp);
+        let kd = r.kd.unwrap_or(t.kd);
+        if let Some(b) = t.nav.blocking(&q) {
+            return Err(ServiceError::bad(format!(
+                "field \"q\": {} is not in free space of world \"{}\": {}",
+                fmt_point(&q),
+                self.world.name,
+                self.boundary_name(b)
+            )));
+        }
+        let (phi, grad) = t.nav.gradient(&q);
+        if !phi.is_finite() || grad.iter().any(|g| !g.is_finite()) {
+            return Err(ServiceError::internal(format!(
+                "world \"{}\": navigation function not finite at {}",
+                self.world.name,
+                fmt_point(&q)
+            )));
+        }
+        let mut u = natural_motion(kp, kd, &grad, &dq);
+        limit(&mut u, &dq, r.a_max, r.v_max);
+        let v2: f64 = dq.iter().map(|v| v * v).sum();
+        Ok(NavReply {
+            phi,
+            grad: grad.to_vec(),
+            u: u.to_vec(),
+            energy: 0.5 * v2 + kp * phi,
+            free: true,
+        })
+    }
+}
+
+/// A served world of either dimension.
+pub enum AnyService {
+    /// Planar.
+    D2(WorldService<2>),
+    /// Spatial.
+    D3(WorldService<3>),
+}
+
+impl AnyService {
+    /// Tune and serve a loaded world.
+    pub fn tune(world: AnyWorld, opts: TuningOptions, progress: &mut dyn FnMut(&str)) -> Self {
+        match world {
+            AnyWorld::D2(w) => AnyService::D2(WorldService::tune(w, opts, progress)),
+            AnyWorld::D3(w) => AnyService::D3(WorldService::tune(w, opts, progress)),
+        }
+    }
+
+    /// Answer a `nav` request.
+    pub fn nav(&self, r: &NavRequest, limits: &Limits) -> Result<NavReply, ServiceError> {
+        match self {
+            AnyService::D2(s) => s.nav(r, limits),
+            AnyService::D3(s) => s.nav(r, limits),
+        }
+    }
+
+    /// The certification report.
+    pub fn report(&self) -> &CheckReport {
+        match self {
+            AnyService::D2(s) => &s.report,
+            AnyService::D3(s) => &s.report,
+        }
+    }
+
+    /// Whether the world's function is certified.
+    pub fn certified(&self) -> bool {
+        self.report().certified
+    }
+
+    /// The world's name.
+    pub fn name(&self) -> &str {
+        &self.report().name
+    }
+}
