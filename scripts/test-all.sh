@@ -1,10 +1,19 @@
 #!/usr/bin/env bash
 # Every test natmo has, with the gates CI enforces. Run from anywhere:
 #   ./scripts/test-all.sh
+# It creates .venv (the pinned Python clients the bus tests run) on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*" >&2; }
+
+step "Python venv for the client tests (.venv, pinned: examples/python/requirements.txt)"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+# pip is quick when everything is installed already.
+.venv/bin/python -m pip install --quiet --disable-pip-version-check -r examples/python/requirements.txt
+export NATMO_PYTHON="$PWD/.venv/bin/python"
 
 step "cargo fmt --check"
 cargo fmt --check

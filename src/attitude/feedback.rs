@@ -142,6 +142,13 @@ pub fn attitude_feedback(sat: &Satellite, request: &Value) -> Result<Value, Feed
             format!("expected a JSON object, got {}", request.show()),
         ))
     })?;
+    const KEYS: [&str; 5] = ["R", "quat", "omega", "t", "reference"];
+    if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
+        return Err(bad((
+            k.clone(),
+            format!("unknown field (expected one of {})", KEYS.join(", ")),
+        )));
+    }
     let r = rotation(obj, "R", "quat").map_err(bad)?.ok_or_else(|| {
         bad((
             "R".into(),

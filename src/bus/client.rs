@@ -93,6 +93,16 @@ impl Client {
     /// Send `payload` (JSON, or TOML text for `natmo/load/world/...`) to `key` and return
     /// the reply's payload. With several replies (replicas), the first success wins.
     pub fn request(&self, key: &str, payload: &[u8]) -> Result<Vec<u8>, ClientError> {
+        self.request_from(key, payload).map(|(b, _)| b)
+    }
+
+    /// [`Client::request`], also returning the instance that answered (the reply's
+    /// attachment).
+    pub fn request_from(
+        &self,
+        key: &str,
+        payload: &[u8],
+    ) -> Result<(Vec<u8>, Option<String>), ClientError> {
         let replies = self
             .session
             .get(key)
@@ -104,7 +114,12 @@ impl Client {
         let mut first_err = None;
         while let Ok(r) = replies.recv() {
             match r.result() {
-                Ok(sample) => return Ok(sample.payload().to_bytes().into_owned()),
+                Ok(sample) => {
+                    let from = sample
+                        .attachment()
+                        .and_then(|a| a.try_to_string().ok().map(|s| s.into_owned()));
+                    return Ok((sample.payload().to_bytes().into_owned(), from));
+                }
                 Err(e) => {
                     if first_err.is_none() {
                         let bytes = e.payload().to_bytes();

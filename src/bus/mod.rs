@@ -5,7 +5,8 @@
 //!
 //! This room knows Zenoh and nothing else: every answer is computed by [`crate::service`].
 //! Zenoh callbacks only copy the query out and hand it to a worker pool (evaluations) or to
-//! rayon's global pool (tuning a new goal, loading a world), so no callback ever blocks.
+//! a few threads of their own (tuning a new goal, loading a world), so no callback ever
+//! blocks.
 //!
 //! Exposure by default: listen on `tcp/127.0.0.1:7447` (loopback only), multicast and gossip
 //! scouting off. A `--config` file (Zenoh JSON5) can change both, and adds user/password

@@ -24,13 +24,57 @@ use crate::service::{Added, Catalog, Key};
 /// The key of the raw echo queryable declared for benchmarks (`natmo serve --echo`).
 pub const ECHO: &str = "natmo/bench/echo";
 
+type Job = Box<dyn FnOnce() + Send>;
+
+/// Plain threads for the requests that may take seconds (tuning a new goal, loading a world).
+/// Not rayon workers: such a request may wait on another one (two requests for the same new
+/// goal wait for one tuning), and a rayon worker that waits can be handed, by work stealing,
+/// the very job it waits for.
+struct SlowPool {
+    tx: Mutex<std::sync::mpsc::Sender<Job>>,
+}
+
+impl SlowPool {
+    fn new(threads: usize) -> Result<SlowPool, BusError> {
+        let (tx, rx) = std::sync::mpsc::channel::<Job>();
+        let rx = Arc::new(Mutex::new(rx));
+        for i in 0..threads {
+            let rx = rx.clone();
+            std::thread::Builder::new()
+                .name(format!("natmo-slow-{i}"))
+                .spawn(move || {
+                    loop {
+                        let job = match rx.lock() {
+                            Ok(r) => r.recv(),
+                            Err(_) => return,
+                        };
+                        match job {
+                            Ok(j) => j(),
+                            Err(_) => return,
+                        }
+                    }
+                })
+                .map_err(|e| err("cannot start a worker thread", e))?;
+        }
+        Ok(SlowPool { tx: Mutex::new(tx) })
+    }
+
+    fn spawn(&self, job: Job) {
+        if let Ok(tx) = self.tx.lock() {
+            let _ = tx.send(job);
+        }
+    }
+}
+
 struct Inner {
     catalog: Arc<Catalog>,
     session: Session,
     instance: String,
     /// Evaluations (`nav`, `arm`, `attitude`, ...): a pool of their own, so that tuning a
-    /// new goal or loading a world (on rayon's global pool) never delays them.
+    /// new goal or loading a world never delays them.
     fast: rayon::ThreadPool,
+    /// Tuning and loading (which run their own parallel loops on rayon's global pool).
+    slow: SlowPool,
     declared: Mutex<HashSet<String>>,
     queryables: Mutex<Vec<Queryable<()>>>,
     served: AtomicU64,
@@ -52,11 +96,17 @@ pub struct ServerStats {
     pub failed: u64,
 }
 
-fn reply(query: &Query, result: &Result<Vec<u8>, crate::service::ServiceError>) -> bool {
+/// Replies carry the instance that answered as their attachment.
+fn reply(
+    query: &Query,
+    result: &Result<Vec<u8>, crate::service::ServiceError>,
+    instance: &str,
+) -> bool {
     let ok = match result {
         Ok(bytes) => query
             .reply(query.key_expr().clone(), bytes.as_slice())
             .encoding(Encoding::APPLICATION_JSON)
+            .attachment(instance.as_bytes())
             .wait()
             .is_ok(),
         Err(e) => query
@@ -87,7 +137,7 @@ impl Inner {
                 me.failed.fetch_add(1, Ordering::Relaxed);
             }
             me.served.fetch_add(1, Ordering::Relaxed);
-            reply(&query, &h.reply);
+            reply(&query, &h.reply, &me.instance);
             drop(query);
             if let Some(a) = h.added
                 && let Err(e) = me.declare_added(&a)
@@ -96,7 +146,7 @@ impl Inner {
             }
         };
         if slow {
-            rayon::spawn(job);
+            self.slow.spawn(Box::new(job));
         } else {
             self.fast.spawn(job);
         }
@@ -178,6 +228,7 @@ impl Server {
             session: session.clone(),
             instance: instance.clone(),
             fast,
+            slow: SlowPool::new(threads)?,
             declared: Mutex::new(HashSet::new()),
             queryables: Mutex::new(Vec::new()),
             served: AtomicU64::new(0),

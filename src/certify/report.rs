@@ -85,15 +85,13 @@ pub struct ModelCensusReport {
     pub certified: bool,
 }
 
-/// A value per form (`null` on the wire, NaN here, when there is none: an unreached trial).
+/// A value per form; `None` (`null`) when there is none (a trial that never reached).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerForm {
     /// The paper's form.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub koditschek_rimon: f64,
+    pub koditschek_rimon: Option<f64>,
     /// The conditioned form.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub conditioned: f64,
+    pub conditioned: Option<f64>,
 }
 
 /// JSON writes non-finite numbers as `null`; read them back as NaN.
@@ -106,7 +104,8 @@ impl PerForm {
         let get = |f: Form| {
             v.iter()
                 .find(|(g, _)| *g == f)
-                .map_or(f64::NAN, |(_, x)| *x)
+                .map(|(_, x)| *x)
+                .filter(|x| x.is_finite())
         };
         PerForm {
             koditschek_rimon: get(Form::KoditschekRimon),

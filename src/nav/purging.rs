@@ -86,9 +86,11 @@ impl<const D: usize> PurgingMap<D> {
         if -self.workspace.beta(q) <= 0.0 {
             return Some(None);
         }
+        // `!(β > 0)`, not `β <= 0`: at an obstacle's star centre β is 0/0, and the centre is
+        // inside.
         self.obstacles
             .iter()
-            .position(|o| o.beta(q) <= 0.0)
+            .position(|o| !(o.beta(q) > 0.0))
             .map(Some)
     }
 

@@ -288,11 +288,12 @@ impl<const D: usize> NavigationFunction<D> for SphereWorld<D> {
     }
 
     fn blocking(&self, q: &[f64; D]) -> Option<Option<usize>> {
-        if self.workspace_radius.powi(2) - vec::dist(q, &self.workspace_center).powi(2) <= 0.0 {
+        // `!(β > 0)`: a NaN coordinate is outside free space.
+        if !(self.workspace_radius.powi(2) - vec::dist(q, &self.workspace_center).powi(2) > 0.0) {
             return Some(None);
         }
         for (i, (c, r)) in self.centers.iter().zip(&self.radii).enumerate() {
-            if vec::dist(q, c).powi(2) - r * r <= 0.0 {
+            if !(vec::dist(q, c).powi(2) - r * r > 0.0) {
                 return Some(Some(i));
             }
         }

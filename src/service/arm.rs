@@ -85,6 +85,10 @@ pub struct RobotReply {
     pub jacobian: Vec<Vec<f64>>,
     /// The joint torques that hold `q` still against gravity.
     pub gravity: Vec<f64>,
+    /// The default gains of `natmo/arm/{robot}` for this arm (its `.arm.toml`'s, else from
+    /// its inertia); absent outside the service.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gains: Option<ArmGains>,
 }
 
 fn bound(v: f64) -> Option<f64> {
@@ -96,7 +100,10 @@ pub fn robot(e: &ArmEntry, r: &RobotRequest, limits: &Limits) -> Result<RobotRep
     let arm = &e.arm;
     let q = r.q.clone().unwrap_or_else(|| vec![0.0; arm.n()]);
     check_vector(&q, "q", Some(arm.n()), limits)?;
-    Ok(robot_at(arm, &q))
+    Ok(RobotReply {
+        gains: Some(e.gains),
+        ..robot_at(arm, &q)
+    })
 }
 
 /// The `natmo/robot/{robot}` reply at a configuration already checked.
@@ -135,6 +142,7 @@ pub fn robot_at(arm: &Arm, q: &[f64]) -> RobotReply {
             .map(|r| (0..arm.n()).map(|c| j[(r, c)]).collect())
             .collect(),
         gravity: arm.gravity(q).iter().copied().collect(),
+        gains: None,
     }
 }
 

@@ -125,6 +125,7 @@ pub struct WorldService<const D: usize> {
     pub report: CheckReport,
     opts: TuningOptions,
     goals: moka::sync::Cache<[u64; D], Result<Arc<Tuned<D>>, ServiceError>>,
+    goal_tunings: std::sync::atomic::AtomicUsize,
 }
 
 impl<const D: usize> WorldService<D> {
@@ -137,6 +138,7 @@ impl<const D: usize> WorldService<D> {
             report,
             opts,
             goals: moka::sync::Cache::new(GOAL_CACHE_CAPACITY),
+            goal_tunings: Default::default(),
         }
     }
 
@@ -175,6 +177,8 @@ impl<const D: usize> WorldService<D> {
         }
         // moka runs the closure once per key however many requests wait for it.
         self.goals.get_with(goal_key(&g), || {
+            self.goal_tunings
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let mut w = self.world.clone();
             w.destination = g;
             let t = certify::tune(&w, &self.opts, &mut |_| {});
@@ -189,6 +193,11 @@ impl<const D: usize> WorldService<D> {
                 )))
             }
         })
+    }
+
+    /// How many goal overrides have been tuned (each once, however many requests asked).
+    pub fn goal_tunings(&self) -> usize {
+        self.goal_tunings.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Answer a `nav` request.

@@ -1,0 +1,326 @@
+//! The Python examples against a real `natmo serve`: the client module's contract checks
+//! (`tests/python/check_client.py`), the point robot through `star_boxes`
+//! (`examples/python/point_robot.py`) and the MuJoCo arm (`examples/python/mujoco_arm.py`).
+//!
+//! The interpreter is `$NATMO_PYTHON`, else `.venv/bin/python` of the repository, with
+//! `examples/python/requirements.txt` installed (`./scripts/test-all.sh` creates the venv).
+//! Without one the test fails: it never passes silently.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::thread;
+use std::time::{Duration, Instant};
+
+/// How long the service may take to certify (or read from the cache) the bundled worlds.
+const SERVE_TIMEOUT: Duration = Duration::from_secs(120);
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The Python interpreter, or a failure that says how to get one.
+fn python() -> PathBuf {
+    let (p, from) = match std::env::var_os("NATMO_PYTHON") {
+        Some(p) if !p.is_empty() => (PathBuf::from(p), "NATMO_PYTHON"),
+        _ => (repo().join(".venv/bin/python"), "the repository's .venv"),
+    };
+    assert!(
+        p.is_file(),
+        "no Python interpreter at {} (from {from}): run ./scripts/test-all.sh, which creates \
+         the venv with examples/python/requirements.txt, or set NATMO_PYTHON to a Python 3.11+ \
+         that has them installed",
+        p.display()
+    );
+    p
+}
+
+/// The certificate cache shared by the tests: `<target>/test-cache`.
+fn cache_dir() -> PathBuf {
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let dir = tmp.parent().unwrap_or(tmp).join("test-cache");
+    std::fs::create_dir_all(&dir).expect("create the test cache folder");
+    dir
+}
+
+fn free_port() -> u16 {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
+    l.local_addr().expect("local address").port()
+}
+
+/// A running `natmo serve`, killed when dropped (also when a test panics).
+struct Server {
+    child: Child,
+    endpoint: String,
+    stderr: Arc<Mutex<Vec<String>>>,
+}
+
+impl Server {
+    fn start() -> Server {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+        let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
+            .args(["serve", "--listen", &endpoint])
+            .env("NATMO_CACHE_DIR", cache_dir())
+            .current_dir(repo())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn natmo serve");
+        let err = child.stderr.take().expect("stderr is piped");
+        let lines = Arc::new(Mutex::new(Vec::new()));
+        let (tx, rx) = mpsc::channel::<()>();
+        let keep = lines.clone();
+        // Keep draining stderr for the whole life of the server, so that it never blocks on a
+        // full pipe; the lines are shown when something fails.
+        thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                let ready = line.starts_with("natmo: serving on");
+                keep.lock().unwrap().push(line);
+                if ready {
+                    let _ = tx.send(());
+                }
+            }
+        });
+        let mut server = Server {
+            child,
+            endpoint,
+            stderr: lines,
+        };
+        let t0 = Instant::now();
+        loop {
+            match rx.recv_timeout(Duration::from_millis(200)) {
+                Ok(()) => break,
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    let status = server.child.wait().ok();
+                    panic!(
+                        "natmo serve ended before serving (status {status:?}):\n{}",
+                        server.log()
+                    );
+                }
+            }
+            if let Ok(Some(status)) = server.child.try_wait() {
+                panic!(
+                    "natmo serve exited before serving ({status}):\n{}",
+                    server.log()
+                );
+            }
+            assert!(
+                t0.elapsed() < SERVE_TIMEOUT,
+                "natmo serve did not say \"natmo: serving on\" within {SERVE_TIMEOUT:?}:\n{}",
+                server.log()
+            );
+        }
+        eprintln!(
+            "natmo serve on {} ready in {:.2} s",
+            server.endpoint,
+            t0.elapsed().as_secs_f64()
+        );
+        server
+    }
+
+    fn log(&self) -> String {
+        self.stderr.lock().map(|l| l.join("\n")).unwrap_or_default()
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// What a child process did.
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+    elapsed: Duration,
+}
+
+impl Run {
+    /// The last line of stdout as JSON.
+    fn json(&self, what: &str) -> serde_json::Value {
+        let line = self.stdout.lines().rev().find(|l| !l.trim().is_empty());
+        let line = line.unwrap_or_else(|| panic!("{what}: printed nothing on stdout\n{self}"));
+        serde_json::from_str(line)
+            .unwrap_or_else(|e| panic!("{what}: last stdout line is not JSON ({e})\n{self}"))
+    }
+}
+
+impl std::fmt::Display for Run {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "exit {:?} after {:.2} s\n--- stdout ---\n{}\n--- stderr ---\n{}",
+            self.code,
+            self.elapsed.as_secs_f64(),
+            self.stdout,
+            self.stderr
+        )
+    }
+}
+
+/// Read a pipe to its end on a thread of its own.
+fn drain(r: impl Read + Send + 'static) -> mpsc::Receiver<String> {
+    let (tx, rx) = mpsc::channel();
+    thread::spawn(move || {
+        let mut s = String::new();
+        let _ = BufReader::new(r).read_to_string(&mut s);
+        let _ = tx.send(s);
+    });
+    rx
+}
+
+/// What a pipe carried; a pipe still held open (by a process the child left behind) is not
+/// waited for.
+fn collect(rx: &mpsc::Receiver<String>) -> String {
+    rx.recv_timeout(Duration::from_secs(5))
+        .unwrap_or_else(|_| "<the pipe was not closed; output lost>".to_string())
+}
+
+/// Run `python script args...` from the repository root (`script` relative to it, or a
+/// flag such as `-c`); kill it and fail after `limit`.
+fn run_python(script: &str, args: &[&str], limit: Duration) -> Run {
+    let mut cmd = Command::new(python());
+    if script.starts_with('-') {
+        cmd.arg(script);
+    } else {
+        cmd.arg(repo().join(script));
+    }
+    cmd.args(args)
+        .current_dir(repo())
+        .env("MUJOCO_GL", "disable")
+        .env("PYTHONDONTWRITEBYTECODE", "1")
+        .env("PYTHONUNBUFFERED", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    // A process group of its own, so that a timeout kills whatever the script started too.
+    std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+    let t0 = Instant::now();
+    let mut child = cmd
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run {} {script}: {e}", python().display()));
+    let out = drain(child.stdout.take().expect("stdout is piped"));
+    let err = drain(child.stderr.take().expect("stderr is piped"));
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait for the child") {
+            break Some(s);
+        }
+        if t0.elapsed() > limit {
+            let _ = Command::new("kill")
+                .args(["-KILL", "--", &format!("-{}", child.id())])
+                .status();
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        thread::sleep(Duration::from_millis(20));
+    };
+    let run = Run {
+        code: status.and_then(|s| s.code()),
+        stdout: collect(&out),
+        stderr: collect(&err),
+        elapsed: t0.elapsed(),
+    };
+    assert!(
+        status.is_some(),
+        "{script} did not finish within {limit:?}; killed\n{run}"
+    );
+    run
+}
+
+#[test]
+fn python_client_and_examples_against_natmo_serve() {
+    let py = python();
+    // The interpreter has what requirements.txt pins (a clear message if not).
+    let deps = run_python(
+        "-c",
+        &["import sys, tomllib, zenoh, mujoco, numpy; assert sys.version_info >= (3, 11)"],
+        Duration::from_secs(60),
+    );
+    assert_eq!(
+        deps.code,
+        Some(0),
+        "{} cannot import the examples' requirements: install them with \
+         `{} -m pip install -r examples/python/requirements.txt` (or run ./scripts/test-all.sh)\n{deps}",
+        py.display(),
+        py.display()
+    );
+
+    let server = Server::start();
+    let ep = server.endpoint.clone();
+
+    // (a) The client module against the contract.
+    let check = run_python(
+        "tests/python/check_client.py",
+        &["--connect", &ep],
+        Duration::from_secs(60),
+    );
+    eprintln!("check_client.py: {:.2} s", check.elapsed.as_secs_f64());
+    assert_eq!(
+        check.code,
+        Some(0),
+        "check_client.py failed\n{check}\n--- natmo serve ---\n{}",
+        server.log()
+    );
+    let v = check.json("check_client.py");
+    assert!(v["passed"].as_u64().unwrap_or(0) > 10, "{check}");
+    if let Some(notes) = v["notes"].as_array() {
+        for n in notes {
+            eprintln!("check_client.py note: {}", n.as_str().unwrap_or_default());
+        }
+    }
+
+    // (b) A point robot integrated in Python through star_boxes.
+    let point = run_python(
+        "examples/python/point_robot.py",
+        &["--connect", &ep, "--world", "star_boxes", "--json"],
+        Duration::from_secs(60),
+    );
+    eprintln!("point_robot.py: {:.2} s", point.elapsed.as_secs_f64());
+    let v = point.json("point_robot.py");
+    assert_eq!(point.code, Some(0), "point_robot.py did not reach\n{point}");
+    assert_eq!(v["reached"], true, "{point}");
+    assert_eq!(v["world"], "star_boxes");
+    assert!(
+        v["final_distance"].as_f64().unwrap_or(f64::NAN) < 1e-3,
+        "{point}"
+    );
+    assert!(
+        v["min_phi_margin"].as_f64().unwrap_or(f64::NAN) > 0.0,
+        "{point}"
+    );
+    assert!(v["queries"].as_u64().unwrap_or(0) > 0, "{point}");
+    eprintln!("point_robot.py summary: {v}");
+
+    // (c) The MuJoCo arm: settles on the target by MuJoCo's own physics.
+    let arm = run_python(
+        "examples/python/mujoco_arm.py",
+        &["--connect", &ep, "--json"],
+        Duration::from_secs(90),
+    );
+    eprintln!("mujoco_arm.py: {:.2} s", arm.elapsed.as_secs_f64());
+    let v = arm.json("mujoco_arm.py");
+    assert_eq!(arm.code, Some(0), "mujoco_arm.py did not settle\n{arm}");
+    assert_eq!(v["reached"], true, "{arm}");
+    assert!(
+        v["final_error_m"].as_f64().unwrap_or(f64::NAN) < 1e-3,
+        "{arm}"
+    );
+    assert!(
+        v["max_ee_mismatch_m"].as_f64().unwrap_or(f64::NAN) < 1e-9,
+        "natmo's end effector differs from MuJoCo's\n{arm}"
+    );
+    assert!(
+        v["gravity_mismatch_at_start"].as_f64().unwrap_or(f64::NAN) < 1e-9,
+        "natmo's gravity torque differs from MuJoCo's\n{arm}"
+    );
+    eprintln!("mujoco_arm.py summary: {v}");
+    drop(server);
+}

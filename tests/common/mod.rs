@@ -1,0 +1,79 @@
+//! Helpers shared by the bus tests: a real service on loopback, real clients, timeouts on
+//! every step.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+
+use natmo::bus::{BusConfig, Client, Mode, Server};
+use natmo::certify::cache::CertCache;
+use natmo::service::{Catalog, CatalogOptions};
+
+/// The repository.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A certificate cache shared by the tests (so a world is tuned once per test run).
+pub fn cache_dir() -> PathBuf {
+    root().join("target").join("test-cache")
+}
+
+/// A free TCP port on loopback.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The bundled worlds and robots, certified (or from the test cache).
+pub fn bundled_catalog(allow_load: bool) -> Arc<Catalog> {
+    let c = Catalog::new(CatalogOptions {
+        allow_load,
+        cache: CertCache::new(Some(cache_dir())),
+        ..Default::default()
+    });
+    let r = c.load_folders(&root().join("worlds"), &root().join("robots"), &|_| {});
+    assert!(r.skipped.is_empty(), "{:?}", r.skipped);
+    assert_eq!(r.worlds.len(), 5);
+    Arc::new(c)
+}
+
+/// Run `f` on a blocking thread, failing the test after `secs`.
+pub async fn blocking<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+    tokio::time::timeout(Duration::from_secs(secs), tokio::task::spawn_blocking(f))
+        .await
+        .expect("step timed out")
+        .expect("step panicked")
+}
+
+/// Await `f`, failing the test after `secs`.
+pub async fn within<T>(secs: u64, f: impl std::future::Future<Output = T>) -> T {
+    tokio::time::timeout(Duration::from_secs(secs), f)
+        .await
+        .expect("step timed out")
+}
+
+/// A service on a fresh loopback port.
+pub async fn serve(catalog: Arc<Catalog>) -> (Server, String) {
+    let port = free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let cfg = BusConfig {
+        mode: Some(Mode::Peer),
+        listen: vec![endpoint.clone()],
+        ..Default::default()
+    }
+    .zenoh(&[])
+    .unwrap();
+    let server = within(30, Server::start(catalog, cfg, true)).await.unwrap();
+    (server, endpoint)
+}
+
+/// A client of `endpoint`, opened on a blocking thread.
+pub async fn client(endpoint: &str) -> Client {
+    let e = endpoint.to_string();
+    blocking(30, move || Client::connect(&e).unwrap()).await
+}
