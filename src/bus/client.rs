@@ -45,11 +45,34 @@ pub enum ClientError {
 /// Default timeout of a call.
 pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(10);
 
+/// Round trips a client has measured (see [`Client::with_stats`]).
+#[derive(Clone, Debug, Default)]
+pub struct ClientStats {
+    /// Calls that got a reply (success or error).
+    pub calls: usize,
+    /// Their round-trip times, µs, in call order.
+    pub round_trips_us: Vec<f64>,
+}
+
+impl ClientStats {
+    /// The `p`-quantile (`0 ≤ p ≤ 1`) of the round trips, µs.
+    pub fn quantile_us(&self, p: f64) -> Option<f64> {
+        let mut v = self.round_trips_us.clone();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let i = ((v.len() - 1) as f64 * p.clamp(0.0, 1.0)).round() as usize;
+        Some(v[i])
+    }
+}
+
 /// A client session.
 #[derive(Clone)]
 pub struct Client {
     session: Session,
     timeout: Duration,
+    stats: Option<std::sync::Arc<std::sync::Mutex<ClientStats>>>,
 }
 
 impl Client {
@@ -68,6 +91,7 @@ impl Client {
         Ok(Client {
             session,
             timeout: DEFAULT_TIMEOUT,
+            stats: None,
         })
     }
 
@@ -76,7 +100,22 @@ impl Client {
         Client {
             session,
             timeout: DEFAULT_TIMEOUT,
+            stats: None,
         }
+    }
+
+    /// The same client, recording the round trip of every call (shared by its clones).
+    pub fn with_stats(mut self) -> Client {
+        self.stats = Some(Default::default());
+        self
+    }
+
+    /// The round trips recorded so far (empty without [`Client::with_stats`]).
+    pub fn stats(&self) -> ClientStats {
+        self.stats
+            .as_ref()
+            .and_then(|s| s.lock().ok().map(|s| s.clone()))
+            .unwrap_or_default()
     }
 
     /// The same client with another timeout per call.
@@ -99,6 +138,23 @@ impl Client {
     /// [`Client::request`], also returning the instance that answered (the reply's
     /// attachment).
     pub fn request_from(
+        &self,
+        key: &str,
+        payload: &[u8],
+    ) -> Result<(Vec<u8>, Option<String>), ClientError> {
+        let t0 = std::time::Instant::now();
+        let r = self.request_inner(key, payload);
+        if let Some(s) = &self.stats
+            && !matches!(r, Err(ClientError::Transport(_)))
+            && let Ok(mut s) = s.lock()
+        {
+            s.calls += 1;
+            s.round_trips_us.push(t0.elapsed().as_secs_f64() * 1e6);
+        }
+        r
+    }
+
+    fn request_inner(
         &self,
         key: &str,
         payload: &[u8],
@@ -137,6 +193,40 @@ impl Client {
         Err(first_err.unwrap_or_else(|| {
             ClientError::Transport(format!("{key}: no reply (is a natmo service serving it?)"))
         }))
+    }
+
+    /// Every reply to `key` (consolidation off): one per instance that answers, errors
+    /// included, in arrival order.
+    pub fn request_all(
+        &self,
+        key: &str,
+        payload: &[u8],
+    ) -> Result<Vec<Result<Vec<u8>, ServiceError>>, String> {
+        let replies = self
+            .session
+            .get(key)
+            .payload(payload.to_vec())
+            .encoding(Encoding::APPLICATION_JSON)
+            .consolidation(zenoh::query::ConsolidationMode::None)
+            .target(zenoh::query::QueryTarget::All)
+            .timeout(self.timeout)
+            .wait()
+            .map_err(|e| format!("{key}: {e}"))?;
+        let mut out = Vec::new();
+        while let Ok(r) = replies.recv() {
+            out.push(match r.result() {
+                Ok(s) => Ok(s.payload().to_bytes().into_owned()),
+                Err(e) => {
+                    let bytes = e.payload().to_bytes();
+                    Err(
+                        serde_json::from_slice::<ServiceError>(&bytes).unwrap_or_else(|_| {
+                            ServiceError::internal(String::from_utf8_lossy(&bytes).into_owned())
+                        }),
+                    )
+                }
+            });
+        }
+        Ok(out)
     }
 
     /// [`Client::request`] with typed request and reply.

@@ -4,9 +4,9 @@
 //! service elsewhere.
 //!
 //! This room knows Zenoh and nothing else: every answer is computed by [`crate::service`].
-//! Zenoh callbacks only copy the query out and hand it to a worker pool (evaluations) or to
-//! a few threads of their own (tuning a new goal, loading a world), so no callback ever
-//! blocks.
+//! Zenoh callbacks answer single evaluations (about a microsecond) themselves and hand
+//! everything else to a worker pool, or to a few threads of their own for what may take
+//! seconds (tuning a new goal, loading a world), so no callback ever waits.
 //!
 //! Exposure by default: listen on `tcp/127.0.0.1:7447` (loopback only), multicast and gossip
 //! scouting off. A `--config` file (Zenoh JSON5) can change both, and adds user/password
@@ -16,7 +16,7 @@ pub mod client;
 pub mod remote;
 pub mod server;
 
-pub use client::{Client, ClientError};
+pub use client::{Client, ClientError, ClientStats};
 pub use remote::{RemoteArm, RemoteAttitude, RemoteNav};
 pub use server::Server;
 
@@ -75,6 +75,8 @@ fn err(what: &str, e: impl std::fmt::Display) -> BusError {
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
+        // Zenoh's errors end with the source location they were raised at.
+        .map(|l| l.split(" at /").next().unwrap_or(l).trim_end())
         .collect();
     BusError(format!("{what}: {}", one.join(" ")))
 }
@@ -91,51 +93,78 @@ impl BusConfig {
 
     /// The Zenoh configuration. The file (if any) is read first; flags given here override
     /// it; what neither sets gets natmo's defaults: mode `peer`, `listen` on
-    /// `default_listen`, multicast and gossip scouting off. (Whether the file sets a key is
-    /// judged from its text: a file that mentions `listen`, `mode`, `multicast` or `gossip`
-    /// keeps its own.)
+    /// `default_listen`, multicast and gossip scouting off.
     pub fn zenoh(&self, default_listen: &[&str]) -> Result<zenoh::Config, BusError> {
-        let (mut c, text) = match &self.config_file {
+        self.resolve(default_listen).map(|(c, _)| c)
+    }
+
+    /// [`BusConfig::zenoh`] and the endpoints the session will listen on.
+    pub fn resolve(
+        &self,
+        default_listen: &[&str],
+    ) -> Result<(zenoh::Config, Vec<String>), BusError> {
+        let (mut c, file) = match &self.config_file {
             Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|e| {
-                    err(&format!("{}: cannot read the Zenoh config", p.display()), e)
-                })?;
+                let what = |w: &str| format!("{}: {w}", p.display());
+                let text = std::fs::read_to_string(p)
+                    .map_err(|e| err(&what("cannot read the Zenoh config"), e))?;
                 let c = zenoh::Config::from_json5(&text)
-                    .map_err(|e| err(&format!("{}: not a valid Zenoh config", p.display()), e))?;
-                (c, text)
+                    .map_err(|e| err(&what("not a valid Zenoh config"), e))?;
+                let v: serde_json::Value =
+                    json5::from_str(&text).map_err(|e| err(&what("not valid JSON5"), e))?;
+                (c, v)
             }
-            None => (zenoh::Config::default(), String::new()),
+            None => (zenoh::Config::default(), serde_json::Value::Null),
         };
-        let mentions = |k: &str| text.contains(k);
+        let set_in_file = |ptr: &str| file.pointer(ptr).is_some_and(|v| !v.is_null());
         let set = |c: &mut zenoh::Config, k: &str, v: String| {
             c.insert_json5(k, &v)
                 .map_err(|e| err(&format!("Zenoh config key {k} = {v}"), e))
         };
-        match self.mode {
-            Some(m) => set(&mut c, "mode", format!("\"{}\"", m.name()))?,
-            None if !mentions("mode") => set(&mut c, "mode", "\"peer\"".into())?,
-            None => {}
-        }
+        let mode = match self.mode {
+            Some(m) => {
+                set(&mut c, "mode", format!("\"{}\"", m.name()))?;
+                m.name().to_string()
+            }
+            None if !set_in_file("/mode") => {
+                set(&mut c, "mode", "\"peer\"".into())?;
+                "peer".into()
+            }
+            None => file["mode"].as_str().unwrap_or("peer").to_string(),
+        };
         let list = |v: &[String]| serde_json::to_string(v).unwrap_or_else(|_| "[]".into());
-        if !self.listen.is_empty() {
+        let listen: Vec<String> = if !self.listen.is_empty() {
             set(&mut c, "listen/endpoints", list(&self.listen))?;
-        } else if !mentions("listen") {
-            let d: Vec<String> = if self.mode == Some(Mode::Client) {
+            self.listen.clone()
+        } else if set_in_file("/listen/endpoints") {
+            // A list, or one per mode.
+            let v = &file["listen"]["endpoints"];
+            let pick = if v.is_object() { &v[mode.as_str()] } else { v };
+            pick.as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_str().map(str::to_string))
+                        .collect()
+                })
+                .unwrap_or_default()
+        } else {
+            let d: Vec<String> = if mode == "client" {
                 Vec::new()
             } else {
                 default_listen.iter().map(|s| s.to_string()).collect()
             };
             set(&mut c, "listen/endpoints", list(&d))?;
-        }
+            d
+        };
         if !self.connect.is_empty() {
             set(&mut c, "connect/endpoints", list(&self.connect))?;
         }
-        if !mentions("multicast") {
+        if !set_in_file("/scouting/multicast/enabled") {
             set(&mut c, "scouting/multicast/enabled", "false".into())?;
         }
-        if !mentions("gossip") {
+        if !set_in_file("/scouting/gossip/enabled") {
             set(&mut c, "scouting/gossip/enabled", "false".into())?;
         }
-        Ok(c)
+        Ok((c, listen))
     }
 }

@@ -1,5 +1,10 @@
 //! `natmo serve`: a [`Catalog`] on Zenoh.
 //!
+//! Threads: a single evaluation (`nav`, `arm`, `attitude`; about a microsecond) is answered
+//! in Zenoh's callback; batches, reports and everything else go to a worker pool, and the
+//! requests that may take seconds (a new goal's tuning, a load) to threads of their own, so
+//! that no callback ever waits.
+//!
 //! Every served name gets its own *complete* queryables (`natmo/nav/me570`,
 //! `natmo/world/me570`, ...), so that with several instances behind a router a query reaches
 //! exactly one instance that serves the name (Zenoh's default `BestMatching` target) and the
@@ -123,13 +128,27 @@ fn reply(
 }
 
 impl Inner {
-    fn handle(self: &Arc<Self>, query: Query) {
+    /// Answer a query; `fallback` for the wildcard queryables, which leave a key that has a
+    /// queryable of its own to that one (Zenoh hands a query to every matching queryable of
+    /// the session).
+    fn handle(self: &Arc<Self>, query: Query, fallback: bool) {
         let key = query.key_expr().as_str().to_string();
+        if fallback
+            && self
+                .declared
+                .lock()
+                .map(|d| d.contains(&key))
+                .unwrap_or(false)
+        {
+            return;
+        }
         let payload = query
             .payload()
             .map(|p| p.to_bytes().into_owned())
             .unwrap_or_default();
-        let slow = Key::parse(&key).is_some_and(|k| k.is_slow(&payload));
+        let parsed = Key::parse(&key);
+        let slow = parsed.is_some_and(|k| k.is_slow(&payload));
+        let quick = parsed.is_some_and(|k| k.is_quick(&payload));
         let me = self.clone();
         let job = move || {
             let h = me.catalog.handle(&key, &payload, Some(&me.instance));
@@ -145,14 +164,25 @@ impl Inner {
                 tracing::warn!("{e}");
             }
         };
-        if slow {
+        if quick {
+            // A single evaluation costs about a microsecond; handing it to another thread
+            // costs tens (measured by `natmo bench bus`): answer it here.
+            job();
+        } else if slow {
             self.slow.spawn(Box::new(job));
         } else {
             self.fast.spawn(job);
         }
     }
 
-    fn declare(self: &Arc<Self>, key: &str, complete: bool) -> Result<(), BusError> {
+    /// Declare a queryable: `complete` for a name this instance serves; `fallback` for the
+    /// wildcards.
+    fn declare(
+        self: &Arc<Self>,
+        key: &str,
+        complete: bool,
+        fallback: bool,
+    ) -> Result<(), BusError> {
         if !self
             .declared
             .lock()
@@ -168,7 +198,7 @@ impl Inner {
             .complete(complete)
             .callback(move |query: Query| {
                 if let Some(me) = me.upgrade() {
-                    me.handle(query);
+                    me.handle(query, fallback);
                 }
             })
             .wait()
@@ -181,18 +211,18 @@ impl Inner {
     }
 
     fn declare_world(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
-        self.declare(&format!("natmo/world/{name}"), true)?;
-        self.declare(&format!("natmo/nav/{name}"), true)
+        self.declare(&format!("natmo/world/{name}"), true, false)?;
+        self.declare(&format!("natmo/nav/{name}"), true, false)
     }
 
     fn declare_robot(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
-        self.declare(&format!("natmo/robot/{name}"), true)?;
-        self.declare(&format!("natmo/arm/{name}"), true)
+        self.declare(&format!("natmo/robot/{name}"), true, false)?;
+        self.declare(&format!("natmo/arm/{name}"), true, false)
     }
 
     fn declare_satellite(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
-        self.declare(&format!("natmo/satellite/{name}"), true)?;
-        self.declare(&format!("natmo/attitude/{name}"), true)
+        self.declare(&format!("natmo/satellite/{name}"), true, false)?;
+        self.declare(&format!("natmo/attitude/{name}"), true, false)
     }
 
     fn declare_added(self: &Arc<Self>, a: &Added) -> Result<(), BusError> {
@@ -244,7 +274,7 @@ impl Server {
         for s in &satellites {
             inner.declare_satellite(s)?;
         }
-        inner.declare("natmo/info", false)?;
+        inner.declare("natmo/info", false, false)?;
         for k in [
             "natmo/world/*",
             "natmo/nav/*",
@@ -256,7 +286,7 @@ impl Server {
             "natmo/load/world/*",
             "natmo/load/robot/*",
         ] {
-            inner.declare(k, false)?;
+            inner.declare(k, false, true)?;
         }
         if echo {
             let q = session

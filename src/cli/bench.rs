@@ -35,6 +35,9 @@ pub enum BenchCommand {
         #[command(flatten)]
         tune: TuneArgs,
     },
+    /// The service over Zenoh, side by side with a raw Zenoh echo: round trip, throughput,
+    /// a 1000-request batch, memory and start-up.
+    Bus(super::bench_bus::BusBenchArgs),
     /// Random disk world: certified k and the gradients of both forms.
     Form {
         /// Number of disk obstacles.
@@ -84,6 +87,7 @@ fn eval_world<const D: usize>(w: &World<D>, tune: &TuneArgs) -> Result<Value, Cl
 /// Run `natmo bench`.
 pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
     let out = match a.what {
+        BenchCommand::Bus(b) => return super::bench_bus::run(b),
         BenchCommand::Eval { worlds, tune } => {
             let files = if worlds.is_empty() {
                 super::world_files(std::path::Path::new("worlds"))?

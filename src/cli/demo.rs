@@ -1,160 +1,289 @@
-//! `natmo demo`: the bundled scenarios, in process, with a summary table.
-//!
-//! Until the Zenoh service exists this runs every bundled world through the same code the
-//! service will use: load and fit, tune and certify, then simulate the point robot from
-//! random starts.
+//! `natmo demo`: the main job. Certifies the bundled worlds (or reads their certificates
+//! from the cache), starts the service in process on loopback, runs the bundled client
+//! simulators against it over Zenoh — point robots in a sphere world, a star world and a
+//! 3-D world, the arms, the satellite — and prints one summary table.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Instant;
 
 use clap::Args;
+use rayon::prelude::*;
 
-use super::sim::{random_starts, run_all};
-use super::{CliError, TuneArgs, load_world};
-use natmo::certify;
-use natmo::nav::NavigationFunction;
-use natmo::sim::SimOptions;
-use natmo::world::{AnyWorld, World};
+use super::serve::{catalog_options, runtime};
+use super::{CliError, TuneArgs};
+use natmo::attitude::track::track;
+use natmo::bus::{BusConfig, Mode, RemoteArm, RemoteAttitude, RemoteNav, Server};
+use natmo::certify::cache::{CertCache, Source};
+use natmo::nav::kinematic::{KinematicNav, Task};
+use natmo::service::Catalog;
+use natmo::service::nav::{AnyService, WorldService};
+use natmo::sim::arm::ArmSimOptions;
+use natmo::sim::{PointFeedback, SimOptions};
 
 /// Arguments of `natmo demo`.
 #[derive(Args, Debug)]
 pub struct DemoArgs {
     /// Folder of world files.
     #[arg(long, default_value = "worlds")]
-    pub worlds: std::path::PathBuf,
-    /// Random starts simulated per world.
-    #[arg(long, default_value_t = 20)]
-    pub starts: usize,
+    pub worlds: PathBuf,
     /// Folder of robots (URDF arms with `.arm.toml` targets, satellite files).
     #[arg(long, default_value = "robots")]
-    pub robots: std::path::PathBuf,
+    pub robots: PathBuf,
+    /// Random starts per point-robot and satellite scenario.
+    #[arg(long, default_value_t = 6)]
+    pub starts: usize,
+    /// Listen on this endpoint (default: a free loopback port).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Option<String>,
+    /// Tune every world afresh and write no certificate cache.
+    #[arg(long)]
+    pub no_cache: bool,
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
 }
 
-/// Every bundled arm from its home configuration to its `.arm.toml` target, on its own
-/// dynamics (the same loop as `natmo arm-sim`).
-fn demo_arms(dir: &std::path::Path) -> Result<bool, CliError> {
-    let mut files: Vec<_> = match std::fs::read_dir(dir) {
-        Ok(rd) => rd
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "urdf"))
-            .filter(|p| p.with_extension("arm.toml").exists())
-            .collect(),
-        Err(_) => return Ok(true),
-    };
-    files.sort();
-    if files.is_empty() {
-        return Ok(true);
-    }
-    println!(
-        "\narms (home configuration to the .arm.toml target, natural motion with gravity compensation):"
-    );
-    let mut ok = true;
-    for f in files {
-        let args = super::robot::ArmSimArgs {
-            arm: super::robot::ArmArgs {
-                urdf: f,
-                ee: None,
-                package_path: Vec::new(),
-                target: None,
-                json: false,
-            },
-            start: None,
-            kp: None,
-            kd: None,
-            max_time: 10.0,
-            tolerance: 1e-3,
-            no_trajectory: true,
-            remote: None,
-        };
-        ok &= super::robot::run_sim(args)? == ExitCode::SUCCESS;
-    }
-    Ok(ok)
-}
-
-/// A short attitude census of the lee2010 satellite for every contract controller.
-fn demo_satellite(dir: &std::path::Path) -> Result<bool, CliError> {
-    let sat = natmo::attitude::satellite::resolve("lee2010", dir)
-        .map_err(|e| CliError::usage(e.to_string()))?;
-    let o = natmo::attitude::census::CensusOptions {
-        samples: 1000,
-        duration: sat.census_horizon(),
-        ..Default::default()
-    };
-    let report = natmo::attitude::census::census(&sat, &o, None);
-    println!(
-        "\nsatellite {} (1000 Haar-random starts, {} s):",
-        sat.name, o.duration
-    );
-    print!("{}", natmo::attitude::census::table(&report));
-    let mt = report
-        .controllers
-        .iter()
-        .find(|c| c.name == natmo::control::baselines::ControllerName::ModifiedTrace.name());
-    Ok(mt.is_none_or(|c| c.converged == c.runs))
-}
-
+/// One row of the summary.
 struct Row {
-    name: String,
-    dim: usize,
-    obstacles: usize,
-    form: &'static str,
-    k: f64,
-    lambda: Option<f64>,
-    certified: bool,
-    critical: Vec<usize>,
-    reached: usize,
+    scenario: String,
     runs: usize,
-    collided: usize,
-    median_time: f64,
-    secs: f64,
+    reached: usize,
+    /// Median time to the goal over the runs that reached, s.
+    time_s: Option<f64>,
+    /// Smallest clearance to the true obstacles (point robots), m.
+    clearance: Option<f64>,
+    /// Largest final error (distance, m; or angle, degrees, for the satellite).
+    error: f64,
+    error_unit: &'static str,
+    queries: usize,
+    p50_us: Option<f64>,
 }
 
-fn demo_world<const D: usize>(w: &World<D>, a: &DemoArgs) -> Result<Row, CliError> {
-    let t0 = Instant::now();
-    let opts = a.tune.options(D)?;
-    eprintln!(
-        "natmo demo: {} ({}-D, {} obstacles): tuning and certifying ...",
-        w.name,
-        D,
-        w.obstacles.len()
-    );
-    let t = certify::tune(w, &opts, &mut |l| tracing::info!("{}: {l}", w.name));
-    let starts = random_starts(w, &t, a.starts, 0, 1e-3);
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+fn progress(total: usize) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(total as u64);
+    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{msg:<40} {bar:30} {pos}/{len} runs [{elapsed}]")
+    {
+        pb.set_style(style);
+    }
+    pb
+}
+
+/// Point robots from random starts in a served world, the control from the service.
+fn point_robot<const D: usize>(
+    s: &WorldService<D>,
+    endpoint: &str,
+    starts: usize,
+    pb: &indicatif::ProgressBar,
+) -> Result<Row, CliError> {
+    let w = &s.world;
+    let client = super::serve::client(endpoint, None, 30.0)?.with_stats();
+    let fb = RemoteNav {
+        client: &client,
+        world: w.name.clone(),
+        kp: None,
+        kd: None,
+    };
+    let region = natmo::certify::region(w);
+    let mut free = |q: &[f64; D]| -> Result<bool, String> {
+        Ok(PointFeedback::<D>::feedback(&fb, q, &[0.0; D])?.is_some())
+    };
+    let pts = natmo::sim::random_starts_where(w, region.lo, region.hi, starts, 0, 1e-3, &mut free)
+        .map_err(CliError::usage)?;
     let o = SimOptions {
-        kp: t.kp,
-        kd: t.kd,
+        kp: s.tuned.kp,
+        kd: s.tuned.kd,
         record: false,
         ..SimOptions::default()
     };
-    let runs = run_all(w, &t, &starts, &o);
-    let mut times: Vec<f64> = runs
-        .iter()
-        .filter(|r| r.reached)
-        .map(|r| r.time_s)
+    let clearance = |q: &[f64; D]| w.clearance(q).0;
+    let runs: Vec<natmo::sim::Run> = pts
+        .par_iter()
+        .map(|p| {
+            let r = natmo::sim::simulate_with(&fb, w.destination, &clearance, p, &o);
+            pb.inc(1);
+            r
+        })
         .collect();
-    times.sort_by(f64::total_cmp);
+    if let Some(f) = runs.iter().find_map(|r| r.failure.clone()) {
+        return Err(CliError::usage(format!("demo: {}: {f}", w.name)));
+    }
+    let stats = client.stats();
     Ok(Row {
-        name: w.name.clone(),
-        dim: D,
-        obstacles: w.obstacles.len(),
-        form: t.nav.form().name(),
-        k: t.nav.k(),
-        lambda: t.nav.lambda(),
-        certified: t.certified,
-        critical: t.census.counts(),
-        reached: runs.iter().filter(|r| r.reached).count(),
+        scenario: format!(
+            "point robot, {} {}-D {} world",
+            w.name,
+            D,
+            if w.is_sphere_world() {
+                "sphere"
+            } else {
+                "star"
+            }
+        ),
         runs: runs.len(),
-        collided: runs.iter().filter(|r| r.collided).count(),
-        median_time: times.get(times.len() / 2).copied().unwrap_or(f64::NAN),
-        secs: t0.elapsed().as_secs_f64(),
+        reached: runs.iter().filter(|r| r.reached && !r.collided).count(),
+        time_s: median(
+            runs.iter()
+                .filter(|r| r.reached)
+                .map(|r| r.time_s)
+                .collect(),
+        ),
+        clearance: runs.iter().map(|r| r.min_clearance).reduce(f64::min),
+        error: runs.iter().map(|r| r.final_distance).fold(0.0, f64::max),
+        error_unit: "m",
+        queries: stats.calls,
+        p50_us: stats.quantile_us(0.5),
     })
+}
+
+/// An arm from its home configuration to its `.arm.toml` target, on its own dynamics here,
+/// with the torques from the service.
+fn arm(catalog: &Catalog, name: &str, endpoint: &str) -> Result<Option<Row>, CliError> {
+    let Some(e) = catalog.arm(name) else {
+        return Ok(None);
+    };
+    let Some(target) = e.config.target else {
+        return Ok(None);
+    };
+    let client = super::serve::client(endpoint, None, 30.0)?.with_stats();
+    let start = e.config.home.clone().unwrap_or_else(|| e.arm.home());
+    let nav = KinematicNav::new(
+        &e.arm,
+        Task::Hooke {
+            target: target.into(),
+        },
+    );
+    let opts = ArmSimOptions::default();
+    let ctl = RemoteArm {
+        client: &client,
+        robot: name.to_string(),
+        target,
+        gravity: opts.gravity,
+        kp: None,
+        kd: None,
+    };
+    let run = natmo::sim::arm::simulate_with(&e.arm, &ctl, &nav, &start, &opts, None);
+    if let Some(f) = run.failure {
+        return Err(CliError::usage(format!("demo: arm {name}: {f}")));
+    }
+    let stats = client.stats();
+    Ok(Some(Row {
+        scenario: format!("arm {name} ({} joints) to its target", e.arm.n()),
+        runs: 1,
+        reached: run.reached as usize,
+        time_s: run.reached.then_some(run.time_s),
+        clearance: None,
+        error: run.error,
+        error_unit: "m",
+        queries: stats.calls,
+        p50_us: stats.quantile_us(0.5),
+    }))
+}
+
+/// A satellite tracking a sinusoidal reference from Haar-random attitudes.
+fn satellite(
+    catalog: &Catalog,
+    name: &str,
+    endpoint: &str,
+    starts: usize,
+    pb: &indicatif::ProgressBar,
+) -> Result<Option<Row>, CliError> {
+    let Some(sat) = catalog.satellite(name) else {
+        return Ok(None);
+    };
+    let client = super::serve::client(endpoint, None, 30.0)?.with_stats();
+    let fb = RemoteAttitude {
+        client: &client,
+        satellite: name.to_string(),
+    };
+    let s = natmo::control::Sinusoid::default();
+    let reference = serde_json::json!({
+        "kind": "sinusoid",
+        "u": [s.u.x, s.u.y, s.u.z], "amp_u": s.amp_u, "freq_u": s.freq_u,
+        "v": [s.v.x, s.v.y, s.v.z], "amp_v": s.amp_v, "freq_v": s.freq_v,
+    });
+    let duration = sat.census_horizon();
+    let dt = natmo::attitude::RunOptions::for_satellite(&sat, duration, 0.0).dt;
+    let tracks: Vec<natmo::attitude::track::Track> =
+        natmo::attitude::census::starts(starts, 0, 0.5)
+            .par_iter()
+            .map(|st| {
+                let t = track(&sat, &fb, Some(&reference), st, dt, duration);
+                pb.inc(1);
+                t
+            })
+            .collect();
+    if let Some(f) = tracks.iter().find_map(|t| t.failure.clone()) {
+        return Err(CliError::usage(format!("demo: satellite {name}: {f}")));
+    }
+    let tol = 1f64.to_radians();
+    // Time to stay within 1° of the reference.
+    let settle: Vec<Option<f64>> = tracks
+        .iter()
+        .map(|t| {
+            let last_out = t.samples.iter().rposition(|s| s.error_angle >= tol);
+            match last_out {
+                None => Some(0.0),
+                Some(i) if i + 1 < t.samples.len() => Some(t.samples[i].t),
+                Some(_) => None,
+            }
+        })
+        .collect();
+    let stats = client.stats();
+    Ok(Some(Row {
+        scenario: format!("satellite {name} tracking a sinusoid"),
+        runs: tracks.len(),
+        reached: settle.iter().filter(|s| s.is_some()).count(),
+        time_s: median(settle.iter().flatten().copied().collect()),
+        clearance: None,
+        error: tracks
+            .iter()
+            .filter_map(|t| t.samples.last().map(|s| s.error_angle.to_degrees()))
+            .fold(0.0, f64::max),
+        error_unit: "°",
+        queries: stats.calls,
+        p50_us: stats.quantile_us(0.5),
+    }))
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("-".into(), |x| format!("{x:.digits$}"))
 }
 
 /// Run `natmo demo`.
 pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
+    let t_start = Instant::now();
+    for (dir, flag) in [(&a.worlds, "--worlds"), (&a.robots, "--robots")] {
+        if !dir.is_dir() {
+            return Err(CliError::usage(format!(
+                "{flag} {}: not a folder",
+                dir.display()
+            )));
+        }
+    }
+    if a.starts == 0 || a.starts > 1000 {
+        return Err(CliError::usage(format!(
+            "--starts {}: must be between 1 and 1000",
+            a.starts
+        )));
+    }
+    let cache = if a.no_cache {
+        CertCache::new(None)
+    } else {
+        CertCache::new(CertCache::default_dir())
+    };
+    let catalog = Arc::new(Catalog::new(catalog_options(&a.tune, cache, false)?));
     let files = super::world_files(&a.worlds)?;
     if files.is_empty() {
         return Err(CliError::usage(format!(
@@ -162,16 +291,21 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
             a.worlds.display()
         )));
     }
-    let mut rows = Vec::new();
-    for f in &files {
-        let row = match load_world(f)? {
-            AnyWorld::D2(w) => demo_world(&w, &a)?,
-            AnyWorld::D3(w) => demo_world(&w, &a)?,
-        };
-        rows.push(row);
+    let pb = progress(files.len());
+    pb.set_message("certifying the worlds");
+    let report = catalog.load_folders(&a.worlds, &a.robots, &|l| {
+        if l.starts_with("world ") {
+            pb.inc(1);
+        }
+    });
+    pb.finish_and_clear();
+    for s in &report.skipped {
+        eprintln!("natmo demo: skipped: {s}");
     }
+
+    // The worlds and their certificates.
     println!(
-        "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>9} {:>8} {:>10} {:>7}",
+        "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>7}",
         "world",
         "dim",
         "obstacles",
@@ -180,38 +314,128 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         "lambda",
         "certified",
         "critical points",
-        "reached",
-        "collided",
-        "median t s",
-        "wall s"
+        "tune s"
     );
-    let mut all_ok = true;
-    for r in &rows {
-        all_ok &= r.certified && r.reached == r.runs && r.collided == 0;
+    for (name, src) in &report.worlds {
+        let Some(svc) = catalog.world(name) else {
+            continue;
+        };
+        let r = svc.report();
         println!(
-            "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>9} {:>8} {:>10.1} {:>7.1}",
+            "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>7}",
             r.name,
             r.dim,
-            r.obstacles,
-            r.form,
+            r.obstacles.len(),
+            r.form.name(),
             r.k,
             r.lambda.map(|l| format!("{l:.0e}")).unwrap_or("-".into()),
             if r.certified { "yes" } else { "NO" },
-            format!("{:?}", r.critical),
+            format!("{:?}", r.counts()),
+            if *src == Source::Cache {
+                "cache".to_string()
+            } else {
+                format!("{:.1}", r.elapsed_s)
+            }
+        );
+    }
+    println!("(critical points by Morse index: [minima, saddles..., maxima])\n");
+
+    // The service, in process, on loopback.
+    let endpoint = a
+        .listen
+        .clone()
+        .unwrap_or_else(|| format!("tcp/127.0.0.1:{}", free_port()));
+    let cfg = BusConfig {
+        mode: Some(Mode::Peer),
+        listen: vec![endpoint.clone()],
+        ..Default::default()
+    }
+    .zenoh(&[])
+    .map_err(|e| CliError::usage(e.0))?;
+    let rt = runtime()?;
+    let server = rt
+        .block_on(Server::start(catalog.clone(), cfg, false))
+        .map_err(|e| CliError::usage(format!("demo: {}", e.0)))?;
+    eprintln!("natmo demo: serving on {endpoint}; the clients below ask it over Zenoh");
+
+    let point_worlds: Vec<&str> = ["me570", "star_boxes", "spatial"]
+        .into_iter()
+        .filter(|w| catalog.world(w).is_some())
+        .collect();
+    let arms: Vec<&str> = ["rr", "planar3", "scara"]
+        .into_iter()
+        .filter(|r| catalog.arm(r).is_some())
+        .collect();
+    let total = point_worlds.len() * a.starts + arms.len() + a.starts;
+    let pb = progress(total);
+    let mut rows = Vec::new();
+    let result = (|| -> Result<(), CliError> {
+        for w in &point_worlds {
+            pb.set_message(format!("point robot in {w}"));
+            let svc = catalog.world(w).expect("filtered above");
+            rows.push(match svc.as_ref() {
+                AnyService::D2(s) => point_robot(s, &endpoint, a.starts, &pb)?,
+                AnyService::D3(s) => point_robot(s, &endpoint, a.starts, &pb)?,
+            });
+        }
+        for r in &arms {
+            pb.set_message(format!("arm {r}"));
+            if let Some(row) = arm(&catalog, r, &endpoint)? {
+                rows.push(row);
+            }
+            pb.inc(1);
+        }
+        pb.set_message("satellite lee2010");
+        if let Some(row) = satellite(&catalog, "lee2010", &endpoint, a.starts, &pb)? {
+            rows.push(row);
+        }
+        Ok(())
+    })();
+    pb.finish_and_clear();
+    let served = server.stats();
+    let _ = rt.block_on(server.close());
+    result?;
+
+    println!(
+        "{:<40} {:>8} {:>10} {:>13} {:>12} {:>8} {:>9}",
+        "scenario (client over Zenoh)",
+        "reached",
+        "t goal s",
+        "min clear m",
+        "final error",
+        "queries",
+        "p50 µs"
+    );
+    let mut ok = report.skipped.is_empty();
+    for r in &rows {
+        ok &= r.reached == r.runs;
+        println!(
+            "{:<40} {:>8} {:>10} {:>13} {:>12} {:>8} {:>9}",
+            r.scenario,
             format!("{}/{}", r.reached, r.runs),
-            r.collided,
-            r.median_time,
-            r.secs
+            opt(r.time_s, 2),
+            opt(r.clearance, 4),
+            format!("{:.2e} {}", r.error, r.error_unit),
+            r.queries,
+            opt(r.p50_us, 0)
         );
     }
     println!(
-        "(critical points by Morse index: [minima, saddles..., maxima]; runs start at rest at random free points)"
+        "({} queries served in all, {} refused; point robots start at rest at random free points, reached = within 1 mm with no contact; arms within 1 mm; the satellite within 1° of its reference; wall {:.1} s)",
+        served.served,
+        served.failed,
+        t_start.elapsed().as_secs_f64()
     );
-    all_ok &= demo_arms(&a.robots)?;
-    all_ok &= demo_satellite(&a.robots)?;
-    Ok(if all_ok {
+    Ok(if ok {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     })
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .unwrap_or(7447)
 }

@@ -2,6 +2,7 @@
 
 mod attitude;
 mod bench;
+mod bench_bus;
 mod check;
 mod cspace;
 mod demo;
@@ -34,6 +35,8 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Ask a running service: print the reply to KEY as JSON (exit 2 on an error reply).
     Query(serve::QueryArgs),
+    /// A Zenoh router for several `natmo serve` instances and their clients.
+    Router(serve::RouterArgs),
     /// Validate a world, fit its obstacles, tune k (and lambda) and certify the result.
     Check(check::CheckArgs),
     /// Evaluate a world's navigation function on JSON lines from stdin.
@@ -157,6 +160,7 @@ pub fn main() -> ExitCode {
         Command::Demo(a) => demo::run(a),
         Command::Serve(a) => serve::run(a),
         Command::Query(a) => serve::run_query(a),
+        Command::Router(a) => serve::run_router(a),
         Command::Check(a) => check::run(a),
         Command::Nav(a) => nav::run(a),
         Command::Sim(a) => sim::run(a),
@@ -232,7 +236,9 @@ fn one_line(e: &clap::Error) -> String {
 
 fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_env("NATMO_LOG").unwrap_or_else(|_| {
-        tracing_subscriber::EnvFilter::new("warn,zenoh::net::routing::hat=error")
+        tracing_subscriber::EnvFilter::new(
+            "warn,zenoh::net::routing::hat=error,zenoh::net::runtime::orchestrator=error",
+        )
     });
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)

@@ -143,10 +143,10 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
     } else {
         CertCache::new(a.cache.clone().or_else(CertCache::default_dir))
     };
-    let config = a
+    let (config, listen) = a
         .bus
         .bus()
-        .zenoh(&[natmo::bus::DEFAULT_ENDPOINT])
+        .resolve(&[natmo::bus::DEFAULT_ENDPOINT])
         .map_err(|e| CliError::usage(e.0))?;
     let catalog = Arc::new(Catalog::new(catalog_options(&a.tune, cache, a.allow_load)?));
     let t0 = std::time::Instant::now();
@@ -167,17 +167,18 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         report.satellites.len(),
         t0.elapsed().as_secs_f64()
     );
-    let endpoints = config
-        .get_json("listen/endpoints")
-        .unwrap_or_else(|_| "?".into());
+    let endpoints = if listen.is_empty() {
+        "no endpoint (connected to the others)".to_string()
+    } else {
+        listen.join(", ")
+    };
     let rt = runtime()?;
     rt.block_on(async move {
         let server = Server::start(catalog, config, a.echo)
             .await
             .map_err(|e| CliError::usage(e.0))?;
         eprintln!(
-            "natmo: serving on {} (instance {})",
-            endpoints_text(&endpoints),
+            "natmo: serving on {endpoints} (instance {})",
             server.instance()
         );
         shutdown_signal().await;
@@ -190,25 +191,41 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
     })
 }
 
-/// `["tcp/127.0.0.1:7447"]` (or a mode map) as `tcp/127.0.0.1:7447`.
-fn endpoints_text(json: &str) -> String {
-    let v: serde_json::Value = serde_json::from_str(json).unwrap_or_default();
-    let mut out = Vec::new();
-    let mut walk = |v: &serde_json::Value| {
-        if let Some(a) = v.as_array() {
-            out.extend(a.iter().filter_map(|x| x.as_str().map(str::to_string)));
-        }
-    };
-    match &v {
-        serde_json::Value::Object(m) => m.values().for_each(&mut walk),
-        other => walk(other),
+/// Arguments of `natmo router`.
+#[derive(Args, Debug)]
+pub struct RouterArgs {
+    /// Listen on this Zenoh endpoint (repeatable; default tcp/127.0.0.1:7447).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// Connect to this Zenoh endpoint (repeatable: other routers).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// A Zenoh JSON5 configuration (authentication, TLS, ACLs); flags override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+/// Run `natmo router`: a Zenoh router that serves nothing itself, for `natmo serve`
+/// instances (`--connect` to it) and their clients.
+pub fn run_router(a: RouterArgs) -> Result<ExitCode, CliError> {
+    let (config, listen) = BusConfig {
+        mode: Some(Mode::Router),
+        listen: a.listen,
+        connect: a.connect,
+        config_file: a.config,
     }
-    out.dedup();
-    if out.is_empty() {
-        json.to_string()
-    } else {
-        out.join(", ")
-    }
+    .resolve(&[natmo::bus::DEFAULT_ENDPOINT])
+    .map_err(|e| CliError::usage(e.0))?;
+    let rt = runtime()?;
+    rt.block_on(async move {
+        let session = zenoh::open(config)
+            .await
+            .map_err(|e| CliError::usage(format!("cannot open the Zenoh router: {e}")))?;
+        eprintln!("natmo: routing on {}", listen.join(", "));
+        shutdown_signal().await;
+        let _ = session.close().await;
+        Ok(ExitCode::SUCCESS)
+    })
 }
 
 /// Arguments of `natmo query`.
@@ -218,9 +235,14 @@ pub struct QueryArgs {
     pub key: String,
     /// The request: JSON (TOML text for natmo/load/world/...); `-` reads stdin; default `{}`.
     pub payload: Option<String>,
-    /// The service's endpoint.
-    #[arg(long, value_name = "ENDPOINT", default_value = natmo::bus::DEFAULT_ENDPOINT)]
-    pub connect: String,
+    /// The service's endpoint (default: the --config file's `connect`, else
+    /// tcp/127.0.0.1:7447).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Option<String>,
+    /// Print every reply (one JSON value per line: several instances behind a router each
+    /// answer natmo/info), errors included.
+    #[arg(long)]
+    pub all: bool,
     /// A Zenoh JSON5 configuration for the client session (credentials, TLS).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -231,20 +253,38 @@ pub struct QueryArgs {
 
 /// Open a client session for the command line.
 pub fn client(connect: &str, config: Option<PathBuf>, timeout: f64) -> Result<Client, CliError> {
+    open_client(Some(connect), config, timeout)
+}
+
+/// A client of `connect`, or of the config file's `connect` (else the default endpoint).
+fn open_client(
+    connect: Option<&str>,
+    config: Option<PathBuf>,
+    timeout: f64,
+) -> Result<Client, CliError> {
     if !(timeout.is_finite() && timeout > 0.0) {
         return Err(CliError::usage(format!(
             "--timeout {timeout}: must be a number > 0"
         )));
     }
+    let connect = match (connect, &config) {
+        (Some(c), _) => vec![c.to_string()],
+        (None, Some(_)) => Vec::new(),
+        (None, None) => vec![natmo::bus::DEFAULT_ENDPOINT.to_string()],
+    };
+    let what = connect
+        .first()
+        .cloned()
+        .unwrap_or_else(|| "the --config endpoints".into());
     let cfg = BusConfig {
         mode: Some(Mode::Client),
-        connect: vec![connect.to_string()],
+        connect,
         config_file: config,
         ..Default::default()
     };
     Client::open(&cfg)
         .map(|c| c.with_timeout(std::time::Duration::from_secs_f64(timeout)))
-        .map_err(|e| CliError::usage(format!("--connect {connect}: {}", e.0)))
+        .map_err(|e| CliError::usage(format!("--connect {what}: {}", e.0)))
 }
 
 /// Run `natmo query`: the reply as JSON on stdout; exit 2 with the error on stderr.
@@ -259,7 +299,26 @@ pub fn run_query(a: QueryArgs) -> Result<ExitCode, CliError> {
         }
         Some(s) => s.as_bytes().to_vec(),
     };
-    let c = client(&a.connect, a.config, a.timeout)?;
+    let c = open_client(a.connect.as_deref(), a.config, a.timeout)?;
+    if a.all {
+        let replies = c.request_all(&a.key, &payload);
+        let _ = c.close();
+        let replies = replies.map_err(CliError::usage)?;
+        if replies.is_empty() {
+            return Err(CliError::usage(format!("{}: no reply", a.key)));
+        }
+        for r in &replies {
+            match r {
+                Ok(b) => println!("{}", String::from_utf8_lossy(b)),
+                Err(e) => println!("{}", e.to_json()),
+            }
+        }
+        return Ok(if replies.iter().all(|r| r.is_ok()) {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(2)
+        });
+    }
     let result = c.request(&a.key, &payload);
     let _ = c.close();
     match result {

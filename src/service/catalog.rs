@@ -72,6 +72,17 @@ impl<'a> Key<'a> {
         })
     }
 
+    /// Whether this is a single evaluation (`nav` without a goal, `arm`, `attitude`, at most
+    /// 2 KiB, not a batch): answered in about a microsecond (`natmo bench bus`), less than
+    /// handing it to another thread costs.
+    pub fn is_quick(&self, payload: &[u8]) -> bool {
+        let has = |needle: &[u8]| payload.windows(needle.len()).any(|w| w == needle);
+        payload.len() <= 2048
+            && matches!(self, Key::Nav(_) | Key::Arm(_) | Key::Attitude(_))
+            && !has(b"\"batch\"")
+            && !has(b"\"goal\"")
+    }
+
     /// Whether answering may take seconds (tuning a new goal, loading): such requests run
     /// apart from the evaluations, so that they never delay them.
     pub fn is_slow(&self, payload: &[u8]) -> bool {
@@ -464,6 +475,13 @@ impl Catalog {
             }
             Key::Nav(w) => {
                 let s = self.find("world", w, self.world(w))?;
+                // The common case, one well-formed request, without the detour through a
+                // JSON value; anything else takes the path that names what is wrong.
+                if payload.len() <= limits.max_payload_bytes
+                    && let Ok(r) = serde_json::from_slice::<NavRequest>(payload)
+                {
+                    return to_bytes(&s.nav(&r, limits)?);
+                }
                 let v = json_payload(payload, limits)?;
                 let out = one_or_batch(v, limits, |item| {
                     let r: NavRequest = from_value(item, "nav request")?;

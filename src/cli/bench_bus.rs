@@ -1,0 +1,366 @@
+//! `natmo bench bus`: the service's round trip, throughput, batch latency, memory and start-up,
+//! each side by side in the same run with a raw Zenoh echo queryable in the same server
+//! process (`natmo serve --echo`), so that the figures are ratios to what Zenoh itself costs
+//! on this machine at this moment.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use serde_json::{Value, json};
+
+use super::CliError;
+use natmo::bus::{Client, ClientError};
+use natmo::service::nav::NavRequest;
+
+/// Arguments of `natmo bench bus`.
+#[derive(Args, Debug)]
+pub struct BusBenchArgs {
+    /// Round trips per series (nav and echo, interleaved).
+    #[arg(long, default_value_t = 4000)]
+    pub queries: usize,
+    /// Seconds per throughput series.
+    #[arg(long, default_value_t = 3.0)]
+    pub seconds: f64,
+    /// Concurrent clients of the throughput series.
+    #[arg(long, default_value_t = 8)]
+    pub clients: usize,
+    /// Also measure the Python client against the raw echo (needs this interpreter with
+    /// eclipse-zenoh, e.g. .venv/bin/python).
+    #[arg(long, value_name = "PYTHON")]
+    pub python: Option<PathBuf>,
+    /// Folder of world files served.
+    #[arg(long, default_value = "worlds")]
+    pub worlds: PathBuf,
+    /// Folder of robots served.
+    #[arg(long, default_value = "robots")]
+    pub robots: PathBuf,
+    /// Print JSON only.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A `natmo serve` child, killed on drop.
+struct Serve {
+    child: Child,
+    endpoint: String,
+    startup_s: f64,
+}
+
+impl Drop for Serve {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn free_port() -> Result<u16, CliError> {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| CliError::usage(format!("no free port: {e}")))
+}
+
+fn spawn_serve(worlds: &Path, robots: &Path, cache: &Path) -> Result<Serve, CliError> {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let exe = std::env::current_exe().map_err(|e| CliError::usage(e.to_string()))?;
+    let t0 = Instant::now();
+    let mut child = Command::new(exe)
+        .args(["serve", "--echo", "--listen", &endpoint, "--cache"])
+        .arg(cache)
+        .arg("--worlds")
+        .arg(worlds)
+        .arg("--robots")
+        .arg(robots)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .map_err(|e| CliError::usage(format!("cannot start natmo serve: {e}")))?;
+    let err = child.stderr.take().expect("piped");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(err).lines().map_while(Result::ok) {
+            if line.starts_with("natmo: serving on") {
+                let _ = tx.send(());
+            }
+        }
+    });
+    let mut serve = Serve {
+        child,
+        endpoint,
+        startup_s: 0.0,
+    };
+    rx.recv_timeout(Duration::from_secs(300))
+        .map_err(|_| CliError::usage("natmo serve did not start within 300 s"))?;
+    serve.startup_s = t0.elapsed().as_secs_f64();
+    Ok(serve)
+}
+
+fn rss_mb(pid: u32) -> Option<f64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let kb: f64 = s
+        .lines()
+        .find(|l| l.starts_with("VmRSS:"))?
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()?;
+    Some(kb / 1024.0)
+}
+
+fn quantiles(v: &mut [f64]) -> Value {
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+    json!({"n": v.len(), "p50_us": q(0.5), "p90_us": q(0.9), "p99_us": q(0.99)})
+}
+
+fn call(c: &Client, key: &str, body: &[u8]) -> Result<f64, CliError> {
+    let t0 = Instant::now();
+    c.request(key, body)
+        .map_err(|e: ClientError| CliError::usage(format!("{key}: {e}")))?;
+    Ok(t0.elapsed().as_secs_f64() * 1e6)
+}
+
+/// Queries per second of `clients` concurrent sessions on `key` for `secs`.
+fn throughput(
+    endpoint: &str,
+    clients: usize,
+    secs: f64,
+    key: &str,
+    body: &[u8],
+) -> Result<f64, CliError> {
+    let sessions: Vec<Client> = (0..clients)
+        .map(|_| super::serve::client(endpoint, None, 10.0))
+        .collect::<Result<_, _>>()?;
+    let deadline = Instant::now() + Duration::from_secs_f64(secs);
+    let t0 = Instant::now();
+    let counts: Vec<Result<usize, CliError>> = std::thread::scope(|s| {
+        let hs: Vec<_> = sessions
+            .iter()
+            .map(|c| {
+                s.spawn(move || -> Result<usize, CliError> {
+                    let mut n = 0;
+                    while Instant::now() < deadline {
+                        c.request(key, body)
+                            .map_err(|e| CliError::usage(format!("{key}: {e}")))?;
+                        n += 1;
+                    }
+                    Ok(n)
+                })
+            })
+            .collect();
+        hs.into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(CliError::usage("a client thread panicked")))
+            })
+            .collect()
+    });
+    let n: usize = counts
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?
+        .iter()
+        .sum();
+    for c in sessions {
+        let _ = c.close();
+    }
+    Ok(n as f64 / t0.elapsed().as_secs_f64())
+}
+
+const PYTHON_BENCH: &str = r#"
+import json, sys, time, zenoh
+endpoint, n = sys.argv[1], int(sys.argv[2])
+conf = zenoh.Config.from_json5(json.dumps({"mode": "client", "connect": {"endpoints": [endpoint]},
+    "scouting": {"multicast": {"enabled": False}}}))
+nav = json.dumps({"q": [-7.0, 1.0], "dq": [0.1, 0.0]}).encode()
+with zenoh.open(conf) as s:
+    qn = s.declare_querier("natmo/nav/me570", timeout=10.0)
+    probe = [r.ok.payload.to_bytes() for r in qn.get(payload=nav) if r.ok][0]
+    echo_body = nav + b" " * max(0, len(probe) - len(nav))
+    qe = s.declare_querier("natmo/bench/echo", timeout=10.0)
+    out = {"nav": [], "echo": []}
+    for i in range(n):
+        for name, q, body in (("nav", qn, nav), ("echo", qe, echo_body)):
+            t0 = time.perf_counter()
+            got = [r.ok.payload.to_bytes() for r in q.get(payload=body) if r.ok]
+            out[name].append((time.perf_counter() - t0) * 1e6)
+            assert got, name
+    print(json.dumps(out))
+"#;
+
+/// Run `natmo bench bus`.
+pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
+    if a.queries == 0 || a.clients == 0 || !(a.seconds > 0.0 && a.seconds.is_finite()) {
+        return Err(CliError::usage(
+            "--queries, --clients: at least 1; --seconds: a number > 0",
+        ));
+    }
+    let cache = std::env::temp_dir().join(format!("natmo-bench-cache-{}", std::process::id()));
+    let say = |m: &str| {
+        if !a.json {
+            eprintln!("natmo bench bus: {m}");
+        }
+    };
+    // Start-up: cold (tunes and fills the cache), then warm (reads it).
+    say("starting natmo serve (cold cache)");
+    let cold = spawn_serve(&a.worlds, &a.robots, &cache)?;
+    let cold_s = cold.startup_s;
+    drop(cold);
+    say("starting natmo serve (warm cache)");
+    let serve = spawn_serve(&a.worlds, &a.robots, &cache)?;
+    let rss_start = rss_mb(serve.child.id());
+    let c = super::serve::client(&serve.endpoint, None, 10.0)?;
+
+    // Payloads: the echo carries as many bytes each way as a nav round trip's reply.
+    let nav_body = serde_json::to_vec(&NavRequest {
+        q: vec![-7.0, 1.0],
+        dq: Some(vec![0.1, 0.0]),
+        ..Default::default()
+    })
+    .map_err(|e| CliError::usage(e.to_string()))?;
+    let reply_len = c
+        .request("natmo/nav/me570", &nav_body)
+        .map_err(|e| CliError::usage(format!("natmo/nav/me570: {e}")))?
+        .len();
+    let mut echo_body = nav_body.clone();
+    echo_body.resize(reply_len.max(nav_body.len()), b' ');
+
+    // Round trips, interleaved so both series see the same machine.
+    say("round trips");
+    for _ in 0..200 {
+        call(&c, "natmo/nav/me570", &nav_body)?;
+        call(&c, "natmo/bench/echo", &echo_body)?;
+    }
+    let (mut nav, mut echo) = (Vec::new(), Vec::new());
+    for _ in 0..a.queries {
+        nav.push(call(&c, "natmo/nav/me570", &nav_body)?);
+        echo.push(call(&c, "natmo/bench/echo", &echo_body)?);
+    }
+    let nav_q = quantiles(&mut nav);
+    let echo_q = quantiles(&mut echo);
+
+    // Throughput, each series in turn, twice, keeping the better of each.
+    say("throughput");
+    let mut tn: f64 = 0.0;
+    let mut te: f64 = 0.0;
+    for _ in 0..2 {
+        tn = tn.max(throughput(
+            &serve.endpoint,
+            a.clients,
+            a.seconds,
+            "natmo/nav/me570",
+            &nav_body,
+        )?);
+        te = te.max(throughput(
+            &serve.endpoint,
+            a.clients,
+            a.seconds,
+            "natmo/bench/echo",
+            &echo_body,
+        )?);
+    }
+
+    // A batch of 1000 nav requests in the 70-circle world.
+    say("batches");
+    let batch = json!({"batch": (0..1000).map(|i| {
+        let t = i as f64 * 0.006283;
+        json!({"q": [8.5 * t.cos(), 8.5 * t.sin()]})
+    }).collect::<Vec<_>>()});
+    let batch_body = serde_json::to_vec(&batch).map_err(|e| CliError::usage(e.to_string()))?;
+    let first = c
+        .request("natmo/nav/ompl_circles", &batch_body)
+        .map_err(|e| CliError::usage(format!("natmo/nav/ompl_circles: {e}")))?;
+    let v: Value = serde_json::from_slice(&first).map_err(|e| CliError::usage(e.to_string()))?;
+    let items = v["batch"].as_array().map_or(0, |b| b.len());
+    let failed = v["batch"]
+        .as_array()
+        .map_or(0, |b| b.iter().filter(|x| x.get("error").is_some()).count());
+    let mut bt: Vec<f64> = (0..30)
+        .map(|_| call(&c, "natmo/nav/ompl_circles", &batch_body))
+        .collect::<Result<_, _>>()?;
+    let batch_q = quantiles(&mut bt);
+    let rss_end = rss_mb(serve.child.id());
+
+    // Python: the client module's way (a declared querier per key) against the echo.
+    let python = match &a.python {
+        None => Value::Null,
+        Some(py) => {
+            say("python client");
+            let o = Command::new(py)
+                .args([
+                    "-c",
+                    PYTHON_BENCH,
+                    &serve.endpoint,
+                    &a.queries.min(2000).to_string(),
+                ])
+                .output()
+                .map_err(|e| CliError::usage(format!("--python {}: {e}", py.display())))?;
+            if !o.status.success() {
+                return Err(CliError::usage(format!(
+                    "--python {}: {}",
+                    py.display(),
+                    String::from_utf8_lossy(&o.stderr)
+                        .lines()
+                        .last()
+                        .unwrap_or("failed")
+                )));
+            }
+            let mut v: Value =
+                serde_json::from_slice(&o.stdout).map_err(|e| CliError::usage(e.to_string()))?;
+            let mut take = |k: &str| -> Vec<f64> {
+                v[k].as_array_mut()
+                    .map(|a| a.iter().filter_map(Value::as_f64).collect())
+                    .unwrap_or_default()
+            };
+            let (mut pn, mut pe) = (take("nav"), take("echo"));
+            let (qn, qe) = (quantiles(&mut pn), quantiles(&mut pe));
+            json!({
+                "nav": qn,
+                "raw_echo": qe,
+                "p50_ratio": qn["p50_us"].as_f64().unwrap_or(f64::NAN) / qe["p50_us"].as_f64().unwrap_or(f64::NAN),
+            })
+        }
+    };
+    let ratio = |a: &Value, b: &Value, k: &str| {
+        a[k].as_f64().unwrap_or(f64::NAN) / b[k].as_f64().unwrap_or(f64::NAN)
+    };
+    let out = json!({
+        "machine": {"cpus": std::thread::available_parallelism().map_or(0, |n| n.get())},
+        "payload_bytes": {"nav_request": nav_body.len(), "nav_reply": reply_len, "echo": echo_body.len()},
+        "round_trip": {
+            "nav": nav_q,
+            "raw_echo": echo_q,
+            "p50_ratio": ratio(&nav_q, &echo_q, "p50_us"),
+            "p99_ratio": ratio(&nav_q, &echo_q, "p99_us"),
+        },
+        "throughput_qps": {
+            "clients": a.clients,
+            "nav": tn,
+            "raw_echo": te,
+            "ratio": tn / te,
+        },
+        "batch_1000_ompl_circles": {"items": items, "failed": failed, "round_trip": batch_q},
+        "python": python,
+        "serve": {
+            "rss_mb_at_start": rss_start,
+            "rss_mb_after_bench": rss_end,
+            "startup_cold_s": cold_s,
+            "startup_warm_s": serve.startup_s,
+        },
+    });
+    let _ = c.close();
+    drop(serve);
+    let _ = std::fs::remove_dir_all(&cache);
+    println!(
+        "{}",
+        if a.json {
+            serde_json::to_string(&out)
+        } else {
+            serde_json::to_string_pretty(&out)
+        }
+        .unwrap_or_default()
+    );
+    Ok(std::process::ExitCode::SUCCESS)
+}

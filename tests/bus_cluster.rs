@@ -1,0 +1,759 @@
+//! Several `natmo serve` processes on loopback, behind a Zenoh router: instances that own
+//! different worlds, replicas of one world that fail over when one is SIGKILLed, and
+//! user/password authentication (a config of the test's own, and the ones of
+//! `examples/zenoh/`).
+//!
+//! Every child runs under a guard that kills it when dropped (also when a test panics), and
+//! every wait is bounded.
+
+mod common;
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::thread;
+use std::time::{Duration, Instant};
+
+use common::{cache_dir, free_port, root};
+use natmo::bus::{Client, ClientError};
+
+/// How long a `natmo serve` may take to say it serves (a cold certificate cache tunes the
+/// worlds first; a warm one takes well under a second).
+const SERVE_TIMEOUT: Duration = Duration::from_secs(120);
+/// How long a `natmo query` may run before the test kills it.
+const QUERY_TIMEOUT: Duration = Duration::from_secs(20);
+/// The per-query timeout of the clients of these tests.
+const CALL_TIMEOUT: Duration = Duration::from_secs(2);
+/// A nav request valid in me570 and in star_boxes.
+const NAV: &[u8] = br#"{"q":[-7.0,1.0]}"#;
+
+/// A folder under the system's temporary folder, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(what: &str) -> Scratch {
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let p = std::env::temp_dir().join(format!(
+            "natmo-bus-cluster-{}-{}-{what}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        ));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).expect("create a scratch folder");
+        Scratch(p)
+    }
+
+    /// A scratch folder holding copies of these bundled worlds.
+    fn worlds(names: &[&str]) -> Scratch {
+        let s = Scratch::new("worlds");
+        for n in names {
+            let f = format!("{n}.toml");
+            std::fs::copy(root().join("worlds").join(&f), s.0.join(&f)).expect("copy a world");
+        }
+        s
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+
+    fn arg(&self) -> String {
+        self.0.display().to_string()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn tcp(port: u16) -> String {
+    format!("tcp/127.0.0.1:{port}")
+}
+
+/// A running `natmo serve`, killed when dropped.
+struct Serve {
+    name: &'static str,
+    child: Child,
+    instance: String,
+    log: Arc<Mutex<Vec<String>>>,
+}
+
+impl Serve {
+    /// Start `natmo serve ARGS` in `cwd` (with the shared certificate cache) and wait until
+    /// it says `natmo: serving on ...`.
+    fn start(name: &'static str, cwd: &Path, args: &[String]) -> Serve {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
+            .arg("serve")
+            .args(args)
+            .arg("--cache")
+            .arg(cache_dir())
+            .current_dir(cwd)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn natmo serve");
+        let err = child.stderr.take().expect("stderr is piped");
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let (tx, rx) = mpsc::channel::<String>();
+        let keep = log.clone();
+        // Drain stderr for the whole life of the child, so that it never blocks on a full
+        // pipe; the lines are shown when something fails.
+        thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                if line.starts_with("natmo: serving on") {
+                    let _ = tx.send(line.clone());
+                }
+                keep.lock().unwrap().push(line);
+            }
+        });
+        let mut s = Serve {
+            name,
+            child,
+            instance: String::new(),
+            log,
+        };
+        let t0 = Instant::now();
+        let line = loop {
+            match rx.recv_timeout(Duration::from_millis(100)) {
+                Ok(l) => break l,
+                Err(mpsc::RecvTimeoutError::Timeout) => {}
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    let status = s.child.wait().ok();
+                    panic!(
+                        "{name}: natmo serve ended before serving ({status:?}):\n{}",
+                        s.log()
+                    );
+                }
+            }
+            if let Ok(Some(status)) = s.child.try_wait() {
+                panic!(
+                    "{name}: natmo serve exited before serving ({status}):\n{}",
+                    s.log()
+                );
+            }
+            assert!(
+                t0.elapsed() < SERVE_TIMEOUT,
+                "{name}: natmo serve did not serve within {SERVE_TIMEOUT:?}:\n{}",
+                s.log()
+            );
+        };
+        s.instance = line
+            .rsplit_once("(instance ")
+            .and_then(|(_, r)| r.strip_suffix(')'))
+            .unwrap_or_else(|| panic!("{name}: no instance id in {line:?}"))
+            .to_string();
+        eprintln!(
+            "{name}: instance {} ready in {:.2} s",
+            s.instance,
+            t0.elapsed().as_secs_f64()
+        );
+        s
+    }
+
+    /// `--mode router --listen tcp/127.0.0.1:PORT`, with no worlds and no robots.
+    fn router(port: u16, empty: &Scratch) -> Serve {
+        Serve::start(
+            "router",
+            root(),
+            &[
+                "--mode".into(),
+                "router".into(),
+                "--listen".into(),
+                tcp(port),
+                "--worlds".into(),
+                empty.arg(),
+                "--robots".into(),
+                empty.arg(),
+            ],
+        )
+    }
+
+    /// A peer connected to the router on `router`, listening on a port of its own, serving
+    /// the worlds of `worlds`.
+    fn peer(name: &'static str, router: u16, worlds: &Scratch, robots: &Scratch) -> Serve {
+        Serve::start(
+            name,
+            root(),
+            &[
+                "--mode".into(),
+                "peer".into(),
+                "--connect".into(),
+                tcp(router),
+                "--listen".into(),
+                tcp(free_port()),
+                "--worlds".into(),
+                worlds.arg(),
+                "--robots".into(),
+                robots.arg(),
+            ],
+        )
+    }
+
+    fn log(&self) -> String {
+        self.log.lock().map(|l| l.join("\n")).unwrap_or_default()
+    }
+
+    /// SIGKILL (what `Child::kill` sends on Unix), then reap.
+    fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Serve {
+    fn drop(&mut self) {
+        self.kill();
+        if thread::panicking() {
+            eprintln!(
+                "--- {} ({}) stderr ---\n{}",
+                self.name,
+                self.instance,
+                self.log()
+            );
+        }
+    }
+}
+
+/// Run `f` on a thread of its own, failing the test after `limit`.
+fn bounded<T: Send + 'static>(
+    what: &str,
+    limit: Duration,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> T {
+    let (tx, rx) = mpsc::channel();
+    thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    match rx.recv_timeout(limit) {
+        Ok(v) => v,
+        Err(mpsc::RecvTimeoutError::Timeout) => panic!("{what}: did not finish within {limit:?}"),
+        Err(mpsc::RecvTimeoutError::Disconnected) => panic!("{what}: panicked"),
+    }
+}
+
+/// A client of the router on `port`, with [`CALL_TIMEOUT`] per call.
+fn client(port: u16) -> Client {
+    let e = tcp(port);
+    bounded("open a client", Duration::from_secs(15), move || {
+        Client::connect(&e)
+            .unwrap_or_else(|err| panic!("connect to {e}: {err}"))
+            .with_timeout(CALL_TIMEOUT)
+    })
+}
+
+/// One call, bounded: `Ok(instance)` or the error's text.
+fn call(c: &Client, key: &str, payload: &'static [u8]) -> Result<(Vec<u8>, String), ClientError> {
+    let (c, k) = (c.clone(), key.to_string());
+    bounded(key, CALL_TIMEOUT + Duration::from_secs(5), move || {
+        c.request_from(&k, payload)
+            .map(|(b, from)| (b, from.unwrap_or_default()))
+    })
+}
+
+/// The instances alive, bounded.
+fn alive(c: &Client) -> Vec<String> {
+    let c = c.clone();
+    bounded("liveliness", Duration::from_secs(10), move || {
+        c.alive().unwrap_or_else(|e| panic!("liveliness: {e}"))
+    })
+}
+
+/// Poll `f` every 100 ms until it is true, failing after `limit` with `what` and the last
+/// value seen.
+fn wait_until<T: std::fmt::Debug>(
+    what: &str,
+    limit: Duration,
+    mut f: impl FnMut() -> (bool, T),
+) -> T {
+    let t0 = Instant::now();
+    loop {
+        let (ok, v) = f();
+        if ok {
+            return v;
+        }
+        assert!(
+            t0.elapsed() < limit,
+            "{what}: not within {limit:?} (last: {v:?})"
+        );
+        thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn sorted(mut v: Vec<String>) -> Vec<String> {
+    v.sort();
+    v
+}
+
+/// Wait until `key` is answered successfully, and return the instance that answered.
+fn answered_by(c: &Client, key: &str) -> String {
+    wait_until(
+        &format!("{key} answered"),
+        Duration::from_secs(10),
+        || match call(c, key, NAV) {
+            Ok((_, from)) => (true, from),
+            Err(e) => (false, e.to_string()),
+        },
+    )
+}
+
+#[test]
+fn instances_with_different_worlds_behind_a_router() {
+    let empty = Scratch::new("empty");
+    let (wa, wb) = (
+        Scratch::worlds(&["me570"]),
+        Scratch::worlds(&["star_boxes"]),
+    );
+    let p0 = free_port();
+    let router = Serve::router(p0, &empty);
+    let a = Serve::peer("A", p0, &wa, &empty);
+    let b = Serve::peer("B", p0, &wb, &empty);
+    let c = client(p0);
+
+    let want = sorted(vec![
+        router.instance.clone(),
+        a.instance.clone(),
+        b.instance.clone(),
+    ]);
+    wait_until("all three instances alive", Duration::from_secs(10), || {
+        let v = alive(&c);
+        (v == want, v)
+    });
+
+    // Each world from the instance that owns it (the declarations may still be travelling).
+    assert_eq!(
+        answered_by(&c, "natmo/nav/me570"),
+        a.instance,
+        "me570 is A's"
+    );
+    assert_eq!(
+        answered_by(&c, "natmo/nav/star_boxes"),
+        b.instance,
+        "star_boxes is B's"
+    );
+    for _ in 0..5 {
+        let (body, from) = call(&c, "natmo/nav/me570", NAV).expect("nav me570");
+        assert_eq!(from, a.instance);
+        let v: serde_json::Value = serde_json::from_slice(&body).unwrap();
+        assert!(
+            v["phi"].as_f64().is_some_and(|p| (0.0..1.0).contains(&p)),
+            "{v}"
+        );
+        let (_, from) = call(&c, "natmo/nav/star_boxes", NAV).expect("nav star_boxes");
+        assert_eq!(from, b.instance);
+    }
+    let (_, from) = call(&c, "natmo/world/me570", b"{}").expect("world me570");
+    assert_eq!(from, a.instance);
+    let (_, from) = call(&c, "natmo/world/star_boxes", b"{}").expect("world star_boxes");
+    assert_eq!(from, b.instance);
+
+    // A name nobody serves: not_found, at once (every instance's fallback answers).
+    let t0 = Instant::now();
+    match call(&c, "natmo/nav/nowhere", NAV) {
+        Err(ClientError::Service(e)) => assert_eq!(e.kind.name(), "not_found", "{e:?}"),
+        other => panic!("natmo/nav/nowhere: {other:?}"),
+    }
+    assert!(
+        t0.elapsed() < CALL_TIMEOUT,
+        "not_found took {:?}",
+        t0.elapsed()
+    );
+}
+
+/// `t - t0` in milliseconds, negative when `t` is earlier.
+fn ms(t: Instant, t0: Instant) -> f64 {
+    if t >= t0 {
+        (t - t0).as_secs_f64() * 1e3
+    } else {
+        -(t0 - t).as_secs_f64() * 1e3
+    }
+}
+
+/// One query of the load.
+#[derive(Debug, Clone)]
+struct Shot {
+    start: Instant,
+    end: Instant,
+    result: Result<String, String>,
+}
+
+#[test]
+fn replicas_fail_over_when_one_is_killed() {
+    let empty = Scratch::new("empty");
+    let worlds = Scratch::worlds(&["me570"]);
+    let p0 = free_port();
+    let router = Serve::router(p0, &empty);
+    let mut servers = [
+        Serve::peer("A", p0, &worlds, &empty),
+        Serve::peer("B", p0, &worlds, &empty),
+    ];
+    let c = client(p0);
+    let ids: Vec<String> = servers.iter().map(|s| s.instance.clone()).collect();
+    let want = sorted(vec![
+        router.instance.clone(),
+        ids[0].clone(),
+        ids[1].clone(),
+    ]);
+    wait_until("both replicas alive", Duration::from_secs(10), || {
+        let v = alive(&c);
+        (v == want, v)
+    });
+    let first = answered_by(&c, "natmo/nav/me570");
+    assert!(ids.contains(&first), "answered by {first}, not a replica");
+
+    // Load: nav queries back to back, each with CALL_TIMEOUT.
+    let shots = Arc::new(Mutex::new(Vec::<Shot>::new()));
+    let stop = Arc::new(AtomicBool::new(false));
+    let load = {
+        let (c, shots, stop) = (c.clone(), shots.clone(), stop.clone());
+        thread::spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                let start = Instant::now();
+                let result = c
+                    .request_from("natmo/nav/me570", NAV)
+                    .map(|(_, from)| from.unwrap_or_default())
+                    .map_err(|e| e.to_string());
+                let end = Instant::now();
+                shots.lock().unwrap().push(Shot { start, end, result });
+            }
+        })
+    };
+    let count_ok = |since: Instant, from: &str| {
+        shots
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|s| s.start >= since && s.result.as_deref() == Ok(from))
+            .count()
+    };
+    let t_load = Instant::now();
+    wait_until("30 answers under load", Duration::from_secs(15), || {
+        let n = shots
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|s| s.result.is_ok())
+            .count();
+        (n >= 30, n)
+    });
+    // Who answers now: the last success.
+    let answering = shots
+        .lock()
+        .unwrap()
+        .iter()
+        .rev()
+        .find_map(|s| s.result.clone().ok())
+        .unwrap();
+    let before: Vec<Shot> = shots.lock().unwrap().clone();
+    let k = ids
+        .iter()
+        .position(|i| *i == answering)
+        .expect("a replica answers");
+    let survivor = ids[1 - k].clone();
+
+    // t_kill: just before the SIGKILL; t_dead: once the process is reaped.
+    let t_kill = Instant::now();
+    servers[k].kill();
+    let t_dead = Instant::now();
+
+    // Answers from the survivor, within a few seconds.
+    let resumed = wait_until("answers from the survivor", Duration::from_secs(10), || {
+        let first = shots
+            .lock()
+            .unwrap()
+            .iter()
+            .find(|s| s.start >= t_kill && s.result.as_deref() == Ok(survivor.as_str()))
+            .map(|s| s.end);
+        (first.is_some(), first)
+    })
+    .unwrap();
+    wait_until(
+        "20 more answers from the survivor",
+        Duration::from_secs(10),
+        || {
+            let n = count_ok(resumed, &survivor);
+            (n >= 20, n)
+        },
+    );
+    stop.store(true, Ordering::Relaxed);
+    bounded(
+        "the load thread",
+        CALL_TIMEOUT + Duration::from_secs(5),
+        move || load.join().unwrap(),
+    );
+
+    // Liveliness: the killed instance's token goes, the survivor's stays.
+    let t_live = Instant::now();
+    let want = sorted(vec![router.instance.clone(), survivor.clone()]);
+    wait_until("only the survivor alive", Duration::from_secs(10), || {
+        let v = alive(&c);
+        (v == want, v)
+    });
+    let live_after = t_live.duration_since(t_kill) + t_live.elapsed();
+
+    let shots = shots.lock().unwrap().clone();
+    let after: Vec<&Shot> = shots.iter().filter(|s| s.end >= t_kill).collect();
+    let failed: Vec<&Shot> = after
+        .iter()
+        .copied()
+        .filter(|s| s.result.is_err())
+        .collect();
+    let worst = shots.iter().map(|s| s.end - s.start).max().unwrap();
+    let by_first_instance = before
+        .iter()
+        .filter(|s| s.result.as_deref() == Ok(first.as_str()))
+        .count();
+    eprintln!(
+        "failover: {} queries before the kill ({} answered by {}, the first answerer), the \
+         killed one answered {}; after the kill {} queries, {} failed {:?}; first answer from \
+         the survivor {:.0} ms after the kill; liveliness showed only the survivor by {:.0} ms; \
+         slowest query {:.0} ms; load ran {:.1} s",
+        before.len(),
+        by_first_instance,
+        &first[..8],
+        &answering[..8],
+        after.len(),
+        failed.len(),
+        failed
+            .iter()
+            .map(|s| format!(
+                "{:+.0} ms..{:+.0} ms: {}",
+                ms(s.start, t_kill),
+                ms(s.end, t_kill),
+                s.result.as_ref().unwrap_err()
+            ))
+            .collect::<Vec<_>>(),
+        resumed.duration_since(t_kill).as_secs_f64() * 1e3,
+        live_after.as_secs_f64() * 1e3,
+        worst.as_secs_f64() * 1e3,
+        t_load.elapsed().as_secs_f64(),
+    );
+
+    // Nothing hangs beyond the timeout.
+    assert!(
+        worst < CALL_TIMEOUT + Duration::from_millis(1500),
+        "a query took {worst:?} (timeout {CALL_TIMEOUT:?})"
+    );
+    // Before the kill, everything answered.
+    assert!(
+        before.iter().all(|s| s.result.is_ok()),
+        "failures before the kill: {before:?}"
+    );
+    // After it: at most a few failures (the queries in flight while the router notices).
+    assert!(
+        failed.len() <= 5,
+        "{} queries failed after the kill: {failed:?}",
+        failed.len()
+    );
+    // Successes come from the survivor only, once the killed instance is gone.
+    for s in &after {
+        if let Ok(from) = &s.result
+            && s.start >= t_dead
+        {
+            assert_eq!(
+                *from, survivor,
+                "answered by the killed instance after the kill"
+            );
+        }
+    }
+    assert!(
+        resumed.duration_since(t_kill) < Duration::from_secs(5),
+        "answers resumed {:?} after the kill",
+        resumed.duration_since(t_kill)
+    );
+    // Once resumed, no more failures.
+    let late_failures = after
+        .iter()
+        .filter(|s| s.start >= resumed && s.result.is_err())
+        .count();
+    assert_eq!(late_failures, 0, "failures after the answers resumed");
+}
+
+/// What a `natmo query` did.
+#[derive(Debug)]
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+/// `natmo query ARGS` in `cwd`, killed after [`QUERY_TIMEOUT`].
+fn query(cwd: &Path, args: &[&str]) -> Run {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
+        .arg("query")
+        .args(args)
+        .current_dir(cwd)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn natmo query");
+    let drain = |r: Box<dyn Read + Send>| {
+        let (tx, rx) = mpsc::channel();
+        thread::spawn(move || {
+            let mut s = String::new();
+            let _ = BufReader::new(r).read_to_string(&mut s);
+            let _ = tx.send(s);
+        });
+        rx
+    };
+    let out = drain(Box::new(child.stdout.take().unwrap()));
+    let err = drain(Box::new(child.stderr.take().unwrap()));
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait for natmo query") {
+            break Some(s);
+        }
+        if t0.elapsed() > QUERY_TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        thread::sleep(Duration::from_millis(20));
+    };
+    let run = Run {
+        code: status.and_then(|s| s.code()),
+        stdout: out.recv_timeout(Duration::from_secs(5)).unwrap_or_default(),
+        stderr: err.recv_timeout(Duration::from_secs(5)).unwrap_or_default(),
+    };
+    assert!(status.is_some(), "natmo query {args:?} hung: {run:?}");
+    run
+}
+
+/// The checks of the authentication tests: the right credentials get natmo/info, none and a
+/// wrong password get nothing.
+fn check_auth(cwd: &Path, endpoint: &str, good: &str, wrong: &str, server: &Serve) {
+    let ok = query(
+        cwd,
+        &[
+            "natmo/info",
+            "--connect",
+            endpoint,
+            "--config",
+            good,
+            "--timeout",
+            "3",
+        ],
+    );
+    assert_eq!(ok.code, Some(0), "with the credentials: {ok:?}");
+    let info: serde_json::Value = serde_json::from_str(ok.stdout.trim())
+        .unwrap_or_else(|e| panic!("natmo/info is not JSON ({e}): {ok:?}"));
+    assert_eq!(info["instance"], server.instance.as_str(), "{info}");
+    assert_eq!(info["worlds"], serde_json::json!(["me570"]), "{info}");
+
+    for (what, args) in [
+        (
+            "without credentials",
+            vec!["natmo/info", "--connect", endpoint, "--timeout", "3"],
+        ),
+        (
+            "with a wrong password",
+            vec![
+                "natmo/info",
+                "--connect",
+                endpoint,
+                "--config",
+                wrong,
+                "--timeout",
+                "3",
+            ],
+        ),
+    ] {
+        let r = query(cwd, &args);
+        assert!(r.code.is_some_and(|c| c != 0), "{what}: {r:?}");
+        assert!(r.stdout.trim().is_empty(), "{what}: printed a reply: {r:?}");
+        assert!(
+            r.stderr.contains("error"),
+            "{what}: no error on stderr: {r:?}"
+        );
+    }
+}
+
+#[test]
+fn user_password_authentication() {
+    let dir = Scratch::new("usrpwd");
+    let worlds = Scratch::worlds(&["me570"]);
+    let empty = Scratch::new("empty");
+    let endpoint = tcp(free_port());
+    let d = dir.path();
+    // Relative paths in a Zenoh config are resolved against the process's working folder:
+    // the service runs in `dir`, where the dictionary is.
+    std::fs::write(d.join("dict.txt"), "client:secret\n").unwrap();
+    std::fs::write(
+        d.join("server.json5"),
+        format!(
+            r#"{{
+  listen: {{ endpoints: ["{endpoint}"] }},
+  transport: {{ auth: {{ usrpwd: {{
+    user: "server", password: "server-secret", dictionary_file: "dict.txt",
+  }} }} }},
+}}"#
+        ),
+    )
+    .unwrap();
+    let client_config = |pw: &str| {
+        format!(
+            r#"{{ transport: {{ auth: {{ usrpwd: {{ user: "client", password: "{pw}" }} }} }} }}"#
+        )
+    };
+    std::fs::write(d.join("client.json5"), client_config("secret")).unwrap();
+    std::fs::write(d.join("wrong.json5"), client_config("not-the-secret")).unwrap();
+
+    let server = Serve::start(
+        "usrpwd",
+        d,
+        &[
+            "--config".into(),
+            "server.json5".into(),
+            "--worlds".into(),
+            worlds.arg(),
+            "--robots".into(),
+            empty.arg(),
+        ],
+    );
+    check_auth(d, &endpoint, "client.json5", "wrong.json5", &server);
+}
+
+#[test]
+fn user_password_example_configs() {
+    // examples/zenoh/ as documented: run from the repository's root (the dictionary path is
+    // relative), on a free port instead of 7447.
+    let worlds = Scratch::worlds(&["me570"]);
+    let empty = Scratch::new("empty");
+    let wrong = Scratch::new("wrong");
+    let example = root().join("examples/zenoh/client-usrpwd.json5");
+    let text = std::fs::read_to_string(&example).unwrap();
+    assert!(
+        text.contains("change-me-client"),
+        "the example password changed: update this test"
+    );
+    let w = wrong.path().join("client-wrong.json5");
+    std::fs::write(&w, text.replace("change-me-client", "not-the-password")).unwrap();
+    let endpoint = tcp(free_port());
+    let server = Serve::start(
+        "example",
+        root(),
+        &[
+            "--config".into(),
+            "examples/zenoh/server-usrpwd.json5".into(),
+            "--listen".into(),
+            endpoint.clone(),
+            "--worlds".into(),
+            worlds.arg(),
+            "--robots".into(),
+            empty.arg(),
+        ],
+    );
+    check_auth(
+        root(),
+        &endpoint,
+        "examples/zenoh/client-usrpwd.json5",
+        &w.display().to_string(),
+        &server,
+    );
+}
