@@ -162,11 +162,15 @@ class Natmo:
             self._queriers[key] = q
         return q
 
-    def request(self, key: str, payload: Any = None) -> Any:
-        """Send ``payload`` (JSON-encoded; nothing when ``None``) on ``key`` and return the
-        decoded reply. Raises :class:`NatmoError` on an error reply, a timeout or no reply."""
+    def request(self, key: str, payload: Any = None, raw: bytes | str | None = None) -> Any:
+        """Send ``payload`` (JSON-encoded; nothing when ``None``), or ``raw`` text as it is
+        (a world's TOML for ``natmo/load/world/...``), on ``key`` and return the decoded
+        reply. Raises :class:`NatmoError` on an error reply, a timeout or no reply."""
         querier = self._querier(key)
-        body = None if payload is None else json.dumps(_plain(payload), separators=(",", ":"))
+        if raw is not None:
+            body = raw if isinstance(raw, str) else raw.decode("utf-8")
+        else:
+            body = None if payload is None else json.dumps(_plain(payload), separators=(",", ":"))
         self.queries += 1
         if body is None:
             replies = querier.get()
@@ -205,6 +209,19 @@ class Natmo:
         return [NatmoError.from_payload(i, key) if _is_error_item(i) else i for i in items]
 
     # -- keys -------------------------------------------------------------------------------
+
+    def load_world(self, name: str, toml_text: str) -> dict[str, Any]:
+        """``natmo/load/world/{name}``: serve a world file's text once certified (the service
+        must run with ``--allow-load``); returns what ``natmo/world/{name}`` replies."""
+        return self.request(f"natmo/load/world/{name}", raw=toml_text)
+
+    def load_robot(self, name: str, urdf: str, arm: str | None = None) -> dict[str, Any]:
+        """``natmo/load/robot/{name}``: serve a URDF (primitive collision shapes only), with
+        optional ``.arm.toml`` text; returns what ``natmo/robot/{name}`` replies."""
+        body: dict[str, Any] = {"urdf": urdf}
+        if arm is not None:
+            body["arm"] = arm
+        return self.request(f"natmo/load/robot/{name}", body)
 
     def info(self) -> dict[str, Any]:
         """``natmo/info``: version and the names served (worlds, robots, satellites, ...)."""

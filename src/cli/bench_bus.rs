@@ -262,12 +262,32 @@ pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
         )?);
     }
 
-    // A batch of 1000 nav requests in the 70-circle world.
+    // A batch of 1000 nav requests at free points of the 70-circle world (its obstacles are
+    // balls: the report's centres and radii say which points are free).
     say("batches");
-    let batch = json!({"batch": (0..1000).map(|i| {
-        let t = i as f64 * 0.006283;
-        json!({"q": [8.5 * t.cos(), 8.5 * t.sin()]})
-    }).collect::<Vec<_>>()});
+    let world = c
+        .world("ompl_circles")
+        .map_err(|e| CliError::usage(format!("natmo/world/ompl_circles: {e}")))?;
+    let (c0, r0) = (world.workspace.center.clone(), world.workspace.rho);
+    let free = |p: &[f64; 2]| {
+        let d = |c: &[f64]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
+        d(&c0) < 0.98 * r0 && world.obstacles.iter().all(|o| d(&o.center) > 1.02 * o.rho)
+    };
+    let mut points = Vec::new();
+    let mut i = 0u64;
+    while points.len() < 1000 && i < 1_000_000 {
+        // A low-discrepancy sequence over the workspace's bounding square.
+        let (u, v) = (
+            (i as f64 * 0.754_877_666).fract(),
+            (i as f64 * 0.569_840_290).fract(),
+        );
+        let p = [c0[0] + r0 * (2.0 * u - 1.0), c0[1] + r0 * (2.0 * v - 1.0)];
+        if free(&p) {
+            points.push(p);
+        }
+        i += 1;
+    }
+    let batch = json!({"batch": points.iter().map(|p| json!({"q": p})).collect::<Vec<_>>()});
     let batch_body = serde_json::to_vec(&batch).map_err(|e| CliError::usage(e.to_string()))?;
     let first = c
         .request("natmo/nav/ompl_circles", &batch_body)

@@ -236,9 +236,9 @@ fn one_line(e: &clap::Error) -> String {
 
 fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_env("NATMO_LOG").unwrap_or_else(|_| {
-        tracing_subscriber::EnvFilter::new(
-            "warn,zenoh::net::routing::hat=error,zenoh::net::runtime::orchestrator=error",
-        )
+        // Zenoh's own log stays quiet (errors reach the user as natmo's one line);
+        // NATMO_LOG=zenoh=info shows it.
+        tracing_subscriber::EnvFilter::new("warn,zenoh=off")
     });
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)

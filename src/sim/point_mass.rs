@@ -113,6 +113,8 @@ pub struct Run {
     pub trajectory: Vec<Vec<f64>>,
     /// Largest energy `½|q̇|² + K_p φ` seen, divided by `K_p` (stays below 1).
     pub max_energy_ratio: f64,
+    /// Largest `|u|` at the accepted states, m/s² (the peak command).
+    pub max_u: f64,
     /// Why the run stopped early, when its controller failed (a remote service that did not
     /// answer).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -198,10 +200,13 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
             final_distance: dist(start),
             trajectory: traj,
             max_energy_ratio: f64::NAN,
+            max_u: f64::NAN,
             failure,
         };
     };
     let mut max_energy: f64 = phi0;
+    let norm = |v: &[f64; D]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut max_u: f64 = norm(&k1.1);
     // Dormand–Prince coefficients.
     const A21: f64 = 1.0 / 5.0;
     const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
@@ -323,6 +328,7 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
         steps += 1;
         let v2: f64 = s.1.iter().map(|v| v * v).sum();
         max_energy = max_energy.max((0.5 * v2 + o.kp * phi) / o.kp);
+        max_u = max_u.max(norm(&k1.1));
         if o.record && t - last_rec >= o.max_step_s * 0.999 {
             traj.push(s.0.to_vec());
             last_rec = t;
@@ -350,6 +356,7 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
         final_distance: dist(&s.0),
         trajectory: traj,
         max_energy_ratio: max_energy,
+        max_u,
         failure,
     }
 }
