@@ -108,6 +108,10 @@ pub struct ControllerCensus {
     /// [`cover_unsettled`]).
     #[serde(skip)]
     pub unsettled_samples: Vec<usize>,
+    /// Where every run ended and whether it unwound, in the order of the starts (for
+    /// pictures).
+    #[serde(skip)]
+    pub per_run: Vec<(&'static str, bool)>,
 }
 
 /// The census of one satellite.
@@ -335,6 +339,7 @@ pub fn census(
                     .map(|f| f.sample)
                     .collect(),
                 failures: failures_all.into_iter().take(20).collect(),
+                per_run: rs.iter().map(|r| (r.ended_at, r.unwound)).collect(),
             }
         })
         .collect();

@@ -48,6 +48,9 @@ pub struct TrackSample {
     pub phi: f64,
     /// The error angle of `E` at the start of that step, rad.
     pub error_angle: f64,
+    /// The attitude error `E = DᵀR` at the start of that step, rows.
+    #[serde(rename = "E")]
+    pub e_mat: [[f64; 3]; 3],
 }
 
 /// A run.
@@ -123,6 +126,7 @@ pub fn track(
             torque: rep.torque,
             phi: rep.phi,
             error_angle: angle(&e),
+            e_mat: rep.e_mat,
         });
     }
     Track {

@@ -73,6 +73,7 @@ pub struct Client {
     session: Session,
     timeout: Duration,
     stats: Option<std::sync::Arc<std::sync::Mutex<ClientStats>>>,
+    name: Option<String>,
 }
 
 impl Client {
@@ -92,6 +93,7 @@ impl Client {
             session,
             timeout: DEFAULT_TIMEOUT,
             stats: None,
+            name: None,
         })
     }
 
@@ -101,7 +103,15 @@ impl Client {
             session,
             timeout: DEFAULT_TIMEOUT,
             stats: None,
+            name: None,
         }
+    }
+
+    /// The same client, naming itself to the service in every query (the Zenoh attachment):
+    /// a service logging to Rerun draws each named client's trajectory.
+    pub fn with_name(mut self, name: impl Into<String>) -> Client {
+        self.name = Some(name.into());
+        self
     }
 
     /// The same client, recording the round trip of every call (shared by its clones).
@@ -159,12 +169,16 @@ impl Client {
         key: &str,
         payload: &[u8],
     ) -> Result<(Vec<u8>, Option<String>), ClientError> {
-        let replies = self
+        let mut get = self
             .session
             .get(key)
             .payload(payload.to_vec())
             .encoding(Encoding::APPLICATION_JSON)
-            .timeout(self.timeout)
+            .timeout(self.timeout);
+        if let Some(n) = &self.name {
+            get = get.attachment(n.as_bytes().to_vec());
+        }
+        let replies = get
             .wait()
             .map_err(|e| ClientError::Transport(format!("{key}: {e}")))?;
         let mut first_err = None;

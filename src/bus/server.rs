@@ -24,7 +24,7 @@ use zenoh::query::{Query, Queryable};
 use zenoh::session::Session;
 
 use super::{ALIVE, BusError, err};
-use crate::service::{Added, Catalog, Key};
+use crate::service::{Added, Catalog, Key, QueryEvent, QueryObserver};
 
 /// The key of the raw echo queryable declared for benchmarks (`natmo serve --echo`).
 pub const ECHO: &str = "natmo/bench/echo";
@@ -84,6 +84,7 @@ struct Inner {
     queryables: Mutex<Vec<Queryable<()>>>,
     served: AtomicU64,
     failed: AtomicU64,
+    observer: Option<Arc<dyn QueryObserver>>,
 }
 
 /// A running service; [`Server::close`] undeclares everything and closes the session.
@@ -132,6 +133,7 @@ impl Inner {
     /// queryable of its own to that one (Zenoh hands a query to every matching queryable of
     /// the session).
     fn handle(self: &Arc<Self>, query: Query, fallback: bool) {
+        let t0 = std::time::Instant::now();
         let key = query.key_expr().as_str().to_string();
         if fallback
             && self
@@ -157,6 +159,17 @@ impl Inner {
             }
             me.served.fetch_add(1, Ordering::Relaxed);
             reply(&query, &h.reply, &me.instance);
+            if let Some(o) = &me.observer {
+                o.observe(QueryEvent {
+                    client: query
+                        .attachment()
+                        .and_then(|a| a.try_to_string().ok().map(|s| s.into_owned())),
+                    key,
+                    payload,
+                    failed: h.reply.is_err(),
+                    latency_us: t0.elapsed().as_secs_f64() * 1e6,
+                });
+            }
             drop(query);
             if let Some(a) = h.added
                 && let Err(e) = me.declare_added(&a)
@@ -241,6 +254,16 @@ impl Server {
         config: zenoh::Config,
         echo: bool,
     ) -> Result<Server, BusError> {
+        Self::start_observed(catalog, config, echo, None).await
+    }
+
+    /// [`Server::start`], reporting every answered request to `observer`.
+    pub async fn start_observed(
+        catalog: Arc<Catalog>,
+        config: zenoh::Config,
+        echo: bool,
+        observer: Option<Arc<dyn QueryObserver>>,
+    ) -> Result<Server, BusError> {
         let session = zenoh::open(config)
             .await
             .map_err(|e| err("cannot open the Zenoh session", e))?;
@@ -263,6 +286,7 @@ impl Server {
             queryables: Mutex::new(Vec::new()),
             served: AtomicU64::new(0),
             failed: AtomicU64::new(0),
+            observer,
         });
         let (worlds, robots, satellites) = catalog.names();
         for w in &worlds {

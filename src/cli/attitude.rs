@@ -66,6 +66,9 @@ pub struct RunArgs {
     /// Print the run with its trajectory as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Rerun output: the body and its reference over time, φ_T, the error, the torque.
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// Reference trajectories of the census.
@@ -122,6 +125,9 @@ pub struct CensusArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Rerun output: every start in the axis-angle ball, coloured by where it ended.
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// Arguments of `natmo attitude compare`.
@@ -287,6 +293,18 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
     }
     let report = census::census(&sat, &opts, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
+    if let Some(rec) = a.rerun.open("satellite")? {
+        let starts = census::starts(opts.samples, opts.seed, opts.omega_max);
+        for c in &report.controllers {
+            let runs: Vec<([f64; 4], &str, bool)> = starts
+                .iter()
+                .zip(&c.per_run)
+                .map(|(s, (e, u))| (s.quat, *e, *u))
+                .collect();
+            natmo::viz::rr::satellite::log_census(&rec, c.name, &runs);
+        }
+        super::close_recording(Some(rec));
+    }
     if a.json {
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| CliError::usage(format!("cannot encode the report: {e}")))?;
@@ -442,6 +460,10 @@ fn run_one(a: RunArgs) -> Result<ExitCode, CliError> {
             run
         }
     };
+    if let Some(rec) = a.rerun.open("satellite")? {
+        natmo::viz::rr::satellite::log_track(&rec, "", &run, &sat.inertia);
+        super::close_recording(Some(rec));
+    }
     let last = run.samples.last();
     let final_angle = last.map_or(f64::NAN, |s| s.error_angle);
     if a.json {

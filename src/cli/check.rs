@@ -21,6 +21,9 @@ pub struct CheckArgs {
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
+    /// Rerun output: the world, φ and the critical points.
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// Run `natmo check`.
@@ -51,6 +54,15 @@ fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bo
         tracing::info!("{}: {line}", w.name);
     });
     pb.finish_and_clear();
+    let kind = if w.is_sphere_world() {
+        "world"
+    } else {
+        "star_world"
+    };
+    if let Some(rec) = a.rerun.open(kind)? {
+        natmo::viz::rr::world::log_world(&rec, "", w, &tuned, &Default::default());
+        super::close_recording(Some(rec));
+    }
     let report = natmo::certify::CheckReport::new(w, &tuned, t0.elapsed().as_secs_f64());
     let report = serde_json::to_value(report)
         .map_err(|e| CliError::usage(format!("cannot encode the report: {e}")))?;

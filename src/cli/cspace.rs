@@ -56,6 +56,35 @@ pub struct CSpaceArgs {
     pub json: bool,
     #[command(flatten)]
     pub tune: TuneArgs,
+    /// Rerun output: the C-space world (φ, the star C-obstacles, critical points) beside the
+    /// arm driven from the first start.
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
+}
+
+/// Logs the arm in its workspace and the same run as a point of the C-space world.
+struct CSpaceLog<'a, const D: usize> {
+    arm: natmo::viz::rr::arm::ArmLogger<'a>,
+    rec: &'a natmo::viz::rr::RecordingStream,
+    every_s: f64,
+    last: f64,
+    path: Vec<[f32; 3]>,
+}
+
+impl<const D: usize> natmo::sim::arm::ArmObserver for CSpaceLog<'_, D> {
+    fn observe(&mut self, s: &natmo::sim::arm::ArmSample<'_>) {
+        self.arm.observe(s);
+        let q: [f64; D] = std::array::from_fn(|i| s.q[i]);
+        let p = natmo::viz::rr::p3(&q);
+        self.path.push(p);
+        if s.t - self.last >= self.every_s {
+            self.last = s.t;
+            let _ = self.rec.log(
+                "cspace/runs/0/robot",
+                &rerun::Points3D::new([p]).with_radii([0.04]),
+            );
+        }
+    }
 }
 
 fn coords<const D: usize>(s: &str, flag: &str) -> Result<[f64; D], CliError> {
@@ -184,6 +213,30 @@ fn finish<const D: usize>(
         .map(|s| cspace::drive_scene(&cs.scene, &tuned, *s, &sim))
         .collect();
     let sim_s = t.elapsed().as_secs_f64();
+    if let Some(start) = starts.first()
+        && let Some(rec) = a.rerun.open("cspace")?
+    {
+        natmo::viz::rr::world::log_world(&rec, "cspace/", &cs.world, &tuned, &Default::default());
+        let target = None;
+        let mut l = CSpaceLog::<D> {
+            arm: natmo::viz::rr::arm::ArmLogger::new(&rec, "", &cs.scene.arm, target),
+            rec: &rec,
+            every_s: 0.05,
+            last: f64::NEG_INFINITY,
+            path: Vec::new(),
+        };
+        let fine = ArmSimOptions {
+            sample_dt: 0.05,
+            ..sim.clone()
+        };
+        cspace::drive_scene_observed(&cs.scene, &tuned, *start, &fine, &mut l);
+        let _ = rec.log_static(
+            "cspace/runs/0/path",
+            &rerun::LineStrips3D::new([l.path.clone()]),
+        );
+        l.arm.finish();
+        super::close_recording(Some(rec));
+    }
     let reached = runs.iter().filter(|r| r.reached).count();
     let collided = runs.iter().filter(|r| r.collided).count();
     let min_clear = runs

@@ -43,7 +43,12 @@ pub struct DemoArgs {
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
+    /// Rerun output (default: save=natmo-demo.rrd; `off` for none).
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
+
+type Rec = natmo::viz::rr::RecordingStream;
 
 /// One row of the summary.
 struct Row {
@@ -86,9 +91,21 @@ fn point_robot<const D: usize>(
     endpoint: &str,
     starts: usize,
     pb: &indicatif::ProgressBar,
+    rec: Option<&Rec>,
 ) -> Result<Row, CliError> {
     let w = &s.world;
-    let client = super::serve::client(endpoint, None, 30.0)?.with_stats();
+    let client = super::serve::client(endpoint, None, 30.0)?
+        .with_stats()
+        .with_name(format!("demo-{}", w.name));
+    let root = format!("{}/", w.name);
+    if let Some(r) = rec {
+        natmo::viz::rr::world::log_world(r, &root, w, &s.tuned, &Default::default());
+    }
+    let map = match &s.tuned.nav {
+        natmo::nav::Nav::Star(st) => Some(&st.map),
+        natmo::nav::Nav::Sphere(_) => None,
+    };
+    let size = natmo::certify::region(w).scale;
     let fb = RemoteNav {
         client: &client,
         world: w.name.clone(),
@@ -110,8 +127,31 @@ fn point_robot<const D: usize>(
     let clearance = |q: &[f64; D]| w.clearance(q).0;
     let runs: Vec<natmo::sim::Run> = pts
         .par_iter()
-        .map(|p| {
-            let r = natmo::sim::simulate_with(&fb, w.destination, &clearance, p, &o);
+        .enumerate()
+        .map(|(i, p)| {
+            let r = match rec {
+                Some(rr) => {
+                    let mut l = natmo::viz::rr::run::RunLogger::new(
+                        rr,
+                        &root,
+                        &i.to_string(),
+                        o.kp,
+                        map,
+                        size,
+                    );
+                    let r = natmo::sim::simulate_observed(
+                        &fb,
+                        w.destination,
+                        &clearance,
+                        p,
+                        &o,
+                        &mut l,
+                    );
+                    l.finish();
+                    r
+                }
+                None => natmo::sim::simulate_with(&fb, w.destination, &clearance, p, &o),
+            };
             pb.inc(1);
             r
         })
@@ -149,14 +189,21 @@ fn point_robot<const D: usize>(
 
 /// An arm from its home configuration to its `.arm.toml` target, on its own dynamics here,
 /// with the torques from the service.
-fn arm(catalog: &Catalog, name: &str, endpoint: &str) -> Result<Option<Row>, CliError> {
+fn arm(
+    catalog: &Catalog,
+    name: &str,
+    endpoint: &str,
+    rec: Option<&Rec>,
+) -> Result<Option<Row>, CliError> {
     let Some(e) = catalog.arm(name) else {
         return Ok(None);
     };
     let Some(target) = e.config.target else {
         return Ok(None);
     };
-    let client = super::serve::client(endpoint, None, 30.0)?.with_stats();
+    let client = super::serve::client(endpoint, None, 30.0)?
+        .with_stats()
+        .with_name(format!("demo-{name}"));
     let start = e.config.home.clone().unwrap_or_else(|| e.arm.home());
     let nav = KinematicNav::new(
         &e.arm,
@@ -173,7 +220,17 @@ fn arm(catalog: &Catalog, name: &str, endpoint: &str) -> Result<Option<Row>, Cli
         kp: None,
         kd: None,
     };
-    let run = natmo::sim::arm::simulate_with(&e.arm, &ctl, &nav, &start, &opts, None);
+    let run = match rec {
+        Some(r) => {
+            let mut l =
+                natmo::viz::rr::arm::ArmLogger::new(r, &format!("{name}/"), &e.arm, Some(target));
+            let run =
+                natmo::sim::arm::simulate_observed(&e.arm, &ctl, &nav, &start, &opts, None, &mut l);
+            l.finish();
+            run
+        }
+        None => natmo::sim::arm::simulate_with(&e.arm, &ctl, &nav, &start, &opts, None),
+    };
     if let Some(f) = run.failure {
         return Err(CliError::usage(format!("demo: arm {name}: {f}")));
     }
@@ -198,11 +255,14 @@ fn satellite(
     endpoint: &str,
     starts: usize,
     pb: &indicatif::ProgressBar,
+    rec: Option<&Rec>,
 ) -> Result<Option<Row>, CliError> {
     let Some(sat) = catalog.satellite(name) else {
         return Ok(None);
     };
-    let client = super::serve::client(endpoint, None, 30.0)?.with_stats();
+    let client = super::serve::client(endpoint, None, 30.0)?
+        .with_stats()
+        .with_name(format!("demo-{name}"));
     let fb = RemoteAttitude {
         client: &client,
         satellite: name.to_string(),
@@ -226,6 +286,9 @@ fn satellite(
             .collect();
     if let Some(f) = tracks.iter().find_map(|t| t.failure.clone()) {
         return Err(CliError::usage(format!("demo: satellite {name}: {f}")));
+    }
+    if let (Some(r), Some(first)) = (rec, tracks.first()) {
+        natmo::viz::rr::satellite::log_track(r, &format!("{name}/"), first, &sat.inertia);
     }
     let tol = 1f64.to_radians();
     // Time to stay within 1° of the reference.
@@ -352,12 +415,6 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     }
     .zenoh(&[])
     .map_err(|e| CliError::usage(e.0))?;
-    let rt = runtime()?;
-    let server = rt
-        .block_on(Server::start(catalog.clone(), cfg, false))
-        .map_err(|e| CliError::usage(format!("demo: {}", e.0)))?;
-    eprintln!("natmo demo: serving on {endpoint}; the clients below ask it over Zenoh");
-
     let point_worlds: Vec<&str> = ["me570", "star_boxes", "spatial"]
         .into_iter()
         .filter(|w| catalog.world(w).is_some())
@@ -366,6 +423,41 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         .into_iter()
         .filter(|r| catalog.arm(r).is_some())
         .collect();
+    let default_rrd = PathBuf::from("natmo-demo.rrd");
+    let bp = natmo::viz::rr::dashboards::demo(
+        &point_worlds
+            .iter()
+            .map(|w| {
+                let star = catalog
+                    .world(w)
+                    .is_some_and(|s| s.report().lambda.is_some());
+                (w.to_string(), star)
+            })
+            .collect::<Vec<_>>(),
+        &arms.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
+        "lee2010",
+    );
+    let rec = a.rerun.open_or(
+        "demo",
+        Some(natmo::viz::rr::Sink::Save(default_rrd.clone())),
+        Some(bp),
+    )?;
+    let log = rec
+        .clone()
+        .map(|r| Arc::new(natmo::viz::rr::service::ServiceLog::start(r)));
+    let observer = log
+        .clone()
+        .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
+    let rt = runtime()?;
+    let server = rt
+        .block_on(Server::start_observed(
+            catalog.clone(),
+            cfg,
+            false,
+            observer,
+        ))
+        .map_err(|e| CliError::usage(format!("demo: {}", e.0)))?;
+    eprintln!("natmo demo: serving on {endpoint}; the clients below ask it over Zenoh");
     let total = point_worlds.len() * a.starts + arms.len() + a.starts;
     let pb = progress(total);
     let mut rows = Vec::new();
@@ -374,19 +466,19 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
             pb.set_message(format!("point robot in {w}"));
             let svc = catalog.world(w).expect("filtered above");
             rows.push(match svc.as_ref() {
-                AnyService::D2(s) => point_robot(s, &endpoint, a.starts, &pb)?,
-                AnyService::D3(s) => point_robot(s, &endpoint, a.starts, &pb)?,
+                AnyService::D2(s) => point_robot(s, &endpoint, a.starts, &pb, rec.as_ref())?,
+                AnyService::D3(s) => point_robot(s, &endpoint, a.starts, &pb, rec.as_ref())?,
             });
         }
         for r in &arms {
             pb.set_message(format!("arm {r}"));
-            if let Some(row) = arm(&catalog, r, &endpoint)? {
+            if let Some(row) = arm(&catalog, r, &endpoint, rec.as_ref())? {
                 rows.push(row);
             }
             pb.inc(1);
         }
         pb.set_message("satellite lee2010");
-        if let Some(row) = satellite(&catalog, "lee2010", &endpoint, a.starts, &pb)? {
+        if let Some(row) = satellite(&catalog, "lee2010", &endpoint, a.starts, &pb, rec.as_ref())? {
             rows.push(row);
         }
         Ok(())
@@ -394,6 +486,15 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     pb.finish_and_clear();
     let served = server.stats();
     let _ = rt.block_on(server.close());
+    if let Some(l) = log {
+        l.shutdown();
+    }
+    let saved = match (&a.rerun.rerun, &rec) {
+        (None, Some(_)) => Some(default_rrd),
+        (Some(super::SinkArg(Some(natmo::viz::rr::Sink::Save(p)))), _) => Some(p.clone()),
+        _ => None,
+    };
+    super::close_recording(rec);
     result?;
 
     println!(
@@ -426,6 +527,13 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         served.failed,
         t_start.elapsed().as_secs_f64()
     );
+    if let Some(p) = saved {
+        println!(
+            "recording: {} — open it with `rerun {}` (the viewer: pip install rerun-sdk==0.36.3)",
+            p.display(),
+            p.display()
+        );
+    }
     Ok(if ok {
         ExitCode::SUCCESS
     } else {

@@ -5,6 +5,7 @@ mod bench;
 mod bench_bus;
 mod check;
 mod cspace;
+mod dashboards;
 mod demo;
 mod nav;
 mod plot;
@@ -37,6 +38,8 @@ pub enum Command {
     Query(serve::QueryArgs),
     /// A Zenoh router for several `natmo serve` instances and their clients.
     Router(serve::RouterArgs),
+    /// Write one Rerun blueprint per kind of scene as `.rbl` files.
+    Dashboards(dashboards::DashboardsArgs),
     /// Validate a world, fit its obstacles, tune k (and lambda) and certify the result.
     Check(check::CheckArgs),
     /// Evaluate a world's navigation function on JSON lines from stdin.
@@ -161,6 +164,7 @@ pub fn main() -> ExitCode {
         Command::Serve(a) => serve::run(a),
         Command::Query(a) => serve::run_query(a),
         Command::Router(a) => serve::run_router(a),
+        Command::Dashboards(a) => dashboards::run(a),
         Command::Check(a) => check::run(a),
         Command::Nav(a) => nav::run(a),
         Command::Sim(a) => sim::run(a),
@@ -244,6 +248,65 @@ fn init_tracing() {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .try_init();
+}
+
+/// Where to log for the Rerun viewer (`--rerun`).
+#[derive(Args, Debug, Clone, Default)]
+pub struct RerunArgs {
+    /// Log to the Rerun viewer: `save=FILE` (an .rrd recording), `connect` or `connect=URL` (a
+    /// running viewer, default rerun+http://127.0.0.1:9876/proxy), `spawn` (start `rerun`;
+    /// `pip install rerun-sdk==0.36.3` gives it) or `off`.
+    #[arg(long, value_name = "SINK", value_parser = parse_sink)]
+    pub rerun: Option<SinkArg>,
+}
+
+/// A `--rerun` value: a sink, or `off`.
+#[derive(Clone, Debug)]
+pub struct SinkArg(pub Option<natmo::viz::rr::Sink>);
+
+fn parse_sink(s: &str) -> Result<SinkArg, String> {
+    if s == "off" {
+        return Ok(SinkArg(None));
+    }
+    s.parse().map(|k| SinkArg(Some(k)))
+}
+
+impl RerunArgs {
+    /// The recording, if asked for (`default` when the flag is absent), laid out by the
+    /// dashboard of `kind`.
+    pub fn open_or(
+        &self,
+        kind: &str,
+        default: Option<natmo::viz::rr::Sink>,
+        blueprint: Option<rerun::blueprint::Blueprint>,
+    ) -> Result<Option<natmo::viz::rr::RecordingStream>, CliError> {
+        let sink = match &self.rerun {
+            Some(s) => s.0.clone(),
+            None => default,
+        };
+        let Some(sink) = sink else {
+            return Ok(None);
+        };
+        let bp = blueprint.or_else(|| natmo::viz::rr::dashboards::blueprint(kind));
+        natmo::viz::rr::open(&format!("natmo-{kind}"), &sink, bp)
+            .map(Some)
+            .map_err(|e| CliError::usage(e.0))
+    }
+
+    /// [`RerunArgs::open_or`] with no default (off unless asked for).
+    pub fn open(&self, kind: &str) -> Result<Option<natmo::viz::rr::RecordingStream>, CliError> {
+        self.open_or(kind, None, None)
+    }
+}
+
+/// Flush a recording before exiting (a file sink writes its footer).
+pub fn close_recording(rec: Option<natmo::viz::rr::RecordingStream>) {
+    if let Some(r) = rec {
+        if let Err(e) = r.flush_blocking() {
+            eprintln!("natmo: rerun: {e}");
+        }
+        r.disconnect();
+    }
 }
 
 /// A world path argument.

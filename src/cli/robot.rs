@@ -82,6 +82,9 @@ pub struct ArmSimArgs {
     /// at every step (the robot's name on the bus is the URDF's file stem).
     #[arg(long, value_name = "ENDPOINT")]
     pub remote: Option<String>,
+    /// Rerun output: the arm posed over time, its target and end-effector path.
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 fn numbers(s: &str, flag: &str) -> Result<Vec<f64>, CliError> {
@@ -322,8 +325,25 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
         tolerance: a.tolerance,
         ..Default::default()
     };
+    let rec = a.rerun.open("arm")?;
+    let mut logger = rec
+        .as_ref()
+        .map(|r| natmo::viz::rr::arm::ArmLogger::new(r, "", &arm, Some(t)));
+    let mut none = NoLog;
+    let obs: &mut dyn arm::ArmObserver = match logger.as_mut() {
+        Some(l) => l,
+        None => &mut none,
+    };
     let mut run = match &a.remote {
-        None => arm::simulate(&arm, &nav, g, &start, &opts, None),
+        None => {
+            let ctl = arm::NaturalMotionArm {
+                arm: &arm,
+                pot: &nav,
+                gains: g,
+                gravity: opts.gravity,
+            };
+            arm::simulate_observed(&arm, &ctl, &nav, &start, &opts, None, obs)
+        }
         Some(endpoint) => {
             let name = a
                 .arm
@@ -340,13 +360,17 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
                 kp: a.kp,
                 kd: a.kd,
             };
-            let run = arm::simulate_with(&arm, &ctl, &nav, &start, &opts, None);
+            let run = arm::simulate_observed(&arm, &ctl, &nav, &start, &opts, None, obs);
             if let Some(f) = &run.failure {
                 return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
             }
             run
         }
     };
+    if let Some(l) = logger {
+        l.finish();
+    }
+    super::close_recording(rec);
     if a.no_trajectory {
         run.trajectory.clear();
     }
@@ -366,4 +390,10 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
     } else {
         ExitCode::from(1)
     })
+}
+
+struct NoLog;
+
+impl arm::ArmObserver for NoLog {
+    fn observe(&mut self, _: &arm::ArmSample<'_>) {}
 }

@@ -88,6 +88,9 @@ pub struct ServeArgs {
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
+    /// Rerun output: every named client's trajectory, query rate and latency.
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// The catalog options of the tuning flags.
@@ -172,9 +175,16 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
     } else {
         listen.join(", ")
     };
+    let log = a
+        .rerun
+        .open("service")?
+        .map(|r| Arc::new(natmo::viz::rr::service::ServiceLog::start(r)));
+    let observer = log
+        .clone()
+        .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
     let rt = runtime()?;
     rt.block_on(async move {
-        let server = Server::start(catalog, config, a.echo)
+        let server = Server::start_observed(catalog, config, a.echo, observer)
             .await
             .map_err(|e| CliError::usage(e.0))?;
         eprintln!(
@@ -187,6 +197,9 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
             server.stats().served
         );
         server.close().await.map_err(|e| CliError::usage(e.0))?;
+        if let Some(l) = log {
+            l.shutdown();
+        }
         Ok(ExitCode::SUCCESS)
     })
 }

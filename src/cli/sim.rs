@@ -61,6 +61,9 @@ pub struct SimArgs {
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
+    /// Rerun output: the world, φ and every run as it goes.
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// `natmo sim ROBOT.urdf`: the arm's own dynamics under the natural-motion law (the same as
@@ -86,6 +89,7 @@ fn sim_arm(a: SimArgs) -> Result<ExitCode, CliError> {
         tolerance: a.tolerance,
         no_trajectory: a.no_trajectory,
         remote: a.remote,
+        rerun: a.rerun,
     };
     super::robot::run_sim(args)
 }
@@ -147,15 +151,35 @@ pub fn run_all<const D: usize>(
         kp: o.kp,
         kd: o.kd,
     };
-    run_all_with(w, &f, starts, o)
+    run_all_with(w, &f, starts, o, None)
 }
 
-/// Simulate runs under any feedback, in parallel with a progress bar.
+/// Where a run is logged: the recording, and the purging map of a star world.
+pub type RunLog<'a, const D: usize> = (
+    &'a natmo::viz::rr::RecordingStream,
+    Option<&'a natmo::nav::PurgingMap<D>>,
+);
+
+/// Simulate runs under any feedback, in parallel with a progress bar; with `log`, every run
+/// is logged as it goes (`runs/{i}/...`).
 pub fn run_all_with<const D: usize, F: natmo::sim::PointFeedback<D>>(
     w: &World<D>,
     f: &F,
     starts: &[[f64; D]],
     o: &SimOptions,
+    log: Option<RunLog<'_, D>>,
+) -> Vec<Run> {
+    run_all_logged(w, f, starts, o, log, "")
+}
+
+/// [`run_all_with`], logging under `root`.
+pub fn run_all_logged<const D: usize, F: natmo::sim::PointFeedback<D>>(
+    w: &World<D>,
+    f: &F,
+    starts: &[[f64; D]],
+    o: &SimOptions,
+    log: Option<RunLog<'_, D>>,
+    root: &str,
 ) -> Vec<Run> {
     let pb = indicatif::ProgressBar::new(starts.len() as u64);
     pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
@@ -164,10 +188,28 @@ pub fn run_all_with<const D: usize, F: natmo::sim::PointFeedback<D>>(
             .expect("template"),
     );
     let clearance = |q: &[f64; D]| w.clearance(q).0;
+    let size = natmo::certify::region(w).scale;
     let runs: Vec<Run> = starts
         .par_iter()
-        .map(|s| {
-            let r = natmo::sim::simulate_with(f, w.destination, &clearance, s, o);
+        .enumerate()
+        .map(|(i, s)| {
+            let r = match log {
+                Some((rec, map)) => {
+                    let mut l = natmo::viz::rr::run::RunLogger::new(
+                        rec,
+                        root,
+                        &i.to_string(),
+                        o.kp,
+                        map,
+                        size,
+                    );
+                    let r =
+                        natmo::sim::simulate_observed(f, w.destination, &clearance, s, o, &mut l);
+                    l.finish();
+                    r
+                }
+                None => natmo::sim::simulate_with(f, w.destination, &clearance, s, o),
+            };
             pb.inc(1);
             r
         })
@@ -202,6 +244,12 @@ fn sim_world<const D: usize>(
         record: a.json && !a.no_trajectory,
         ..SimOptions::default()
     };
+    let kind = if w.is_sphere_world() {
+        "world"
+    } else {
+        "star_world"
+    };
+    let rec = a.rerun.open(kind)?;
     let (runs, meta) = if let Some(endpoint) = &a.remote {
         // The plant here, the control from the service.
         let client = super::serve::client(endpoint, None, 30.0)?;
@@ -244,7 +292,10 @@ fn sim_world<const D: usize>(
         } else {
             given
         };
-        let runs = run_all_with(w, &fb, &starts, &o);
+        if let Some(r) = &rec {
+            natmo::viz::rr::world::log_shapes(r, "", w, &Default::default());
+        }
+        let runs = run_all_with(w, &fb, &starts, &o, rec.as_ref().map(|r| (r, None)));
         if let Some(f) = runs.iter().find_map(|r| r.failure.clone()) {
             return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
         }
@@ -286,12 +337,25 @@ fn sim_world<const D: usize>(
         };
         o.kp = kp.unwrap_or(t.kp);
         o.kd = kd.unwrap_or(t.kd);
-        let runs = run_all(w, &t, &starts, &o);
+        if let Some(r) = &rec {
+            natmo::viz::rr::world::log_world(r, "", w, &t, &Default::default());
+        }
+        let f = natmo::sim::NaturalMotion {
+            nav: &t.nav,
+            kp: o.kp,
+            kd: o.kd,
+        };
+        let map = match &t.nav {
+            natmo::nav::Nav::Star(s) => Some(&s.map),
+            natmo::nav::Nav::Sphere(_) => None,
+        };
+        let runs = run_all_with(w, &f, &starts, &o, rec.as_ref().map(|r| (r, map)));
         (
             runs,
             (t.nav.form().name(), t.nav.k(), t.nav.lambda(), t.certified),
         )
     };
+    super::close_recording(rec);
     let reached = runs.iter().filter(|r| r.reached).count();
     let collided = runs.iter().filter(|r| r.collided).count();
     let mut times: Vec<f64> = runs

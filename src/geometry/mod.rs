@@ -38,4 +38,17 @@ pub trait TrueShape<const D: usize>: Send + Sync + Debug {
     fn contains(&self, q: &[f64; D]) -> bool {
         self.signed_distance(q) <= 0.0
     }
+    /// The boundary as triangles, for pictures (3-D shapes; `None` where there is none).
+    fn surface(&self) -> Option<Surface> {
+        None
+    }
+}
+
+/// A closed triangle surface in 3-D, outward oriented (for pictures, not for checks).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Surface {
+    /// Vertices.
+    pub vertices: Vec<[f64; 3]>,
+    /// Triangles, indices into `vertices`.
+    pub triangles: Vec<[u32; 3]>,
 }

@@ -303,6 +303,47 @@ impl Solid3 {
 }
 
 impl TrueShape<3> for Solid3 {
+    /// Faceted shapes give their own triangles; curved ones a latitude–longitude grid of
+    /// 24 × 48 boundary points cast from the centroid (they are convex).
+    fn surface(&self) -> Option<super::Surface> {
+        if let Kind::Faceted { tris, .. } = &self.kind {
+            let vertices: Vec<[f64; 3]> = tris.iter().flatten().copied().collect();
+            let triangles = (0..tris.len() as u32)
+                .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+                .collect();
+            return Some(super::Surface {
+                vertices,
+                triangles,
+            });
+        }
+        let c = self.centroid();
+        let (lo, hi) = self.aabb();
+        let reach = la::norm(&la::sub(&hi, &lo)) * 2.0;
+        let (nt, np) = (24usize, 48usize);
+        let mut vertices = Vec::with_capacity((nt + 1) * np);
+        for i in 0..=nt {
+            let th = std::f64::consts::PI * i as f64 / nt as f64;
+            for j in 0..np {
+                let ph = std::f64::consts::TAU * j as f64 / np as f64;
+                let u = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
+                let t = self.ray_boundary(&c, &u, reach)?;
+                vertices.push(la::add(&c, &la::scale(&u, t)));
+            }
+        }
+        let mut triangles = Vec::with_capacity(2 * nt * np);
+        let at = |i: usize, j: usize| (i * np + j % np) as u32;
+        for i in 0..nt {
+            for j in 0..np {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        Some(super::Surface {
+            vertices,
+            triangles,
+        })
+    }
+
     fn signed_distance(&self, q: &[f64; 3]) -> f64 {
         if !q.iter().all(|v| v.is_finite()) {
             return f64::NAN;

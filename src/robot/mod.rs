@@ -199,6 +199,8 @@ pub struct Link {
     pub inertial: Option<Inertial>,
     /// Collision geometry.
     pub collision: Vec<CollisionGeom>,
+    /// Visual geometry that can be drawn (primitives, STL/OBJ meshes), for pictures.
+    pub visual: Vec<CollisionGeom>,
 }
 
 /// A serial or branched arm: a tree of links with a fixed base. See the module docs.

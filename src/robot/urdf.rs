@@ -228,6 +228,7 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
 
     // Links in the new order.
     let mut links = Vec::with_capacity(names.len());
+    let mut visuals_skipped = 0;
     for &i in &order {
         let name = names[i].clone();
         let urdf_link = robot.links.get(i);
@@ -238,6 +239,10 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
         };
         let collision = match urdf_link {
             Some(l) => collision(l, path, dir, opts, &mut notes).map_err(ctx)?,
+            None => Vec::new(),
+        };
+        let visual = match urdf_link {
+            Some(l) => visuals(l, path, dir, opts, &mut visuals_skipped),
             None => Vec::new(),
         };
         let (parent, joint, kind, parent_from_joint, axis, drive) = match parent_joint[i] {
@@ -305,9 +310,15 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
             drive,
             inertial,
             collision,
+            visual,
         });
     }
 
+    if visuals_skipped > 0 {
+        notes.push(format!(
+            "{visuals_skipped} visual element(s) are drawn with the collision geometry instead (only primitives and STL/OBJ meshes that resolve are drawn)"
+        ));
+    }
     let mut arm = Arm {
         name: robot.name.clone(),
         links,
@@ -473,14 +484,62 @@ fn collision(
     opts: &LoadOptions,
     notes: &mut Vec<String>,
 ) -> Result<Vec<CollisionGeom>, String> {
+    let items = l
+        .collision
+        .iter()
+        .map(|c| (c.name.as_ref(), &c.origin, &c.geometry));
+    geometries(&l.name, "collision", items, path, dir, opts, notes)
+}
+
+/// The visual geometry of a link, for pictures: what can be drawn (primitives, STL and OBJ
+/// meshes that resolve); the rest (COLLADA, glTF, missing files) is counted in
+/// `skipped_total` (one note per arm). Never an error: a URDF whose visuals cannot be drawn
+/// still loads.
+fn visuals(
+    l: &urdf_rs::Link,
+    path: &Path,
+    dir: &Path,
+    opts: &LoadOptions,
+    skipped_total: &mut usize,
+) -> Vec<CollisionGeom> {
     let mut out = Vec::new();
-    for (k, c) in l.collision.iter().enumerate() {
-        let label = match &c.name {
-            Some(n) => format!("collision \"{n}\""),
-            None => format!("collision {}", k + 1),
+    let mut skipped = 0;
+    for v in &l.visual {
+        if let urdf_rs::Geometry::Mesh { filename, .. } = &v.geometry {
+            let lower = filename.to_ascii_lowercase();
+            if !(lower.ends_with(".stl") || lower.ends_with(".obj")) || opts.no_files {
+                skipped += 1;
+                continue;
+            }
+        }
+        let items = std::iter::once((v.name.as_ref(), &v.origin, &v.geometry));
+        let mut ignored = Vec::new();
+        match geometries(&l.name, "visual", items, path, dir, opts, &mut ignored) {
+            Ok(g) => out.extend(g),
+            Err(_) => skipped += 1,
+        }
+    }
+    *skipped_total += skipped;
+    out
+}
+
+fn geometries<'g>(
+    link: &str,
+    what: &str,
+    items: impl Iterator<Item = (Option<&'g String>, &'g urdf_rs::Pose, &'g urdf_rs::Geometry)>,
+    path: &Path,
+    dir: &Path,
+    opts: &LoadOptions,
+    notes: &mut Vec<String>,
+) -> Result<Vec<CollisionGeom>, String> {
+    let mut out = Vec::new();
+    for (k, (name, origin, geometry)) in items.enumerate() {
+        let label = match name {
+            Some(n) => format!("{what} \"{n}\""),
+            None => format!("{what} {}", k + 1),
         };
         let ctx = |r: String| format!("{label}: {r}");
-        let link_from_geom = pose(&c.origin).map_err(ctx)?;
+        let link_from_geom = pose(origin).map_err(ctx)?;
         let pos = |v: f64, what: &str| -> Result<f64, String> {
             if !v.is_finite() || v < 0.0 {
                 Err(ctx(format!("{what} {v} must be finite and >= 0")))
@@ -488,17 +547,14 @@ fn collision(
                 Ok(v)
             }
         };
-        let geometry = match &c.geometry {
+        let geometry = match geometry {
             urdf_rs::Geometry::Box { size } => {
                 let s = size.0;
                 for v in s {
                     pos(v, "box size")?;
                 }
                 if s.contains(&0.0) {
-                    notes.push(format!(
-                        "link \"{}\": {label}: zero-size box skipped",
-                        l.name
-                    ));
+                    notes.push(format!("link \"{link}\": {label}: zero-size box skipped"));
                     continue;
                 }
                 Geometry::Cuboid {
@@ -509,8 +565,7 @@ fn collision(
                 let (r, h) = (pos(*radius, "radius")?, pos(*length, "length")?);
                 if r == 0.0 || h == 0.0 {
                     notes.push(format!(
-                        "link \"{}\": {label}: degenerate cylinder skipped",
-                        l.name
+                        "link \"{link}\": {label}: degenerate cylinder skipped"
                     ));
                     continue;
                 }
@@ -523,8 +578,7 @@ fn collision(
                 let (r, h) = (pos(*radius, "radius")?, pos(*length, "length")?);
                 if r == 0.0 {
                     notes.push(format!(
-                        "link \"{}\": {label}: capsule of radius 0 skipped",
-                        l.name
+                        "link \"{link}\": {label}: capsule of radius 0 skipped"
                     ));
                     continue;
                 }
@@ -537,8 +591,7 @@ fn collision(
                 let r = pos(*radius, "radius")?;
                 if r == 0.0 {
                     notes.push(format!(
-                        "link \"{}\": {label}: sphere of radius 0 skipped",
-                        l.name
+                        "link \"{link}\": {label}: sphere of radius 0 skipped"
                     ));
                     continue;
                 }

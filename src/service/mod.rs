@@ -20,6 +20,28 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+/// One answered request, as a transport reports it to a [`QueryObserver`].
+#[derive(Clone, Debug)]
+pub struct QueryEvent {
+    /// The key.
+    pub key: String,
+    /// The client's name, if it gave one (the Zenoh attachment of its query).
+    pub client: Option<String>,
+    /// The request payload.
+    pub payload: Vec<u8>,
+    /// Whether the reply was an error.
+    pub failed: bool,
+    /// From receipt to reply, µs.
+    pub latency_us: f64,
+}
+
+/// Watches the requests a service answers (the Rerun logger). Called on the serving
+/// threads: it must return at once.
+pub trait QueryObserver: Send + Sync {
+    /// One more answered request.
+    fn observe(&self, ev: QueryEvent);
+}
+
 /// What kind of failure a request met (the `kind` of a `reply_err`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

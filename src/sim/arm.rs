@@ -196,13 +196,14 @@ impl ArmController for NaturalMotionArm<'_> {
     }
 }
 
-/// The closed-loop vector field `(q̇, q̈)` of the plant `M q̈ + c + g = τ` under `ctl`.
+/// The closed-loop vector field `(q̇, q̈)` of the plant `M q̈ + c + g = τ` under `ctl`, and
+/// the torque `τ`.
 pub fn closed_loop(
     arm: &Arm,
     ctl: &dyn ArmController,
     gravity: bool,
     y: &DVector<f64>,
-) -> Result<DVector<f64>, String> {
+) -> Result<(DVector<f64>, DVector<f64>), String> {
     let n = arm.n();
     let q = y.rows(0, n);
     let qd = y.rows(n, n);
@@ -226,12 +227,39 @@ pub fn closed_loop(
     let m = arm.mass_matrix(&qs);
     let qdd = m
         .cholesky()
-        .map(|c| c.solve(&(tau - cg)))
+        .map(|c| c.solve(&(&tau - cg)))
         .unwrap_or_else(|| DVector::from_element(n, f64::NAN));
     let mut out = DVector::zeros(2 * n);
     out.rows_mut(0, n).copy_from(&qd);
     out.rows_mut(n, n).copy_from(&qdd);
-    Ok(out)
+    Ok((out, tau))
+}
+
+/// One state of an arm run, at the start and after every accepted step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmSample<'a> {
+    /// Simulated time, s.
+    pub t: f64,
+    /// Accepted steps so far.
+    pub step: usize,
+    /// Joint configuration.
+    pub q: &'a [f64],
+    /// Joint velocities.
+    pub dq: &'a [f64],
+    /// The torques at this state.
+    pub tau: &'a [f64],
+}
+
+/// Watches an arm run (the Rerun logger, a recorder).
+pub trait ArmObserver {
+    /// One more state.
+    fn observe(&mut self, s: &ArmSample<'_>);
+}
+
+struct NoArmObserver;
+
+impl ArmObserver for NoArmObserver {
+    fn observe(&mut self, _: &ArmSample<'_>) {}
 }
 
 /// A clearance function of the configuration (negative: collision).
@@ -267,6 +295,19 @@ pub fn simulate_with(
     opts: &ArmSimOptions,
     check: Option<Clearance>,
 ) -> ArmRun {
+    simulate_observed(arm, ctl, pot, start, opts, check, &mut NoArmObserver)
+}
+
+/// [`simulate_with`], calling `obs` with the start and every accepted step.
+pub fn simulate_observed(
+    arm: &Arm,
+    ctl: &dyn ArmController,
+    pot: &dyn JointPotential,
+    start: &[f64],
+    opts: &ArmSimOptions,
+    check: Option<Clearance>,
+    obs: &mut dyn ArmObserver,
+) -> ArmRun {
     let n = arm.n();
     let mut y = DVector::zeros(2 * n);
     y.rows_mut(0, n).copy_from_slice(start);
@@ -275,7 +316,10 @@ pub fn simulate_with(
         Ok(v) => v,
         Err(e) => {
             failure.borrow_mut().get_or_insert(e);
-            DVector::from_element(2 * n, f64::NAN)
+            (
+                DVector::from_element(2 * n, f64::NAN),
+                DVector::from_element(n, f64::NAN),
+            )
         }
     };
     let mut t = 0.0;
@@ -284,9 +328,17 @@ pub fn simulate_with(
     let mut traj = vec![start.to_vec()];
     let mut next_sample = opts.sample_dt;
     let mut min_clear = check.map(|c| c(start)).unwrap_or(f64::INFINITY);
-    let mut k1 = f(&y);
+    let (mut k1, mut tau) = f(&y);
     let mut reached = false;
     let qv = |y: &DVector<f64>| y.rows(0, n).iter().copied().collect::<Vec<f64>>();
+    let dqv = |y: &DVector<f64>| y.rows(n, n).iter().copied().collect::<Vec<f64>>();
+    obs.observe(&ArmSample {
+        t: 0.0,
+        step: 0,
+        q: start,
+        dq: &vec![0.0; n],
+        tau: tau.as_slice(),
+    });
     while t < opts.t_max && steps < 2_000_000 {
         if failure.borrow().is_some() {
             break;
@@ -300,13 +352,14 @@ pub fn simulate_with(
                     yi.axpy(h * A[s][j], kj, 1.0);
                 }
             }
-            k.push(f(&yi));
+            k.push(f(&yi).0);
         }
         let mut y5 = y.clone();
         for (s, ks) in k.iter().enumerate() {
             y5.axpy(h * A[6][s], ks, 1.0);
         }
-        k.push(f(&y5));
+        let (k7, tau7) = f(&y5);
+        k.push(k7);
         let mut err = DVector::zeros(2 * n);
         for (s, ks) in k.iter().enumerate() {
             err.axpy(h * E[s], ks, 1.0);
@@ -329,8 +382,16 @@ pub fn simulate_with(
             t += h;
             y = y5;
             k1 = k.swap_remove(6);
+            tau = tau7;
             steps += 1;
             let q = qv(&y);
+            obs.observe(&ArmSample {
+                t,
+                step: steps,
+                q: &q,
+                dq: &dqv(&y),
+                tau: tau.as_slice(),
+            });
             if let Some(c) = check {
                 min_clear = min_clear.min(c(&q));
             }

@@ -5,7 +5,8 @@ pub mod point_mass;
 pub mod rigid_body;
 
 pub use point_mass::{
-    NaturalMotion, PointControl, PointFeedback, Run, SimOptions, simulate, simulate_with,
+    NaturalMotion, Observer, PointControl, PointFeedback, Run, Sample, SimOptions, simulate,
+    simulate_observed, simulate_with,
 };
 
 use rand::rngs::StdRng;

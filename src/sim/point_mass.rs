@@ -169,6 +169,39 @@ pub fn simulate<const D: usize, N: NavigationFunction<D> + ?Sized>(
     simulate_with(&f, nav.destination(), clearance, start, o)
 }
 
+/// One state of a run, at the start and after every accepted step: what an [`Observer`]
+/// sees (a Rerun logger, a recorder, the arena's metrics).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const D: usize> {
+    /// Simulated time, s.
+    pub t: f64,
+    /// Accepted steps so far.
+    pub step: usize,
+    /// Position.
+    pub q: [f64; D],
+    /// Velocity.
+    pub dq: [f64; D],
+    /// `φ(q)`.
+    pub phi: f64,
+    /// The control at this state, m/s².
+    pub u: [f64; D],
+    /// Signed distance to the nearest true boundary.
+    pub clearance: f64,
+}
+
+/// Watches a run as it goes: called with the start and with every accepted step.
+pub trait Observer<const D: usize> {
+    /// One more state.
+    fn observe(&mut self, s: &Sample<D>);
+}
+
+/// An observer that keeps every sample.
+impl<const D: usize> Observer<D> for Vec<Sample<D>> {
+    fn observe(&mut self, s: &Sample<D>) {
+        self.push(*s);
+    }
+}
+
 /// Simulate from rest at `start` toward `goal` under any [`PointFeedback`] (`o.kp` scales the
 /// energy ratio; the gains are the feedback's own).
 pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
@@ -177,6 +210,24 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
     clearance: &dyn Fn(&[f64; D]) -> f64,
     start: &[f64; D],
     o: &SimOptions,
+) -> Run {
+    simulate_observed(f, goal, clearance, start, o, &mut NoObserver)
+}
+
+struct NoObserver;
+
+impl<const D: usize> Observer<D> for NoObserver {
+    fn observe(&mut self, _: &Sample<D>) {}
+}
+
+/// [`simulate_with`], calling `obs` with the start and every accepted step.
+pub fn simulate_observed<const D: usize, F: PointFeedback<D> + ?Sized>(
+    f: &F,
+    goal: [f64; D],
+    clearance: &dyn Fn(&[f64; D]) -> f64,
+    start: &[f64; D],
+    o: &SimOptions,
+    obs: &mut dyn Observer<D>,
 ) -> Run {
     let mut failure: Option<String> = None;
     let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
@@ -207,6 +258,15 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
     let mut max_energy: f64 = phi0;
     let norm = |v: &[f64; D]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut max_u: f64 = norm(&k1.1);
+    obs.observe(&Sample {
+        t: 0.0,
+        step: 0,
+        q: s.0,
+        dq: s.1,
+        phi: phi0,
+        u: k1.1,
+        clearance: min_clearance,
+    });
     // Dormand–Prince coefficients.
     const A21: f64 = 1.0 / 5.0;
     const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
@@ -321,7 +381,8 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
         }
         // Accept.
         let mid = axpy(&s, &[(0.5, &k1)], h).0;
-        min_clearance = min_clearance.min(clearance(&mid)).min(clearance(&next.0));
+        let c_next = clearance(&next.0);
+        min_clearance = min_clearance.min(clearance(&mid)).min(c_next);
         s = next;
         k1 = ks[5];
         t += h;
@@ -329,6 +390,15 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
         let v2: f64 = s.1.iter().map(|v| v * v).sum();
         max_energy = max_energy.max((0.5 * v2 + o.kp * phi) / o.kp);
         max_u = max_u.max(norm(&k1.1));
+        obs.observe(&Sample {
+            t,
+            step: steps,
+            q: s.0,
+            dq: s.1,
+            phi,
+            u: k1.1,
+            clearance: c_next,
+        });
         if o.record && t - last_rec >= o.max_step_s * 0.999 {
             traj.push(s.0.to_vec());
             last_rec = t;

@@ -67,11 +67,34 @@ pub fn drive_scene<const D: usize>(
     start: [f64; D],
     opts: &crate::sim::arm::ArmSimOptions,
 ) -> crate::sim::arm::ArmRun {
+    drive_scene_observed(scene, tuned, start, opts, &mut NoObserver)
+}
+
+struct NoObserver;
+
+impl crate::sim::arm::ArmObserver for NoObserver {
+    fn observe(&mut self, _: &crate::sim::arm::ArmSample<'_>) {}
+}
+
+/// [`drive_scene`], calling `obs` with the start and every accepted step.
+pub fn drive_scene_observed<const D: usize>(
+    scene: &Scene,
+    tuned: &crate::certify::Tuned<D>,
+    start: [f64; D],
+    opts: &crate::sim::arm::ArmSimOptions,
+    obs: &mut dyn crate::sim::arm::ArmObserver,
+) -> crate::sim::arm::ArmRun {
     let pot = NavPotential { nav: &tuned.nav };
     let gains = arm_gains(&scene.arm, tuned);
     let check = |q: &[f64]| {
         let d = scene.clearance(q);
         if d <= 0.0 { -1.0 } else { d }
     };
-    crate::sim::arm::simulate(&scene.arm, &pot, gains, &start, opts, Some(&check))
+    let ctl = crate::sim::arm::NaturalMotionArm {
+        arm: &scene.arm,
+        pot: &pot,
+        gains,
+        gravity: opts.gravity,
+    };
+    crate::sim::arm::simulate_observed(&scene.arm, &ctl, &pot, &start, opts, Some(&check), obs)
 }

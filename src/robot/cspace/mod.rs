@@ -31,7 +31,7 @@ mod fit;
 mod scene;
 mod three;
 
-pub use drive::{NavPotential, arm_gains, drive, drive_scene};
+pub use drive::{NavPotential, arm_gains, drive, drive_scene, drive_scene_observed};
 pub use scene::{
     Scene, WorkspaceObstacle, lipschitz, load_obstacles, parse_obstacles, source_lipschitz,
 };

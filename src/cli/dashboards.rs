@@ -1,0 +1,30 @@
+//! `natmo dashboards --out DIR`: one Rerun blueprint per kind of scene, as `.rbl` files
+//! (`rerun natmo-demo.rrd dashboards/demo.rbl`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+
+use super::CliError;
+use natmo::viz::rr::dashboards::{KINDS, save};
+
+/// Arguments of `natmo dashboards`.
+#[derive(Args, Debug)]
+pub struct DashboardsArgs {
+    /// Folder to write the `.rbl` files into (created if missing).
+    #[arg(long, default_value = "dashboards")]
+    pub out: PathBuf,
+}
+
+/// Run `natmo dashboards`.
+pub fn run(a: DashboardsArgs) -> Result<ExitCode, CliError> {
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| CliError::usage(format!("--out {}: {e}", a.out.display())))?;
+    for kind in KINDS {
+        let p = a.out.join(format!("{kind}.rbl"));
+        save(kind, &format!("natmo-{kind}"), &p).map_err(|e| CliError::usage(e.0))?;
+        eprintln!("natmo: wrote {}", p.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,134 @@
+//! Everything natmo computes, in the Rerun viewer: worlds and their navigation functions
+//! ([`world`]), runs as they go ([`run`]), arms ([`arm`]), satellites ([`satellite`]), the
+//! service's clients and load ([`service`]), and one blueprint per kind of scene
+//! ([`dashboards`]).
+//!
+//! The math never imports this room: simulations call an [`Observer`](crate::sim::Observer)
+//! they are handed, the service a [`service::ServiceLog`]. Timelines: `sim_time` (seconds of
+//! simulated time) and `step` for simulations, wall-clock time (`log_time`, Rerun's own) for
+//! the service. Entity paths are part of the interface: `docs/interface.md` ("Rerun
+//! recordings") lists them, and `tests/viz_rerun.rs` snapshots them.
+
+pub mod arm;
+pub mod dashboards;
+pub mod run;
+pub mod satellite;
+pub mod service;
+pub mod world;
+
+use std::path::PathBuf;
+
+pub use rerun::RecordingStream;
+
+/// Where a recording goes (`--rerun save=FILE | connect[=URL] | spawn`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Sink {
+    /// An `.rrd` file.
+    Save(PathBuf),
+    /// A running viewer (`rerun`), at its gRPC URL (default
+    /// `rerun+http://127.0.0.1:9876/proxy`).
+    Connect(Option<String>),
+    /// Start a viewer (the `rerun` binary on `PATH`) and stream to it.
+    Spawn,
+}
+
+impl std::str::FromStr for Sink {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Sink, String> {
+        match s.split_once('=') {
+            Some(("save", f)) if !f.is_empty() => Ok(Sink::Save(PathBuf::from(f))),
+            Some(("connect", u)) if !u.is_empty() => Ok(Sink::Connect(Some(u.to_string()))),
+            None if s == "connect" => Ok(Sink::Connect(None)),
+            None if s == "spawn" => Ok(Sink::Spawn),
+            _ => Err(format!(
+                "--rerun {s}: expected save=FILE, connect, connect=URL or spawn"
+            )),
+        }
+    }
+}
+
+/// A failure to open a recording.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct VizError(pub String);
+
+/// Open a recording of application `app` into `sink`, with `blueprint` as its layout.
+pub fn open(
+    app: &str,
+    sink: &Sink,
+    blueprint: Option<rerun::blueprint::Blueprint>,
+) -> Result<RecordingStream, VizError> {
+    let mut b = rerun::RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(app));
+    if let Some(bp) = blueprint {
+        b = b.with_blueprint(bp);
+    }
+    let what = |e: &dyn std::fmt::Display| VizError(format!("--rerun: {e}"));
+    match sink {
+        Sink::Save(p) => b
+            .save(p)
+            .map_err(|e| VizError(format!("--rerun save={}: {e}", p.display()))),
+        Sink::Connect(None) => b.connect_grpc().map_err(|e| what(&e)),
+        Sink::Connect(Some(u)) => b
+            .connect_grpc_opts(u.clone())
+            .map_err(|e| VizError(format!("--rerun connect={u}: {e}"))),
+        Sink::Spawn => b.spawn().map_err(|e| {
+            VizError(format!(
+                "--rerun spawn: {e} (the viewer comes with `pip install rerun-sdk==0.36.3`)"
+            ))
+        }),
+    }
+}
+
+/// Log, ignoring a failure (a viewer that went away must not stop a simulation); the first
+/// failure is reported once on stderr.
+pub(crate) fn log<A: rerun::AsComponents + ?Sized>(rec: &RecordingStream, path: &str, a: &A) {
+    if let Err(e) = rec.log(path, a) {
+        warn_once(&e);
+    }
+}
+
+/// [`log`] for static data (no timeline).
+pub(crate) fn log_static<A: rerun::AsComponents + ?Sized>(
+    rec: &RecordingStream,
+    path: &str,
+    a: &A,
+) {
+    if let Err(e) = rec.log_static(path, a) {
+        warn_once(&e);
+    }
+}
+
+fn warn_once(e: &dyn std::fmt::Display) {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| tracing::warn!("rerun: {e}"));
+}
+
+/// The colour of a value in `[0, 1]`: from deep blue (the goal) to warm red (the boundaries),
+/// the same scale as the SVG pictures.
+pub fn colormap(v: f64) -> [u8; 3] {
+    let t = if v.is_finite() {
+        v.clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    [
+        (40.0 + 200.0 * t) as u8,
+        (90.0 + 80.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
+        (220.0 - 180.0 * t) as u8,
+    ]
+}
+
+/// The colour of a Morse index (0 green, 1 orange, 2 red, 3 purple).
+pub fn index_color(index: usize) -> rerun::Color {
+    match index {
+        0 => rerun::Color::from_rgb(40, 170, 80),
+        1 => rerun::Color::from_rgb(240, 140, 20),
+        2 => rerun::Color::from_rgb(210, 40, 40),
+        _ => rerun::Color::from_rgb(140, 60, 200),
+    }
+}
+
+/// A point of a `D`-dimensional world in the 3-D scene (`z = 0` for planar worlds).
+pub fn p3<const D: usize>(q: &[f64; D]) -> [f32; 3] {
+    std::array::from_fn(|i| if i < D { q[i] as f32 } else { 0.0 })
+}
