@@ -1,5 +1,5 @@
 //! `natmo dashboards --out DIR`: one Rerun blueprint per kind of scene, as `.rbl` files
-//! (`rerun natmo-demo.rrd dashboards/demo.rbl`).
+//! with a JSON description of each (`rerun natmo-demo.rrd dashboards/demo.rbl`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,9 +22,11 @@ pub fn run(a: DashboardsArgs) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::usage(format!("--out {}: {e}", a.out.display())))?;
     for kind in KINDS {
-        let p = a.out.join(format!("{kind}.rbl"));
-        save(kind, &format!("natmo-{kind}"), &p).map_err(|e| CliError::usage(e.0))?;
-        eprintln!("natmo: wrote {}", p.display());
+        save(kind, &a.out).map_err(|e| CliError::usage(e.0))?;
+        eprintln!(
+            "natmo: wrote {}/{kind}.rbl and {kind}.json",
+            a.out.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

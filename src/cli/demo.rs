@@ -436,7 +436,8 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
             .collect::<Vec<_>>(),
         &arms.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
         "lee2010",
-    );
+    )
+    .blueprint();
     let rec = a.rerun.open_or(
         "demo",
         Some(natmo::viz::rr::Sink::Save(default_rrd.clone())),

@@ -1,6 +1,6 @@
 //! An arm in Rerun: its links' geometry posed by forward kinematics over time, the target,
 //! the end-effector path, and joint angles and torques as time series — an
-//! [`ArmObserver`](crate::sim::arm::ArmObserver) of the arm simulation.
+//! [`ArmObserver`] of the arm simulation.
 //!
 //! Paths under a root, as for worlds:
 //!

@@ -1,26 +1,17 @@
-//! One Rerun blueprint per kind of scene, sent with every recording and written as `.rbl`
-//! files by `natmo dashboards --out dashboards/` (so that `rerun natmo-demo.rrd
-//! dashboards/arm.rbl` opens a recording in that layout).
+//! One Rerun layout per kind of scene, sent with every recording and written by
+//! `natmo dashboards --out dashboards/` as `.rbl` files (so that `rerun natmo-demo.rrd
+//! dashboards/demo.rbl` opens a recording in that layout) with a JSON description of each
+//! beside it (`.json`: the tree of containers and views with their names, origins and
+//! contents — what the `.rbl` holds, in a form that compares: Rerun gives every view a random
+//! id, so two `.rbl` files of the same layout differ byte for byte).
 
 use rerun::blueprint::{
     Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,
     Spatial3DView, Tabs, TextDocumentView, TimePanel, TimeSeriesView, Vertical,
 };
+use serde::Serialize;
 
-/// The blueprint of a layout: the views take the window (side panels collapsed), the time
-/// panel on `timeline`.
-fn layout(root: impl Into<ContainerLike>, timeline: &str) -> Blueprint {
-    Blueprint::new(root)
-        .with_blueprint_panel(
-            BlueprintPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed),
-        )
-        .with_selection_panel(
-            SelectionPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed),
-        )
-        .with_time_panel(TimePanel::new().with_timeline(timeline))
-}
-
-/// The scene kinds.
+/// The scene kinds with a dashboard of their own.
 pub const KINDS: [&str; 7] = [
     "world",
     "star_world",
@@ -31,170 +22,328 @@ pub const KINDS: [&str; 7] = [
     "demo",
 ];
 
+/// A view's class.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViewClass {
+    /// 3-D spatial.
+    Spatial3d,
+    /// 2-D spatial (images).
+    Spatial2d,
+    /// Time series.
+    TimeSeries,
+    /// A text document.
+    Text,
+}
+
+/// A layout: containers of views.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Layout {
+    /// Side by side, with column shares.
+    Horizontal(Vec<Layout>, Vec<f32>),
+    /// Stacked, with row shares.
+    Vertical(Vec<Layout>, Vec<f32>),
+    /// Tabs.
+    Tabs(Vec<Layout>),
+    /// A view.
+    View {
+        /// Its class.
+        class: ViewClass,
+        /// Its title.
+        name: String,
+        /// Its origin.
+        origin: String,
+        /// Its content queries (empty: everything under the origin).
+        contents: Vec<String>,
+    },
+}
+
+fn view(class: ViewClass, name: impl Into<String>, origin: impl Into<String>) -> Layout {
+    Layout::View {
+        class,
+        name: name.into(),
+        origin: origin.into(),
+        contents: Vec::new(),
+    }
+}
+
+impl Layout {
+    /// Rerun's container or view.
+    pub fn to_rerun(&self) -> ContainerLike {
+        let kids =
+            |v: &[Layout]| -> Vec<ContainerLike> { v.iter().map(Layout::to_rerun).collect() };
+        match self {
+            Layout::Horizontal(v, s) => {
+                let h = Horizontal::new(kids(v));
+                if s.is_empty() {
+                    h.into()
+                } else {
+                    h.with_column_shares(s.clone()).into()
+                }
+            }
+            Layout::Vertical(v, s) => {
+                let c = Vertical::new(kids(v));
+                if s.is_empty() {
+                    c.into()
+                } else {
+                    c.with_row_shares(s.clone()).into()
+                }
+            }
+            Layout::Tabs(v) => Tabs::new(kids(v)).into(),
+            Layout::View {
+                class,
+                name,
+                origin,
+                contents,
+            } => {
+                let o = origin.clone();
+                match class {
+                    ViewClass::Spatial3d => {
+                        let mut x = Spatial3DView::new(name.clone()).with_origin(o);
+                        if !contents.is_empty() {
+                            x = x.with_contents(contents.clone());
+                        }
+                        x.into()
+                    }
+                    ViewClass::Spatial2d => Spatial2DView::new(name.clone()).with_origin(o).into(),
+                    ViewClass::TimeSeries => {
+                        TimeSeriesView::new(name.clone()).with_origin(o).into()
+                    }
+                    ViewClass::Text => TextDocumentView::new(name.clone()).with_origin(o).into(),
+                }
+            }
+        }
+    }
+}
+
+/// A dashboard: its layout and the timeline its time panel shows.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Dashboard {
+    /// The scene kind.
+    pub kind: String,
+    /// The timeline of the time panel.
+    pub timeline: String,
+    /// The views.
+    pub layout: Layout,
+}
+
+impl Dashboard {
+    /// Rerun's blueprint: the views take the window (side panels collapsed), the time panel
+    /// on the dashboard's timeline.
+    pub fn blueprint(&self) -> Blueprint {
+        use rerun::blueprint::components::PanelState;
+        Blueprint::new(self.layout.to_rerun())
+            .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+            .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+            .with_time_panel(TimePanel::new().with_timeline(self.timeline.clone()))
+    }
+}
+
 /// The time series of the runs under `root`, one view per quantity.
-fn run_plots(root: &str) -> ContainerLike {
-    Tabs::new([
-        TimeSeriesView::new("φ")
-            .with_origin(format!("/{root}plots/phi"))
-            .into(),
-        TimeSeriesView::new("Energy ½|q̇|² + K_p φ, under K_p")
-            .with_origin(format!("/{root}plots/energy"))
-            .into(),
-        TimeSeriesView::new("Speed |q̇| (m/s)")
-            .with_origin(format!("/{root}plots/speed"))
-            .into(),
-        TimeSeriesView::new("Clearance to the true obstacles (m)")
-            .with_origin(format!("/{root}plots/clearance"))
-            .into(),
+fn run_plots(root: &str) -> Layout {
+    Layout::Tabs(vec![
+        view(ViewClass::TimeSeries, "φ", format!("/{root}plots/phi")),
+        view(
+            ViewClass::TimeSeries,
+            "Energy ½|q̇|² + K_p φ, under K_p",
+            format!("/{root}plots/energy"),
+        ),
+        view(
+            ViewClass::TimeSeries,
+            "Speed |q̇| (m/s)",
+            format!("/{root}plots/speed"),
+        ),
+        view(
+            ViewClass::TimeSeries,
+            "Clearance to the true obstacles (m)",
+            format!("/{root}plots/clearance"),
+        ),
     ])
-    .into()
+}
+
+fn phi_views(root: &str) -> Layout {
+    Layout::Tabs(vec![
+        view(
+            ViewClass::Spatial2d,
+            "φ (north up)",
+            format!("/{root}images"),
+        ),
+        view(
+            ViewClass::Spatial3d,
+            "φ as a height field",
+            format!("/{root}phi3d"),
+        ),
+        view(
+            ViewClass::Text,
+            "Certificate",
+            format!("/{root}world/report"),
+        ),
+    ])
 }
 
 /// The views of a world (or star world, with its model beside) under `root`.
-pub fn world_views(root: &str, star: bool, title: &str) -> ContainerLike {
-    let world: ContainerLike = Spatial3DView::new(format!(
-        "{title}: true shapes, envelopes, gradient field, critical points, runs"
-    ))
-    .with_origin(format!("/{root}"))
-    .with_contents([format!("/{root}world/**"), format!("/{root}runs/**")])
-    .into();
-    let phi = || -> ContainerLike {
-        Tabs::new([
-            Spatial2DView::new("φ (north up)")
-                .with_origin(format!("/{root}images"))
-                .into(),
-            Spatial3DView::new("φ as a height field")
-                .with_origin(format!("/{root}phi3d"))
-                .into(),
-            TextDocumentView::new("Certificate")
-                .with_origin(format!("/{root}world/report"))
-                .into(),
-        ])
-        .into()
+pub fn world_views(root: &str, star: bool, title: &str) -> Layout {
+    let world = Layout::View {
+        class: ViewClass::Spatial3d,
+        name: format!("{title}: true shapes, envelopes, gradient field, critical points, runs"),
+        origin: format!("/{root}"),
+        contents: vec![format!("/{root}world/**"), format!("/{root}runs/**")],
     };
-    let top: ContainerLike = if star {
-        Horizontal::new([
-            world,
-            Spatial3DView::new("Model sphere world: the runs through h_λ")
-                .with_origin(format!("/{root}model"))
-                .into(),
-        ])
-        .into()
+    if star {
+        let model = view(
+            ViewClass::Spatial3d,
+            "Model sphere world: the runs through h_λ",
+            format!("/{root}model"),
+        );
+        Layout::Vertical(
+            vec![
+                Layout::Horizontal(vec![world, model], vec![]),
+                Layout::Horizontal(vec![run_plots(root), phi_views(root)], vec![]),
+            ],
+            vec![3.0, 2.0],
+        )
     } else {
-        Horizontal::new([world, phi()])
-            .with_column_shares([3.0, 2.0])
-            .into()
-    };
-    let bottom: ContainerLike = if star {
-        Horizontal::new([run_plots(root), phi()]).into()
-    } else {
-        run_plots(root)
-    };
-    Vertical::new([top, bottom])
-        .with_row_shares([3.0, 2.0])
-        .into()
+        Layout::Vertical(
+            vec![
+                Layout::Horizontal(vec![world, phi_views(root)], vec![3.0, 2.0]),
+                run_plots(root),
+            ],
+            vec![3.0, 2.0],
+        )
+    }
 }
 
 /// The views of an arm under `root`.
-pub fn arm_views(root: &str, title: &str) -> ContainerLike {
-    Horizontal::new([
-        Spatial3DView::new(format!(
-            "{title}: links posed by FK, target, end-effector path"
-        ))
-        .with_origin(format!("/{root}arm"))
-        .into(),
-        Vertical::new([
-            TimeSeriesView::new("Joint angles")
-                .with_origin(format!("/{root}plots/arm/q"))
-                .into(),
-            TimeSeriesView::new("Joint torques")
-                .with_origin(format!("/{root}plots/arm/tau"))
-                .into(),
-        ])
-        .into(),
-    ])
-    .with_column_shares([3.0, 2.0])
-    .into()
+pub fn arm_views(root: &str, title: &str) -> Layout {
+    Layout::Horizontal(
+        vec![
+            view(
+                ViewClass::Spatial3d,
+                format!("{title}: links posed by FK, target, end-effector path"),
+                format!("/{root}arm"),
+            ),
+            Layout::Vertical(
+                vec![
+                    view(
+                        ViewClass::TimeSeries,
+                        "Joint angles",
+                        format!("/{root}plots/arm/q"),
+                    ),
+                    view(
+                        ViewClass::TimeSeries,
+                        "Joint torques",
+                        format!("/{root}plots/arm/tau"),
+                    ),
+                ],
+                vec![],
+            ),
+        ],
+        vec![3.0, 2.0],
+    )
 }
 
 /// The views of a satellite under `root`.
-pub fn satellite_views(root: &str, title: &str) -> ContainerLike {
-    Horizontal::new([
-        Vertical::new([
-            Spatial3DView::new(format!("{title} (solid) and its reference (blue)"))
-                .with_origin(format!("/{root}satellite"))
-                .into(),
-            Spatial3DView::new("Census: starts in the axis-angle ball, coloured by their end")
-                .with_origin("/census")
-                .into(),
-        ])
-        .into(),
-        Vertical::new([
-            TimeSeriesView::new("φ_T")
-                .with_origin(format!("/{root}plots/satellite/phi"))
-                .into(),
-            TimeSeriesView::new("Error angle (°)")
-                .with_origin(format!("/{root}plots/satellite/error_deg"))
-                .into(),
-            TimeSeriesView::new("Torque (N·m)")
-                .with_origin(format!("/{root}plots/satellite/torque"))
-                .into(),
-            TimeSeriesView::new("Drift ‖R^T R − I‖")
-                .with_origin(format!("/{root}plots/satellite/drift"))
-                .into(),
-        ])
-        .into(),
-    ])
-    .into()
+pub fn satellite_views(root: &str, title: &str) -> Layout {
+    let ts = |name: &str, k: &str| {
+        view(
+            ViewClass::TimeSeries,
+            name,
+            format!("/{root}plots/satellite/{k}"),
+        )
+    };
+    Layout::Horizontal(
+        vec![
+            Layout::Vertical(
+                vec![
+                    view(
+                        ViewClass::Spatial3d,
+                        format!("{title} (solid) and its reference (blue)"),
+                        format!("/{root}satellite"),
+                    ),
+                    view(
+                        ViewClass::Spatial3d,
+                        "Census: starts in the axis-angle ball, coloured by their end",
+                        "/census",
+                    ),
+                ],
+                vec![],
+            ),
+            Layout::Vertical(
+                vec![
+                    ts("φ_T", "phi"),
+                    ts("Error angle (°)", "error_deg"),
+                    ts("Torque (N·m)", "torque"),
+                    ts("Drift ‖R^T R − I‖", "drift"),
+                ],
+                vec![],
+            ),
+        ],
+        vec![],
+    )
 }
 
 /// The views of the service.
-pub fn service_views() -> ContainerLike {
-    Horizontal::new([
-        Spatial3DView::new("Clients (reconstructed from their queries)")
-            .with_origin("/clients")
-            .into(),
-        Vertical::new([
-            TimeSeriesView::new("Queries per second")
-                .with_origin("/service/rate")
-                .into(),
-            TimeSeriesView::new("Service latency (µs)")
-                .with_origin("/service/latency_us")
-                .into(),
-        ])
-        .into(),
-    ])
-    .into()
+pub fn service_views() -> Layout {
+    Layout::Horizontal(
+        vec![
+            view(
+                ViewClass::Spatial3d,
+                "Clients (reconstructed from their queries)",
+                "/clients",
+            ),
+            Layout::Vertical(
+                vec![
+                    view(ViewClass::TimeSeries, "Queries per second", "/service/rate"),
+                    view(
+                        ViewClass::TimeSeries,
+                        "Service latency (µs)",
+                        "/service/latency_us",
+                    ),
+                ],
+                vec![],
+            ),
+        ],
+        vec![],
+    )
 }
 
-/// The tabs of `natmo demo`'s recording: each world (`(name, is a star world)`), each arm,
-/// the satellite and the service.
-pub fn demo(worlds: &[(String, bool)], arms: &[String], satellite: &str) -> Blueprint {
-    let mut tabs: Vec<ContainerLike> = worlds
+/// The dashboard of `natmo demo`'s recording: a tab per world (`(name, is a star world)`),
+/// per arm, the satellite and the service.
+pub fn demo(worlds: &[(String, bool)], arms: &[String], satellite: &str) -> Dashboard {
+    let mut tabs: Vec<Layout> = worlds
         .iter()
         .map(|(w, star)| world_views(&format!("{w}/"), *star, w))
         .collect();
     tabs.extend(arms.iter().map(|a| arm_views(&format!("{a}/"), a)));
     tabs.push(satellite_views(&format!("{satellite}/"), satellite));
     tabs.push(service_views());
-    layout(Tabs::new(tabs), "sim_time")
+    Dashboard {
+        kind: "demo".into(),
+        timeline: "sim_time".into(),
+        layout: Layout::Tabs(tabs),
+    }
 }
 
-/// The blueprint of a scene kind (one of [`KINDS`]) in a recording of one scene (paths
-/// without a root). `demo` is the layout of `natmo demo`'s recording with the bundled
+/// The dashboard of a scene kind (one of [`KINDS`]) for a recording of one scene (paths
+/// without a root); `demo` is the layout of `natmo demo`'s recording of the bundled
 /// scenarios.
-pub fn blueprint(kind: &str) -> Option<Blueprint> {
-    let root: ContainerLike = match kind {
+pub fn dashboard(kind: &str) -> Option<Dashboard> {
+    let layout = match kind {
         "world" => world_views("", false, "World"),
         "star_world" => world_views("", true, "Star world"),
         "arm" => arm_views("", "Arm"),
-        "cspace" => Horizontal::new([
-            Spatial3DView::new("C-space star world: star C-obstacles, φ, the run")
-                .with_origin("/cspace")
-                .into(),
-            arm_views("", "The arm in its workspace"),
-        ])
-        .into(),
+        "cspace" => Layout::Horizontal(
+            vec![
+                view(
+                    ViewClass::Spatial3d,
+                    "C-space star world: star C-obstacles, φ, the run",
+                    "/cspace",
+                ),
+                arm_views("", "The arm in its workspace"),
+            ],
+            vec![],
+        ),
         "satellite" => satellite_views("", "Satellite"),
         "service" => service_views(),
         "demo" => {
@@ -210,24 +359,40 @@ pub fn blueprint(kind: &str) -> Option<Blueprint> {
         }
         _ => return None,
     };
-    let timeline = if kind == "service" {
-        "wall_time"
-    } else {
-        "sim_time"
-    };
-    Some(layout(root, timeline))
+    Some(Dashboard {
+        kind: kind.to_string(),
+        timeline: if kind == "service" {
+            "wall_time"
+        } else {
+            "sim_time"
+        }
+        .to_string(),
+        layout,
+    })
 }
 
-/// Write the blueprint of `kind` to `path` (a `.rbl` file), under application `app`.
-pub fn save(kind: &str, app: &str, path: &std::path::Path) -> Result<(), super::VizError> {
-    let bp = blueprint(kind).ok_or_else(|| super::VizError(format!("no dashboard \"{kind}\"")))?;
-    let rec = rerun::RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(app))
-        .recording_id(format!("natmo-dashboard-{kind}"))
-        .save(path)
-        .map_err(|e| super::VizError(format!("{}: {e}", path.display())))?;
-    bp.send(&rec, rerun::blueprint::BlueprintActivation::default())
-        .map_err(|e| super::VizError(format!("{}: {e}", path.display())))?;
-    rec.flush_blocking()
-        .map_err(|e| super::VizError(format!("{}: {e}", path.display())))?;
-    Ok(())
+/// The blueprint of a scene kind.
+pub fn blueprint(kind: &str) -> Option<Blueprint> {
+    dashboard(kind).map(|d| d.blueprint())
+}
+
+/// Write the dashboard of `kind` to `dir/{kind}.rbl` (application `natmo-{kind}`) and its
+/// description to `dir/{kind}.json`.
+pub fn save(kind: &str, dir: &std::path::Path) -> Result<(), super::VizError> {
+    let d = dashboard(kind).ok_or_else(|| super::VizError(format!("no dashboard \"{kind}\"")))?;
+    let rbl = dir.join(format!("{kind}.rbl"));
+    let fail = |e: &dyn std::fmt::Display| super::VizError(format!("{}: {e}", rbl.display()));
+    let rec = rerun::RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(format!(
+        "natmo-{kind}"
+    )))
+    .recording_id(format!("natmo-dashboard-{kind}"))
+    .save(&rbl)
+    .map_err(|e| fail(&e))?;
+    d.blueprint()
+        .send(&rec, rerun::blueprint::BlueprintActivation::default())
+        .map_err(|e| fail(&e))?;
+    rec.flush_blocking().map_err(|e| fail(&e))?;
+    let json = serde_json::to_string_pretty(&d).map_err(|e| fail(&e))? + "\n";
+    let jp = dir.join(format!("{kind}.json"));
+    std::fs::write(&jp, json).map_err(|e| super::VizError(format!("{}: {e}", jp.display())))
 }

@@ -1,0 +1,90 @@
+//! `natmo demo --rerun save=…` read back with Rerun's own tools from the pinned
+//! `rerun-sdk==0.36.3`: `rerun rrd verify` passes on the recording and on the committed
+//! dashboards, and `tests/python/check_rrd.py` (rerun.experimental.RrdReader) finds every
+//! scene with sensible values.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The venv's interpreter (the test command creates it); a missing one fails the test.
+fn python() -> PathBuf {
+    let p = std::env::var_os("NATMO_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join(".venv/bin/python"));
+    assert!(
+        p.exists(),
+        "{} is missing: ./scripts/test-all.sh creates the venv with the pinned clients",
+        p.display()
+    );
+    p
+}
+
+/// Run a command to completion within `secs`, killing it otherwise.
+fn run(mut c: Command, secs: u64) -> std::process::Output {
+    let mut child = c
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            panic!("{c:?} did not finish within {secs} s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn the_demo_recording_reads_back_with_rerun_tools() {
+    let py = python();
+    let bin = py.parent().unwrap();
+    let dir = std::env::temp_dir().join(format!("natmo-viz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("demo.rrd");
+    let mut demo = Command::new(env!("CARGO_BIN_EXE_natmo"));
+    demo.args(["demo", "--starts", "3", "--rerun"])
+        .arg(format!("save={}", rrd.display()))
+        .current_dir(root())
+        .env("NATMO_CACHE_DIR", root().join("target/test-cache"));
+    let o = run(demo, 600);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("rerun "));
+    // rerun rrd verify: the recording and every committed dashboard.
+    let mut verify = Command::new(bin.join("rerun"));
+    verify
+        .args(["rrd", "verify"])
+        .arg(&rrd)
+        .env("RERUN_ANALYTICS", "off");
+    for k in natmo::viz::rr::dashboards::KINDS {
+        verify.arg(root().join(format!("dashboards/{k}.rbl")));
+    }
+    let o = run(verify, 120);
+    assert!(
+        o.status.success(),
+        "rerun rrd verify: {}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // The scenes and their values.
+    let mut check = Command::new(&py);
+    check
+        .arg(root().join("tests/python/check_rrd.py"))
+        .arg(&rrd);
+    let o = run(check, 300);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.contains(" 0 problems"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
