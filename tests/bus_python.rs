@@ -58,10 +58,11 @@ struct Server {
 }
 
 impl Server {
-    fn start() -> Server {
+    fn start(extra: &[&str]) -> Server {
         let endpoint = format!("tcp/127.0.0.1:{}", free_port());
         let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
             .args(["serve", "--listen", &endpoint])
+            .args(extra)
             .env("NATMO_CACHE_DIR", cache_dir())
             .current_dir(repo())
             .stdin(Stdio::null())
@@ -253,7 +254,10 @@ fn python_client_and_examples_against_natmo_serve() {
         py.display()
     );
 
-    let server = Server::start();
+    // The service records to Rerun as it serves: the named clients' tracks are checked last.
+    let rrd = std::env::temp_dir().join(format!("natmo-serve-{}.rrd", std::process::id()));
+    let save = format!("save={}", rrd.display());
+    let mut server = Server::start(&["--rerun", &save]);
     let ep = server.endpoint.clone();
 
     // (a) The client module against the contract.
@@ -298,6 +302,11 @@ fn python_client_and_examples_against_natmo_serve() {
     );
     assert!(v["queries"].as_u64().unwrap_or(0) > 0, "{point}");
     eprintln!("point_robot.py summary: {v}");
+    let point_final: Vec<f64> = v["final_q"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .unwrap_or_default();
+    assert_eq!(point_final.len(), 2, "{point}");
 
     // (c) The MuJoCo arm: settles on the target by MuJoCo's own physics.
     let arm = run_python(
@@ -322,5 +331,48 @@ fn python_client_and_examples_against_natmo_serve() {
         "natmo's gravity torque differs from MuJoCo's\n{arm}"
     );
     eprintln!("mujoco_arm.py summary: {v}");
-    drop(server);
+
+    // (d) natmo serve --rerun drew the point robot (named by point_robot.py's attachment)
+    // where it ended: SIGTERM flushes the recording.
+    let pid = server.child.id().to_string();
+    let term = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+    assert!(term.success());
+    let t0 = Instant::now();
+    while server.child.try_wait().unwrap().is_none() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "natmo serve did not stop on SIGTERM\n{}",
+            server.log()
+        );
+        thread::sleep(Duration::from_millis(50));
+    }
+    let tracks = run_python(
+        "tests/python/client_tracks.py",
+        &[rrd.to_str().unwrap()],
+        Duration::from_secs(60),
+    );
+    assert_eq!(tracks.code, Some(0), "{tracks}");
+    let t = tracks.json("client_tracks.py");
+    let robot = &t["/clients/point-robot/star_boxes"];
+    let last: Vec<f64> = robot["last"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no point-robot track in the recording: {t}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let end = &point_final;
+    let gap = (0..2)
+        .map(|i| (last[i] - end[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        gap < 1e-4,
+        "the drawn robot ends at {last:?}, the client at {end:?}"
+    );
+    assert!(robot["path_points"].as_u64().unwrap_or(0) > 10, "{t}");
+    assert!(
+        t.get("/clients/mujoco-arm/scara").is_none(),
+        "arm queries are not point-robot tracks: {t}"
+    );
+    let _ = std::fs::remove_file(&rrd);
 }

@@ -169,6 +169,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--no-contacts", action="store_true",
                     help="turn MuJoCo's contacts off (the arm is alone: they are self-contacts)")
     ap.add_argument("--timeout", type=float, default=5.0, help="seconds to wait per reply")
+    ap.add_argument("--name", default="mujoco-arm",
+                    help="this client's name in the service's Rerun view (natmo serve --rerun)")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON line")
     args = ap.parse_args(argv)
 
@@ -206,7 +208,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     data = mujoco.MjData(model)
 
     try:
-        bus = Natmo(args.connect, config_file=args.config, timeout=args.timeout)
+        bus = Natmo(args.connect, config_file=args.config, timeout=args.timeout,
+                    name=args.name)
     except NatmoError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

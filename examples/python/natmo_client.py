@@ -102,6 +102,8 @@ class Natmo:
         config_file: an optional Zenoh JSON5 configuration (credentials, TLS, ...). It is read
             first; ``mode``, the endpoint and scouting are then set on top of it.
         timeout: seconds to wait for each reply.
+        name: a name for this client, sent with every query as its Zenoh attachment; the
+            service draws each named client's trajectory in Rerun (``natmo serve --rerun``).
     """
 
     def __init__(
@@ -109,6 +111,7 @@ class Natmo:
         endpoint: str | None = DEFAULT_ENDPOINT,
         config_file: str | None = None,
         timeout: float = 10.0,
+        name: str | None = None,
     ) -> None:
         conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
         conf.insert_json5("mode", json.dumps("client"))
@@ -117,6 +120,8 @@ class Natmo:
         conf.insert_json5("scouting/multicast/enabled", "false")
         self.endpoint = endpoint
         self.timeout = float(timeout)
+        self.name = name
+        self._attachment = None if name is None else name.encode("utf-8")
         self.queries = 0
         self._queriers: dict[str, zenoh.Querier] = {}
         try:
@@ -173,9 +178,10 @@ class Natmo:
             body = None if payload is None else json.dumps(_plain(payload), separators=(",", ":"))
         self.queries += 1
         if body is None:
-            replies = querier.get()
+            replies = querier.get(attachment=self._attachment)
         else:
-            replies = querier.get(payload=body, encoding=zenoh.Encoding.APPLICATION_JSON)
+            replies = querier.get(payload=body, encoding=zenoh.Encoding.APPLICATION_JSON,
+                                  attachment=self._attachment)
         error: NatmoError | None = None
         for reply in replies:
             ok = reply.ok

@@ -145,13 +145,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--integrator", choices=("euler", "rk4"), default="euler",
                     help="semi-implicit Euler (1 query per step) or RK4 (4 per step)")
     ap.add_argument("--timeout", type=float, default=5.0, help="seconds to wait per reply")
+    ap.add_argument("--name", default="point-robot",
+                    help="this client's name in the service's Rerun view (natmo serve --rerun)")
     ap.add_argument("--json", action="store_true", help="print the summary as one JSON line")
     args = ap.parse_args(argv)
     if not (args.rate > 0 and args.tolerance > 0 and args.max_time > 0):
         ap.error("--rate, --tolerance and --max-time must be > 0")
 
     try:
-        bus = Natmo(args.connect, config_file=args.config, timeout=args.timeout)
+        bus = Natmo(args.connect, config_file=args.config, timeout=args.timeout,
+                    name=args.name)
     except NatmoError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -190,6 +193,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "time_s": run["time_s"],
         "steps": run["steps"],
         "final_distance": run["final_distance"],
+        "final_q": [float(x) for x in run["final_q"]],
         "min_phi_margin": run["min_phi_margin"],
         "max_energy_ratio": run["max_energy"] / report["kp"],
         "left_free_space": run["left_free_space"],

@@ -4,8 +4,8 @@
 //!
 //! | path | archetype |
 //! | --- | --- |
-//! | `clients/{client}/{world}/robot` | `Points3D`: the last position it asked about |
-//! | `clients/{client}/{world}/path` | `LineStrips3D`: every position it asked about so far (at most 5000) |
+//! | `clients/{client}/{world}/robot` | `Points3D`: the last position it asked about (at most 20 a second, and at shutdown) |
+//! | `clients/{client}/{world}/path` | `LineStrips3D`: the positions it asked about so far (points 1e-3 apart, thinned past 5000; redrawn every 0.5 s and at shutdown) |
 //! | `service/rate/{kind}` | `Scalars`: queries per second of that key kind, per 250 ms window |
 //! | `service/latency_us/p50`, `service/latency_us/max` | `Scalars`: time from receipt to reply |
 //! | `service/errors` | `Scalars`: error replies per window |
@@ -93,14 +93,84 @@ fn kind(key: &str) -> &'static str {
     }
 }
 
-#[derive(Default)]
+/// One client's positions in one world.
 struct Track {
+    entity: String,
+    /// Positions at least [`STEP`] apart (the latest always last), thinned to every other
+    /// one when [`MAX_PATH`] is reached, so a long session keeps its whole shape.
     path: Vec<[f32; 3]>,
-    last_logged: Option<Instant>,
+    /// Whether the last point of `path` is provisional (closer than `STEP` to the one before).
+    provisional: bool,
+    robot_logged: Option<Instant>,
+    path_logged: Option<Instant>,
 }
 
 const WINDOW: Duration = Duration::from_millis(250);
 const MAX_PATH: usize = 5000;
+/// The smallest move that adds a point to a path (world units).
+const STEP: f32 = 1e-3;
+/// The robot is drawn at most this often, its path less often (it is the bigger row).
+const ROBOT_EVERY: Duration = Duration::from_millis(50);
+const PATH_EVERY: Duration = Duration::from_millis(500);
+
+impl Track {
+    fn new(client: &str, world: &str) -> Track {
+        Track {
+            entity: format!(
+                "clients/{}/{}",
+                super::world::entity_name(client),
+                super::world::entity_name(world)
+            ),
+            path: Vec::new(),
+            provisional: false,
+            robot_logged: None,
+            path_logged: None,
+        }
+    }
+
+    fn push(&mut self, p: [f32; 3]) {
+        if self.provisional {
+            self.path.pop();
+        }
+        let far = self.path.last().is_none_or(|l| {
+            let d2: f32 = (0..3).map(|i| (l[i] - p[i]) * (l[i] - p[i])).sum();
+            d2 >= STEP * STEP
+        });
+        self.path.push(p);
+        self.provisional = !far;
+        if self.path.len() > MAX_PATH {
+            let last = self.path.pop();
+            let thinned: Vec<[f32; 3]> = self.path.iter().step_by(2).copied().collect();
+            self.path = thinned;
+            self.path.extend(last);
+        }
+    }
+
+    /// Log the robot and the path when their throttle allows (always when `now`).
+    fn log(&mut self, rec: &RecordingStream, now: bool) {
+        let due =
+            |t: Option<Instant>, every: Duration| now || t.is_none_or(|t| t.elapsed() >= every);
+        let Some(&p) = self.path.last() else { return };
+        if due(self.robot_logged, ROBOT_EVERY) {
+            self.robot_logged = Some(Instant::now());
+            rec.set_time("wall_time", SystemTime::now());
+            log(
+                rec,
+                &format!("{}/robot", self.entity),
+                &rerun::Points3D::new([p]).with_radii([0.08]),
+            );
+        }
+        if due(self.path_logged, PATH_EVERY) {
+            self.path_logged = Some(Instant::now());
+            rec.set_time("wall_time", SystemTime::now());
+            log(
+                rec,
+                &format!("{}/path", self.entity),
+                &rerun::LineStrips3D::new([self.path.clone()]),
+            );
+        }
+    }
+}
 
 fn run(rec: RecordingStream, rx: Receiver<QueryEvent>, dropped: std::sync::Arc<AtomicU64>) {
     for k in ["p50", "max"] {
@@ -132,35 +202,11 @@ fn run(rec: RecordingStream, rx: Receiver<QueryEvent>, dropped: std::sync::Arc<A
                     r.q.get(1).copied().unwrap_or(0.0) as f32,
                     r.q.get(2).copied().unwrap_or(0.0) as f32,
                 ];
-                let name = format!(
-                    "clients/{}/{}",
-                    super::world::entity_name(client),
-                    super::world::entity_name(world)
-                );
                 let tr = tracks
                     .entry((client.clone(), world.to_string()))
-                    .or_default();
-                if tr.path.len() < MAX_PATH {
-                    tr.path.push(p);
-                }
-                // At most 20 positions a second per client and world.
-                if tr
-                    .last_logged
-                    .is_none_or(|t| t.elapsed() >= Duration::from_millis(50))
-                {
-                    tr.last_logged = Some(Instant::now());
-                    rec.set_time("wall_time", SystemTime::now());
-                    log(
-                        &rec,
-                        &format!("{name}/robot"),
-                        &rerun::Points3D::new([p]).with_radii([0.08]),
-                    );
-                    log(
-                        &rec,
-                        &format!("{name}/path"),
-                        &rerun::LineStrips3D::new([tr.path.clone()]),
-                    );
-                }
+                    .or_insert_with(|| Track::new(client, world));
+                tr.push(p);
+                tr.log(&rec, false);
             }
         }
         if window_start.elapsed() >= WINDOW || disconnected {
@@ -204,6 +250,11 @@ fn run(rec: RecordingStream, rx: Receiver<QueryEvent>, dropped: std::sync::Arc<A
             window_start = Instant::now();
         }
         if disconnected {
+            // Every client's last position and its whole path, whatever the throttle held back.
+            rec.set_time("wall_time", SystemTime::now());
+            for tr in tracks.values_mut() {
+                tr.log(&rec, true);
+            }
             let _ = rec.flush_blocking();
             return;
         }
