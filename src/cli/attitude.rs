@@ -303,6 +303,18 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
                 .collect();
             natmo::viz::rr::satellite::log_census(&rec, c.name, &runs);
         }
+        // The census's first start under the paper's law, so the satellite views have a run.
+        if let Some(first) = starts.first() {
+            let run = natmo::attitude::track::track(
+                &sat,
+                &natmo::attitude::track::LocalAttitude { satellite: &sat },
+                reference_json(a.reference).as_ref(),
+                first,
+                dt,
+                duration,
+            );
+            natmo::viz::rr::satellite::log_track(&rec, "", &run, &sat.inertia);
+        }
         super::close_recording(Some(rec));
     }
     if a.json {

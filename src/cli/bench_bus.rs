@@ -63,7 +63,23 @@ fn free_port() -> Result<u16, CliError> {
         .map_err(|e| CliError::usage(format!("no free port: {e}")))
 }
 
-fn spawn_serve(worlds: &Path, robots: &Path, cache: &Path) -> Result<Serve, CliError> {
+/// Stop a serve with SIGTERM (it flushes its Rerun recording), killing it after 30 s.
+fn stop(mut s: Serve) {
+    let _ = Command::new("kill")
+        .args(["-TERM", &s.child.id().to_string()])
+        .status();
+    let t0 = Instant::now();
+    while matches!(s.child.try_wait(), Ok(None)) && t0.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn spawn_serve(
+    worlds: &Path,
+    robots: &Path,
+    cache: &Path,
+    extra: &[&str],
+) -> Result<Serve, CliError> {
     let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
     let exe = std::env::current_exe().map_err(|e| CliError::usage(e.to_string()))?;
     let t0 = Instant::now();
@@ -74,6 +90,7 @@ fn spawn_serve(worlds: &Path, robots: &Path, cache: &Path) -> Result<Serve, CliE
         .arg(worlds)
         .arg("--robots")
         .arg(robots)
+        .args(extra)
         .stderr(Stdio::piped())
         .stdout(Stdio::null())
         .spawn()
@@ -205,13 +222,20 @@ pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
     };
     // Start-up: cold (tunes and fills the cache), then warm (reads it).
     say("starting natmo serve (cold cache)");
-    let cold = spawn_serve(&a.worlds, &a.robots, &cache)?;
+    let cold = spawn_serve(&a.worlds, &a.robots, &cache, &[])?;
     let cold_s = cold.startup_s;
     drop(cold);
     say("starting natmo serve (warm cache)");
-    let serve = spawn_serve(&a.worlds, &a.robots, &cache)?;
+    let serve = spawn_serve(&a.worlds, &a.robots, &cache, &[])?;
     let rss_start = rss_mb(serve.child.id());
-    let c = super::serve::client(&serve.endpoint, None, 10.0)?;
+    // The same clients name themselves, so that the logging service draws their tracks.
+    let c = super::serve::client(&serve.endpoint, None, 10.0)?.with_name("bench");
+    // A second service that records everything to Rerun as it serves.
+    say("starting natmo serve --rerun save=... (warm cache)");
+    let rrd = std::env::temp_dir().join(format!("natmo-bench-{}.rrd", std::process::id()));
+    let save = format!("save={}", rrd.display());
+    let logged = spawn_serve(&a.worlds, &a.robots, &cache, &["--rerun", &save])?;
+    let cl = super::serve::client(&logged.endpoint, None, 10.0)?.with_name("bench");
 
     // Payloads: the echo carries as many bytes each way as a nav round trip's reply.
     let nav_body = serde_json::to_vec(&NavRequest {
@@ -226,20 +250,35 @@ pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
         .len();
     let mut echo_body = nav_body.clone();
     echo_body.resize(reply_len.max(nav_body.len()), b' ');
+    // A client moving on a small circle, so that the logged service's track grows.
+    let moving: Vec<Vec<u8>> = (0..256)
+        .map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 256.0;
+            serde_json::to_vec(&NavRequest {
+                q: vec![-7.0 + 0.05 * a.cos(), 1.0 + 0.05 * a.sin()],
+                dq: Some(vec![0.1, 0.0]),
+                ..Default::default()
+            })
+            .unwrap_or_default()
+        })
+        .collect();
 
-    // Round trips, interleaved so both series see the same machine.
+    // Round trips, interleaved so that every series sees the same machine.
     say("round trips");
-    for _ in 0..200 {
-        call(&c, "natmo/nav/me570", &nav_body)?;
+    for k in 0..200 {
+        call(&c, "natmo/nav/me570", &moving[k % 256])?;
         call(&c, "natmo/bench/echo", &echo_body)?;
+        call(&cl, "natmo/nav/me570", &moving[k % 256])?;
     }
-    let (mut nav, mut echo) = (Vec::new(), Vec::new());
-    for _ in 0..a.queries {
-        nav.push(call(&c, "natmo/nav/me570", &nav_body)?);
+    let (mut nav, mut echo, mut nav_logged) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..a.queries {
+        nav.push(call(&c, "natmo/nav/me570", &moving[k % 256])?);
         echo.push(call(&c, "natmo/bench/echo", &echo_body)?);
+        nav_logged.push(call(&cl, "natmo/nav/me570", &moving[k % 256])?);
     }
     let nav_q = quantiles(&mut nav);
     let echo_q = quantiles(&mut echo);
+    let logged_q = quantiles(&mut nav_logged);
 
     // Throughput, each series in turn, twice, keeping the better of each.
     say("throughput");
@@ -302,6 +341,18 @@ pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
         .collect::<Result<_, _>>()?;
     let batch_q = quantiles(&mut bt);
     let rss_end = rss_mb(serve.child.id());
+    let tl = throughput(
+        &logged.endpoint,
+        a.clients,
+        a.seconds,
+        "natmo/nav/me570",
+        &nav_body,
+    )?;
+    let rss_logged = rss_mb(logged.child.id());
+    let _ = cl.close();
+    stop(logged);
+    let rrd_mb = std::fs::metadata(&rrd).map_or(f64::NAN, |m| m.len() as f64 / 1e6);
+    let _ = std::fs::remove_file(&rrd);
 
     // Python: the client module's way (a declared querier per key) against the echo.
     let python = match &a.python {
@@ -362,6 +413,16 @@ pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
             "ratio": tn / te,
         },
         "batch_1000_ompl_circles": {"items": items, "failed": failed, "round_trip": batch_q},
+        "rerun_logging": {
+            "nav": nav_q,
+            "nav_with_rerun_save": logged_q,
+            "p50_ratio": ratio(&logged_q, &nav_q, "p50_us"),
+            "p99_ratio": ratio(&logged_q, &nav_q, "p99_us"),
+            "throughput_qps_with_rerun_save": tl,
+            "throughput_ratio": tl / tn,
+            "rss_mb_with_rerun_save": rss_logged,
+            "recording_mb": rrd_mb,
+        },
         "python": python,
         "serve": {
             "rss_mb_at_start": rss_start,

@@ -9,6 +9,7 @@
 //! | `arm/links/{link}` | `Transform3D` | `sim_time`, `step`: the link's pose in the base frame |
 //! | `arm/links/{link}/geometry/{k}` | `Boxes3D`, `Cylinders3D`, `Capsules3D`, `Ellipsoids3D`, `Mesh3D` | static, in the link frame (visual geometry, else collision) |
 //! | `arm/target` | `Points3D` | static |
+//! | `arm/reach` | `LineStrips3D` | static: a circle on the floor, of radius the sum of the joint offsets |
 //! | `arm/ee` | `Points3D` | `sim_time`, `step` |
 //! | `arm/ee_path` | `LineStrips3D` | static, at the end |
 //! | `plots/arm/q/{joint}`, `plots/arm/tau/{joint}` | `Scalars` | `sim_time`, `step` |
@@ -137,6 +138,35 @@ impl<'a> ArmLogger<'a> {
                 );
             }
         }
+        // A faint circle on the floor of radius the chain's reach (the sum of the joint offsets
+        // from the base): a scale for the eye, and the viewer frames the whole workspace.
+        let reach = arm
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, _)| {
+                let (mut r, mut k) = (0.0, Some(i));
+                while let Some(j) = k {
+                    r += arm.links[j].parent_from_joint.translation.vector.norm();
+                    k = arm.links[j].parent;
+                }
+                r
+            })
+            .fold(0.0f64, f64::max)
+            .max(0.1) as f32;
+        let circle: Vec<[f32; 3]> = (0..=96)
+            .map(|k| {
+                let a = k as f32 * std::f32::consts::TAU / 96.0;
+                [reach * a.cos(), reach * a.sin(), 0.0]
+            })
+            .collect();
+        log_static(
+            rec,
+            &format!("{root}arm/reach"),
+            &rerun::LineStrips3D::new([circle])
+                .with_colors([rerun::Color::from_unmultiplied_rgba(120, 120, 120, 140)])
+                .with_radii([rerun::Radius::new_ui_points(1.0)]),
+        );
         if let Some(t) = target {
             log_static(
                 rec,
