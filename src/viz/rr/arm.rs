@@ -6,7 +6,7 @@
 //!
 //! | path | archetype | timeline |
 //! | --- | --- | --- |
-//! | `arm/links/{link}` | `Transform3D` | `sim_time`, `step`: the link's pose in the base frame |
+//! | `arm/links/{link}` | `Transform3D`; `TransformAxes3D` | `sim_time`, `step`: the link's pose in the base frame; static: its frame's axes |
 //! | `arm/links/{link}/geometry/{k}` | `Boxes3D`, `Cylinders3D`, `Capsules3D`, `Ellipsoids3D`, `Mesh3D` | static, in the link frame (visual geometry, else collision) |
 //! | `arm/target` | `Points3D` | static |
 //! | `arm/reach` | `LineStrips3D` | static: a circle on the floor, of radius the sum of the joint offsets |
@@ -167,6 +167,14 @@ impl<'a> ArmLogger<'a> {
                 .with_colors([rerun::Color::from_unmultiplied_rgba(120, 120, 120, 140)])
                 .with_radii([rerun::Radius::new_ui_points(1.0)]),
         );
+        // Link frames: short axes at every link's origin (x red, y green, z blue).
+        for l in &arm.links {
+            log_static(
+                rec,
+                &format!("{root}arm/links/{}", entity_name(&l.name)),
+                &rerun::TransformAxes3D::new(0.06 * reach),
+            );
+        }
         if let Some(t) = target {
             log_static(
                 rec,
