@@ -11,6 +11,7 @@ pub mod control;
 pub mod geometry;
 pub mod linalg;
 pub mod nav;
+pub mod planner;
 pub mod robot;
 pub mod scalar;
 pub mod service;

@@ -1,0 +1,202 @@
+//! The contract every planner passes: it solves an easy problem with a valid path from the
+//! start to the goal; it reports an invalid start and an invalid goal; it respects the
+//! termination condition; it is deterministic under a seed. And the arena's first finding:
+//! Khatib's field stalls in front of a narrow gap that the navigation function goes through.
+
+use std::path::Path;
+
+use natmo::certify::{Tuned, TuningOptions, tune};
+use natmo::planner::{Checker, NAMES, Problem, Status, Termination, by_name};
+use natmo::world::{AnyWorld, World};
+
+fn world(path: &str) -> World<2> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    match natmo::world::load(&p).unwrap() {
+        AnyWorld::D2(w) => w,
+        AnyWorld::D3(_) => panic!("{path} is planar"),
+    }
+}
+
+fn tuned(w: &World<2>) -> Tuned<2> {
+    let t = tune(w, &TuningOptions::default(), &mut |_| {});
+    assert!(t.certified, "{} certifies", w.name);
+    t
+}
+
+/// The path starts at the start, ends at the goal (exact plans) and every segment is free.
+fn assert_valid_path(p: &Problem<2>, plan: &natmo::planner::Plan<2>, who: &str) {
+    let c = Checker::new(p);
+    assert!(!plan.path.is_empty(), "{who}: empty path");
+    assert_eq!(plan.path[0], p.start, "{who}: the path starts elsewhere");
+    if plan.status == Status::Exact {
+        let end = plan.path.last().unwrap();
+        assert!(
+            natmo::planner::dist(end, &p.goal) <= p.tolerance,
+            "{who}: ends at {end:?}, goal {:?}",
+            p.goal
+        );
+    }
+    for (i, s) in plan.path.windows(2).enumerate() {
+        assert!(
+            c.segment_valid(&s[0], &s[1]),
+            "{who}: segment {i} {s:?} is not free"
+        );
+    }
+    let len = natmo::planner::path_length(&plan.path);
+    assert!(
+        (len - plan.length).abs() <= 1e-9 * len.max(1.0),
+        "{who}: length"
+    );
+    assert!(c.path_clearance(&plan.path) > 0.0, "{who}: touches");
+}
+
+#[test]
+fn every_planner_passes_the_contract() {
+    let w = world("worlds/me570.toml");
+    let t = tuned(&w);
+    let starts = natmo::sim::random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 5, 7, 1e-2);
+    for name in NAMES {
+        let planner = by_name::<2>(name, Some(&t)).unwrap();
+        assert_eq!(planner.name(), name);
+        assert!(
+            planner
+                .params()
+                .iter()
+                .all(|p| p.value.is_finite() && !p.doc.is_empty())
+        );
+        // Easy problems: the course's starts and random ones, to the destination.
+        for (k, s) in [[-7.5, 1.5], [-4.5, -6.5], [6.0, -5.5]]
+            .into_iter()
+            .chain(starts.clone())
+            .enumerate()
+        {
+            let p = Problem::new(&w, s, w.destination);
+            let plan = planner.solve(&p, Termination::default(), k as u64);
+            let who = format!("{name} from {s:?}");
+            if name == "apf" && plan.status == Status::Approximate {
+                // A potential field may stall; its path is still valid.
+                assert_valid_path(&p, &plan, &who);
+                continue;
+            }
+            assert_eq!(plan.status, Status::Exact, "{who}");
+            assert_valid_path(&p, &plan, &who);
+        }
+        // Invalid endpoints: inside east_rock.
+        let inside = [3.75, 0.0];
+        let p = Problem::new(&w, inside, w.destination);
+        assert_eq!(
+            planner.solve(&p, Termination::default(), 0).status,
+            Status::InvalidStart,
+            "{name}"
+        );
+        let p = Problem::new(&w, [-7.5, 1.5], inside);
+        assert_eq!(
+            planner.solve(&p, Termination::default(), 0).status,
+            Status::InvalidGoal,
+            "{name}"
+        );
+        let p = Problem::new(&w, [-7.5, 1.5], [40.0, 0.0]);
+        assert_eq!(
+            planner.solve(&p, Termination::default(), 0).status,
+            Status::InvalidGoal,
+            "{name} outside"
+        );
+        // Determinism: the same seed, the same plan.
+        let p = Problem::new(&w, [-7.5, 1.5], w.destination);
+        let a = planner.solve(&p, Termination::default(), 42);
+        let b = planner.solve(&p, Termination::default(), 42);
+        assert_eq!(a.path, b.path, "{name}: not deterministic");
+        assert_eq!(a.status, b.status);
+        // Termination: with no iterations allowed, nothing plans around east_rock. navfn has
+        // no search (its iterations are the integration steps of one fixed motion): exempt.
+        if name != "navfn" {
+            let none = Termination {
+                time_s: 5.0,
+                iterations: 0,
+            };
+            let p = Problem::new(&w, [-1.5, -0.5], w.destination);
+            let plan = planner.solve(&p, none, 0);
+            assert_eq!(
+                plan.status,
+                Status::Timeout,
+                "{name} with no iterations: {plan:?}"
+            );
+            assert!(
+                plan.iterations <= 1,
+                "{name}: {} iterations",
+                plan.iterations
+            );
+            assert!(plan.path.is_empty());
+            // A time limit that has passed before the first check stops it too.
+            let now = Termination {
+                time_s: 0.0,
+                iterations: usize::MAX,
+            };
+            let far = Problem::new(&w, [-7.5, 1.5], w.destination);
+            let plan = planner.solve(&far, now, 0);
+            assert!(
+                plan.status != Status::Exact || plan.iterations <= 64,
+                "{name} ran {} iterations past a zero time limit",
+                plan.iterations
+            );
+        }
+    }
+}
+
+#[test]
+fn rrt_connect_differs_across_seeds_and_shortcuts() {
+    let w = world("worlds/ompl_circles.toml");
+    let planner = by_name::<2>("rrt_connect", None).unwrap();
+    let r = natmo::certify::region(&w);
+    let c = natmo::planner::Checker::new(&Problem::new(&w, w.destination, w.destination));
+    let mut rng_pts = Vec::new();
+    let mut i = 0u64;
+    while rng_pts.len() < 2 {
+        let q = [
+            r.lo[0] + (r.hi[0] - r.lo[0]) * ((i as f64 * 0.754_877_666).fract()),
+            r.lo[1] + (r.hi[1] - r.lo[1]) * ((i as f64 * 0.569_840_29).fract()),
+        ];
+        if c.is_valid(&q) {
+            rng_pts.push(q);
+        }
+        i += 1;
+    }
+    let p = Problem::new(&w, rng_pts[0], rng_pts[1]);
+    let a = planner.solve(&p, Termination::default(), 1);
+    let b = planner.solve(&p, Termination::default(), 2);
+    assert_eq!(a.status, Status::Exact);
+    assert_eq!(b.status, Status::Exact);
+    assert_valid_path(&p, &a, "rrt_connect seed 1");
+    assert_valid_path(&p, &b, "rrt_connect seed 2");
+    assert_ne!(a.path, b.path, "two seeds gave the same tree");
+}
+
+#[test]
+fn apf_stalls_in_front_of_the_gap_and_navfn_goes_through() {
+    let w = world("tests/data/worlds/gap.toml");
+    let t = tuned(&w);
+    let start = [-6.0, 0.3];
+    let p = Problem::new(&w, start, w.destination);
+    let apf = by_name::<2>("apf", None)
+        .unwrap()
+        .solve(&p, Termination::default(), 0);
+    assert_eq!(apf.status, Status::Approximate, "{:?}", apf.status);
+    assert_valid_path(&p, &apf, "apf");
+    let end = apf.path.last().unwrap();
+    assert!(
+        end[0] < 0.0,
+        "apf stalled in front of the gap, not past it: {end:?}"
+    );
+    let nav = by_name::<2>("navfn", Some(&t))
+        .unwrap()
+        .solve(&p, Termination::default(), 0);
+    assert_eq!(nav.status, Status::Exact);
+    assert_valid_path(&p, &nav, "navfn");
+    for name in ["rrt_connect", "astar"] {
+        let plan = by_name::<2>(name, None)
+            .unwrap()
+            .solve(&p, Termination::default(), 0);
+        assert_eq!(plan.status, Status::Exact, "{name}");
+        assert_valid_path(&p, &plan, name);
+    }
+}
