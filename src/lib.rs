@@ -3,6 +3,7 @@
 #![allow(clippy::needless_range_loop)]
 // `!(x > 0.0)` is the NaN-rejecting comparison meant wherever it appears.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+pub mod arena;
 pub mod attitude;
 #[cfg(feature = "bus")]
 pub mod bus;

@@ -1,5 +1,6 @@
 //! The command line (docs/interface.md "Commands"). One file per subcommand.
 
+mod arena;
 mod attitude;
 mod bench;
 mod bench_bus;
@@ -40,6 +41,8 @@ pub enum Command {
     Router(serve::RouterArgs),
     /// Write one Rerun blueprint per kind of scene as `.rbl` files.
     Dashboards(dashboards::DashboardsArgs),
+    /// Compare planners on the same problems: report.md and results.csv.
+    Arena(arena::ArenaArgs),
     /// Validate a world, fit its obstacles, tune k (and lambda) and certify the result.
     Check(check::CheckArgs),
     /// Evaluate a world's navigation function on JSON lines from stdin.
@@ -165,6 +168,7 @@ pub fn main() -> ExitCode {
         Command::Query(a) => serve::run_query(a),
         Command::Router(a) => serve::run_router(a),
         Command::Dashboards(a) => dashboards::run(a),
+        Command::Arena(a) => arena::run(a),
         Command::Check(a) => check::run(a),
         Command::Nav(a) => nav::run(a),
         Command::Sim(a) => sim::run(a),

@@ -1,0 +1,326 @@
+//! The planner arena: the same problems (a world, seeded random starts, its destination), the
+//! same validity checker and the same termination for every planner, and one row of
+//! measurements per planner and trial; statistics per planner and world (success with a
+//! Wilson 95 % interval, medians and interquartile ranges); the rows as CSV and the summary
+//! as a Markdown report. Planners do not know they are compared: the arena only calls
+//! [`Planner::solve`](crate::planner::Planner::solve).
+
+use serde::Serialize;
+
+use crate::certify::Tuned;
+use crate::planner::{Checker, Plan, Problem, Status, Termination, by_name};
+use crate::world::World;
+
+/// One trial of one planner.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Trial {
+    /// The world's name.
+    pub world: String,
+    /// The planner's name.
+    pub planner: String,
+    /// Trial index (the same start for every planner).
+    pub trial: usize,
+    /// The planner's seed.
+    pub seed: u64,
+    /// How it ended.
+    pub status: Status,
+    /// An exact plan with no contact.
+    pub solved: bool,
+    /// Whether the path touches a true shape (clearance ≤ 0 somewhere).
+    pub contact: bool,
+    /// Planning wall time, s.
+    pub time_s: f64,
+    /// Path length.
+    pub length: f64,
+    /// Smallest clearance along the path (NaN without a path).
+    pub min_clearance: f64,
+    /// OMPL's smoothness: `Σ (2 (π − θ_i) / (a_i + b_i))²` over the path's interior
+    /// waypoints (θ_i the angle at waypoint i, a_i and b_i its segments); 0 for a straight path.
+    pub smoothness: f64,
+    /// Waypoints.
+    pub waypoints: usize,
+    /// Iterations of the planner's main loop.
+    pub iterations: usize,
+    /// Distance from the path's end to the goal (NaN without a path).
+    pub end_gap: f64,
+}
+
+/// OMPL's path smoothness (see [`Trial::smoothness`]).
+pub fn smoothness<const D: usize>(p: &[[f64; D]]) -> f64 {
+    let mut s = 0.0;
+    for w in p.windows(3) {
+        let a = crate::planner::dist(&w[0], &w[1]);
+        let b = crate::planner::dist(&w[1], &w[2]);
+        if a <= 0.0 || b <= 0.0 {
+            continue;
+        }
+        let dot: f64 = (0..D)
+            .map(|i| (w[1][i] - w[0][i]) * (w[2][i] - w[1][i]))
+            .sum();
+        // θ: the interior angle at w[1]; a straight continuation is θ = π.
+        let turn = (dot / (a * b)).clamp(-1.0, 1.0).acos();
+        let theta = std::f64::consts::PI - turn;
+        let k = 2.0 * (std::f64::consts::PI - theta) / (a + b);
+        s += k * k;
+    }
+    s
+}
+
+/// Measure one plan.
+pub fn measure<const D: usize>(
+    p: &Problem<D>,
+    plan: &Plan<D>,
+    world: &str,
+    planner: &str,
+    trial: usize,
+    seed: u64,
+) -> Trial {
+    let c = Checker::new(p);
+    let has_path = !plan.path.is_empty();
+    let min_clearance = if has_path {
+        c.path_clearance(&plan.path)
+    } else {
+        f64::NAN
+    };
+    let contact = has_path && !(min_clearance > 0.0);
+    let end_gap = plan
+        .path
+        .last()
+        .map_or(f64::NAN, |e| crate::planner::dist(e, &p.goal));
+    Trial {
+        world: world.to_string(),
+        planner: planner.to_string(),
+        trial,
+        seed,
+        status: plan.status,
+        solved: plan.status == Status::Exact && !contact,
+        contact,
+        time_s: plan.time_s,
+        length: plan.length,
+        min_clearance,
+        smoothness: smoothness(&plan.path),
+        waypoints: plan.path.len(),
+        iterations: plan.iterations,
+        end_gap,
+    }
+}
+
+/// Arena settings.
+#[derive(Clone, Debug)]
+pub struct ArenaOptions {
+    /// Planner names.
+    pub planners: Vec<String>,
+    /// Trials per world (starts).
+    pub trials: usize,
+    /// Seed of the starts and of the planners (trial `i` uses `seed + i`).
+    pub seed: u64,
+    /// Every planner's termination.
+    pub stop: Termination,
+}
+
+/// Run every planner on `trials` seeded starts of `world` (at rest, free for the navigation
+/// function too, so every planner gets the same starts), calling `progress` after each plan.
+pub fn run_world<const D: usize>(
+    world: &World<D>,
+    tuned: &Tuned<D>,
+    o: &ArenaOptions,
+    progress: &mut dyn FnMut(),
+) -> Result<Vec<Trial>, String> {
+    let planners = o
+        .planners
+        .iter()
+        .map(|n| by_name::<D>(n, Some(tuned)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let starts = crate::sim::random_free_starts(
+        world,
+        &tuned.nav,
+        tuned.region.lo,
+        tuned.region.hi,
+        o.trials,
+        o.seed,
+        1e-2 * tuned.region.scale,
+    );
+    let mut out = Vec::new();
+    for (i, s) in starts.iter().enumerate() {
+        let p = Problem::new(world, *s, world.destination);
+        for pl in &planners {
+            let seed = o.seed.wrapping_add(i as u64);
+            let plan = pl.solve(&p, o.stop, seed);
+            out.push(measure(&p, &plan, &world.name, pl.name(), i, seed));
+            progress();
+        }
+    }
+    Ok(out)
+}
+
+/// Wilson's 95 % score interval of `k` successes in `n`.
+pub fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_963_985;
+    let (n, p) = (n as f64, k as f64 / n as f64);
+    let d = 1.0 + z * z / n;
+    let c = (p + z * z / (2.0 * n)) / d;
+    let h = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / d;
+    ((c - h).max(0.0), (c + h).min(1.0))
+}
+
+/// Median and interquartile range (linear interpolation), NaN-free values only.
+pub fn median_iqr(v: &[f64]) -> (f64, f64, f64) {
+    let mut v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let x = p * (v.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x.fract());
+        if i + 1 < v.len() {
+            v[i] * (1.0 - f) + v[i + 1] * f
+        } else {
+            v[i]
+        }
+    };
+    (q(0.5), q(0.25), q(0.75))
+}
+
+/// One planner on one world, summarised.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// The world.
+    pub world: String,
+    /// The planner.
+    pub planner: String,
+    /// Trials.
+    pub trials: usize,
+    /// Solved (exact, no contact).
+    pub solved: usize,
+    /// Wilson 95 % interval of the success rate.
+    pub success_ci: (f64, f64),
+    /// Plans that touched a true shape.
+    pub contacts: usize,
+    /// Plans that stalled or ended short (`approximate`).
+    pub approximate: usize,
+    /// Median, first and third quartile of the planning time of solved trials, s.
+    pub time_s: (f64, f64, f64),
+    /// The same for the path length of solved trials.
+    pub length: (f64, f64, f64),
+    /// The same for the minimum clearance of solved trials.
+    pub min_clearance: (f64, f64, f64),
+    /// The same for the smoothness of solved trials.
+    pub smoothness: (f64, f64, f64),
+}
+
+/// Summaries per (world, planner), in the order of first appearance.
+pub fn summarise(rows: &[Trial]) -> Vec<Summary> {
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in rows {
+        let k = (r.world.clone(), r.planner.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.into_iter()
+        .map(|(w, p)| {
+            let mine: Vec<&Trial> = rows
+                .iter()
+                .filter(|r| r.world == w && r.planner == p)
+                .collect();
+            let ok: Vec<&&Trial> = mine.iter().filter(|r| r.solved).collect();
+            let col = |f: &dyn Fn(&Trial) -> f64| {
+                median_iqr(&ok.iter().map(|r| f(r)).collect::<Vec<_>>())
+            };
+            Summary {
+                trials: mine.len(),
+                solved: ok.len(),
+                success_ci: wilson(ok.len(), mine.len()),
+                contacts: mine.iter().filter(|r| r.contact).count(),
+                approximate: mine
+                    .iter()
+                    .filter(|r| r.status == Status::Approximate)
+                    .count(),
+                time_s: col(&|r| r.time_s),
+                length: col(&|r| r.length),
+                min_clearance: col(&|r| r.min_clearance),
+                smoothness: col(&|r| r.smoothness),
+                world: w,
+                planner: p,
+            }
+        })
+        .collect()
+}
+
+/// The rows as CSV, one header line.
+pub fn csv(rows: &[Trial]) -> String {
+    let mut s = String::from(
+        "world,planner,trial,seed,status,solved,contact,time_s,length,min_clearance,smoothness,waypoints,iterations,end_gap\n",
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{:.6e},{:.6},{:.6},{:.6},{},{},{:.3e}\n",
+            r.world,
+            r.planner,
+            r.trial,
+            r.seed,
+            r.status.name(),
+            r.solved,
+            r.contact,
+            r.time_s,
+            r.length,
+            r.min_clearance,
+            r.smoothness,
+            r.waypoints,
+            r.iterations,
+            r.end_gap
+        ));
+    }
+    s
+}
+
+fn fmt3((m, a, b): (f64, f64, f64), scale: f64, digits: usize) -> String {
+    if !m.is_finite() {
+        return "–".into();
+    }
+    format!(
+        "{:.d$} [{:.d$}, {:.d$}]",
+        m * scale,
+        a * scale,
+        b * scale,
+        d = digits
+    )
+}
+
+/// The summary as Markdown tables, one per world.
+pub fn markdown(summaries: &[Summary]) -> String {
+    let mut s = String::new();
+    let mut worlds: Vec<&str> = Vec::new();
+    for x in summaries {
+        if !worlds.contains(&x.world.as_str()) {
+            worlds.push(&x.world);
+        }
+    }
+    for w in worlds {
+        s.push_str(&format!("### {w}\n\n"));
+        s.push_str("| planner | solved | 95 % CI | contacts | approximate | planning ms, median [IQR] | length | min clearance | smoothness |\n");
+        s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+        for x in summaries.iter().filter(|x| x.world == w) {
+            s.push_str(&format!(
+                "| `{}` | {}/{} | {:.2}–{:.2} | {} | {} | {} | {} | {} | {} |\n",
+                x.planner,
+                x.solved,
+                x.trials,
+                x.success_ci.0,
+                x.success_ci.1,
+                x.contacts,
+                x.approximate,
+                fmt3(x.time_s, 1e3, 3),
+                fmt3(x.length, 1.0, 2),
+                fmt3(x.min_clearance, 1.0, 3),
+                fmt3(x.smoothness, 1.0, 3),
+            ));
+        }
+        s.push('\n');
+    }
+    s
+}
