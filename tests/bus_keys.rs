@@ -138,10 +138,10 @@ async fn every_key_answers_like_the_in_process_math() {
         // the instance that answered rides along
         let (_, from) = c.request_from("natmo/info", b"{}").unwrap();
         assert_eq!(from.as_deref(), info.instance.as_deref());
-        // planners: none served yet, said so
+        // plan: a request without its start names the field
         assert_eq!(
             kind(c.request("natmo/plan/rrt_connect/me570", b"{}")),
-            ErrorKind::NotFound
+            ErrorKind::BadRequest
         );
     })
     .await;
@@ -631,4 +631,72 @@ async fn a_goal_override_is_tuned_once_and_cached() {
     })
     .await;
     within(30, server.close()).await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plans_answer_like_the_planners_in_process() {
+    let catalog = bundled_catalog(false);
+    let (server, endpoint) = serve(catalog.clone()).await;
+    let c = client(&endpoint).await;
+    let cat = catalog.clone();
+    blocking(120, move || {
+        let info = c.info().unwrap();
+        assert_eq!(info.planners, natmo::planner::NAMES.to_vec());
+        let req = natmo::service::plan::PlanRequest {
+            start: vec![-7.5, 1.5],
+            seed: Some(3),
+            ..Default::default()
+        };
+        let body = serde_json::to_vec(&req).unwrap();
+        for p in natmo::planner::NAMES {
+            let got: natmo::service::plan::PlanReply = serde_json::from_slice(
+                &c.request(&format!("natmo/plan/{p}/me570"), &body).unwrap(),
+            )
+            .unwrap();
+            let want = cat
+                .world("me570")
+                .unwrap()
+                .plan(p, &req, &Limits::default())
+                .unwrap();
+            assert_eq!(got.status, want.status, "{p}");
+            assert_eq!(got.path, want.path, "{p}: the same seed, the same path");
+            assert_eq!(got.path.first(), Some(&req.start), "{p}");
+            if p != "apf" {
+                assert_eq!(got.status, natmo::planner::Status::Exact, "{p}");
+                assert_eq!(got.path.last(), Some(&vec![7.25, 0.0]), "{p}");
+            }
+        }
+        // Statuses and errors: a start inside a rock, an unknown planner, a bad time limit,
+        // a 3-D start in a planar world; then the service still plans.
+        let inside = br#"{"start": [3.75, 0.0]}"#;
+        let r: Value =
+            serde_json::from_slice(&c.request("natmo/plan/rrt_connect/me570", inside).unwrap())
+                .unwrap();
+        assert_eq!(r["status"], "invalid_start");
+        assert_eq!(
+            kind(c.request("natmo/plan/prm9/me570", &body)),
+            ErrorKind::NotFound
+        );
+        assert_eq!(
+            kind(c.request(
+                "natmo/plan/rrt_connect/me570",
+                br#"{"start": [-7.5, 1.5], "time_limit_s": -1}"#
+            )),
+            ErrorKind::BadRequest
+        );
+        assert_eq!(
+            kind(c.request("natmo/plan/astar/me570", br#"{"start": [1, 2, 3]}"#)),
+            ErrorKind::BadRequest
+        );
+        assert_eq!(
+            kind(c.request("natmo/plan/astar/nowhere", &body)),
+            ErrorKind::NotFound
+        );
+        let r: Value =
+            serde_json::from_slice(&c.request("natmo/plan/astar/me570", &body).unwrap()).unwrap();
+        assert_eq!(r["status"], "exact");
+        assert!(r["length"].as_f64().unwrap() > 14.75);
+    })
+    .await;
+    within(10, server.close()).await.unwrap();
 }

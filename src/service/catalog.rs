@@ -88,6 +88,8 @@ impl<'a> Key<'a> {
     pub fn is_slow(&self, payload: &[u8]) -> bool {
         match self {
             Key::LoadWorld(_) | Key::LoadRobot(_) => true,
+            // A plan may search for seconds.
+            Key::Plan(..) => true,
             // A goal override may need tuning on first use.
             Key::Nav(_) => payload.windows(6).any(|w| w == b"\"goal\""),
             _ => false,
@@ -423,7 +425,10 @@ impl Catalog {
             worlds,
             robots,
             satellites,
-            planners: Vec::new(),
+            planners: crate::planner::NAMES
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
             instance: instance.map(str::to_string),
             skipped: self.skipped.read().map(|s| s.clone()).unwrap_or_default(),
         }
@@ -520,9 +525,15 @@ impl Catalog {
                 })?;
                 to_bytes(&out)
             }
-            Key::Plan(p, w) => Err(ServiceError::not_found(format!(
-                "no planner \"{p}\" is served for world \"{w}\" (this service serves no planners; see natmo/info)"
-            ))),
+            Key::Plan(p, w) => {
+                let s = self.find("world", w, self.world(w))?;
+                let v = json_payload(payload, limits)?;
+                let out = one_or_batch(v, limits, |item| {
+                    let r: super::plan::PlanRequest = from_value(item, "plan request")?;
+                    to_value(&s.plan(p, &r, limits)?)
+                })?;
+                to_bytes(&out)
+            }
             Key::LoadWorld(name) => {
                 let svc = self.load_world(name, payload)?;
                 *added = Some(Added::World(name.to_string()));

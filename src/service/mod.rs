@@ -13,6 +13,7 @@ pub mod arm;
 pub mod attitude;
 pub mod catalog;
 pub mod nav;
+pub mod plan;
 
 pub use catalog::{Added, Catalog, CatalogOptions, Handled, InfoReply, Key, LoadReport};
 
