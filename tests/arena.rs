@@ -44,19 +44,23 @@ fn smoothness_is_zero_on_a_line_and_grows_with_the_turn() {
 fn natmo_arena_writes_its_report_and_rows() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("natmo-arena-{}", std::process::id()));
-    let o = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "arena",
-            "--worlds",
-            "worlds/me570.toml",
-            "tests/data/worlds/gap.toml",
-        ])
-        .args(["--trials", "12", "--seed", "3", "--out"])
-        .arg(&out)
-        .current_dir(root)
-        .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
-        .output()
-        .unwrap();
+    // Two worlds, 12 trials, seed 3, into `dir`.
+    let arena = |dir: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_natmo"))
+            .args([
+                "arena",
+                "--worlds",
+                "worlds/me570.toml",
+                "tests/data/worlds/gap.toml",
+            ])
+            .args(["--trials", "12", "--seed", "3", "--out"])
+            .arg(dir)
+            .current_dir(root)
+            .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
+            .output()
+            .unwrap()
+    };
+    let o = arena(&out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let mut lines = csv.lines();
@@ -92,19 +96,7 @@ fn natmo_arena_writes_its_report_and_rows() {
         "{report}"
     );
     // The same seed, the same rows (planning times aside).
-    let again = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "arena",
-            "--worlds",
-            "worlds/me570.toml",
-            "tests/data/worlds/gap.toml",
-        ])
-        .args(["--trials", "12", "--seed", "3", "--out"])
-        .arg(out.join("again"))
-        .current_dir(root)
-        .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
-        .output()
-        .unwrap();
+    let again = arena(&out.join("again"));
     assert!(again.status.success());
     let csv2 = std::fs::read_to_string(out.join("again/results.csv")).unwrap();
     let strip = |s: &str| -> Vec<String> {

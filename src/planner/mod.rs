@@ -130,14 +130,15 @@ impl<'a, const D: usize> Problem<'a, D> {
     /// A problem in `world` with the workspace's bounding box and a tolerance of 1e-3 of its
     /// size.
     pub fn new(world: &'a World<D>, start: [f64; D], goal: [f64; D]) -> Self {
-        let r = crate::certify::region(world);
+        // The census region's box and scale, without its seeds (this runs per query).
+        let (c0, r0) = (world.workspace.implicit.center(), world.workspace.rho);
         Problem {
             world,
             start,
             goal,
-            lo: r.lo,
-            hi: r.hi,
-            tolerance: 1e-3 * r.scale.max(1e-9),
+            lo: c0.map(|c| c - r0),
+            hi: c0.map(|c| c + r0),
+            tolerance: 1e-3 * r0.max(1e-9),
         }
     }
 
