@@ -53,7 +53,10 @@ fn natmo_arena_writes_its_report_and_rows() {
                 "worlds/me570.toml",
                 "tests/data/worlds/gap.toml",
             ])
-            .args(["--trials", "12", "--seed", "3", "--out"])
+            .args([
+                "--trials", "12", "--seed", "3", "--a-max", "0.8", "--v-max", "0.9",
+            ])
+            .arg("--out")
             .arg(dir)
             .current_dir(root)
             .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
@@ -78,6 +81,18 @@ fn natmo_arena_writes_its_report_and_rows() {
             assert_eq!(r[col("status")], "exact", "{r:?}");
             assert_eq!(r[col("contact")], "false", "{r:?}");
             assert!(r[col("min_clearance")].parse::<f64>().unwrap() > 0.0);
+            // Its own executor, the law, on the same plant: arrives, never touches.
+            assert_eq!(r[col("exec_reached")], "true", "{r:?}");
+            assert_eq!(r[col("exec_contact")], "false", "{r:?}");
+            assert!(r[col("exec_min_clearance")].parse::<f64>().unwrap() > 0.0);
+        }
+        // Every execution obeys the limits given on the command line.
+        let u: f64 = r[col("max_u")].parse().unwrap();
+        assert!(!(u > 0.8 + 1e-9), "peak |u| {u} above --a-max 0.8: {r:?}");
+        if r[col("solved")] == "true" {
+            assert_eq!(r[col("exec_reached")], "true", "{r:?}");
+            assert!(r[col("exec_time_s")].parse::<f64>().unwrap() > 0.0);
+            assert!(r[col("effort")].parse::<f64>().unwrap() > 0.0);
         }
         if r[col("solved")] == "true" {
             assert!(r[col("end_gap")].parse::<f64>().unwrap() <= 1e-2);
@@ -104,6 +119,7 @@ fn natmo_arena_writes_its_report_and_rows() {
             .map(|l| {
                 let mut f: Vec<&str> = l.split(',').collect();
                 f[col("time_s")] = "";
+                f[col("first_command_s")] = "";
                 f.join(",")
             })
             .collect()

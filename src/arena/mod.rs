@@ -8,8 +8,9 @@
 use serde::Serialize;
 
 use crate::certify::Tuned;
+use crate::planner::execute::Execution;
 use crate::planner::{Checker, Plan, Problem, Status, Termination, by_name};
-use crate::world::World;
+use crate::world::{Actuation, World};
 
 /// One trial of one planner.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -43,6 +44,29 @@ pub struct Trial {
     pub iterations: usize,
     /// Distance from the path's end to the goal (NaN without a path).
     pub end_gap: f64,
+    /// Seconds from the query to the first command (a planned path's planning time; one
+    /// evaluation for a feedback law).
+    pub first_command_s: f64,
+    /// Whether the executed motion (same plant, same limits) came to the goal.
+    pub exec_reached: bool,
+    /// Whether the executed motion touched a true shape.
+    pub exec_contact: bool,
+    /// Execution time to the goal (or until it gave up), simulated s.
+    pub exec_time_s: f64,
+    /// Length of the executed motion.
+    pub exec_length: f64,
+    /// Smallest clearance along the executed motion.
+    pub exec_min_clearance: f64,
+    /// Time-averaged clearance along the executed motion.
+    pub exec_mean_clearance: f64,
+    /// Peak `|u|` of the execution, m/s².
+    pub max_u: f64,
+    /// `∫|u| dt` of the execution, m/s.
+    pub effort: f64,
+    /// `∫|u̇|² dt` of the execution, m²/s⁵.
+    pub jerk: f64,
+    /// Seconds the plant clipped the command.
+    pub saturated_s: f64,
 }
 
 /// OMPL's path smoothness (see [`Trial::smoothness`]).
@@ -66,10 +90,13 @@ pub fn smoothness<const D: usize>(p: &[[f64; D]]) -> f64 {
     s
 }
 
-/// Measure one plan.
+/// Measure one plan and its execution.
+#[allow(clippy::too_many_arguments)]
 pub fn measure<const D: usize>(
     p: &Problem<D>,
     plan: &Plan<D>,
+    exec: &Execution<D>,
+    first_command_s: f64,
     world: &str,
     planner: &str,
     trial: usize,
@@ -93,7 +120,7 @@ pub fn measure<const D: usize>(
         trial,
         seed,
         status: plan.status,
-        solved: plan.status == Status::Exact && !contact,
+        solved: plan.status == Status::Exact && !contact && exec.reached && !exec.contact,
         contact,
         time_s: plan.time_s,
         length: plan.length,
@@ -102,6 +129,17 @@ pub fn measure<const D: usize>(
         waypoints: plan.path.len(),
         iterations: plan.iterations,
         end_gap,
+        first_command_s,
+        exec_reached: exec.reached,
+        exec_contact: exec.contact,
+        exec_time_s: exec.time_s,
+        exec_length: exec.length,
+        exec_min_clearance: exec.min_clearance,
+        exec_mean_clearance: exec.mean_clearance,
+        max_u: exec.max_u,
+        effort: exec.effort,
+        jerk: exec.jerk,
+        saturated_s: exec.saturated_s,
     }
 }
 
@@ -116,6 +154,9 @@ pub struct ArenaOptions {
     pub seed: u64,
     /// Every planner's termination.
     pub stop: Termination,
+    /// Actuation limits overriding the worlds' (unset: the world's `[limits]`, else the
+    /// defaults of [`crate::planner::execute::resolve`]).
+    pub limits: Actuation,
 }
 
 /// Run every planner on `trials` seeded starts of `world` (at rest, free for the navigation
@@ -142,11 +183,13 @@ pub fn run_world<const D: usize>(
     );
     let mut out = Vec::new();
     for (i, s) in starts.iter().enumerate() {
-        let p = Problem::new(world, *s, world.destination);
-        for pl in &planners {
+        let p = Problem::new(world, *s, world.destination).with_limits(o.limits);
+        for (pl, name) in planners.iter().zip(&o.planners) {
             let seed = o.seed.wrapping_add(i as u64);
             let plan = pl.solve(&p, o.stop, seed);
-            out.push(measure(&p, &plan, &world.name, pl.name(), i, seed));
+            let exec = pl.execute(&p, &plan);
+            let first = pl.first_command_s(&p, &plan);
+            out.push(measure(&p, &plan, &exec, first, &world.name, name, i, seed));
             progress();
         }
     }
@@ -210,6 +253,20 @@ pub struct Summary {
     pub min_clearance: (f64, f64, f64),
     /// The same for the smoothness of solved trials.
     pub smoothness: (f64, f64, f64),
+    /// Executions that touched a true shape.
+    pub exec_contacts: usize,
+    /// Median and quartiles of the time to the first command, s (every trial).
+    pub first_command_s: (f64, f64, f64),
+    /// The same for the execution time of solved trials, s.
+    pub exec_time_s: (f64, f64, f64),
+    /// The same for the executed motion's minimum clearance (solved trials).
+    pub exec_min_clearance: (f64, f64, f64),
+    /// The same for the peak command (solved trials), m/s².
+    pub max_u: (f64, f64, f64),
+    /// The same for the effort `∫|u| dt` (solved trials), m/s.
+    pub effort: (f64, f64, f64),
+    /// The same for `∫|u̇|² dt` (solved trials).
+    pub jerk: (f64, f64, f64),
 }
 
 /// Summaries per (world, planner), in the order of first appearance.
@@ -244,6 +301,15 @@ pub fn summarise(rows: &[Trial]) -> Vec<Summary> {
                 length: col(&|r| r.length),
                 min_clearance: col(&|r| r.min_clearance),
                 smoothness: col(&|r| r.smoothness),
+                exec_contacts: mine.iter().filter(|r| r.exec_contact).count(),
+                first_command_s: median_iqr(
+                    &mine.iter().map(|r| r.first_command_s).collect::<Vec<_>>(),
+                ),
+                exec_time_s: col(&|r| r.exec_time_s),
+                exec_min_clearance: col(&|r| r.exec_min_clearance),
+                max_u: col(&|r| r.max_u),
+                effort: col(&|r| r.effort),
+                jerk: col(&|r| r.jerk),
                 world: w,
                 planner: p,
             }
@@ -254,11 +320,11 @@ pub fn summarise(rows: &[Trial]) -> Vec<Summary> {
 /// The rows as CSV, one header line.
 pub fn csv(rows: &[Trial]) -> String {
     let mut s = String::from(
-        "world,planner,trial,seed,status,solved,contact,time_s,length,min_clearance,smoothness,waypoints,iterations,end_gap\n",
+        "world,planner,trial,seed,status,solved,contact,time_s,length,min_clearance,smoothness,waypoints,iterations,end_gap,first_command_s,exec_reached,exec_contact,exec_time_s,exec_length,exec_min_clearance,exec_mean_clearance,max_u,effort,jerk,saturated_s\n",
     );
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{:.6e},{:.6},{:.6},{:.6},{},{},{:.3e}\n",
+            "{},{},{},{},{},{},{},{:.6e},{:.6},{:.6},{:.6},{},{},{:.3e},{:.6e},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{:.4}\n",
             r.world,
             r.planner,
             r.trial,
@@ -272,7 +338,18 @@ pub fn csv(rows: &[Trial]) -> String {
             r.smoothness,
             r.waypoints,
             r.iterations,
-            r.end_gap
+            r.end_gap,
+            r.first_command_s,
+            r.exec_reached,
+            r.exec_contact,
+            r.exec_time_s,
+            r.exec_length,
+            r.exec_min_clearance,
+            r.exec_mean_clearance,
+            r.max_u,
+            r.effort,
+            r.jerk,
+            r.saturated_s
         ));
     }
     s
@@ -291,7 +368,14 @@ fn fmt3((m, a, b): (f64, f64, f64), scale: f64, digits: usize) -> String {
     )
 }
 
-/// The summary as Markdown tables, one per world.
+fn fmt_sci((m, a, b): (f64, f64, f64)) -> String {
+    if !m.is_finite() {
+        return "–".into();
+    }
+    format!("{m:.2e} [{a:.2e}, {b:.2e}]")
+}
+
+/// The summary as Markdown tables, two per world (the plans, then their executions).
 pub fn markdown(summaries: &[Summary]) -> String {
     let mut s = String::new();
     let mut worlds: Vec<&str> = Vec::new();
@@ -318,6 +402,22 @@ pub fn markdown(summaries: &[Summary]) -> String {
                 fmt3(x.length, 1.0, 2),
                 fmt3(x.min_clearance, 1.0, 3),
                 fmt3(x.smoothness, 1.0, 3),
+            ));
+        }
+        s.push_str("\nExecuted on the same unit-mass plant with the same limits (medians [IQR] over solved trials; first command over all trials):\n\n");
+        s.push_str("| planner | contacts | first command µs | execution s | min clearance | peak \\|u\\| | effort ∫\\|u\\|dt | jerk ∫\\|u̇\\|²dt |\n");
+        s.push_str("| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+        for x in summaries.iter().filter(|x| x.world == w) {
+            s.push_str(&format!(
+                "| `{}` | {} | {} | {} | {} | {} | {} | {} |\n",
+                x.planner,
+                x.exec_contacts,
+                fmt3(x.first_command_s, 1e6, 1),
+                fmt3(x.exec_time_s, 1.0, 2),
+                fmt3(x.exec_min_clearance, 1.0, 3),
+                fmt3(x.max_u, 1.0, 2),
+                fmt3(x.effort, 1.0, 2),
+                fmt_sci(x.jerk),
             ));
         }
         s.push('\n');

@@ -20,7 +20,8 @@ pub struct ArenaArgs {
     /// A suite of worlds: `bundled` (every world in worlds/).
     #[arg(long, value_name = "NAME")]
     pub suite: Option<String>,
-    /// Planners, comma-separated (navfn, apf, rrt_connect, astar).
+    /// Planners, comma-separated (navfn, apf, rrt_connect, astar; `navfn:LAW` runs the
+    /// navigation function under another law: natural, apriori, energy, speed).
     #[arg(
         long,
         value_delimiter = ',',
@@ -36,6 +37,14 @@ pub struct ArenaArgs {
     /// Each planner's wall-time limit per trial, s.
     #[arg(long, default_value_t = 5.0)]
     pub time_limit: f64,
+    /// Acceleration limit of every planner's execution, m/s² (default: the world's
+    /// `[limits]`, else 0.1 × the workspace radius).
+    #[arg(long, value_name = "M_PER_S2")]
+    pub a_max: Option<f64>,
+    /// Speed limit of every execution, m/s (default: the world's `[limits]`, else 0.1 × the
+    /// workspace radius).
+    #[arg(long, value_name = "M_PER_S")]
+    pub v_max: Option<f64>,
     /// Output folder (report.md, results.csv).
     #[arg(long, default_value = "arena")]
     pub out: PathBuf,
@@ -81,7 +90,11 @@ fn one<const D: usize>(
 /// Run `natmo arena`.
 pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     for p in &a.planners {
-        if !NAMES.contains(&p.as_str()) {
+        let base = p.split(':').next().unwrap_or(p);
+        if p.starts_with("navfn:") {
+            natmo::sim::limited::Law::parse(&p["navfn:".len()..])
+                .map_err(|e| CliError::usage(format!("--planners {p}: {e}")))?;
+        } else if !NAMES.contains(&base) || p.contains(':') {
             return Err(CliError::usage(format!(
                 "--planners: unknown planner \"{p}\" (planners: {})",
                 NAMES.join(", ")
@@ -122,7 +135,17 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
             time_s: a.time_limit,
             ..Default::default()
         },
+        limits: natmo::world::Actuation {
+            acceleration: a.a_max,
+            speed: a.v_max,
+        },
     };
+    o.limits.check("--").map_err(|e| {
+        CliError::usage(
+            e.replace("--acceleration", "--a-max")
+                .replace("--speed", "--v-max"),
+        )
+    })?;
     let mut rows = Vec::new();
     for f in &files {
         let text = std::fs::read_to_string(f)

@@ -38,6 +38,16 @@ pub struct SimArgs {
     /// Override the tuned damping gain.
     #[arg(long)]
     pub kd: Option<f64>,
+    /// Acceleration limit of the unit mass, m/s² (overrides the world's `[limits]`).
+    #[arg(long, value_name = "M_PER_S2")]
+    pub a_max: Option<f64>,
+    /// Speed limit, m/s (overrides the world's `[limits]`).
+    #[arg(long, value_name = "M_PER_S")]
+    pub v_max: Option<f64>,
+    /// The law under the limits: natural (clipped by the plant), apriori, energy, speed
+    /// (default: speed when there are limits, natural otherwise).
+    #[arg(long)]
+    pub law: Option<String>,
     /// Print the runs as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -238,10 +248,22 @@ fn sim_world<const D: usize>(
             w.path.display()
         ))
     };
+    let flags = natmo::world::Actuation {
+        acceleration: a.a_max.map(|v| positive(v, "--a-max")).transpose()?,
+        speed: a.v_max.map(|v| positive(v, "--v-max")).transpose()?,
+    };
+    let limits = w.limits.or(flags);
+    let law = match &a.law {
+        Some(l) => natmo::sim::limited::Law::parse(l)
+            .map_err(|e| CliError::usage(format!("--law: {e}")))?,
+        None if limits.is_limited() => natmo::sim::limited::Law::default(),
+        None => natmo::sim::limited::Law::Natural,
+    };
     let mut o = SimOptions {
         tolerance,
         max_time_s: max_time,
         record: a.json && !a.no_trajectory,
+        limits,
         ..SimOptions::default()
     };
     let kind = if w.is_sphere_world() {
@@ -340,16 +362,45 @@ fn sim_world<const D: usize>(
         if let Some(r) = &rec {
             natmo::viz::rr::world::log_world(r, "", w, &t, &Default::default());
         }
-        let f = natmo::sim::NaturalMotion {
-            nav: &t.nav,
-            kp: o.kp,
-            kd: o.kd,
-        };
         let map = match &t.nav {
             natmo::nav::Nav::Star(s) => Some(&s.map),
             natmo::nav::Nav::Sphere(_) => None,
         };
-        let runs = run_all_with(w, &f, &starts, &o, rec.as_ref().map(|r| (r, map)));
+        let runs = if law == natmo::sim::limited::Law::Natural {
+            let f = natmo::sim::NaturalMotion {
+                nav: &t.nav,
+                kp: o.kp,
+                kd: o.kd,
+            };
+            run_all_with(w, &f, &starts, &o, rec.as_ref().map(|r| (r, map)))
+        } else {
+            let r = &t.region;
+            let bound =
+                natmo::sim::limited::GradientBound::sample(&t.nav, r.lo, r.hi, 20_000, 0, 0.25);
+            // One law per start: the a-priori law fits its gains to the start's φ.
+            starts
+                .iter()
+                .map(|s| {
+                    let f = natmo::sim::limited::Limited::new(
+                        &t.nav,
+                        o.kp,
+                        o.kd,
+                        limits,
+                        law,
+                        &bound,
+                        t.nav.value(s),
+                    );
+                    run_all_with(
+                        w,
+                        &f,
+                        std::slice::from_ref(s),
+                        &o,
+                        rec.as_ref().map(|r| (r, map)),
+                    )
+                    .remove(0)
+                })
+                .collect()
+        };
         (
             runs,
             (t.nav.form().name(), t.nav.k(), t.nav.lambda(), t.certified),
@@ -380,6 +431,8 @@ fn sim_world<const D: usize>(
             "kd": o.kd,
             "certified": meta.3,
             "remote": a.remote,
+            "limits": limits,
+            "law": law.name(),
             "summary": {
                 "runs": runs.len(),
                 "reached": reached,
@@ -387,6 +440,8 @@ fn sim_world<const D: usize>(
                 "median_time_s": median_time,
                 "max_time_s": times.last(),
                 "min_clearance": min_clear,
+                "max_u": runs.iter().map(|r| r.max_u).fold(0.0, f64::max),
+                "saturated_runs": runs.iter().filter(|r| r.saturated_s > 0.0).count(),
             },
             "runs": runs,
         }),

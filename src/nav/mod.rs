@@ -18,6 +18,7 @@
 mod any;
 pub mod census;
 pub mod kinematic;
+pub mod potential;
 pub mod purging;
 pub mod so3;
 pub mod sphere_world;
@@ -25,6 +26,7 @@ pub mod star_world;
 
 pub use any::Nav;
 pub use census::{Census, CensusOptions, CriticalPoint};
+pub use potential::{Blocked, Potential};
 pub use purging::PurgingMap;
 pub use sphere_world::SphereWorld;
 pub use star_world::StarWorld;

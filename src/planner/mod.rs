@@ -18,6 +18,7 @@
 
 pub mod apf;
 pub mod astar;
+pub mod execute;
 pub mod navfn;
 pub mod rrt_connect;
 
@@ -25,7 +26,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::world::World;
+use crate::world::{Actuation, World};
 
 /// How a planning query ended (OMPL's planner statuses, and the service's `status`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -124,6 +125,8 @@ pub struct Problem<'a, const D: usize> {
     pub hi: [f64; D],
     /// A path ending within this distance of the goal is exact.
     pub tolerance: f64,
+    /// The robot's actuation limits, the same for every planner's execution (both set).
+    pub limits: Actuation,
 }
 
 impl<'a, const D: usize> Problem<'a, D> {
@@ -139,7 +142,14 @@ impl<'a, const D: usize> Problem<'a, D> {
             lo: c0.map(|c| c - r0),
             hi: c0.map(|c| c + r0),
             tolerance: 1e-3 * r0.max(1e-9),
+            limits: execute::resolve(world.limits, r0),
         }
+    }
+
+    /// The same problem with other actuation limits (unset ones keep the problem's).
+    pub fn with_limits(mut self, l: Actuation) -> Self {
+        self.limits = self.limits.or(l);
+        self
     }
 
     /// The box's diagonal.
@@ -228,6 +238,16 @@ pub trait Planner<const D: usize>: Send + Sync {
     fn params(&self) -> Vec<Param>;
     /// Plan. The same problem, termination and seed give the same plan (timeouts aside).
     fn solve(&self, problem: &Problem<D>, stop: Termination, seed: u64) -> Plan<D>;
+    /// Execute a plan on the unit-mass plant with the problem's limits: by default the
+    /// shared [`execute::Tracker`] follows the path; a feedback law runs itself.
+    fn execute(&self, problem: &Problem<D>, plan: &Plan<D>) -> execute::Execution<D> {
+        execute::track_plan(problem, plan)
+    }
+    /// Seconds from the query to the first command the robot can act on: a path must be
+    /// planned first (the default, the plan's time); a feedback law answers at once.
+    fn first_command_s(&self, _problem: &Problem<D>, plan: &Plan<D>) -> f64 {
+        plan.time_s
+    }
 }
 
 /// The one validity checker every planner uses: a point is valid when its clearance to the
@@ -365,6 +385,13 @@ pub fn by_name<'a, const D: usize>(
             Some(t) => Ok(Box::new(navfn::NavFn::new(t))),
             None => Err("navfn needs a certified navigation function".into()),
         },
+        n if n.starts_with("navfn:") => {
+            let law = crate::sim::limited::Law::parse(&n["navfn:".len()..])?;
+            match tuned {
+                Some(t) => Ok(Box::new(navfn::NavFn::with_law(t, law))),
+                None => Err("navfn needs a certified navigation function".into()),
+            }
+        }
         "apf" => Ok(Box::new(apf::Apf::default())),
         "rrt_connect" => Ok(Box::new(rrt_connect::RrtConnect::default())),
         "astar" => Ok(Box::new(astar::AStar::default())),

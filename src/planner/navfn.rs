@@ -1,16 +1,20 @@
-//! The certified navigation function as a planner: its "plan" is the motion of the
-//! natural-motion closed loop `q̈ = −K_p ∇φ − K_d q̇` of a unit mass from rest at the start,
-//! integrated (Dormand–Prince, the simulations' own integrator) with the certified gains, and
-//! recorded as waypoints. There is no search: the function was built and certified once for
+//! The certified navigation function as a planner: its "plan" is the motion of a unit mass
+//! from rest at the start under the function's feedback law on the shared plant, with the
+//! problem's actuation limits (the speed-limited law on the normalised gradient by default; [`Law`] lists the
+//! others and what each guarantees), recorded as waypoints. There is no search: the function was built and certified once for
 //! its destination, so planning time is integration time, and the goal must be that
 //! destination (another goal is `invalid_goal`: the function would have to be tuned for it,
 //! which the service's goal override does). A start outside the function's domain — in free
 //! space but inside a fitted envelope — is `invalid_start`.
 
+use std::sync::OnceLock;
+
 use crate::certify::Tuned;
 use crate::nav::NavigationFunction;
-use crate::sim::{SimOptions, simulate};
+use crate::sim::limited::{GradientBound, Law, Limited};
+use crate::sim::{Run, SimOptions, simulate_observed};
 
+use super::execute::{Execution, Watch};
 use super::{Checker, Clock, Param, Plan, Planner, Problem, Status, Termination, dist};
 
 /// The navigation-function planner of one certified function.
@@ -18,15 +22,62 @@ pub struct NavFn<'a, const D: usize> {
     tuned: &'a Tuned<D>,
     /// Simulated seconds before the run counts as not arriving.
     pub max_time_s: f64,
+    /// The law that respects the problem's actuation limits.
+    pub law: Law,
+    bound: OnceLock<GradientBound>,
 }
 
 impl<'a, const D: usize> NavFn<'a, D> {
-    /// The planner of `tuned`, with its certified gains.
+    /// The planner of `tuned`, with its certified gains and the default law (the
+    /// speed-limited velocity loop on the normalised gradient field).
     pub fn new(tuned: &'a Tuned<D>) -> Self {
+        Self::with_law(tuned, Law::default())
+    }
+
+    /// The planner of `tuned` under a given law.
+    pub fn with_law(tuned: &'a Tuned<D>, law: Law) -> Self {
         NavFn {
             tuned,
             max_time_s: 300.0,
+            law,
+            bound: OnceLock::new(),
         }
+    }
+
+    /// `G(c)` of the function, sampled once (20 000 free points of the census region, 25 %
+    /// margin).
+    pub fn bound(&self) -> &GradientBound {
+        self.bound.get_or_init(|| {
+            let r = &self.tuned.region;
+            GradientBound::sample(&self.tuned.nav, r.lo, r.hi, 20_000, 0, 0.25)
+        })
+    }
+
+    /// Run the law on the plant from rest at the problem's start.
+    fn run(&self, p: &Problem<D>, w: &mut Watch<D>) -> Run {
+        let nav = &self.tuned.nav;
+        let law = Limited::new(
+            nav,
+            self.tuned.kp,
+            self.tuned.kd,
+            p.limits,
+            self.law,
+            self.bound(),
+            nav.value(&p.start),
+        );
+        let o = SimOptions {
+            kp: self.tuned.kp,
+            kd: self.tuned.kd,
+            tolerance: p.tolerance,
+            max_time_s: self.max_time_s,
+            limits: p.limits,
+            record: false,
+            ..Default::default()
+        };
+        let clearance = |q: &[f64; D]| p.world.clearance(q).0;
+        let run = simulate_observed(&law, nav.destination(), &clearance, &p.start, &o, w);
+        w.finish();
+        run
     }
 }
 
@@ -40,12 +91,17 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
             Param {
                 name: "kp",
                 value: self.tuned.kp,
-                doc: "proportional gain (certified)",
+                doc: "proportional gain (certified; the law may lower it to meet the limits)",
             },
             Param {
                 name: "kd",
                 value: self.tuned.kd,
                 doc: "damping gain (certified)",
+            },
+            Param {
+                name: "law",
+                value: Law::ALL.iter().position(|l| *l == self.law).unwrap_or(0) as f64,
+                doc: "the law under the limits: 0 natural (clipped), 1 apriori, 2 energy, 3 speed",
             },
             Param {
                 name: "max_time_s",
@@ -65,22 +121,9 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
         if !c.is_valid(&p.goal) || dist(&p.goal, &nav.destination()) > p.tolerance {
             return Plan::fail(Status::InvalidGoal, &clock);
         }
-        let o = SimOptions {
-            kp: self.tuned.kp,
-            kd: self.tuned.kd,
-            tolerance: p.tolerance,
-            max_time_s: self.max_time_s,
-            record: true,
-            ..Default::default()
-        };
-        let clearance = |q: &[f64; D]| p.world.clearance(q).0;
-        let run = simulate(nav, &clearance, &p.start, &o);
-        let mut path: Vec<[f64; D]> = run
-            .trajectory
-            .iter()
-            .filter(|q| q.len() == D)
-            .map(|q| std::array::from_fn(|i| q[i]))
-            .collect();
+        let mut w = Watch::new(0.05);
+        let run = self.run(p, &mut w);
+        let mut path = w.points;
         let mut clock = clock;
         clock.iterations = run.steps;
         if run.collided || path.is_empty() {
@@ -96,5 +139,41 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
         } else {
             Plan::with_path(Status::Approximate, path, &clock)
         }
+    }
+
+    /// One evaluation of the law at the start (the median of five): the feedback needs no
+    /// plan.
+    fn first_command_s(&self, p: &Problem<D>, _plan: &Plan<D>) -> f64 {
+        use crate::sim::PointFeedback;
+        let nav = &self.tuned.nav;
+        let b = self.bound();
+        let mut t: Vec<f64> = (0..5)
+            .map(|_| {
+                let t0 = std::time::Instant::now();
+                let law = Limited::new(
+                    nav,
+                    self.tuned.kp,
+                    self.tuned.kd,
+                    p.limits,
+                    self.law,
+                    b,
+                    nav.value(&p.start),
+                );
+                let _ = std::hint::black_box(law.feedback(&p.start, &[0.0; D]));
+                t0.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t[2]
+    }
+
+    /// A feedback law is executed by itself, not by a path tracker.
+    fn execute(&self, p: &Problem<D>, plan: &Plan<D>) -> Execution<D> {
+        if plan.path.is_empty() {
+            return Execution::none();
+        }
+        let mut w = Watch::new(0.05);
+        let run = self.run(p, &mut w);
+        Execution::from_run(&run, &w)
     }
 }

@@ -81,23 +81,11 @@ pub fn limit<const D: usize>(
     a_max: Option<f64>,
     v_max: Option<f64>,
 ) {
-    if let Some(v) = v_max {
-        let s2: f64 = dq.iter().map(|x| x * x).sum();
-        let along: f64 = (0..D).map(|i| u[i] * dq[i]).sum();
-        if s2 > 0.0 && s2 >= v * v && along > 0.0 {
-            for i in 0..D {
-                u[i] -= along / s2 * dq[i];
-            }
-        }
+    crate::world::Actuation {
+        acceleration: a_max,
+        speed: v_max,
     }
-    if let Some(a) = a_max {
-        let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if n > a && n > 0.0 {
-            for x in u.iter_mut() {
-                *x *= a / n;
-            }
-        }
-    }
+    .apply(u, dq);
 }
 
 /// The cache key of a goal: `-0.0` and `0.0` are the same goal.

@@ -1,8 +1,8 @@
 //! Arm dynamics under the natural-motion law `τ = −K_p ∇φ̂(q) − K_d q̇ + g(q)`.
 //!
 //! The plant is the arm's rigid-body dynamics `M(q) q̈ + c(q, q̇) + g(q) = τ` (gravity
-//! `(0, 0, −9.81)` m/s² in the base frame), integrated from rest by an adaptive
-//! Dormand–Prince 5(4) scheme. With gravity compensation the closed loop is
+//! `(0, 0, −9.81)` m/s² in the base frame), integrated from rest by the shared adaptive
+//! Dormand–Prince 5(4) integrator ([`crate::sim::ode`]), the one the point mass uses. With gravity compensation the closed loop is
 //! `M q̈ + c = −K_p ∇φ̂ − K_d q̇`, whose energy `½ q̇ᵀ M q̇ + K_p φ̂` never increases.
 
 // Tree recursions index several per-link arrays by link.
@@ -11,6 +11,7 @@
 use nalgebra::{DVector, Matrix6xX};
 use serde::{Deserialize, Serialize};
 
+use super::ode::{End, ErrorNorm, Flow, OdeOptions, StageError, System, integrate};
 use crate::nav::kinematic::KinematicNav;
 use crate::robot::Arm;
 use crate::service::arm::natural_motion_torque;
@@ -120,46 +121,6 @@ pub struct ArmRun {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
 }
-
-const A: [[f64; 6]; 7] = [
-    [0.0; 6],
-    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [
-        19372.0 / 6561.0,
-        -25360.0 / 2187.0,
-        64448.0 / 6561.0,
-        -212.0 / 729.0,
-        0.0,
-        0.0,
-    ],
-    [
-        9017.0 / 3168.0,
-        -355.0 / 33.0,
-        46732.0 / 5247.0,
-        49.0 / 176.0,
-        -5103.0 / 18656.0,
-        0.0,
-    ],
-    [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-    ],
-];
-const E: [f64; 7] = [
-    71.0 / 57600.0,
-    0.0,
-    -71.0 / 16695.0,
-    71.0 / 1920.0,
-    -17253.0 / 339200.0,
-    22.0 / 525.0,
-    -1.0 / 40.0,
-];
 
 /// Where an arm's joint torques come from: computed in process ([`NaturalMotionArm`]) or
 /// asked of a service over the bus (`natmo::bus::RemoteArm`).
@@ -298,7 +259,38 @@ pub fn simulate_with(
     simulate_observed(arm, ctl, pot, start, opts, check, &mut NoArmObserver)
 }
 
-/// [`simulate_with`], calling `obs` with the start and every accepted step.
+/// The arm under a controller as a [`System`] for the shared integrator: state `(q, q̇)`,
+/// the torque as the stage's auxiliary value.
+struct ArmPlant<'a> {
+    arm: &'a Arm,
+    ctl: &'a dyn ArmController,
+    gravity: bool,
+}
+
+impl System for ArmPlant<'_> {
+    type Aux = DVector<f64>;
+    fn len(&self) -> usize {
+        2 * self.arm.n()
+    }
+    fn eval(&self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<DVector<f64>, StageError> {
+        let (f, tau) = closed_loop(
+            self.arm,
+            self.ctl,
+            self.gravity,
+            &DVector::from_column_slice(y),
+        )
+        .map_err(StageError::Failed)?;
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(StageError::Outside);
+        }
+        dy.copy_from_slice(f.as_slice());
+        Ok(tau)
+    }
+}
+
+/// [`simulate_with`], calling `obs` with the start and every accepted step. The dynamics are
+/// integrated by the shared integrator ([`crate::sim::ode`]); `check` is evaluated at the
+/// end of every accepted step and on the integrator's interpolant at its middle.
 pub fn simulate_observed(
     arm: &Arm,
     ctl: &dyn ArmController,
@@ -309,124 +301,105 @@ pub fn simulate_observed(
     obs: &mut dyn ArmObserver,
 ) -> ArmRun {
     let n = arm.n();
-    let mut y = DVector::zeros(2 * n);
-    y.rows_mut(0, n).copy_from_slice(start);
-    let failure: std::cell::RefCell<Option<String>> = Default::default();
-    let f = |y: &DVector<f64>| match closed_loop(arm, ctl, opts.gravity, y) {
-        Ok(v) => v,
-        Err(e) => {
-            failure.borrow_mut().get_or_insert(e);
-            (
-                DVector::from_element(2 * n, f64::NAN),
-                DVector::from_element(n, f64::NAN),
-            )
-        }
+    let plant = ArmPlant {
+        arm,
+        ctl,
+        gravity: opts.gravity,
     };
-    let mut t = 0.0;
-    let mut h: f64 = 1e-3;
-    let mut steps = 0;
+    let mut y0 = vec![0.0; 2 * n];
+    y0[..n].copy_from_slice(start);
     let mut traj = vec![start.to_vec()];
     let mut next_sample = opts.sample_dt;
     let mut min_clear = check.map(|c| c(start)).unwrap_or(f64::INFINITY);
-    let (mut k1, mut tau) = f(&y);
-    let mut reached = false;
-    let qv = |y: &DVector<f64>| y.rows(0, n).iter().copied().collect::<Vec<f64>>();
-    let dqv = |y: &DVector<f64>| y.rows(n, n).iter().copied().collect::<Vec<f64>>();
+    let zero = vec![0.0; n];
+    let tau0 = {
+        let mut dy = vec![0.0; 2 * n];
+        plant.eval(0.0, &y0, &mut dy)
+    };
+    let tau0 = match tau0 {
+        Ok(t) => t,
+        Err(e) => {
+            return ArmRun {
+                start: start.to_vec(),
+                reached: false,
+                collided: min_clear < 0.0,
+                steps: 0,
+                time_s: 0.0,
+                error: pot.error(start),
+                min_clearance: min_clear,
+                q: start.to_vec(),
+                trajectory: traj,
+                failure: Some(match e {
+                    StageError::Failed(s) => s,
+                    StageError::Outside => "the dynamics are not finite at the start".into(),
+                }),
+            };
+        }
+    };
     obs.observe(&ArmSample {
         t: 0.0,
         step: 0,
         q: start,
-        dq: &vec![0.0; n],
-        tau: tau.as_slice(),
+        dq: &zero,
+        tau: tau0.as_slice(),
     });
-    while t < opts.t_max && steps < 2_000_000 {
-        if failure.borrow().is_some() {
-            break;
+    let ode = OdeOptions {
+        rtol: opts.rtol,
+        atol: opts.atol,
+        max_step: f64::INFINITY,
+        min_step: 1e-10,
+        norm: ErrorNorm::Rms,
+        ..Default::default()
+    };
+    let mut reached = false;
+    let mut q_end = start.to_vec();
+    let mut mid = vec![0.0; n];
+    let out = integrate(&plant, &y0, opts.t_max, &ode, &mut |s| {
+        let q = &s.y1[..n];
+        let dq = &s.y1[n..];
+        obs.observe(&ArmSample {
+            t: s.t1(),
+            step: s.count,
+            q,
+            dq,
+            tau: s.aux.as_slice(),
+        });
+        if let Some(c) = check {
+            s.interpolate(0.5, &mut mid);
+            min_clear = min_clear.min(c(q)).min(c(&mid));
         }
-        h = h.min(opts.t_max - t).max(1e-12);
-        let mut k: Vec<DVector<f64>> = vec![k1.clone()];
-        for s in 1..6 {
-            let mut yi = y.clone();
-            for (j, kj) in k.iter().enumerate() {
-                if A[s][j] != 0.0 {
-                    yi.axpy(h * A[s][j], kj, 1.0);
-                }
-            }
-            k.push(f(&yi).0);
+        while s.t1() >= next_sample - 1e-12 {
+            traj.push(q.to_vec());
+            next_sample += opts.sample_dt;
         }
-        let mut y5 = y.clone();
-        for (s, ks) in k.iter().enumerate() {
-            y5.axpy(h * A[6][s], ks, 1.0);
-        }
-        let (k7, tau7) = f(&y5);
-        k.push(k7);
-        let mut err = DVector::zeros(2 * n);
-        for (s, ks) in k.iter().enumerate() {
-            err.axpy(h * E[s], ks, 1.0);
-        }
-        let sc = (0..2 * n)
-            .map(|i| {
-                let s = opts.atol + opts.rtol * y[i].abs().max(y5[i].abs());
-                (err[i] / s).powi(2)
-            })
-            .sum::<f64>();
-        let en = (sc / (2 * n) as f64).sqrt();
-        if !en.is_finite() {
-            h *= 0.25;
-            if h < 1e-10 {
-                break;
-            }
-            continue;
-        }
-        if en <= 1.0 {
-            t += h;
-            y = y5;
-            k1 = k.swap_remove(6);
-            tau = tau7;
-            steps += 1;
-            let q = qv(&y);
-            obs.observe(&ArmSample {
-                t,
-                step: steps,
-                q: &q,
-                dq: &dqv(&y),
-                tau: tau.as_slice(),
-            });
-            if let Some(c) = check {
-                min_clear = min_clear.min(c(&q));
-            }
-            while t >= next_sample - 1e-12 {
-                traj.push(q.clone());
-                next_sample += opts.sample_dt;
-            }
-            let speed = y.rows(n, n).norm();
-            if pot.error(&q) < opts.tolerance && speed < 100.0 * opts.tolerance {
-                reached = true;
-                break;
-            }
-        }
-        let fac = if en == 0.0 {
-            5.0
+        q_end.clear();
+        q_end.extend_from_slice(q);
+        let speed = dq.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if pot.error(q) < opts.tolerance && speed < 100.0 * opts.tolerance {
+            reached = true;
+            Flow::Stop
         } else {
-            (0.9 * en.powf(-0.2)).clamp(0.2, 5.0)
-        };
-        h *= fac;
-    }
-    let q = qv(&y);
-    if traj.last() != Some(&q) {
-        traj.push(q.clone());
+            Flow::Continue
+        }
+    });
+    let failure = match out.end {
+        End::Failed(s) => Some(s),
+        _ => None,
+    };
+    if traj.last() != Some(&q_end) {
+        traj.push(q_end.clone());
     }
     ArmRun {
         start: start.to_vec(),
         reached,
         collided: min_clear < 0.0,
-        steps,
-        time_s: t,
-        error: pot.error(&q),
+        steps: out.steps,
+        time_s: out.t,
+        error: pot.error(&q_end),
         min_clearance: min_clear,
-        q,
+        q: q_end,
         trajectory: traj,
-        failure: failure.into_inner(),
+        failure,
     }
 }
 

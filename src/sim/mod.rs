@@ -1,6 +1,8 @@
 //! Simulation of natural-motion closed loops.
 
 pub mod arm;
+pub mod limited;
+pub mod ode;
 pub mod point_mass;
 pub mod rigid_body;
 

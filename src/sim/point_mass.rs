@@ -1,15 +1,22 @@
 //! A unit point mass under the natural-motion law `q̈ = −K_p ∇φ(q) − K_d q̇`.
 //!
-//! Integrated by the Dormand–Prince 5(4) pair with error control. A step is rejected (and
-//! quartered) when any of its stages leaves the fitted free space, so the integrator never
-//! steps through a boundary; the energy argument (`½|q̇|² + K_p φ < K_p` from rest) says the
-//! exact motion never reaches one. Clearance is measured against the *true* shapes at every
-//! accepted step and at the Euler predictor of its midpoint (`q + (h/2)·q̇`).
+//! Integrated by the shared Dormand–Prince integrator ([`crate::sim::ode`]). A step is
+//! rejected (and quartered) when any of its stages leaves the fitted free space, so the
+//! integrator never steps through a boundary; the energy argument (`½|q̇|² + K_p φ < K_p`
+//! from rest) says the exact motion never reaches one. Clearance is measured against the
+//! *true* shapes at every accepted step and on the integrator's interpolant inside it.
+//!
+//! The plant can carry actuation limits ([`Actuation`]): the command is saturated to
+//! `|u| ≤ a_max` and, at `|q̇| ≥ v_max`, the part of it that would speed the mass up is
+//! removed. Whatever law drives it obeys them; the laws of [`crate::sim::limited`] are built
+//! so that the plant never has to clip.
 
 use serde::{Deserialize, Serialize};
 
-use crate::nav::NavigationFunction;
+use super::ode::{End, Flow, OdeOptions, StageError, System, integrate};
+use crate::nav::{NavigationFunction, Potential};
 use crate::service::nav::natural_motion;
+use crate::world::Actuation;
 
 /// The control of a unit point mass at one state, and `φ` there.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,6 +34,18 @@ pub trait PointFeedback<const D: usize>: Sync {
     /// integrator rejects the stage and shortens the step), `Err` when the controller cannot
     /// answer (the run stops with that error).
     fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String>;
+
+    /// The control at time `t` (s since the start of the run): the same as
+    /// [`PointFeedback::feedback`] for the time-invariant laws; a path tracker's reference
+    /// moves with time.
+    fn feedback_at(
+        &self,
+        _t: f64,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, String> {
+        self.feedback(q, dq)
+    }
 }
 
 /// The natural-motion law `u = −K_p ∇φ − K_d q̇` of a navigation function, in process: the
@@ -40,19 +59,17 @@ pub struct NaturalMotion<'a, N: ?Sized> {
     pub kd: f64,
 }
 
-impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for NaturalMotion<'_, N> {
+/// On any [`Potential`] (a navigation function, or an artificial potential field): one
+/// evaluation per stage.
+impl<const D: usize, N: Potential<D> + ?Sized> PointFeedback<D> for NaturalMotion<'_, N> {
     fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
-        if !self.nav.is_free(q) {
-            return Ok(None);
+        match self.nav.potential(q) {
+            Ok((phi, g)) => Ok(Some(PointControl {
+                u: natural_motion(self.kp, self.kd, &g, dq),
+                phi,
+            })),
+            Err(_) => Ok(None),
         }
-        let (phi, g) = self.nav.gradient(q);
-        if !phi.is_finite() || g.iter().any(|v| !v.is_finite()) {
-            return Ok(None);
-        }
-        Ok(Some(PointControl {
-            u: natural_motion(self.kp, self.kd, &g, dq),
-            phi,
-        }))
     }
 }
 
@@ -75,6 +92,8 @@ pub struct SimOptions {
     pub atol: f64,
     /// Keep the trajectory.
     pub record: bool,
+    /// The plant's actuation limits (none by default).
+    pub limits: Actuation,
 }
 
 impl Default for SimOptions {
@@ -88,12 +107,13 @@ impl Default for SimOptions {
             rtol: 1e-7,
             atol: 1e-9,
             record: true,
+            limits: Actuation::default(),
         }
     }
 }
 
 /// One simulated run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Run {
     /// Where it started (at rest).
     pub start: Vec<f64>,
@@ -113,43 +133,24 @@ pub struct Run {
     pub trajectory: Vec<Vec<f64>>,
     /// Largest energy `½|q̇|² + K_p φ` seen, divided by `K_p` (stays below 1).
     pub max_energy_ratio: f64,
-    /// Largest `|u|` at the accepted states, m/s² (the peak command).
+    /// Largest `|u|` the plant applied at the accepted states, m/s² (the peak command).
     pub max_u: f64,
+    /// Control effort `∫|u| dt`, m/s.
+    #[serde(default)]
+    pub effort: f64,
+    /// `∫|u̇|² dt`, m²/s⁵ (`u̇` by differences between accepted steps): the jerk.
+    #[serde(default)]
+    pub jerk: f64,
+    /// Seconds during which the plant clipped the command to its limits.
+    #[serde(default)]
+    pub saturated_s: f64,
+    /// Largest speed `|q̇|`, m/s.
+    #[serde(default)]
+    pub max_speed: f64,
     /// Why the run stopped early, when its controller failed (a remote service that did not
     /// answer).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
-}
-
-type State<const D: usize> = ([f64; D], [f64; D]);
-
-/// A stage: the state derivative and `φ`, `None` outside free space.
-type Stage<const D: usize> = Option<(State<D>, f64)>;
-
-fn deriv<const D: usize, F: PointFeedback<D> + ?Sized>(
-    f: &F,
-    s: &State<D>,
-    failure: &mut Option<String>,
-) -> Stage<D> {
-    match f.feedback(&s.0, &s.1) {
-        Ok(Some(c)) => Some(((s.1, c.u), c.phi)),
-        Ok(None) => None,
-        Err(e) => {
-            failure.get_or_insert(e);
-            None
-        }
-    }
-}
-
-fn axpy<const D: usize>(s: &State<D>, terms: &[(f64, &State<D>)], h: f64) -> State<D> {
-    let mut out = *s;
-    for (c, k) in terms {
-        for i in 0..D {
-            out.0[i] += h * c * k.0[i];
-            out.1[i] += h * c * k.1[i];
-        }
-    }
-    out
 }
 
 /// Simulate from rest at `start` toward the navigation function's destination, under
@@ -220,7 +221,57 @@ impl<const D: usize> Observer<D> for NoObserver {
     fn observe(&mut self, _: &Sample<D>) {}
 }
 
+/// The unit-mass plant under a feedback, as a [`System`] for the shared integrator: state
+/// `(q, q̇)`, `q̈` = the command after the plant's [`Actuation`] limits.
+struct PointPlant<'a, F: ?Sized, const D: usize> {
+    f: &'a F,
+    limits: Actuation,
+}
+
+/// One evaluation of the plant: `φ`, the command, and what the plant applied.
+#[derive(Clone, Copy, Debug)]
+struct PlantStage<const D: usize> {
+    phi: f64,
+    u: [f64; D],
+    clipped: bool,
+}
+
+impl<const D: usize, F: PointFeedback<D> + ?Sized> System for PointPlant<'_, F, D> {
+    type Aux = PlantStage<D>;
+    fn len(&self) -> usize {
+        2 * D
+    }
+    fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<PlantStage<D>, StageError> {
+        let q: [f64; D] = std::array::from_fn(|i| y[i]);
+        let dq: [f64; D] = std::array::from_fn(|i| y[D + i]);
+        match self.f.feedback_at(t, &q, &dq) {
+            Ok(Some(c)) => {
+                let mut u = c.u;
+                let clipped = self.limits.apply(&mut u, &dq);
+                dy[..D].copy_from_slice(&dq);
+                dy[D..].copy_from_slice(&u);
+                Ok(PlantStage {
+                    phi: c.phi,
+                    u,
+                    clipped,
+                })
+            }
+            Ok(None) => Err(StageError::Outside),
+            Err(e) => Err(StageError::Failed(e)),
+        }
+    }
+}
+
+fn norm<const D: usize>(v: &[f64; D]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
 /// [`simulate_with`], calling `obs` with the start and every accepted step.
+///
+/// The plant is the unit mass with `o.limits` (the command saturated, and speeding up past
+/// the speed limit refused), integrated by [`crate::sim::ode`]. Each accepted step's
+/// clearance to the true shapes is measured at its end and on the integrator's interpolant
+/// at its middle, and at its quarters too when the step moves farther than that clearance.
 pub fn simulate_observed<const D: usize, F: PointFeedback<D> + ?Sized>(
     f: &F,
     goal: [f64; D],
@@ -229,189 +280,113 @@ pub fn simulate_observed<const D: usize, F: PointFeedback<D> + ?Sized>(
     o: &SimOptions,
     obs: &mut dyn Observer<D>,
 ) -> Run {
-    let mut failure: Option<String> = None;
     let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
-    let mut s: State<D> = (*start, [0.0; D]);
-    let mut t = 0.0;
-    let mut h: f64 = 1e-3;
-    let mut steps = 0;
+    let plant = PointPlant {
+        f,
+        limits: o.limits,
+    };
+    let mut y0 = vec![0.0; 2 * D];
+    y0[..D].copy_from_slice(start);
     let mut min_clearance = clearance(start);
     let mut traj = vec![start.to_vec()];
+    let mut stats = Effort::default();
+    let mut max_energy = f64::NAN;
     let mut last_rec = 0.0;
-    let mut reached = dist(start) < o.tolerance;
-    let scale = o.atol.max(1e-300);
-    let Some((mut k1, phi0)) = deriv(f, &s, &mut failure) else {
-        return Run {
-            start: start.to_vec(),
-            reached: false,
-            collided: min_clearance < 0.0,
-            steps: 0,
-            time_s: 0.0,
-            min_clearance,
-            final_distance: dist(start),
-            trajectory: traj,
-            max_energy_ratio: f64::NAN,
-            max_u: f64::NAN,
-            failure,
-        };
+    let reached0 = dist(start) < o.tolerance;
+    let mut reached = reached0;
+    // The start's stage, for the observer and the statistics (the integrator evaluates it
+    // again as its first stage; this is one evaluation per run, not per step).
+    let first = {
+        let mut dy = vec![0.0; 2 * D];
+        plant.eval(0.0, &y0, &mut dy)
     };
-    let mut max_energy: f64 = phi0;
-    let norm = |v: &[f64; D]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let mut max_u: f64 = norm(&k1.1);
+    let first = match first {
+        Ok(s) => s,
+        Err(e) => {
+            return Run {
+                start: start.to_vec(),
+                reached: false,
+                collided: min_clearance < 0.0,
+                steps: 0,
+                time_s: 0.0,
+                min_clearance,
+                final_distance: dist(start),
+                trajectory: traj,
+                max_energy_ratio: f64::NAN,
+                max_u: f64::NAN,
+                failure: match e {
+                    StageError::Failed(s) => Some(s),
+                    StageError::Outside => None,
+                },
+                ..Default::default()
+            };
+        }
+    };
+    max_energy = max_energy.max(first.phi);
+    stats.start(&first.u, first.clipped);
     obs.observe(&Sample {
         t: 0.0,
         step: 0,
-        q: s.0,
-        dq: s.1,
-        phi: phi0,
-        u: k1.1,
+        q: *start,
+        dq: [0.0; D],
+        phi: first.phi,
+        u: first.u,
         clearance: min_clearance,
     });
-    // Dormand–Prince coefficients.
-    const A21: f64 = 1.0 / 5.0;
-    const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
-    const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
-    const A5: [f64; 4] = [
-        19372.0 / 6561.0,
-        -25360.0 / 2187.0,
-        64448.0 / 6561.0,
-        -212.0 / 729.0,
-    ];
-    const A6: [f64; 5] = [
-        9017.0 / 3168.0,
-        -355.0 / 33.0,
-        46732.0 / 5247.0,
-        49.0 / 176.0,
-        -5103.0 / 18656.0,
-    ];
-    const B: [f64; 6] = [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-    ];
-    const E: [f64; 7] = [
-        71.0 / 57600.0,
-        0.0,
-        -71.0 / 16695.0,
-        71.0 / 1920.0,
-        -17253.0 / 339200.0,
-        22.0 / 525.0,
-        -1.0 / 40.0,
-    ];
-    while !reached && t < o.max_time_s && failure.is_none() {
-        h = h.min(o.max_step_s).min(o.max_time_s - t).max(1e-12);
-        let stages = (|| {
-            let k2 = deriv(f, &axpy(&s, &[(A21, &k1)], h), &mut failure)?.0;
-            let k3 = deriv(f, &axpy(&s, &[(A3[0], &k1), (A3[1], &k2)], h), &mut failure)?.0;
-            let k4 = deriv(
-                f,
-                &axpy(&s, &[(A4[0], &k1), (A4[1], &k2), (A4[2], &k3)], h),
-                &mut failure,
-            )?
-            .0;
-            let k5 = deriv(
-                f,
-                &axpy(
-                    &s,
-                    &[(A5[0], &k1), (A5[1], &k2), (A5[2], &k3), (A5[3], &k4)],
-                    h,
-                ),
-                &mut failure,
-            )?
-            .0;
-            let k6 = deriv(
-                f,
-                &axpy(
-                    &s,
-                    &[
-                        (A6[0], &k1),
-                        (A6[1], &k2),
-                        (A6[2], &k3),
-                        (A6[3], &k4),
-                        (A6[4], &k5),
-                    ],
-                    h,
-                ),
-                &mut failure,
-            )?
-            .0;
-            let next = axpy(
-                &s,
-                &[
-                    (B[0], &k1),
-                    (B[2], &k3),
-                    (B[3], &k4),
-                    (B[4], &k5),
-                    (B[5], &k6),
-                ],
-                h,
-            );
-            let (k7, phi7) = deriv(f, &next, &mut failure)?;
-            Some((next, [k2, k3, k4, k5, k6, k7], phi7))
-        })();
-        let Some((next, ks, phi)) = stages else {
-            if failure.is_some() {
-                break;
+    let mut last = (*start, [0.0; D]);
+    let ode = OdeOptions {
+        rtol: o.rtol,
+        atol: o.atol.max(1e-300),
+        max_step: o.max_step_s,
+        ..Default::default()
+    };
+    let t_max = if reached0 { 0.0 } else { o.max_time_s };
+    let mut mid = [0.0; D];
+    let out = integrate(&plant, &y0, t_max, &ode, &mut |s| {
+        let q1: [f64; D] = std::array::from_fn(|i| s.y1[i]);
+        let dq1: [f64; D] = std::array::from_fn(|i| s.y1[D + i]);
+        let c_end = clearance(&q1);
+        s.interpolate(0.5, &mut mid);
+        let mut c = c_end.min(clearance(&mid));
+        let travel = (0..D)
+            .map(|i| (s.y1[i] - s.y0[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if c < travel {
+            for th in [0.25, 0.75] {
+                s.interpolate(th, &mut mid);
+                c = c.min(clearance(&mid));
             }
-            h *= 0.25;
-            if h < 1e-12 {
-                break;
-            }
-            continue;
-        };
-        // Error estimate.
-        let all = [&k1, &ks[0], &ks[1], &ks[2], &ks[3], &ks[4], &ks[5]];
-        let mut err: f64 = 0.0;
-        for i in 0..D {
-            let (mut e0, mut e1) = (0.0, 0.0);
-            for (c, k) in E.iter().zip(all) {
-                e0 += c * k.0[i];
-                e1 += c * k.1[i];
-            }
-            let sc0 = scale + o.rtol * s.0[i].abs().max(next.0[i].abs());
-            let sc1 = scale + o.rtol * s.1[i].abs().max(next.1[i].abs());
-            err = err.max((h * e0 / sc0).abs()).max((h * e1 / sc1).abs());
         }
-        if !err.is_finite() || err > 1.0 {
-            h *= (0.9 * err.powf(-0.2)).clamp(0.1, 0.5);
-            continue;
-        }
-        // Accept.
-        let mid = axpy(&s, &[(0.5, &k1)], h).0;
-        let c_next = clearance(&next.0);
-        min_clearance = min_clearance.min(clearance(&mid)).min(c_next);
-        s = next;
-        k1 = ks[5];
-        t += h;
-        steps += 1;
-        let v2: f64 = s.1.iter().map(|v| v * v).sum();
-        max_energy = max_energy.max((0.5 * v2 + o.kp * phi) / o.kp);
-        max_u = max_u.max(norm(&k1.1));
+        min_clearance = min_clearance.min(c);
+        let t = s.t1();
+        let a = s.aux;
+        max_energy = max_energy.max((0.5 * norm(&dq1).powi(2) + o.kp * a.phi) / o.kp);
+        stats.step(&a.u, a.clipped, s.h, norm(&dq1));
         obs.observe(&Sample {
             t,
-            step: steps,
-            q: s.0,
-            dq: s.1,
-            phi,
-            u: k1.1,
-            clearance: c_next,
+            step: s.count,
+            q: q1,
+            dq: dq1,
+            phi: a.phi,
+            u: a.u,
+            clearance: c_end,
         });
         if o.record && t - last_rec >= o.max_step_s * 0.999 {
-            traj.push(s.0.to_vec());
+            traj.push(q1.to_vec());
             last_rec = t;
         }
-        reached = dist(&s.0) < o.tolerance;
-        h *= if err == 0.0 {
-            5.0
-        } else {
-            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-        };
-    }
-    if o.record && traj.last().map(|p| p.as_slice()) != Some(s.0.as_slice()) {
-        traj.push(s.0.to_vec());
+        last = (q1, dq1);
+        reached = dist(&q1) < o.tolerance;
+        if reached { Flow::Stop } else { Flow::Continue }
+    });
+    let failure = match out.end {
+        End::Failed(s) => Some(s),
+        _ => None,
+    };
+    let q_end = last.0;
+    if o.record && traj.last().map(|p| p.as_slice()) != Some(&q_end[..]) {
+        traj.push(q_end.to_vec());
     }
     if !o.record {
         traj.clear();
@@ -420,13 +395,66 @@ pub fn simulate_observed<const D: usize, F: PointFeedback<D> + ?Sized>(
         start: start.to_vec(),
         reached,
         collided: min_clearance < 0.0,
-        steps,
-        time_s: t,
+        steps: out.steps,
+        time_s: out.t,
         min_clearance,
-        final_distance: dist(&s.0),
+        final_distance: dist(&q_end),
         trajectory: traj,
         max_energy_ratio: max_energy,
-        max_u,
+        max_u: stats.max_u,
+        effort: stats.effort,
+        jerk: stats.jerk,
+        saturated_s: stats.saturated_s,
+        max_speed: stats.max_speed,
         failure,
+    }
+}
+
+/// Control effort and smoothness of a run, accumulated over accepted steps.
+#[derive(Clone, Debug, Default)]
+pub struct Effort {
+    /// Largest `|u|`.
+    pub max_u: f64,
+    /// `∫|u| dt` (trapezoidal).
+    pub effort: f64,
+    /// `∫|u̇|² dt`, `u̇` by differences between accepted steps.
+    pub jerk: f64,
+    /// Time during which the plant clipped the command.
+    pub saturated_s: f64,
+    /// Largest `|q̇|`.
+    pub max_speed: f64,
+    last_u: Vec<f64>,
+    last_clipped: bool,
+}
+
+impl Effort {
+    /// The first command.
+    pub fn start(&mut self, u: &[f64], clipped: bool) {
+        self.max_u = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        self.last_u = u.to_vec();
+        self.last_clipped = clipped;
+    }
+
+    /// One accepted step of length `h`, ending with command `u` and speed `speed`.
+    pub fn step(&mut self, u: &[f64], clipped: bool, h: f64, speed: f64) {
+        let n1 = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let n0 = self.last_u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let du2: f64 = u
+            .iter()
+            .zip(&self.last_u)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum();
+        self.max_u = self.max_u.max(n1);
+        self.effort += 0.5 * (n0 + n1) * h;
+        if h > 0.0 {
+            self.jerk += du2 / h;
+        }
+        if clipped || self.last_clipped {
+            self.saturated_s += h;
+        }
+        self.max_speed = self.max_speed.max(speed);
+        self.last_u.clear();
+        self.last_u.extend_from_slice(u);
+        self.last_clipped = clipped;
     }
 }

@@ -170,6 +170,16 @@ pub struct TuningTable {
     pub lambda: Option<f64>,
 }
 
+/// `[limits]`: the robot's actuation limits (unit mass).
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsTable {
+    /// `|u| ≤ acceleration`, m/s².
+    pub acceleration: Option<f64>,
+    /// `|q̇| ≤ speed`, m/s.
+    pub speed: Option<f64>,
+}
+
 /// A shape from the file together with its name and its parameters as JSON.
 #[derive(Clone, Debug)]
 pub struct NamedShape {
@@ -196,15 +206,18 @@ pub struct WorldFile {
     pub obstacles: Vec<NamedShape>,
     /// `[tuning]`.
     pub tuning: TuningTable,
+    /// `[limits]`.
+    pub limits: LimitsTable,
 }
 
-const TOP_KEYS: [&str; 6] = [
+const TOP_KEYS: [&str; 7] = [
     "name",
     "dim",
     "destination",
     "workspace",
     "obstacles",
     "tuning",
+    "limits",
 ];
 
 /// A TOML error as one line: the message and, when known, `line L, column C`.
@@ -372,6 +385,21 @@ pub fn parse_file(text: &str, path: &Path) -> Result<WorldFile, WorldError> {
         }
     };
 
+    let limits = match table.get("limits") {
+        None => LimitsTable::default(),
+        Some(v @ toml::Value::Table(_)) => v
+            .clone()
+            .try_into::<LimitsTable>()
+            .map_err(|e| WorldError::new(path, Object::Key("limits".into()), value_message(&e)))?,
+        Some(v) => {
+            return Err(WorldError::new(
+                path,
+                Object::Key("limits".into()),
+                format!("must be a table, not {}", v.type_str()),
+            ));
+        }
+    };
+
     Ok(WorldFile {
         name,
         dim,
@@ -379,6 +407,7 @@ pub fn parse_file(text: &str, path: &Path) -> Result<WorldFile, WorldError> {
         workspace,
         obstacles,
         tuning,
+        limits,
     })
 }
 

@@ -121,6 +121,13 @@ fn build_world<const D: usize, S: Build<D>>(
     let dest = vecn::<D>("destination", &file.destination)
         .map_err(|r| WorldError::new(path, Object::Destination, r))?;
     let tuning = tuning(file, path)?;
+    let limits = super::Actuation {
+        acceleration: file.limits.acceleration,
+        speed: file.limits.speed,
+    };
+    limits
+        .check("")
+        .map_err(|r| WorldError::new(path, Object::Key("limits".into()), r))?;
 
     let ws: Item<D, S> = item(&file.workspace, Object::Workspace, dir, path)?;
     let obs: Vec<Item<D, S>> = file
@@ -194,6 +201,7 @@ fn build_world<const D: usize, S: Build<D>>(
         workspace,
         obstacles,
         tuning,
+        limits,
     })
 }
 

@@ -62,6 +62,78 @@ pub struct TuningSpec {
     pub lambda: Option<f64>,
 }
 
+/// The actuation limits of a unit-mass robot (the world file's `[limits]`, the
+/// `a_max`/`v_max` of a request, `--a-max`/`--v-max`): `None` is unlimited.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Actuation {
+    /// `|u| ≤ acceleration`, m/s².
+    pub acceleration: Option<f64>,
+    /// `|q̇| ≤ speed`, m/s: at that speed no command may speed the robot up.
+    pub speed: Option<f64>,
+}
+
+impl Actuation {
+    /// No limits.
+    pub const NONE: Actuation = Actuation {
+        acceleration: None,
+        speed: None,
+    };
+
+    /// Whether either limit is set.
+    pub fn is_limited(&self) -> bool {
+        self.acceleration.is_some() || self.speed.is_some()
+    }
+
+    /// These limits, each replaced by `other`'s where `other` sets it.
+    pub fn or(self, other: Actuation) -> Actuation {
+        Actuation {
+            acceleration: other.acceleration.or(self.acceleration),
+            speed: other.speed.or(self.speed),
+        }
+    }
+
+    /// What the plant does to a command `u` at velocity `dq`: at `|dq| ≥ speed` the part of
+    /// `u` along `dq` that would speed it up is removed, then `u` is scaled into
+    /// `|u| ≤ acceleration`. Returns whether `u` changed.
+    pub fn apply(&self, u: &mut [f64], dq: &[f64]) -> bool {
+        let mut changed = false;
+        if let Some(v) = self.speed {
+            let s2: f64 = dq.iter().map(|x| x * x).sum();
+            let along: f64 = u.iter().zip(dq).map(|(a, b)| a * b).sum();
+            if s2 > 0.0 && s2 >= v * v && along > 0.0 {
+                for (x, d) in u.iter_mut().zip(dq) {
+                    *x -= along / s2 * d;
+                }
+                changed = true;
+            }
+        }
+        if let Some(a) = self.acceleration {
+            let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if n > a && n > 0.0 {
+                for x in u.iter_mut() {
+                    *x *= a / n;
+                }
+                changed = true;
+            }
+        }
+        changed
+    }
+
+    /// Check both limits: finite and positive; `what` names where they came from.
+    pub fn check(&self, what: &str) -> Result<(), String> {
+        for (name, v) in [("acceleration", self.acceleration), ("speed", self.speed)] {
+            if let Some(x) = v
+                && !(x.is_finite() && x > 0.0)
+            {
+                return Err(format!(
+                    "{what}{name}: must be a finite number > 0, got {x}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A validated, fitted world of dimension `D`.
 #[derive(Clone, Debug)]
 pub struct World<const D: usize> {
@@ -77,6 +149,8 @@ pub struct World<const D: usize> {
     pub obstacles: Vec<Boundary<D>>,
     /// `[tuning]` from the file.
     pub tuning: TuningSpec,
+    /// `[limits]` from the file: the robot's actuation limits.
+    pub limits: Actuation,
 }
 
 /// A world of either dimension, as loaded from a file.

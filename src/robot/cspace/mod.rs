@@ -379,6 +379,7 @@ pub fn build(
         workspace,
         obstacles,
         tuning: TuningSpec::default(),
+        limits: Default::default(),
     };
     Ok(CSpaceWorld {
         world,

@@ -459,6 +459,7 @@ pub fn build3(
         workspace,
         obstacles,
         tuning: TuningSpec::default(),
+        limits: Default::default(),
     };
     Ok(CSpaceWorld3 {
         world,
