@@ -4,6 +4,8 @@
 //!   (median over batches), with the tuned `k` and `λ`.
 //! - `natmo bench form`: the experiment behind the `conditioned` form — a random disk
 //!   world, its certified `k`, and the median `|∇φ|` of both forms over free space.
+//! - `natmo bench bus`: the service over Zenoh beside a raw Zenoh echo ([`super::bench_bus`]).
+//! - `natmo bench rrt`: `rrt_connect` beside OMPL's RRTConnect ([`super::bench_rrt`]).
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -38,6 +40,9 @@ pub enum BenchCommand {
     /// The service over Zenoh, side by side with a raw Zenoh echo: round trip, throughput,
     /// a 1000-request batch, memory and start-up.
     Bus(super::bench_bus::BusBenchArgs),
+    /// rrt_connect on OMPL's 70-circle world and queries, side by side with OMPL's RRTConnect
+    /// (the program scripts/build-ompl-bench.sh builds): solve times, successes, path lengths.
+    Rrt(super::bench_rrt::RrtBenchArgs),
     /// Random disk world: certified k and the gradients of both forms.
     Form {
         /// Number of disk obstacles.
@@ -88,6 +93,7 @@ fn eval_world<const D: usize>(w: &World<D>, tune: &TuneArgs) -> Result<Value, Cl
 pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
     let out = match a.what {
         BenchCommand::Bus(b) => return super::bench_bus::run(b),
+        BenchCommand::Rrt(b) => return super::bench_rrt::run(b),
         BenchCommand::Eval { worlds, tune } => {
             let files = if worlds.is_empty() {
                 super::world_files(std::path::Path::new("worlds"))?

@@ -4,6 +4,7 @@ mod arena;
 mod attitude;
 mod bench;
 mod bench_bus;
+mod bench_rrt;
 mod check;
 mod cspace;
 mod dashboards;
