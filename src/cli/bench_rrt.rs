@@ -112,8 +112,15 @@ pub fn read_queries(path: &Path) -> Result<Vec<([f64; 2], [f64; 2])>, CliError> 
         .filter(|(_, f)| !f.is_empty())
         .collect();
     let point = |(n, f): &(usize, Vec<&str>), tag: &str| -> Result<[f64; 2], CliError> {
-        match (f.len(), f.get(1), f.get(2).map(|s| s.parse::<f64>()), f.get(3).map(|s| s.parse::<f64>())) {
-            (4, Some(t), Some(Ok(x)), Some(Ok(y))) if *t == tag && x.is_finite() && y.is_finite() => {
+        match (
+            f.len(),
+            f.get(1),
+            f.get(2).map(|s| s.parse::<f64>()),
+            f.get(3).map(|s| s.parse::<f64>()),
+        ) {
+            (4, Some(t), Some(Ok(x)), Some(Ok(y)))
+                if *t == tag && x.is_finite() && y.is_finite() =>
+            {
                 Ok([x, y])
             }
             _ => Err(CliError::usage(format!(
@@ -244,12 +251,7 @@ fn summary(runs: &[Run], queries: usize) -> Value {
     s
 }
 
-fn natmo_runs(
-    planner: &RrtConnect,
-    p: &Problem<2>,
-    query: usize,
-    a: &RrtBenchArgs,
-) -> Vec<Run> {
+fn natmo_runs(planner: &RrtConnect, p: &Problem<2>, query: usize, a: &RrtBenchArgs) -> Vec<Run> {
     let stop = Termination {
         time_s: a.time,
         iterations: usize::MAX,
@@ -399,7 +401,8 @@ pub fn run(a: RrtBenchArgs) -> Result<std::process::ExitCode, CliError> {
     let ns = summary(&natmo, queries.len());
     let (os, ratios) = if a.ompl.is_some() {
         let os = summary(&ompl, queries.len());
-        let ratio = |k: &str| ns[k].as_f64().unwrap_or(f64::NAN) / os[k].as_f64().unwrap_or(f64::NAN);
+        let ratio =
+            |k: &str| ns[k].as_f64().unwrap_or(f64::NAN) / os[k].as_f64().unwrap_or(f64::NAN);
         let ratios = json!({
             "median": ratio("median_us"),
             "p95": ratio("p95_us"),

@@ -232,7 +232,14 @@ pub trait Planner<const D: usize>: Send + Sync {
 
 /// The one validity checker every planner uses: a point is valid when its clearance to the
 /// world's true shapes exceeds `margin` and it lies in the problem's box.
-#[derive(Clone, Copy, Debug)]
+///
+/// In a sphere world (a ball workspace and ball obstacles, all exact) the checks are closed
+/// form: a point's clearance is its distance to each centre less the radius, and a segment is
+/// free when the closest point of the segment to every obstacle centre is (the same distances
+/// parry computes for balls, without the shape dispatch; for the workspace the endpoints
+/// decide, the distance to a ball's boundary from inside being concave along a segment). Other
+/// worlds use parry and conservative advancement.
+#[derive(Clone, Debug)]
 pub struct Checker<'a, const D: usize> {
     world: &'a World<D>,
     lo: [f64; D],
@@ -241,6 +248,102 @@ pub struct Checker<'a, const D: usize> {
     pub margin: f64,
     /// Smallest advancement step along a segment; a clearance below it counts as contact.
     pub min_step: f64,
+    /// The balls of a sphere world, for the closed-form checks.
+    balls: Option<std::sync::Arc<Balls<D>>>,
+}
+
+/// A sphere world's boundaries as plain numbers.
+#[derive(Debug)]
+struct Balls<const D: usize> {
+    /// The workspace's centre and radius.
+    workspace: ([f64; D], f64),
+    /// Obstacle centres.
+    centers: Vec<[f64; D]>,
+    /// Obstacle radii.
+    radii: Vec<f64>,
+}
+
+impl<const D: usize> Balls<D> {
+    fn of(w: &World<D>) -> Option<Self> {
+        let ball = |b: &crate::world::Boundary<D>| match b.implicit {
+            crate::geometry::Implicit::Ball { center, radius } if b.exact => Some((center, radius)),
+            _ => None,
+        };
+        let workspace = ball(&w.workspace)?;
+        let mut centers = Vec::with_capacity(w.obstacles.len());
+        let mut radii = Vec::with_capacity(w.obstacles.len());
+        for o in &w.obstacles {
+            let (c, r) = ball(o)?;
+            centers.push(c);
+            radii.push(r);
+        }
+        Some(Balls {
+            workspace,
+            centers,
+            radii,
+        })
+    }
+
+    /// The clearance of `q` (as [`World::clearance`]'s distance).
+    fn clearance(&self, q: &[f64; D]) -> f64 {
+        let (wc, wr) = self.workspace;
+        let mut best = wr - dist(q, &wc);
+        for (c, &r) in self.centers.iter().zip(&self.radii) {
+            // Only a ball whose centre is nearer than best + r can be nearer (no square root
+            // for the others).
+            let d2: f64 = (0..D).map(|i| (q[i] - c[i]).powi(2)).sum();
+            let reach = best + r;
+            if reach <= 0.0 || d2 >= reach * reach {
+                continue;
+            }
+            best = best.min(d2.sqrt() - r);
+        }
+        best
+    }
+
+    /// Whether every obstacle is farther than `s` (beyond its radius) from `q`, and the
+    /// workspace boundary too.
+    fn clear(&self, q: &[f64; D], s: f64) -> bool {
+        self.inside_workspace(q, s)
+            && self.centers.iter().zip(&self.radii).all(|(c, &r)| {
+                let d2: f64 = (0..D).map(|i| (q[i] - c[i]).powi(2)).sum();
+                let t = r + s;
+                t < 0.0 || d2 > t * t
+            })
+    }
+
+    /// Whether `q` is farther than `s` inside the workspace boundary.
+    fn inside_workspace(&self, q: &[f64; D], s: f64) -> bool {
+        let (wc, wr) = self.workspace;
+        wr - dist(q, &wc) > s
+    }
+
+    /// Whether every point of the closed segment `ab` is farther than `s` from every
+    /// obstacle (the workspace is the endpoints' business).
+    fn segment_clear(&self, a: &[f64; D], b: &[f64; D], s: f64) -> bool {
+        let u: [f64; D] = std::array::from_fn(|i| b[i] - a[i]);
+        let uu: f64 = u.iter().map(|x| x * x).sum();
+        // The segment's box, for a cheap rejection of the balls far from it.
+        let lo: [f64; D] = std::array::from_fn(|i| a[i].min(b[i]));
+        let hi: [f64; D] = std::array::from_fn(|i| a[i].max(b[i]));
+        self.centers.iter().zip(&self.radii).all(|(c, &r)| {
+            let t = r + s;
+            if t < 0.0 {
+                return true;
+            }
+            if (0..D).any(|i| c[i] < lo[i] - t || c[i] > hi[i] + t) {
+                return true;
+            }
+            let ac: [f64; D] = std::array::from_fn(|i| c[i] - a[i]);
+            let k = if uu > 0.0 {
+                ((0..D).map(|i| ac[i] * u[i]).sum::<f64>() / uu).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let d2: f64 = (0..D).map(|i| (ac[i] - k * u[i]).powi(2)).sum();
+            d2 > t * t
+        })
+    }
 }
 
 impl<'a, const D: usize> Checker<'a, D> {
@@ -252,24 +355,52 @@ impl<'a, const D: usize> Checker<'a, D> {
             hi: p.hi,
             margin: 0.0,
             min_step: 1e-6 * p.extent().max(1e-9),
+            balls: Balls::of(p.world).map(std::sync::Arc::new),
+        }
+    }
+
+    /// The distance to the nearest boundary (negative inside an obstacle), as
+    /// [`World::clearance`].
+    fn world_clearance(&self, q: &[f64; D]) -> f64 {
+        match &self.balls {
+            Some(b) => b.clearance(q),
+            None => self.world.clearance(q).0,
         }
     }
 
     /// Clearance beyond the margin (positive: free).
     pub fn clearance(&self, q: &[f64; D]) -> f64 {
-        self.world.clearance(q).0 - self.margin
+        self.world_clearance(q) - self.margin
+    }
+
+    /// Whether `q` is finite and in the box.
+    fn in_box(&self, q: &[f64; D]) -> bool {
+        q.iter().all(|x| x.is_finite()) && (0..D).all(|i| q[i] >= self.lo[i] && q[i] <= self.hi[i])
     }
 
     /// Whether `q` is free and in the box.
     pub fn is_valid(&self, q: &[f64; D]) -> bool {
-        q.iter().all(|x| x.is_finite())
-            && (0..D).all(|i| q[i] >= self.lo[i] && q[i] <= self.hi[i])
-            && self.clearance(q) > self.min_step
+        self.in_box(q)
+            && match &self.balls {
+                Some(b) => b.clear(q, self.margin + self.min_step),
+                None => self.clearance(q) > self.min_step,
+            }
     }
 
-    /// Whether the straight segment from `a` to `b` is free, by conservative advancement from
-    /// both ends. Exact up to `min_step`: it never steps over an obstacle.
+    /// Whether the straight segment from `a` to `b` is free: in a sphere world in closed form
+    /// (every point of it clears every ball by more than `margin + min_step`), otherwise by
+    /// conservative advancement from both ends. Exact up to `min_step`: it never steps over an
+    /// obstacle.
     pub fn segment_valid(&self, a: &[f64; D], b: &[f64; D]) -> bool {
+        if let Some(balls) = &self.balls {
+            // The segment test covers the endpoints' obstacle checks.
+            let s = self.margin + self.min_step;
+            return self.in_box(a)
+                && self.in_box(b)
+                && balls.inside_workspace(a, s)
+                && balls.inside_workspace(b, s)
+                && balls.segment_clear(a, b, s);
+        }
         if !self.is_valid(a) || !self.is_valid(b) {
             return false;
         }
@@ -308,7 +439,7 @@ impl<'a, const D: usize> Checker<'a, D> {
             loop {
                 let t = if len > 0.0 { (s / len).min(1.0) } else { 1.0 };
                 let q: [f64; D] = std::array::from_fn(|i| w[0][i] + (w[1][i] - w[0][i]) * t);
-                let c = self.world.clearance(&q).0;
+                let c = self.world_clearance(&q);
                 best = best.min(c);
                 if t >= 1.0 || c <= self.min_step {
                     break;
@@ -317,7 +448,7 @@ impl<'a, const D: usize> Checker<'a, D> {
             }
         }
         if path.len() == 1 {
-            best = self.world.clearance(&path[0]).0;
+            best = self.world_clearance(&path[0]);
         }
         best
     }

@@ -27,34 +27,96 @@ impl Default for RrtConnect {
     }
 }
 
+/// A tree of motions, with a k-d tree over its nodes for the nearest-node queries (built as
+/// nodes come, each splitting on the coordinate after its parent's in the k-d tree).
 struct Tree<const D: usize> {
     nodes: Vec<[f64; D]>,
     parent: Vec<usize>,
+    /// k-d children of each node: below and at-or-above its splitting coordinate.
+    kids: Vec<[u32; 2]>,
+    /// Each node's splitting axis.
+    axis: Vec<u8>,
+    /// The search stack, kept between queries.
+    stack: Vec<(u32, f64)>,
 }
+
+const NONE: u32 = u32::MAX;
 
 impl<const D: usize> Tree<D> {
     fn new(root: [f64; D]) -> Self {
         Tree {
             nodes: vec![root],
             parent: vec![usize::MAX],
+            kids: vec![[NONE; 2]],
+            axis: vec![0],
+            stack: Vec::with_capacity(64),
         }
     }
 
-    fn nearest(&self, q: &[f64; D]) -> usize {
-        let mut best = (f64::INFINITY, 0);
-        for (i, n) in self.nodes.iter().enumerate() {
-            let d: f64 = (0..D).map(|k| (n[k] - q[k]).powi(2)).sum();
+    /// The node nearest to `q` (the first of equals in a linear scan below 32 nodes).
+    fn nearest(&mut self, q: &[f64; D]) -> usize {
+        let d2 = |n: &[f64; D]| -> f64 { (0..D).map(|k| (n[k] - q[k]).powi(2)).sum() };
+        if self.nodes.len() < 32 {
+            let mut best = (f64::INFINITY, 0);
+            for (i, n) in self.nodes.iter().enumerate() {
+                let d = d2(n);
+                if d < best.0 {
+                    best = (d, i);
+                }
+            }
+            return best.1;
+        }
+        let mut best = (f64::INFINITY, 0usize);
+        self.stack.clear();
+        self.stack.push((0, 0.0));
+        while let Some((i, bound)) = self.stack.pop() {
+            if bound >= best.0 {
+                continue;
+            }
+            let i = i as usize;
+            let n = &self.nodes[i];
+            let d = d2(n);
             if d < best.0 {
                 best = (d, i);
+            }
+            let ax = self.axis[i] as usize;
+            let diff = q[ax] - n[ax];
+            let (near, far) = if diff >= 0.0 {
+                (self.kids[i][1], self.kids[i][0])
+            } else {
+                (self.kids[i][0], self.kids[i][1])
+            };
+            // Everything beyond the splitting plane is at least |diff| away.
+            if far != NONE {
+                self.stack.push((far, bound.max(diff * diff)));
+            }
+            if near != NONE {
+                self.stack.push((near, bound));
             }
         }
         best.1
     }
 
     fn add(&mut self, q: [f64; D], parent: usize) -> usize {
+        let k = self.nodes.len();
+        // Descend the k-d tree to the empty slot where q belongs.
+        let mut i = 0usize;
+        loop {
+            let ax = self.axis[i] as usize;
+            let side = usize::from(q[ax] >= self.nodes[i][ax]);
+            match self.kids[i][side] {
+                NONE => {
+                    self.kids[i][side] = k as u32;
+                    self.axis.push(((ax + 1) % D) as u8);
+                    break;
+                }
+                j => i = j as usize,
+            }
+        }
         self.nodes.push(q);
         self.parent.push(parent);
-        self.nodes.len() - 1
+        self.kids.push([NONE; 2]);
+        k
     }
 
     /// Root → node.
@@ -75,8 +137,16 @@ enum Extend {
     Reached(usize),
 }
 
-fn extend<const D: usize>(t: &mut Tree<D>, q: &[f64; D], step: f64, c: &Checker<D>) -> Extend {
-    let near = t.nearest(q);
+/// One step of at most `step` from the tree's node nearest to `q` toward `q`; `from` names
+/// that node when the caller knows it.
+fn extend<const D: usize>(
+    t: &mut Tree<D>,
+    q: &[f64; D],
+    step: f64,
+    c: &Checker<D>,
+    from: Option<usize>,
+) -> Extend {
+    let near = from.unwrap_or_else(|| t.nearest(q));
     let from = t.nodes[near];
     let d = dist(&from, q);
     let (to, reached) = if d <= step {
@@ -134,16 +204,20 @@ impl<const D: usize> Planner<D> for RrtConnect {
         let mut a_is_start = true;
         while !clock.tick() {
             let q: [f64; D] = std::array::from_fn(|i| rng.random_range(p.lo[i]..=p.hi[i]));
-            let new = match extend(&mut a, &q, step, &c) {
+            let new = match extend(&mut a, &q, step, &c, None) {
                 Extend::Trapped => None,
                 Extend::Advanced(k) | Extend::Reached(k) => Some(k),
             };
             if let Some(k) = new {
                 let target = a.nodes[k];
-                // CONNECT: b steps toward the new node until it reaches or is trapped.
+                // CONNECT: b steps toward the new node until it reaches or is trapped. After
+                // a step, the node just added is the nearest to the target (it is `step`
+                // nearer than the previous nearest, and every other node is farther than
+                // that one), so only the first step searches.
+                let mut last = None;
                 loop {
-                    match extend(&mut b, &target, step, &c) {
-                        Extend::Advanced(_) => continue,
+                    match extend(&mut b, &target, step, &c, last) {
+                        Extend::Advanced(j) => last = Some(j),
                         Extend::Trapped => break,
                         Extend::Reached(j) => {
                             let (sa, sb) = (a.branch(k), b.branch(j));
