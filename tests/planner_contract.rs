@@ -200,3 +200,79 @@ fn apf_stalls_in_front_of_the_gap_and_navfn_goes_through() {
         assert_valid_path(&p, &plan, name);
     }
 }
+
+/// The reference the sphere-world closed form replaced: conservative advancement on parry's
+/// distances (`World::clearance`), from both ends.
+fn advancement_free(w: &World<2>, a: &[f64; 2], b: &[f64; 2], s: f64) -> bool {
+    let len = natmo::planner::dist(a, b);
+    let at = |t: f64| -> [f64; 2] { std::array::from_fn(|i| a[i] + (b[i] - a[i]) * t / len) };
+    if w.clearance(a).0 <= s || w.clearance(b).0 <= s {
+        return false;
+    }
+    let (mut lo, mut hi) = (0.0, len);
+    while lo < hi {
+        let c = w.clearance(&at(lo)).0;
+        if c <= s {
+            return false;
+        }
+        lo += c;
+        if lo >= hi {
+            break;
+        }
+        let c = w.clearance(&at(hi)).0;
+        if c <= s {
+            return false;
+        }
+        hi -= c;
+    }
+    true
+}
+
+#[test]
+fn the_sphere_world_checker_agrees_with_parry_and_advancement() {
+    use rand::{RngExt, SeedableRng};
+    let w = world("worlds/ompl_circles.toml");
+    let mut p = Problem::new(&w, w.destination, w.destination);
+    let mut c = Checker::new(&p);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let (mut free, mut blocked, mut points_free) = (0, 0, 0);
+    for margin in [0.0, 0.4] {
+        c.margin = margin;
+        let s = margin + c.min_step;
+        for _ in 0..3000 {
+            let a: [f64; 2] = std::array::from_fn(|i| rng.random_range(p.lo[i]..p.hi[i]));
+            let d: [f64; 2] = std::array::from_fn(|_| rng.random_range(-12.0..12.0));
+            let b = [a[0] + d[0], a[1] + d[1]];
+            // Clearance: the closed form is parry's distance to the nearest ball.
+            let (ca, cp) = (c.clearance(&a) + margin, w.clearance(&a).0);
+            assert!(
+                (ca - cp).abs() <= 1e-9,
+                "clearance at {a:?}: {ca} vs parry {cp}"
+            );
+            let in_box = |q: &[f64; 2]| (0..2).all(|i| q[i] >= p.lo[i] && q[i] <= p.hi[i]);
+            assert_eq!(c.is_valid(&a), in_box(&a) && cp > s, "is_valid at {a:?}");
+            points_free += usize::from(c.is_valid(&a));
+            if !(in_box(&a) && in_box(&b)) {
+                continue;
+            }
+            let reference = advancement_free(&w, &a, &b, s);
+            assert_eq!(
+                c.segment_valid(&a, &b),
+                reference,
+                "segment {a:?} → {b:?}, margin {margin}"
+            );
+            if reference { free += 1 } else { blocked += 1 }
+        }
+    }
+    // Both outcomes are exercised, many times.
+    assert!(
+        free > 500 && blocked > 500 && points_free > 1000,
+        "{free} / {blocked} / {points_free}"
+    );
+    // The box bounds segments too: a free step from the destination (4 m clear) is refused
+    // once the box ends halfway along it.
+    let (a, b) = (w.destination, [w.destination[0] + 0.5, w.destination[1]]);
+    assert!(Checker::new(&p).segment_valid(&a, &b));
+    p.hi[0] = a[0] + 0.25;
+    assert!(!Checker::new(&p).segment_valid(&a, &b));
+}

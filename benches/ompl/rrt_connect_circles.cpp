@@ -3,6 +3,7 @@
 // Build: scripts/build-ompl-bench.sh (g++ against the system OMPL, `pkg-config ompl`).
 // Run:   rrt_connect_circles OBSTACLES QUERIES [--query I | --queries N] [--reps R]
 //                            [--seed S] [--range D] [--eps E] [--time T] [--warmup W]
+//                            [--motion exact|discrete]
 //
 // The problem, stated so that natmo's side can be set up identically:
 // - the plane is R^2 bounded by the circles' bounding box (min/max of x -+ r and y -+ r), the
@@ -10,7 +11,10 @@
 // - a state is valid when it lies in the bounds and, for every circle, |q - c| - r > eps;
 // - a motion a -> b is valid when b is valid and, for every circle, the distance from c to the
 //   closed segment [a, b], minus r, exceeds eps. This is exact (closed form, no resolution):
-//   the segment version of the state test, so nothing is ever stepped over;
+//   the segment version of the state test, so nothing is ever stepped over
+//   (`--motion discrete` instead keeps OMPL's default motion validator, which checks states
+//   along the segment at the resolution 0.002 of the space's extent that OMPL's 2dcircles
+//   tests set: not exact, and the setting most OMPL figures for this world come from);
 // - RRTConnect with the given range (default: OMPL's own, 0.2 of the space's maximum extent),
 //   no intermediate states, default nearest-neighbour structure;
 // - only Planner::solve() is timed; nothing simplifies the path.
@@ -280,6 +284,7 @@ int main(int argc, char **argv)
     std::vector<std::string> pos;
     long query = -1, nqueries = 10, reps = 20, warmup = 3;
     double seed = 1, range = -1, eps = 0, timeLimit = 5;
+    std::string motion = "exact";
     for (int i = 1; i < argc; ++i)
     {
         std::string a = argv[i];
@@ -304,6 +309,12 @@ int main(int argc, char **argv)
             eps = number(a, next());
         else if (a == "--time")
             timeLimit = number(a, next());
+        else if (a == "--motion")
+        {
+            motion = next();
+            if (motion != "exact" && motion != "discrete")
+                die("--motion: \"" + motion + "\": expected exact or discrete");
+        }
         else if (a.rfind("--", 0) == 0)
             die(a + ": unknown flag");
         else
@@ -311,7 +322,7 @@ int main(int argc, char **argv)
     }
     if (pos.size() != 2)
         die("usage: rrt_connect_circles OBSTACLES QUERIES [--query I | --queries N] [--reps R] [--seed S] "
-            "[--range D] [--eps E] [--time T] [--warmup W]");
+            "[--range D] [--eps E] [--time T] [--warmup W] [--motion exact|discrete]");
     if (reps < 1 || nqueries < 1 || warmup < 0 || eps < 0 || !(timeLimit > 0) || seed < 0)
         die("--reps and --queries must be >= 1, --warmup, --eps and --seed >= 0, --time > 0");
 
@@ -346,7 +357,10 @@ int main(int argc, char **argv)
         [&samplerSeed](const ob::StateSpace *s) { return std::make_shared<SeededSampler>(s, samplerSeed); });
     auto si = std::make_shared<ob::SpaceInformation>(space);
     si->setStateValidityChecker(std::make_shared<OutsideDisks>(si, disks, eps));
-    si->setMotionValidator(std::make_shared<SegmentOutsideDisks>(si, disks, eps));
+    if (motion == "exact")
+        si->setMotionValidator(std::make_shared<SegmentOutsideDisks>(si, disks, eps));
+    else
+        si->setStateValidityCheckingResolution(0.002);
     si->setup();
 
     auto planner = std::make_shared<og::RRTConnect>(si);
@@ -357,10 +371,10 @@ int main(int argc, char **argv)
     std::printf("{\"ompl\": {\"version\": \"%d.%d.%d\", \"planner\": \"%s\", \"circles\": %zu, "
                 "\"bounds\": {\"lo\": [%.17g, %.17g], \"hi\": [%.17g, %.17g]}, \"range\": %.17g, "
                 "\"eps\": %.17g, \"time_limit_s\": %.17g, \"reps\": %ld, \"warmup\": %ld, \"seed\": %.0f, "
-                "\"motion_validator\": \"exact segment-disk distance\", \"simplification\": \"none\"}}\n",
+                "\"motion_validator\": \"%s\", \"simplification\": \"none\"}}\n",
                 OMPL_MAJOR_VERSION, OMPL_MINOR_VERSION, OMPL_PATCH_VERSION, planner->getName().c_str(),
                 disks.size(), lo[0], lo[1], hi[0], hi[1], planner->getRange(), eps, timeLimit, reps, warmup,
-                seed);
+                seed, motion == "exact" ? "exact segment-disk distance" : "OMPL discrete, resolution 0.002");
 
     ob::ScopedState<> start(space), goal(space);
     for (long qi = q0; qi < q1; ++qi)

@@ -55,6 +55,11 @@ pub struct RrtBenchArgs {
     /// Folder with OMPL's circle_obstacles.txt and circle_queries.txt.
     #[arg(long, default_value = "benches/data/ompl")]
     pub data: PathBuf,
+    /// The OMPL program's motion validator: `exact` (a closed-form segment–disk test, natmo's
+    /// equivalent) or `discrete` (OMPL's default, states at a resolution of 0.002 of the
+    /// extent, as in OMPL's own 2dcircles tests).
+    #[arg(long, default_value = "exact", value_parser = ["exact", "discrete"])]
+    pub ompl_motion: String,
     /// Print compact JSON.
     #[arg(long)]
     pub json: bool,
@@ -101,8 +106,11 @@ pub fn read_disks(path: &Path) -> Result<Vec<Disk>, CliError> {
     Ok(out)
 }
 
+/// A start and a goal.
+pub type Query = ([f64; 2], [f64; 2]);
+
 /// OMPL's query file: `i start: x y` then `i goal: x y`, per query.
-pub fn read_queries(path: &Path) -> Result<Vec<([f64; 2], [f64; 2])>, CliError> {
+pub fn read_queries(path: &Path) -> Result<Vec<Query>, CliError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::usage(format!("{}: cannot read: {e}", path.display())))?;
     let rows: Vec<(usize, Vec<&str>)> = text
@@ -297,6 +305,7 @@ fn ompl_runs(
         .args(["--range", &format!("{range:?}")])
         .args(["--eps", &format!("{eps:?}")])
         .args(["--time", &format!("{:?}", a.time)])
+        .args(["--motion", &a.ompl_motion])
         .output()
         .map_err(|e| CliError::usage(format!("--ompl {}: cannot run: {e}", bin.display())))?;
     if !out.status.success() {
@@ -363,7 +372,7 @@ pub fn run(a: RrtBenchArgs) -> Result<std::process::ExitCode, CliError> {
     let queries = &all_queries[..a.queries];
     let w = world(&disks, queries[0].1, &obstacles)?;
     let (lo, hi) = bounds(&disks);
-    let problem = |(s, g): ([f64; 2], [f64; 2])| {
+    let problem = |(s, g): Query| {
         let mut p = Problem::new(&w, s, g);
         p.lo = lo;
         p.hi = hi;
