@@ -6,7 +6,8 @@
 //! Every planner checks motions with the same [`Checker`]: parry's signed distance to the true
 //! shapes of the world, with conservative advancement along segments (a ball of radius the
 //! clearance around a free point is free, so a segment is walked in steps of the clearance;
-//! no resolution can step over a thin obstacle). Planners never know they are compared: the
+//! no resolution can step over a thin obstacle; in a sphere world, the segment's exact distance
+//! to each ball in closed form). Planners never know they are compared: the
 //! arena (`natmo arena`) and the service (`natmo/plan/{planner}/{world}`) call them alike.
 //!
 //! | planner | what it is |
