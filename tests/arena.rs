@@ -69,8 +69,8 @@ fn natmo_arena_writes_its_report_and_rows() {
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(
         rows.len(),
-        2 * 12 * 4,
-        "two worlds × 12 trials × 4 planners"
+        2 * 12 * natmo::planner::NAMES.len(),
+        "two worlds × 12 trials × every planner"
     );
     for r in &rows {
         assert_eq!(r.len(), header.len());

@@ -200,3 +200,53 @@ fn apf_stalls_in_front_of_the_gap_and_navfn_goes_through() {
         assert_valid_path(&p, &plan, name);
     }
 }
+
+/// Lazy and eager roadmaps on OMPL's 70-circle world between the same random queries: both
+/// find valid paths, and the lazy one checks far fewer edges (the figures are printed).
+#[test]
+fn prm_lazy_checks_fewer_edges_than_eager() {
+    use natmo::planner::prm::Prm;
+    let w = world("worlds/ompl_circles.toml");
+    let p0 = Problem::new(&w, w.destination, w.destination);
+    let c = Checker::new(&p0);
+    // Query endpoints: a fixed low-discrepancy sequence over the box, the free points only.
+    let mut pts = Vec::new();
+    let mut i = 1u64;
+    while pts.len() < 20 {
+        let q = [
+            p0.lo[0] + (p0.hi[0] - p0.lo[0]) * ((i as f64 * 0.754_877_666).fract()),
+            p0.lo[1] + (p0.hi[1] - p0.lo[1]) * ((i as f64 * 0.569_840_29).fract()),
+        ];
+        if c.is_valid(&q) {
+            pts.push(q);
+        }
+        i += 1;
+    }
+    let (mut lazy_checks, mut eager_checks) = (Vec::new(), Vec::new());
+    let (mut lazy_t, mut eager_t) = (Vec::new(), Vec::new());
+    for (k, q) in pts.chunks(2).enumerate() {
+        let p = Problem::new(&w, q[0], q[1]);
+        for (prm, checks, times) in [
+            (Prm::default(), &mut lazy_checks, &mut lazy_t),
+            (Prm::eager(), &mut eager_checks, &mut eager_t),
+        ] {
+            let (plan, n) = prm.solve_counting(&p, Termination::default(), k as u64);
+            assert_eq!(plan.status, Status::Exact, "lazy {} query {k}", prm.lazy);
+            assert_valid_path(&p, &plan, "prm");
+            checks.push(n as f64);
+            times.push(plan.time_s * 1e3);
+        }
+    }
+    let med = |v: &[f64]| natmo::arena::median_iqr(v).0;
+    eprintln!(
+        "prm on ompl_circles, 10 queries: lazy {:.0} edge checks, {:.3} ms median; eager {:.0} checks, {:.3} ms median",
+        med(&lazy_checks),
+        med(&lazy_t),
+        med(&eager_checks),
+        med(&eager_t)
+    );
+    assert!(
+        med(&lazy_checks) < med(&eager_checks),
+        "lazy {lazy_checks:?} eager {eager_checks:?}"
+    );
+}

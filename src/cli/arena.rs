@@ -20,11 +20,11 @@ pub struct ArenaArgs {
     /// A suite of worlds: `bundled` (every world in worlds/).
     #[arg(long, value_name = "NAME")]
     pub suite: Option<String>,
-    /// Planners, comma-separated (navfn, apf, rrt_connect, astar).
+    /// Planners, comma-separated (navfn, apf, rrt_connect, astar, prm).
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "navfn,apf,rrt_connect,astar"
+        default_value = "navfn,apf,rrt_connect,astar,prm"
     )]
     pub planners: Vec<String>,
     /// Trials (random starts at rest) per world.

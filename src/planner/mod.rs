@@ -14,11 +14,13 @@
 //! | [`navfn`] | the certified navigation function, its integral curve from the natural-motion closed loop |
 //! | [`apf`] | Khatib's artificial potential field: quadratic attraction, repulsion within an influence distance, gradient descent |
 //! | [`rrt_connect`] | Kuffner–LaValle RRT-Connect with random shortcutting |
+//! | [`prm`] | the probabilistic roadmap, lazy (edges checked only on candidate paths), k-nearest, A* over the roadmap, random shortcutting |
 //! | [`astar`] | A* on an 8-connected (2-D) or 26-connected (3-D) occupancy grid, through the `pathfinding` crate |
 
 pub mod apf;
 pub mod astar;
 pub mod navfn;
+pub mod prm;
 pub mod rrt_connect;
 
 use std::time::Instant;
@@ -222,7 +224,7 @@ pub struct Param {
 
 /// A motion planner.
 pub trait Planner<const D: usize>: Send + Sync {
-    /// Its name: `navfn`, `apf`, `rrt_connect`, `astar`.
+    /// Its name: `navfn`, `apf`, `rrt_connect`, `astar`, `prm`.
     fn name(&self) -> &'static str;
     /// Its parameters, with the values it uses.
     fn params(&self) -> Vec<Param>;
@@ -368,6 +370,7 @@ pub fn by_name<'a, const D: usize>(
         "apf" => Ok(Box::new(apf::Apf::default())),
         "rrt_connect" => Ok(Box::new(rrt_connect::RrtConnect::default())),
         "astar" => Ok(Box::new(astar::AStar::default())),
+        "prm" => Ok(Box::new(prm::Prm::default())),
         other => Err(format!(
             "unknown planner \"{other}\" (planners: {})",
             NAMES.join(", ")
@@ -376,4 +379,4 @@ pub fn by_name<'a, const D: usize>(
 }
 
 /// The planners natmo has.
-pub const NAMES: [&str; 4] = ["navfn", "apf", "rrt_connect", "astar"];
+pub const NAMES: [&str; 5] = ["navfn", "apf", "rrt_connect", "astar", "prm"];
