@@ -5,6 +5,8 @@
 //! as a Markdown report. Planners do not know they are compared: the arena only calls
 //! [`Planner::solve`](crate::planner::Planner::solve).
 
+pub mod suites;
+
 use serde::Serialize;
 
 use crate::certify::Tuned;
@@ -323,4 +325,25 @@ pub fn markdown(summaries: &[Summary]) -> String {
         s.push('\n');
     }
     s
+}
+
+/// One sentence per world and planner that stalled (ended `approximate`) in some trials, as a
+/// Markdown paragraph under `### Stalls`; empty when no planner stalled.
+pub fn stall_notes(summaries: &[Summary]) -> String {
+    let lines: Vec<String> = summaries
+        .iter()
+        .filter(|x| x.approximate > 0)
+        .map(|x| {
+            format!(
+                "- In `{}`, `{}` stalled in {} of {} trials: its path ended short of the goal \
+                 (status `approximate`).",
+                x.world, x.planner, x.approximate, x.trials
+            )
+        })
+        .collect();
+    if lines.is_empty() {
+        String::new()
+    } else {
+        format!("### Stalls\n\n{}\n", lines.join("\n"))
+    }
 }

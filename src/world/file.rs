@@ -246,14 +246,8 @@ pub fn parse_file(text: &str, path: &Path) -> Result<WorldFile, WorldError> {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "world".to_string()),
-        Some(toml::Value::String(s)) if !s.trim().is_empty() => s.clone(),
-        Some(toml::Value::String(_)) => {
-            return Err(WorldError::new(
-                path,
-                Object::Key("name".into()),
-                "must not be empty",
-            ));
-        }
+        // Emptiness is checked with the geometry (super::load::validate), for built worlds too.
+        Some(toml::Value::String(s)) => s.clone(),
         Some(v) => {
             return Err(WorldError::new(
                 path,
@@ -325,7 +319,7 @@ pub fn parse_file(text: &str, path: &Path) -> Result<WorldFile, WorldError> {
                 let mut t = t.clone();
                 let name = match t.remove("name") {
                     None => default,
-                    Some(toml::Value::String(s)) if !s.trim().is_empty() => s,
+                    Some(toml::Value::String(s)) => s,
                     Some(v) => {
                         return Err(WorldError::new(
                             path,
@@ -334,13 +328,6 @@ pub fn parse_file(text: &str, path: &Path) -> Result<WorldFile, WorldError> {
                         ));
                     }
                 };
-                if obstacles.iter().any(|o: &NamedShape| o.name == name) {
-                    return Err(WorldError::new(
-                        path,
-                        Object::Obstacle(name),
-                        "another obstacle has the same name",
-                    ));
-                }
                 let obj = Object::Obstacle(name.clone());
                 obstacles.push(parse_shape(&t, name, path, obj)?);
             }

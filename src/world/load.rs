@@ -40,11 +40,50 @@ pub fn load(path: &Path) -> Result<AnyWorld, WorldError> {
 /// Load a world from its text; `path` names it in errors, gives the default name (its stem)
 /// and the folder that mesh files are relative to.
 pub fn parse(text: &str, path: &Path) -> Result<AnyWorld, WorldError> {
-    let file = parse_file(text, path)?;
+    validate(&parse_file(text, path)?, path)
+}
+
+/// The one validation of a world, whether parsed from a file or assembled by
+/// [`crate::world::builder::WorldBuilder`]: names, shapes, placement, fit, fitted placement.
+pub(crate) fn validate(file: &WorldFile, path: &Path) -> Result<AnyWorld, WorldError> {
+    check_names(file, path)?;
     match file.dim {
-        2 => build_world::<2, Solid2>(&file, path).map(AnyWorld::D2),
-        _ => build_world::<3, crate::geometry::shape3d::Solid3>(&file, path).map(AnyWorld::D3),
+        2 => build_world::<2, Solid2>(file, path).map(AnyWorld::D2),
+        3 => build_world::<3, crate::geometry::shape3d::Solid3>(file, path).map(AnyWorld::D3),
+        d => Err(WorldError::new(
+            path,
+            Object::Key("dim".into()),
+            format!("must be 2 or 3, not {d}"),
+        )),
     }
+}
+
+/// The world's name and the obstacles' names: non-empty, the obstacles' distinct.
+fn check_names(file: &WorldFile, path: &Path) -> Result<(), WorldError> {
+    if file.name.trim().is_empty() {
+        return Err(WorldError::new(
+            path,
+            Object::Key("name".into()),
+            "must not be empty",
+        ));
+    }
+    for (i, o) in file.obstacles.iter().enumerate() {
+        if o.name.trim().is_empty() {
+            return Err(WorldError::new(
+                path,
+                Object::Obstacle(format!("obstacle-{i}")),
+                format!("`name` must be a non-empty string, not {:?}", o.name),
+            ));
+        }
+        if file.obstacles[..i].iter().any(|p| p.name == o.name) {
+            return Err(WorldError::new(
+                path,
+                Object::Obstacle(o.name.clone()),
+                "another obstacle has the same name",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// [`parse`] for text received from a client: no file is read on its behalf, so a `mesh`
@@ -64,10 +103,7 @@ pub fn parse_untrusted(text: &str, path: &Path) -> Result<AnyWorld, WorldError> 
             ));
         }
     }
-    match file.dim {
-        2 => build_world::<2, Solid2>(&file, path).map(AnyWorld::D2),
-        _ => build_world::<3, crate::geometry::shape3d::Solid3>(&file, path).map(AnyWorld::D3),
-    }
+    validate(&file, path)
 }
 
 /// Points in messages: four decimals.

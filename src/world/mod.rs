@@ -1,7 +1,8 @@
 //! Obstacle worlds: the file format (docs/interface.md), validation with named errors, and the
 //! fitted world that the navigation functions are built on.
 //!
-//! [`load`] reads a world file, [`parse`] takes its text; both return an [`AnyWorld`] or a
+//! [`load`] reads a world file, [`parse`] takes its text, [`builder::WorldBuilder`] assembles
+//! one in code (and [`generate`] makes seeded random ones); all three return an [`AnyWorld`] or a
 //! [`WorldError`] whose `Display` is one line, `<path>: obstacle "<name>": <reason>` (or
 //! `workspace:`, `destination:`, `tuning:`, a top-level key, or nothing for file-level
 //! problems). All coordinates are in the world frame, SI units, angles in radians.
@@ -13,8 +14,10 @@
 //! [`crate::geometry::fit`]) and validates the fitted world the same way.
 
 pub mod build;
+pub mod builder;
 pub mod error;
 pub mod file;
+pub mod generate;
 mod load;
 
 pub use error::{Object, WorldError};

@@ -1,0 +1,253 @@
+//! Seeded random planar worlds for the arena's `generated` suite: sphere worlds (disks in a
+//! disk) and star worlds (rotated boxes, ellipses, convex and non-convex star polygons in a
+//! disk). The same parameters and seed give the same world on any machine; each comes back
+//! as a [`WorldBuilder`], so it is validated by the loader's own checks and can be written as
+//! a world file (`natmo check FILE` reproduces it).
+//!
+//! Placement is by rejection: an obstacle is kept when its bounding circle stays `clearance`
+//! from every other bounding circle and from the workspace boundary; the destination is a
+//! random point `clearance` from every bounding circle and from the boundary. True clearances
+//! are therefore at least `clearance`.
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+use super::builder::{WorldBuilder, shape};
+
+/// Random sphere worlds: `obstacles` disks with radii in `radius` inside a disk workspace of
+/// radius `workspace_radius` about the origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphereParams {
+    /// Number of disks.
+    pub obstacles: usize,
+    /// Smallest and largest radius.
+    pub radius: (f64, f64),
+    /// Smallest gap between two disks, a disk and the boundary, and around the destination.
+    pub clearance: f64,
+    /// The workspace disk's radius.
+    pub workspace_radius: f64,
+}
+
+impl Default for SphereParams {
+    fn default() -> Self {
+        SphereParams {
+            obstacles: 6,
+            radius: (0.6, 1.6),
+            clearance: 1.0,
+            workspace_radius: 10.0,
+        }
+    }
+}
+
+/// Random star worlds: `obstacles` shapes of bounding radius in `size`, aspect ratio (longest
+/// to shortest axis) up to `aspect_max`, cycling through rotated boxes, ellipses, convex
+/// polygons and non-convex star polygons, inside a disk workspace of radius
+/// `workspace_radius`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StarParams {
+    /// Number of obstacles.
+    pub obstacles: usize,
+    /// Smallest and largest bounding radius.
+    pub size: (f64, f64),
+    /// The largest aspect ratio (≥ 1).
+    pub aspect_max: f64,
+    /// Smallest gap between bounding circles, to the boundary, and around the destination.
+    pub clearance: f64,
+    /// The workspace disk's radius.
+    pub workspace_radius: f64,
+}
+
+impl Default for StarParams {
+    fn default() -> Self {
+        StarParams {
+            obstacles: 4,
+            size: (0.8, 1.6),
+            aspect_max: 3.0,
+            clearance: 1.5,
+            workspace_radius: 10.0,
+        }
+    }
+}
+
+/// The star shapes, in the order the generator cycles through them.
+pub const STAR_KINDS: [&str; 4] = ["box", "ellipse", "convex_polygon", "star_polygon"];
+
+const ATTEMPTS: usize = 20_000;
+
+fn check(n: usize, lo: f64, hi: f64, clearance: f64, r: f64) -> Result<(), String> {
+    if n > 200 {
+        return Err(format!("at most 200 obstacles (asked for {n})"));
+    }
+    if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
+        return Err(format!("sizes must satisfy 0 < min <= max (got {lo}, {hi})"));
+    }
+    if !(clearance > 0.0 && clearance.is_finite()) {
+        return Err(format!("clearance must be > 0 (got {clearance})"));
+    }
+    if !(r.is_finite() && r > hi + clearance) {
+        return Err(format!(
+            "the workspace radius must exceed the largest size plus the clearance (got {r})"
+        ));
+    }
+    Ok(())
+}
+
+/// A point uniform in the disk of radius `r` about the origin.
+fn in_disk(rng: &mut StdRng, r: f64) -> [f64; 2] {
+    let rho = r * rng.random_range(0.0..1.0f64).sqrt();
+    let t = rng.random_range(0.0..std::f64::consts::TAU);
+    [rho * t.cos(), rho * t.sin()]
+}
+
+/// Place circles of the given radii, then a destination; `None` when the disk is too full.
+fn place(
+    rng: &mut StdRng,
+    radii: &[f64],
+    clearance: f64,
+    r_ws: f64,
+) -> Option<(Vec<[f64; 2]>, [f64; 2])> {
+    let mut centers: Vec<[f64; 2]> = Vec::new();
+    for &r in radii {
+        let mut ok = false;
+        for _ in 0..ATTEMPTS {
+            let c = in_disk(rng, r_ws - r - clearance);
+            if centers
+                .iter()
+                .zip(radii)
+                .all(|(o, ro)| dist(o, &c) >= r + ro + clearance)
+            {
+                centers.push(c);
+                ok = true;
+                break;
+            }
+        }
+        if !ok {
+            return None;
+        }
+    }
+    for _ in 0..ATTEMPTS {
+        let d = in_disk(rng, r_ws - clearance);
+        if centers
+            .iter()
+            .zip(radii)
+            .all(|(o, ro)| dist(o, &d) >= ro + clearance)
+        {
+            return Some((centers, d));
+        }
+    }
+    None
+}
+
+fn dist(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Round to 1e-4 (short, readable world files; the file reproduces the world exactly).
+fn r4(x: f64) -> f64 {
+    (x * 1e4).round() / 1e4
+}
+
+/// A random sphere world named `name`.
+pub fn sphere_world(name: &str, p: &SphereParams, seed: u64) -> Result<WorldBuilder<2>, String> {
+    check(
+        p.obstacles,
+        p.radius.0,
+        p.radius.1,
+        p.clearance,
+        p.workspace_radius,
+    )?;
+    let mut rng = StdRng::seed_from_u64(seed);
+    let radii: Vec<f64> = (0..p.obstacles)
+        .map(|_| r4(rng.random_range(p.radius.0..=p.radius.1)))
+        .collect();
+    let Some((centers, dest)) = place(&mut rng, &radii, p.clearance, p.workspace_radius) else {
+        return Err(format!(
+            "{} disks of radius up to {} with clearance {} do not fit in a disk of radius {}",
+            p.obstacles, p.radius.1, p.clearance, p.workspace_radius
+        ));
+    };
+    let mut b = WorldBuilder::<2>::new(name)
+        .workspace(shape::ball(&[0.0, 0.0], p.workspace_radius))
+        .destination(dest.map(r4));
+    for (i, (c, r)) in centers.iter().zip(&radii).enumerate() {
+        // Rounding the centre moves it by at most 1e-4·√2/2; the clearance absorbs it.
+        b = b.obstacle(&format!("disk_{i}"), shape::ball(&c.map(r4), *r));
+    }
+    Ok(b)
+}
+
+/// A random star world named `name`; obstacle `i` is of kind `STAR_KINDS[i % 4]`.
+pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<2>, String> {
+    check(
+        p.obstacles,
+        p.size.0,
+        p.size.1,
+        p.clearance,
+        p.workspace_radius,
+    )?;
+    if !(p.aspect_max >= 1.0 && p.aspect_max.is_finite()) {
+        return Err(format!(
+            "aspect_max must be >= 1 (got {})",
+            p.aspect_max
+        ));
+    }
+    let mut rng = StdRng::seed_from_u64(seed);
+    let sizes: Vec<f64> = (0..p.obstacles)
+        .map(|_| rng.random_range(p.size.0..=p.size.1))
+        .collect();
+    let Some((centers, dest)) = place(&mut rng, &sizes, p.clearance, p.workspace_radius) else {
+        return Err(format!(
+            "{} shapes of size up to {} with clearance {} do not fit in a disk of radius {}",
+            p.obstacles, p.size.1, p.clearance, p.workspace_radius
+        ));
+    };
+    let mut b = WorldBuilder::<2>::new(name)
+        .workspace(shape::ball(&[0.0, 0.0], p.workspace_radius))
+        .destination(dest.map(r4));
+    for (i, (c, s)) in centers.iter().zip(&sizes).enumerate() {
+        let kind = STAR_KINDS[i % STAR_KINDS.len()];
+        let aspect = rng.random_range(1.0..=p.aspect_max);
+        let angle = r4(rng.random_range(0.0..std::f64::consts::PI));
+        let c = c.map(r4);
+        // The shape's own axes: `a` along x, `a / aspect` along y, inside the circle of
+        // radius `s` about `c`, then rotated by `angle`.
+        let (ca, sa) = (angle.cos(), angle.sin());
+        let place = |x: f64, y: f64| [r4(c[0] + ca * x - sa * y), r4(c[1] + sa * x + ca * y)];
+        let spec = match kind {
+            "box" => {
+                let a = s / (1.0 + 1.0 / (aspect * aspect)).sqrt();
+                shape::cuboid2(&c, &[r4(a), r4(a / aspect)], angle)
+            }
+            "ellipse" => shape::ellipse(&c, &[r4(*s), r4(s / aspect)], angle),
+            "convex_polygon" => {
+                // Points of an ellipse in angular order are convex.
+                let m = rng.random_range(5..=8usize);
+                let step = std::f64::consts::TAU / m as f64;
+                let v: Vec<[f64; 2]> = (0..m)
+                    .map(|k| {
+                        let t = step * (k as f64 + rng.random_range(-0.3..0.3));
+                        place(s * t.cos(), s / aspect * t.sin())
+                    })
+                    .collect();
+                shape::polygon(&v, None)
+            }
+            _ => {
+                // Alternating outer and inner radii: star-shaped about the centre, and a
+                // linear image of a star-shaped set is star-shaped about the image centre.
+                let m = rng.random_range(4..=6usize);
+                let inner = rng.random_range(0.5..0.7);
+                let step = std::f64::consts::PI / m as f64;
+                let v: Vec<[f64; 2]> = (0..2 * m)
+                    .map(|k| {
+                        let t = step * k as f64;
+                        let r = if k % 2 == 0 { *s } else { inner * s };
+                        place(r * t.cos(), r / aspect * t.sin())
+                    })
+                    .collect();
+                shape::polygon(&v, Some(c))
+            }
+        };
+        b = b.obstacle(&format!("{kind}_{i}"), spec);
+    }
+    Ok(b)
+}
