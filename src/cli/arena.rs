@@ -187,7 +187,8 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     write("results.csv", &csv(&rows))?;
     let tables = markdown(&summaries);
     let stalls = natmo::arena::stall_notes(&summaries);
-    let mut worlds = String::from("## Worlds\n\n| world | file | certified |\n| --- | --- | --- |\n");
+    let mut worlds =
+        String::from("## Worlds\n\n| world | file | certified |\n| --- | --- | --- |\n");
     for (name, f, ok) in &census {
         worlds.push_str(&format!(
             "| {name} | `{}` | {} |\n",

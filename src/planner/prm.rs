@@ -136,7 +136,12 @@ impl<const D: usize> Roadmap<D> {
                 self.adj[i]
                     .iter()
                     .filter(|(_, e)| *e != Edge::Blocked)
-                    .map(move |&(j, _)| (j, (dist(&self.nodes[i], &self.nodes[j]) / unit).ceil() as u64))
+                    .map(move |&(j, _)| {
+                        (
+                            j,
+                            (dist(&self.nodes[i], &self.nodes[j]) / unit).ceil() as u64,
+                        )
+                    })
                     .collect::<Vec<_>>()
             },
             |&i| (dist(&self.nodes[i], &goal) / unit).floor() as u64,

@@ -79,7 +79,9 @@ fn check(n: usize, lo: f64, hi: f64, clearance: f64, r: f64) -> Result<(), Strin
         return Err(format!("at most 200 obstacles (asked for {n})"));
     }
     if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
-        return Err(format!("sizes must satisfy 0 < min <= max (got {lo}, {hi})"));
+        return Err(format!(
+            "sizes must satisfy 0 < min <= max (got {lo}, {hi})"
+        ));
     }
     if !(clearance > 0.0 && clearance.is_finite()) {
         return Err(format!("clearance must be > 0 (got {clearance})"));
@@ -186,10 +188,7 @@ pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<
         p.workspace_radius,
     )?;
     if !(p.aspect_max >= 1.0 && p.aspect_max.is_finite()) {
-        return Err(format!(
-            "aspect_max must be >= 1 (got {})",
-            p.aspect_max
-        ));
+        return Err(format!("aspect_max must be >= 1 (got {})", p.aspect_max));
     }
     let mut rng = StdRng::seed_from_u64(seed);
     let sizes: Vec<f64> = (0..p.obstacles)
