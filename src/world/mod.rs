@@ -2,10 +2,11 @@
 //! fitted world that the navigation functions are built on.
 //!
 //! [`load`] reads a world file, [`parse`] takes its text, [`builder::WorldBuilder`] assembles
-//! one in code (and [`generate`] makes seeded random ones); all three return an [`AnyWorld`] or a
-//! [`WorldError`] whose `Display` is one line, `<path>: obstacle "<name>": <reason>` (or
-//! `workspace:`, `destination:`, `tuning:`, a top-level key, or nothing for file-level
-//! problems). All coordinates are in the world frame, SI units, angles in radians.
+//! one in code (and [`generate`] makes seeded random ones). All three run the same validation
+//! and fail with a [`WorldError`] (the builder with its text) whose `Display` is one line,
+//! `<path>: obstacle "<name>": <reason>` (or `workspace:`, `destination:`, `tuning:`, a
+//! top-level key, or nothing for file-level problems). All coordinates are in the world frame,
+//! SI units, angles in radians.
 //!
 //! Loading validates each shape (sizes, degeneracy, orientation, star-shapedness about the
 //! given or computed centre), the true placement (obstacles pairwise disjoint and inside the
