@@ -12,10 +12,13 @@
 //! - **eager** (`lazy = 0`): every candidate edge is checked before it enters the roadmap, and
 //!   the shortest path is searched once per round.
 //!
-//! The path found is shortened by the shared random [`shortcut`](super::shortcut). Lazy wins
-//! on point robots with an exact but costly checker: a round adds hundreds of edges, and only
-//! the few on candidate paths are ever checked (measured in `tests/planner_contract.rs`,
-//! `prm_lazy_checks_fewer_edges`, and in the closing note of the arena issue). One iteration
+//! The path found is shortened by the shared random [`shortcut`]. Lazy is the default
+//! because a point robot's checker here is exact but comparatively costly (conservative
+//! advancement along each segment): a round adds hundreds of edges and only the few on
+//! candidate paths are ever checked. Measured on OMPL's 70-circle world over 10 queries
+//! (`tests/planner_contract.rs`, `prm_lazy_checks_fewer_edges_than_eager`): lazy, a median of
+//! 60 edge checks and 2.4–4.4 ms (two runs on a shared machine); eager ([`Prm::eager`]), 601
+//! checks and 7.2 ms in both. One iteration
 //! of the [`Termination`] is one sample drawn.
 
 use pathfinding::prelude::astar;
