@@ -5,6 +5,9 @@
 //! as a Markdown report. Planners do not know they are compared: the arena only calls
 //! [`Planner::solve`](crate::planner::Planner::solve).
 
+pub mod ompl_log;
+pub mod plot;
+
 use serde::Serialize;
 
 use crate::certify::Tuned;
@@ -43,6 +46,10 @@ pub struct Trial {
     pub iterations: usize,
     /// Distance from the path's end to the goal (NaN without a path).
     pub end_gap: f64,
+    /// The plan's path, one point (D coordinates) per waypoint, for the plots; not in the
+    /// CSV or JSON.
+    #[serde(skip)]
+    pub path: Vec<Vec<f64>>,
 }
 
 /// OMPL's path smoothness (see [`Trial::smoothness`]).
@@ -102,6 +109,7 @@ pub fn measure<const D: usize>(
         waypoints: plan.path.len(),
         iterations: plan.iterations,
         end_gap,
+        path: plan.path.iter().map(|q| q.to_vec()).collect(),
     }
 }
 

@@ -1,4 +1,5 @@
-//! `natmo arena`: the planners on the same problems, written as `report.md` and `results.csv`.
+//! `natmo arena`: the planners on the same problems, written as `report.md`, `results.csv`,
+//! OMPL benchmark logs (`ompl.log`, `ompl/<world>.log`) and PNG plots.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -6,9 +7,9 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::{CliError, TuneArgs};
-use natmo::arena::{ArenaOptions, Trial, csv, markdown, run_world, summarise};
+use natmo::arena::{ArenaOptions, Trial, csv, markdown, ompl_log, plot, run_world, summarise};
 use natmo::certify::cache::CertCache;
-use natmo::planner::{NAMES, Termination};
+use natmo::planner::{NAMES, Param, Termination, by_name};
 use natmo::world::{AnyWorld, World};
 
 /// Arguments of `natmo arena`.
@@ -47,13 +48,25 @@ pub struct ArenaArgs {
     pub tune: TuneArgs,
 }
 
+/// One world's part of the arena: its rows and what the logs and plots need.
+struct WorldRun {
+    rows: Vec<Trial>,
+    /// `(world, planner, parameters)` per planner.
+    params: Vec<(String, String, Vec<Param>)>,
+    outline: plot::Outline,
+    dim: usize,
+    obstacles: usize,
+    /// Wall time of its plans, s.
+    seconds: f64,
+}
+
 fn one<const D: usize>(
     w: &World<D>,
     text: &str,
     a: &ArenaArgs,
     cache: &CertCache,
     o: &ArenaOptions,
-) -> Result<Vec<Trial>, CliError> {
+) -> Result<WorldRun, CliError> {
     let opts = a.tune.options(D)?;
     let sp = super::spinner(&format!("{}: certifying", w.name));
     let (t, _) = cache.tune(w, text, &opts, &mut |_| {});
@@ -73,9 +86,23 @@ fn one<const D: usize>(
     )) {
         pb.set_style(style);
     }
+    let t0 = std::time::Instant::now();
     let rows = run_world(w, &t, o, &mut || pb.inc(1)).map_err(CliError::usage)?;
+    let seconds = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
-    Ok(rows)
+    let mut params = Vec::new();
+    for n in &o.planners {
+        let p = by_name::<D>(n, Some(&t)).map_err(CliError::usage)?;
+        params.push((w.name.clone(), n.clone(), p.params()));
+    }
+    Ok(WorldRun {
+        rows,
+        params,
+        outline: plot::outline(w),
+        dim: D,
+        obstacles: w.obstacles.len(),
+        seconds,
+    })
 }
 
 /// Run `natmo arena`.
@@ -123,15 +150,17 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
             ..Default::default()
         },
     };
-    let mut rows = Vec::new();
+    let started = std::time::SystemTime::now();
+    let mut runs = Vec::new();
     for f in &files {
         let text = std::fs::read_to_string(f)
             .map_err(|e| CliError::usage(format!("{}: {e}", f.display())))?;
-        rows.extend(match super::load_world(f)? {
+        runs.push(match super::load_world(f)? {
             AnyWorld::D2(w) => one(&w, &text, &a, &cache, &o)?,
             AnyWorld::D3(w) => one(&w, &text, &a, &cache, &o)?,
         });
     }
+    let rows: Vec<Trial> = runs.iter().flat_map(|r| r.rows.iter().cloned()).collect();
     let summaries = summarise(&rows);
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::usage(format!("--out {}: {e}", a.out.display())))?;
@@ -140,6 +169,8 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
         std::fs::write(&p, text).map_err(|e| CliError::usage(format!("{}: {e}", p.display())))
     };
     write("results.csv", &csv(&rows))?;
+    write_ompl_logs(&a, &files, &runs, started)?;
+    let figures = write_plots(&a, &rows, &runs)?;
     let tables = markdown(&summaries);
     let report = format!(
         "# natmo arena\n\n`natmo arena` {} world(s), planners {}, {} trials each, seed {}, \
@@ -148,7 +179,12 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
          checker (parry's distance to the true shapes). `solved` = an exact plan whose path \
          never touches a true shape; medians and interquartile ranges are over solved trials; \
          the interval is Wilson's 95 % score interval. Planning time for `navfn` is the time to \
-         integrate its closed-loop motion (its function was certified beforehand).\n\n{tables}",
+         integrate its closed-loop motion (its function was certified beforehand).\n\n{tables}\
+         {figures}## OMPL benchmark logs\n\n`ompl/<world>.log` holds one OMPL experiment per \
+         world and `ompl.log` the whole arena as one experiment (the world as the run property \
+         `world`); either goes through `ompl_benchmark_statistics.py` into the `benchmark.db` \
+         that Planner Arena (plannerarena.org) plots — one or the other, not both, or every run \
+         counts twice.\n",
         files.len(),
         a.planners.join(", "),
         a.trials,
@@ -158,9 +194,151 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     write("report.md", &report)?;
     print!("{tables}");
     println!(
-        "wrote {} and {}",
+        "wrote {}, {}, {} and the plots",
         a.out.join("report.md").display(),
-        a.out.join("results.csv").display()
+        a.out.join("results.csv").display(),
+        a.out.join("ompl.log").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+fn write_file(path: &std::path::Path, bytes: &[u8]) -> Result<(), CliError> {
+    std::fs::write(path, bytes).map_err(|e| CliError::usage(format!("{}: {e}", path.display())))
+}
+
+/// A world's name as a file name.
+fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// `ompl.log` (every world, one experiment) and `ompl/<world>.log` (one experiment each).
+fn write_ompl_logs(
+    a: &ArenaArgs,
+    files: &[PathBuf],
+    runs: &[WorldRun],
+    started: std::time::SystemTime,
+) -> Result<(), CliError> {
+    let params: Vec<(String, String, Vec<Param>)> =
+        runs.iter().flat_map(|r| r.params.iter().cloned()).collect();
+    let (configs, per_world) = ompl_log::planner_configs(&params);
+    let unix = started
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let mut setup = format!(
+        "natmo {} arena: planners {}; {} trials per world; seed {}; {} s per plan.\n\
+         Every planner gets the same starts (at rest, random, free for the navigation function \
+         too), the world's destination as its goal and the same validity checker (parry's \
+         distance to the true shapes). solved = an exact plan whose path touches no true shape.\n\
+         No memory limit (0 MB in the log). Dates are UTC.\nWorlds:\n",
+        env!("CARGO_PKG_VERSION"),
+        a.planners.join(", "),
+        a.trials,
+        a.seed,
+        a.time_limit
+    );
+    for (f, r) in files.iter().zip(runs) {
+        setup.push_str(&format!(
+            "  {} ({}, {}-D, {} obstacles)\n",
+            r.outline.name,
+            f.display(),
+            r.dim,
+            r.obstacles
+        ));
+    }
+    if !per_world.is_empty() {
+        setup.push_str("Parameters that differ between worlds (per_world in the settings):\n");
+        for l in &per_world {
+            setup.push_str(&format!("  {l}\n"));
+        }
+    }
+    let cpu = ompl_log::cpu_info();
+    let host = ompl_log::hostname();
+    let worlds: Vec<String> = runs.iter().map(|r| r.outline.name.clone()).collect();
+    let rows: Vec<Trial> = runs.iter().flat_map(|r| r.rows.iter().cloned()).collect();
+    let all = ompl_log::Experiment {
+        name: "natmo_arena".into(),
+        properties: vec![("worlds".into(), "INTEGER".into(), worlds.len().to_string())],
+        host: host.clone(),
+        date: ompl_log::utc(unix),
+        setup: setup.clone(),
+        cpu: cpu.clone(),
+        seed: a.seed,
+        time_limit_s: a.time_limit,
+        runs: a.trials * worlds.len(),
+        total_time_s: runs.iter().map(|r| r.seconds).sum(),
+    };
+    write_file(
+        &a.out.join("ompl.log"),
+        ompl_log::render(&all, &configs, &rows, Some(&worlds)).as_bytes(),
+    )?;
+    let dir = a.out.join("ompl");
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| CliError::usage(format!("{}: {e}", dir.display())))?;
+    for r in runs {
+        let e = ompl_log::Experiment {
+            name: r.outline.name.clone(),
+            properties: vec![
+                ("dimension".into(), "INTEGER".into(), r.dim.to_string()),
+                (
+                    "obstacles".into(),
+                    "INTEGER".into(),
+                    r.obstacles.to_string(),
+                ),
+            ],
+            runs: a.trials,
+            total_time_s: r.seconds,
+            ..all.clone()
+        };
+        write_file(
+            &dir.join(format!("{}.log", file_stem(&r.outline.name))),
+            ompl_log::render(&e, &configs, &r.rows, None).as_bytes(),
+        )?;
+    }
+    Ok(())
+}
+
+/// `success.png`, `time.png` and `map-<world>.png`; returns the report's section on them.
+fn write_plots(a: &ArenaArgs, rows: &[Trial], runs: &[WorldRun]) -> Result<String, CliError> {
+    let png = |r: Result<Vec<u8>, String>| r.map_err(CliError::usage);
+    write_file(&a.out.join("success.png"), &png(plot::success_png(rows))?)?;
+    write_file(&a.out.join("time.png"), &png(plot::time_png(rows))?)?;
+    let mut s = String::from(
+        "## Plots\n\n![success rate per planner and world](success.png)\n\n\
+         **Success.** One bar per planner and world: the fraction of trials solved (an exact \
+         plan touching no true shape); the black error bar is Wilson's 95 % interval, so two \
+         planners whose intervals overlap are not told apart by this many trials.\n\n\
+         ![planning time per planner and world](time.png)\n\n\
+         **Planning time.** One panel per world, one box per planner, over its solved trials, \
+         on a logarithmic axis shared by the panels: the box spans the quartiles, the black \
+         bar is the median, the whiskers reach the most extreme times within 1.5 \
+         interquartile ranges and circles are the times beyond them; \"0 solved\" marks a \
+         planner with no solved trial there.\n\n",
+    );
+    for r in runs {
+        let name = format!("map-{}.png", file_stem(&r.outline.name));
+        write_file(
+            &a.out.join(&name),
+            &png(plot::map_png(&r.outline, &r.rows))?,
+        )?;
+        s.push_str(&format!(
+            "![{} with every path]({name})\n\n",
+            r.outline.name
+        ));
+    }
+    s.push_str(
+        "**Maps.** Each world with every trial's path, one colour per planner: white is free \
+         space, grey the obstacles' true shapes; black dots are the starts, the ringed dot the \
+         goal. A solid line is a solved trial, a dashed line ending in a cross one that was \
+         not (stalled, timed out, or touching an obstacle). A 3-D world is seen from above: \
+         its paths projected on x–y, each obstacle cut through its centre.\n\n",
+    );
+    Ok(s)
 }
