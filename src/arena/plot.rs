@@ -149,6 +149,7 @@ pub fn success_png(rows: &[Trial]) -> Result<Vec<u8>, String> {
         chart
             .configure_mesh()
             .disable_x_mesh()
+            .light_line_style(WHITE)
             .x_labels(0)
             .y_labels(6)
             .y_desc("solved / trials")
@@ -260,7 +261,7 @@ pub fn time_png(rows: &[Trial]) -> Result<Vec<u8>, String> {
         let panels = body.split_evenly((nrows, cols));
         for (wn, area) in worlds.iter().zip(panels.iter()) {
             let mut chart = ChartBuilder::on(area)
-                .caption(wn.to_string(), (FONT, 17))
+                .caption(wn, (FONT, 17))
                 .margin(10)
                 .x_label_area_size(24)
                 .y_label_area_size(52)

@@ -322,6 +322,13 @@ fn write_plots(a: &ArenaArgs, rows: &[Trial], runs: &[WorldRun]) -> Result<Strin
          interquartile ranges and circles are the times beyond them; \"0 solved\" marks a \
          planner with no solved trial there.\n\n",
     );
+    s.push_str(
+        "**Maps.** Each world with every trial's path, one colour per planner: white is free \
+         space, grey the obstacles' true shapes; black dots are the starts, the ringed dot the \
+         goal. A solid line is a solved trial, a dashed line ending in a cross one that was \
+         not (stalled, timed out, or touching an obstacle). A 3-D world is seen from above: \
+         its paths projected on x–y, each obstacle cut through its centre.\n\n",
+    );
     for r in runs {
         let name = format!("map-{}.png", file_stem(&r.outline.name));
         write_file(
@@ -333,12 +340,5 @@ fn write_plots(a: &ArenaArgs, rows: &[Trial], runs: &[WorldRun]) -> Result<Strin
             r.outline.name
         ));
     }
-    s.push_str(
-        "**Maps.** Each world with every trial's path, one colour per planner: white is free \
-         space, grey the obstacles' true shapes; black dots are the starts, the ringed dot the \
-         goal. A solid line is a solved trial, a dashed line ending in a cross one that was \
-         not (stalled, timed out, or touching an obstacle). A 3-D world is seen from above: \
-         its paths projected on x–y, each obstacle cut through its centre.\n\n",
-    );
     Ok(s)
 }
