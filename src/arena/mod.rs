@@ -6,6 +6,8 @@
 //! [`Planner::solve`](crate::planner::Planner::solve).
 
 pub mod suites;
+pub mod ompl_log;
+pub mod plot;
 
 use serde::Serialize;
 
@@ -69,6 +71,10 @@ pub struct Trial {
     pub jerk: f64,
     /// Seconds the plant clipped the command.
     pub saturated_s: f64,
+    /// The plan's path, one point (D coordinates) per waypoint, for the plots; not in the
+    /// CSV or JSON.
+    #[serde(skip)]
+    pub path: Vec<Vec<f64>>,
 }
 
 /// OMPL's path smoothness (see [`Trial::smoothness`]).
@@ -142,6 +148,10 @@ pub fn measure<const D: usize>(
         effort: exec.effort,
         jerk: exec.jerk,
         saturated_s: exec.saturated_s,
+        path: if exec.trajectory.is_empty() { &plan.path } else { &exec.trajectory }
+            .iter()
+            .map(|q| q.to_vec())
+            .collect(),
     }
 }
 
