@@ -47,7 +47,8 @@ fn runs(
         .iter()
         .map(|s| {
             let phi0 = t.nav.value(s);
-            let f = Limited::new(&t.nav, t.kp, t.kd, LIMITS, law, &bound, phi0);
+            let c = |q: &[f64]| w.clearance(&[q[0], q[1]]).0;
+            let f = Limited::new(&t.nav, t.kp, t.kd, LIMITS, law, &bound, phi0).with_clearance(&c);
             let o = SimOptions {
                 kp: t.kp,
                 kd: t.kd,

@@ -5,9 +5,9 @@
 //! as a Markdown report. Planners do not know they are compared: the arena only calls
 //! [`Planner::solve`](crate::planner::Planner::solve).
 
-pub mod suites;
 pub mod ompl_log;
 pub mod plot;
+pub mod suites;
 
 use serde::Serialize;
 
@@ -148,10 +148,14 @@ pub fn measure<const D: usize>(
         effort: exec.effort,
         jerk: exec.jerk,
         saturated_s: exec.saturated_s,
-        path: if exec.trajectory.is_empty() { &plan.path } else { &exec.trajectory }
-            .iter()
-            .map(|q| q.to_vec())
-            .collect(),
+        path: if exec.trajectory.is_empty() {
+            &plan.path
+        } else {
+            &exec.trajectory
+        }
+        .iter()
+        .map(|q| q.to_vec())
+        .collect(),
     }
 }
 

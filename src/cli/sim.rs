@@ -375,6 +375,10 @@ fn sim_world<const D: usize>(
             run_all_with(w, &f, &starts, &o, rec.as_ref().map(|r| (r, map)))
         } else {
             let r = &t.region;
+            let world_clearance = |q: &[f64]| {
+                let a: [f64; D] = std::array::from_fn(|i| q[i]);
+                w.clearance(&a).0
+            };
             let bound =
                 natmo::sim::limited::GradientBound::sample(&t.nav, r.lo, r.hi, 20_000, 0, 0.25);
             // One law per start: the a-priori law fits its gains to the start's φ.
@@ -389,7 +393,8 @@ fn sim_world<const D: usize>(
                         law,
                         &bound,
                         t.nav.value(s),
-                    );
+                    )
+                    .with_clearance(&world_clearance);
                     run_all_with(
                         w,
                         &f,

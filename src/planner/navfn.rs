@@ -38,7 +38,7 @@ impl<'a, const D: usize> NavFn<'a, D> {
     pub fn with_law(tuned: &'a Tuned<D>, law: Law) -> Self {
         NavFn {
             tuned,
-            max_time_s: 300.0,
+            max_time_s: 1200.0,
             law,
             bound: OnceLock::new(),
         }
@@ -65,6 +65,11 @@ impl<'a, const D: usize> NavFn<'a, D> {
             self.bound(),
             nav.value(&p.start),
         );
+        let world_clearance = |q: &[f64]| {
+            let a: [f64; D] = std::array::from_fn(|i| q[i]);
+            p.world.clearance(&a).0
+        };
+        let law = law.with_clearance(&world_clearance);
         let o = SimOptions {
             kp: self.tuned.kp,
             kd: self.tuned.kd,

@@ -3,7 +3,10 @@
 //! Request `{"q", "dq"?, "goal"?, "kp"?, "kd"?, "a_max"?, "v_max"?}`, reply `{"phi", "grad",
 //! "u", "energy", "free"}` (`docs/interface.md`): `phi` and `grad` are the world's
 //! certified navigation function and its gradient at `q`, `u = −kp·grad − kd·dq` with the
-//! world's tuned gains unless the request gives its own, `energy = ½|dq|² + kp·phi`. A `goal`
+//! world's tuned gains unless the request gives its own, `energy = ½|dq|² + kp·phi`. Under
+//! actuation limits (the world's `[limits]`, or the request's `a_max`/`v_max`, which win)
+//! `u` comes from a law that respects them (`law`: `speed` by default, `energy`, or `natural`
+//! clipped; `natmo::sim::limited` says what each guarantees). A `goal`
 //! other than the world's destination is served by a function tuned and certified for that
 //! goal on first use and cached (bounded, least recently used, one tuning per goal even under
 //! concurrent requests, failures cached too).
@@ -16,6 +19,7 @@ use super::{Limits, ServiceError, check_gain, check_vector};
 use crate::certify::{self, CheckReport, Tuned, TuningOptions};
 use crate::nav::NavigationFunction;
 use crate::nav::census::fmt_point;
+use crate::sim::limited::{GradientBound, Law, Limited};
 use crate::world::{AnyWorld, World};
 
 /// A `natmo/nav/{world}` request.
@@ -43,6 +47,10 @@ pub struct NavRequest {
     /// removed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v_max: Option<f64>,
+    /// The law under the limits: `speed` (default), `energy` or `natural` (plain
+    /// saturation); see `natmo::sim::limited`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub law: Option<String>,
 }
 
 /// A `natmo/nav/{world}` reply.
@@ -72,9 +80,9 @@ pub fn natural_motion<const D: usize>(
     std::array::from_fn(|i| -kp * grad[i] - kd * dq[i])
 }
 
-/// Bound `u` by the request's limits: first the speed bound (no acceleration along `dq` once
-/// `|dq| ≥ v_max`), then `|u| ≤ a_max` by scaling. A plain saturation: the energy argument
-/// does not survive it in general.
+/// Bound `u` by limits the way the plant does: first the speed bound (no acceleration along
+/// `dq` once `|dq| ≥ v_max`), then `|u| ≤ a_max` by scaling. A plain saturation: the energy
+/// argument does not survive it in general (the `natural` law under limits).
 pub fn limit<const D: usize>(
     u: &mut [f64; D],
     dq: &[f64; D],
@@ -114,6 +122,8 @@ pub struct WorldService<const D: usize> {
     opts: TuningOptions,
     goals: moka::sync::Cache<[u64; D], Result<Arc<Tuned<D>>, ServiceError>>,
     goal_tunings: std::sync::atomic::AtomicUsize,
+    /// `G(c)` of the world's function, for the energy-scheduled law (sampled on first use).
+    bound: std::sync::OnceLock<GradientBound>,
 }
 
 impl<const D: usize> WorldService<D> {
@@ -127,6 +137,7 @@ impl<const D: usize> WorldService<D> {
             opts,
             goals: moka::sync::Cache::new(GOAL_CACHE_CAPACITY),
             goal_tunings: Default::default(),
+            bound: Default::default(),
         }
     }
 
@@ -231,8 +242,69 @@ impl<const D: usize> WorldService<D> {
                 fmt_point(&q)
             )));
         }
-        let mut u = natural_motion(kp, kd, &grad, &dq);
-        limit(&mut u, &dq, r.a_max, r.v_max);
+        let limits = self.world.limits.or(crate::world::Actuation {
+            acceleration: r.a_max,
+            speed: r.v_max,
+        });
+        let law = match r.law.as_deref() {
+            None => Law::default(),
+            Some(l) => Law::parse(l).map_err(|e| ServiceError::bad(format!("field \"law\": {e}")))?,
+        };
+        let u = if !limits.is_limited() {
+            if r.law.is_some() {
+                return Err(ServiceError::bad(
+                    "field \"law\": a law applies under limits: give a_max or v_max (the world has no [limits])",
+                ));
+            }
+            natural_motion(kp, kd, &grad, &dq)
+        } else {
+            match law {
+                Law::Natural => {
+                    let mut u = natural_motion(kp, kd, &grad, &dq);
+                    limits.apply(&mut u, &dq);
+                    u
+                }
+                Law::Apriori => {
+                    return Err(ServiceError::bad(
+                        "field \"law\": \"apriori\" fits its gains to a run's start; a single query has none (use speed or energy)",
+                    ));
+                }
+                Law::Speed | Law::Energy => {
+                    let own;
+                    let bound = if Arc::ptr_eq(&t, &self.tuned) {
+                        self.bound.get_or_init(|| {
+                            let g = &t.region;
+                            GradientBound::sample(&t.nav, g.lo, g.hi, 20_000, 0, 0.25)
+                        })
+                    } else {
+                        let g = &t.region;
+                        own = GradientBound::sample(&t.nav, g.lo, g.hi, 5_000, 0, 0.25);
+                        &own
+                    };
+                    let clearance = |x: &[f64]| {
+                        let a: [f64; D] = std::array::from_fn(|i| x[i]);
+                        self.world.clearance(&a).0
+                    };
+                    let f = Limited::new(&t.nav, kp, kd, limits, law, bound, phi)
+                        .with_clearance(&clearance);
+                    match crate::sim::PointFeedback::feedback(&f, &q, &dq) {
+                        Ok(Some(c)) => {
+                            let mut u = c.u;
+                            limits.apply(&mut u, &dq);
+                            u
+                        }
+                        _ => {
+                            return Err(ServiceError::internal(format!(
+                                "world \"{}\": the {} law is not finite at {}",
+                                self.world.name,
+                                law.name(),
+                                fmt_point(&q)
+                            )));
+                        }
+                    }
+                }
+            }
+        };
         let v2: f64 = dq.iter().map(|v| v * v).sum();
         Ok(NavReply {
             phi,

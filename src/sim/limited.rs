@@ -10,7 +10,7 @@
 //! | `natural` | `−K_p∇φ − K_d q̇`, clipped by the plant | none once the plant clips (the baseline) |
 //! | `apriori` | the same law with gains `s·K_p`, `√s·K_d` fitted once from the start | from rest `|q̇| ≤ √(2sK_pφ₀)` and `‖∇φ‖ ≤ G(φ₀)` along the motion, so `|u| ≤ s(K_p G(φ₀) + K_d√(2K_pφ₀)) ≤ a_max` and `|q̇| ≤ v_max`: the plant never clips and the unlimited guarantees hold (safety, convergence from almost every start) |
 //! | `energy` | gains `s(x)·K_p`, `√s(x)·K_d` scheduled on the state | `|u| ≤ a_max`, `|q̇| ≤ v_max` at every state by construction; `W` non-increasing (hence safety) as long as `K̇_p ≥ −2K_dK_p`, checked along every run |
-//! | `speed` (default) | a velocity loop `K_d(v_ref − q̇) + (Dv_ref) q̇` on `v_ref = −(K_p/K_d)∇φ` capped at `0.9·v_max` and at the speed `√(a_max‖∇φ‖/(2‖∇²φ‖))` at which following the field's curvature takes half of `a_max` (the feedforward from the analytic Hessian), scaled into `a_max` | `|u| ≤ a_max` by construction; the reference field has the integral curves of `−∇φ` (no spurious attractor, never reaches a boundary); unclipped, the velocity error obeys `ė = −K_d e`, and the motion decreases `φ` (`φ̇ = ∇φ·q̇ < 0`) whenever `|e| < |v_ref|`; from rest `|e(0)| = |v_ref|`, and where the acceleration limit binds the decay is slower: measured, not proved |
+//! | `speed` (default) | a velocity loop `K_d(v_ref − q̇) + (Dv_ref) q̇` on `v_ref = −(K_p/K_d)∇φ` capped at `0.9·v_max` and at the speed `√(a_max‖∇φ‖/(2‖∇²φ‖))` at which following the field's curvature takes half of `a_max`, and, given the clearance `d` to the true shapes, at `√(a_max d/2)` (room to brake at a quarter of `a_max`), and, given the clearance `d` to the true shapes, at `√(a_max d/2)` (room to brake at a quarter of `a_max`) (the feedforward from the analytic Hessian), scaled into `a_max` | `|u| ≤ a_max` by construction; the reference field has the integral curves of `−∇φ` (no spurious attractor, never reaches a boundary); unclipped, the velocity error obeys `ė = −K_d e`, and the motion decreases `φ` (`φ̇ = ∇φ·q̇ < 0`) whenever `|e| < |v_ref|`; from rest `|e(0)| = |v_ref|`, and where the acceleration limit binds the decay is slower: measured, not proved |
 //!
 //! `G(c)` is the largest `‖∇φ‖` on the sublevel set `{φ ≤ c}` ([`GradientBound`]). Here it
 //! is *sampled* (many random free points) and enlarged by a margin, not proved: the laws
@@ -188,6 +188,8 @@ pub struct Limited<'a, N: ?Sized> {
     pub bound: &'a GradientBound,
     /// For [`Law::Apriori`]: the scale `s` fitted from the start.
     s0: f64,
+    /// The clearance to the true shapes, for the speed law's braking cap.
+    pub clearance: Option<&'a (dyn Fn(&[f64]) -> f64 + Sync)>,
 }
 
 impl<'a, N: ?Sized> Limited<'a, N> {
@@ -209,11 +211,19 @@ impl<'a, N: ?Sized> Limited<'a, N> {
             law,
             bound,
             s0: 1.0,
+            clearance: None,
         };
         if law == Law::Apriori {
             l.s0 = l.scale(phi0.max(0.0), 0.0);
         }
         l
+    }
+
+    /// The same law, braking (speed law) within `clearance`, the signed distance to the true
+    /// shapes.
+    pub fn with_clearance(mut self, clearance: &'a (dyn Fn(&[f64]) -> f64 + Sync)) -> Self {
+        self.clearance = Some(clearance);
+        self
     }
 
     /// Whether the scale `s` meets both limits at `φ`, speed² `v2`.
@@ -297,15 +307,22 @@ impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for Lim
                 // The speed cap: 90 % of v_max, and slow enough that following the field's
                 // curvature (radius about |∇φ|/‖∇²φ‖) needs at most half of a_max.
                 let hn = j.hess.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
+                // And slow enough to stop, braking at a quarter of a_max, within the clearance
+                // to the true shapes (when the law is given it).
                 let turn = match self.limits.acceleration {
                     Some(a) if hn > 0.0 => (0.5 * a * gn / hn).sqrt(),
+                    _ => f64::INFINITY,
+                };
+                let brake = match (self.limits.acceleration, self.clearance) {
+                    (Some(a), Some(c)) => (0.5 * a * c(&q[..]).max(0.0)).sqrt(),
                     _ => f64::INFINITY,
                 };
                 let cap = self
                     .limits
                     .speed
                     .map_or(f64::INFINITY, |v| 0.9 * v)
-                    .min(turn);
+                    .min(turn)
+                    .min(brake);
                 let (vref, dv): ([f64; D], [f64; D]) = if c * gn <= cap || gn == 0.0 {
                     (g.map(|x| -c * x), hq.map(|x| -c * x))
                 } else {
