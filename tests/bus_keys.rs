@@ -229,6 +229,24 @@ async fn bad_payloads_get_the_right_kind_and_the_service_keeps_serving() {
             ),
             (
                 "natmo/nav/me570",
+                br#"{"q": [-7, 1], "law": "speed"}"#.to_vec(),
+                ErrorKind::BadRequest,
+                "a law applies under limits",
+            ),
+            (
+                "natmo/nav/me570",
+                br#"{"q": [-7, 1], "a_max": 1, "law": "apriori"}"#.to_vec(),
+                ErrorKind::BadRequest,
+                "apriori",
+            ),
+            (
+                "natmo/nav/me570",
+                br#"{"q": [-7, 1], "a_max": 1, "law": "bang"}"#.to_vec(),
+                ErrorKind::BadRequest,
+                "unknown law",
+            ),
+            (
+                "natmo/nav/me570",
                 serde_json::to_vec(&json!({"q": big_q})).unwrap(),
                 ErrorKind::BadRequest,
                 "limit",
@@ -696,6 +714,50 @@ async fn plans_answer_like_the_planners_in_process() {
             serde_json::from_slice(&c.request("natmo/plan/astar/me570", &body).unwrap()).unwrap();
         assert_eq!(r["status"], "exact");
         assert!(r["length"].as_f64().unwrap() > 14.75);
+    })
+    .await;
+    within(10, server.close()).await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn nav_under_limits_answers_within_them_with_each_law() {
+    let catalog = bundled_catalog(false);
+    let (server, endpoint) = serve(catalog.clone()).await;
+    let c = client(&endpoint).await;
+    let cat = catalog.clone();
+    blocking(120, move || {
+        for (w, q, dq) in [
+            ("me570", vec![-7.0, 1.0], vec![0.3, -0.2]),
+            ("star_boxes", vec![1.0, -8.0], vec![0.0, 0.3]),
+            ("ompl_circles", vec![57.0, 33.0], vec![0.5, 0.0]),
+        ] {
+            let free = nav_local(
+                &cat,
+                w,
+                &NavRequest {
+                    q: q.clone(),
+                    dq: Some(dq.clone()),
+                    ..Default::default()
+                },
+            );
+            for law in [None, Some("speed"), Some("energy"), Some("natural")] {
+                let req = NavRequest {
+                    q: q.clone(),
+                    dq: Some(dq.clone()),
+                    a_max: Some(0.7),
+                    v_max: Some(0.6),
+                    law: law.map(str::to_string),
+                    ..Default::default()
+                };
+                let r = c.nav(w, &req).unwrap();
+                // The same answer as in process, within the limits; φ and ∇φ unchanged.
+                assert_eq!(r, nav_local(&cat, w, &req), "{w} {law:?}");
+                let n = r.u.iter().map(|x| x * x).sum::<f64>().sqrt();
+                assert!(n <= 0.7 * (1.0 + 1e-12), "{w} {law:?}: |u| = {n}");
+                assert!(n > 0.0, "{w} {law:?}");
+                assert_eq!((r.phi, &r.grad), (free.phi, &free.grad));
+            }
+        }
     })
     .await;
     within(10, server.close()).await.unwrap();

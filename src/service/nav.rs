@@ -248,7 +248,9 @@ impl<const D: usize> WorldService<D> {
         });
         let law = match r.law.as_deref() {
             None => Law::default(),
-            Some(l) => Law::parse(l).map_err(|e| ServiceError::bad(format!("field \"law\": {e}")))?,
+            Some(l) => {
+                Law::parse(l).map_err(|e| ServiceError::bad(format!("field \"law\": {e}")))?
+            }
         };
         let u = if !limits.is_limited() {
             if r.law.is_some() {
