@@ -88,7 +88,10 @@ fn natmo_arena_writes_its_report_and_rows() {
         }
         // Every execution obeys the limits given on the command line.
         let u: f64 = r[col("max_u")].parse().unwrap();
-        assert!(!(u > 0.8 + 1e-9), "peak |u| {u} above --a-max 0.8: {r:?}");
+        assert!(
+            u.is_nan() || u <= 0.8 + 1e-9,
+            "peak |u| {u} above --a-max 0.8: {r:?}"
+        );
         if r[col("solved")] == "true" {
             assert_eq!(r[col("exec_reached")], "true", "{r:?}");
             assert!(r[col("exec_time_s")].parse::<f64>().unwrap() > 0.0);

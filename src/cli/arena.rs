@@ -124,8 +124,8 @@ fn one<const D: usize>(
 pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     for p in &a.planners {
         let base = p.split(':').next().unwrap_or(p);
-        if p.starts_with("navfn:") {
-            natmo::sim::limited::Law::parse(&p["navfn:".len()..])
+        if let Some(law) = p.strip_prefix("navfn:") {
+            natmo::sim::limited::Law::parse(law)
                 .map_err(|e| CliError::usage(format!("--planners {p}: {e}")))?;
         } else if !NAMES.contains(&base) || p.contains(':') {
             return Err(CliError::usage(format!(

@@ -17,6 +17,9 @@ use crate::sim::{Run, SimOptions, simulate_observed};
 use super::execute::{Execution, Watch};
 use super::{Checker, Clock, Param, Plan, Planner, Problem, Status, Termination, dist};
 
+/// A run remembered: its start, its goal and its execution.
+type LastRun<const D: usize> = ([f64; D], [f64; D], Execution<D>);
+
 /// The navigation-function planner of one certified function.
 pub struct NavFn<'a, const D: usize> {
     tuned: &'a Tuned<D>,
@@ -25,6 +28,8 @@ pub struct NavFn<'a, const D: usize> {
     /// The law that respects the problem's actuation limits.
     pub law: Law,
     bound: OnceLock<GradientBound>,
+    /// The last plan's execution (the plan is the execution), for `execute` to reuse.
+    last: std::sync::Mutex<Option<LastRun<D>>>,
 }
 
 impl<'a, const D: usize> NavFn<'a, D> {
@@ -41,6 +46,7 @@ impl<'a, const D: usize> NavFn<'a, D> {
             max_time_s: 1200.0,
             law,
             bound: OnceLock::new(),
+            last: Default::default(),
         }
     }
 
@@ -128,6 +134,9 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
         }
         let mut w = Watch::new(0.05);
         let run = self.run(p, &mut w);
+        if let Ok(mut l) = self.last.lock() {
+            *l = Some((p.start, p.goal, Execution::from_run(&run, &w)));
+        }
         let mut path = w.points;
         let mut clock = clock;
         clock.iterations = run.steps;
@@ -176,6 +185,14 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
     fn execute(&self, p: &Problem<D>, plan: &Plan<D>) -> Execution<D> {
         if plan.path.is_empty() {
             return Execution::none();
+        }
+        // The plan is this law's motion from the same start: the same execution.
+        if let Ok(mut l) = self.last.lock()
+            && let Some((s, g, e)) = l.take()
+            && s == p.start
+            && g == p.goal
+        {
+            return e;
         }
         let mut w = Watch::new(0.05);
         let run = self.run(p, &mut w);

@@ -269,7 +269,7 @@ struct ArmPlant<'a> {
 
 impl System for ArmPlant<'_> {
     type Aux = DVector<f64>;
-    fn len(&self) -> usize {
+    fn dim(&self) -> usize {
         2 * self.arm.n()
     }
     fn eval(&self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<DVector<f64>, StageError> {

@@ -172,6 +172,9 @@ impl GradientBound {
     }
 }
 
+/// The clearance of a point to the true shapes.
+pub type Clearance<'a> = dyn Fn(&[f64]) -> f64 + Sync + 'a;
+
 /// A navigation function's law under actuation limits, as a [`PointFeedback`].
 pub struct Limited<'a, N: ?Sized> {
     /// The navigation function.
@@ -189,7 +192,7 @@ pub struct Limited<'a, N: ?Sized> {
     /// For [`Law::Apriori`]: the scale `s` fitted from the start.
     s0: f64,
     /// The clearance to the true shapes, for the speed law's braking cap.
-    pub clearance: Option<&'a (dyn Fn(&[f64]) -> f64 + Sync)>,
+    pub clearance: Option<&'a Clearance<'a>>,
 }
 
 impl<'a, N: ?Sized> Limited<'a, N> {
@@ -221,7 +224,7 @@ impl<'a, N: ?Sized> Limited<'a, N> {
 
     /// The same law, braking (speed law) within `clearance`, the signed distance to the true
     /// shapes.
-    pub fn with_clearance(mut self, clearance: &'a (dyn Fn(&[f64]) -> f64 + Sync)) -> Self {
+    pub fn with_clearance(mut self, clearance: &'a Clearance<'a>) -> Self {
         self.clearance = Some(clearance);
         self
     }

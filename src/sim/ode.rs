@@ -24,8 +24,8 @@ pub trait System {
     /// What one evaluation yields besides the derivative (the control at the state, `φ`, ...).
     type Aux: Clone;
     /// The length of the state vector.
-    fn len(&self) -> usize;
-    /// Write `f(t, y)` into `dy` (of length [`System::len`]) and return the stage's
+    fn dim(&self) -> usize;
+    /// Write `f(t, y)` into `dy` (of length [`System::dim`]) and return the stage's
     /// auxiliary value.
     fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Self::Aux, StageError>;
 }
@@ -226,7 +226,7 @@ pub fn integrate<S: System + ?Sized>(
     o: &OdeOptions,
     on_step: &mut dyn FnMut(&Step<S::Aux>) -> Flow,
 ) -> Outcome<S::Aux> {
-    let n = sys.len();
+    let n = sys.dim();
     debug_assert_eq!(y0.len(), n);
     let mut y = y0.to_vec();
     let mut k: [Vec<f64>; 7] = std::array::from_fn(|_| vec![0.0; n]);
@@ -372,7 +372,7 @@ mod tests {
     struct Osc;
     impl System for Osc {
         type Aux = ();
-        fn len(&self) -> usize {
+        fn dim(&self) -> usize {
             2
         }
         fn eval(&self, _: f64, y: &[f64], dy: &mut [f64]) -> Result<(), StageError> {
@@ -419,7 +419,7 @@ mod tests {
     struct Wall;
     impl System for Wall {
         type Aux = f64;
-        fn len(&self) -> usize {
+        fn dim(&self) -> usize {
             1
         }
         fn eval(&self, _: f64, y: &[f64], dy: &mut [f64]) -> Result<f64, StageError> {

@@ -238,7 +238,7 @@ struct PlantStage<const D: usize> {
 
 impl<const D: usize, F: PointFeedback<D> + ?Sized> System for PointPlant<'_, F, D> {
     type Aux = PlantStage<D>;
-    fn len(&self) -> usize {
+    fn dim(&self) -> usize {
         2 * D
     }
     fn eval(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<PlantStage<D>, StageError> {
