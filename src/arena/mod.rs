@@ -9,15 +9,27 @@ pub mod ompl_log;
 pub mod plot;
 pub mod suites;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::certify::Tuned;
 use crate::planner::execute::Execution;
-use crate::planner::{Checker, Plan, Problem, Status, Termination, by_name};
+use crate::planner::{Checker, Plan, Planner, Problem, Status, Termination, by_name};
 use crate::world::{Actuation, World};
 
+/// JSON has no NaN (serde_json writes it as `null`): read `null` back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// [`nan_if_null`] for a `[median, q1, q3]` triple.
+fn nan3_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<(f64, f64, f64), D::Error> {
+    let (a, b, c) = <(Option<f64>, Option<f64>, Option<f64>)>::deserialize(d)?;
+    let n = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    Ok((n(a), n(b), n(c)))
+}
+
 /// One trial of one planner.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Trial {
     /// The world's name.
     pub world: String,
@@ -34,42 +46,56 @@ pub struct Trial {
     /// Whether the path touches a true shape (clearance ≤ 0 somewhere).
     pub contact: bool,
     /// Planning wall time, s.
+    #[serde(deserialize_with = "nan_if_null")]
     pub time_s: f64,
     /// Path length.
+    #[serde(deserialize_with = "nan_if_null")]
     pub length: f64,
     /// Smallest clearance along the path (NaN without a path).
+    #[serde(deserialize_with = "nan_if_null")]
     pub min_clearance: f64,
     /// OMPL's smoothness: `Σ (2 (π − θ_i) / (a_i + b_i))²` over the path's interior
     /// waypoints (θ_i the angle at waypoint i, a_i and b_i its segments); 0 for a straight path.
+    #[serde(deserialize_with = "nan_if_null")]
     pub smoothness: f64,
     /// Waypoints.
     pub waypoints: usize,
     /// Iterations of the planner's main loop.
     pub iterations: usize,
     /// Distance from the path's end to the goal (NaN without a path).
+    #[serde(deserialize_with = "nan_if_null")]
     pub end_gap: f64,
     /// Seconds from the query to the first command (a planned path's planning time; one
     /// evaluation for a feedback law).
+    #[serde(deserialize_with = "nan_if_null")]
     pub first_command_s: f64,
     /// Whether the executed motion (same plant, same limits) came to the goal.
     pub exec_reached: bool,
     /// Whether the executed motion touched a true shape.
     pub exec_contact: bool,
     /// Execution time to the goal (or until it gave up), simulated s.
+    #[serde(deserialize_with = "nan_if_null")]
     pub exec_time_s: f64,
     /// Length of the executed motion.
+    #[serde(deserialize_with = "nan_if_null")]
     pub exec_length: f64,
     /// Smallest clearance along the executed motion.
+    #[serde(deserialize_with = "nan_if_null")]
     pub exec_min_clearance: f64,
     /// Time-averaged clearance along the executed motion.
+    #[serde(deserialize_with = "nan_if_null")]
     pub exec_mean_clearance: f64,
     /// Peak `|u|` of the execution, m/s².
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_u: f64,
     /// `∫|u| dt` of the execution, m/s.
+    #[serde(deserialize_with = "nan_if_null")]
     pub effort: f64,
     /// `∫|u̇|² dt` of the execution, m²/s⁵.
+    #[serde(deserialize_with = "nan_if_null")]
     pub jerk: f64,
     /// Seconds the plant clipped the command.
+    #[serde(deserialize_with = "nan_if_null")]
     pub saturated_s: f64,
     /// The plan's path, one point (D coordinates) per waypoint, for the plots; not in the
     /// CSV or JSON.
@@ -183,12 +209,35 @@ pub fn run_world<const D: usize>(
     o: &ArenaOptions,
     progress: &mut dyn FnMut(),
 ) -> Result<Vec<Trial>, String> {
-    let planners = o
-        .planners
+    let starts = starts(world, tuned, o);
+    let planners = planners(tuned, o)?;
+    let mut out = Vec::new();
+    for i in 0..starts.len() {
+        out.extend(run_trial(world, &planners, o, &starts, i, progress)?);
+    }
+    Ok(out)
+}
+
+/// The planners of `o`, by name, with `tuned` for the navigation function's.
+pub fn planners<'a, const D: usize>(
+    tuned: &'a Tuned<D>,
+    o: &ArenaOptions,
+) -> Result<Vec<Box<dyn Planner<D> + 'a>>, String> {
+    o.planners
         .iter()
         .map(|n| by_name::<D>(n, Some(tuned)))
-        .collect::<Result<Vec<_>, _>>()?;
-    let starts = crate::sim::random_free_starts(
+        .collect()
+}
+
+/// The arena's starts for `world`: `o.trials` seeded random points at rest, free for the
+/// navigation function too. Trial `i` starts at element `i`, wherever it runs (in process or
+/// on a remote service with the same world and options).
+pub fn starts<const D: usize>(
+    world: &World<D>,
+    tuned: &Tuned<D>,
+    o: &ArenaOptions,
+) -> Vec<[f64; D]> {
+    crate::sim::random_free_starts(
         world,
         &tuned.nav,
         tuned.region.lo,
@@ -196,18 +245,32 @@ pub fn run_world<const D: usize>(
         o.trials,
         o.seed,
         1e-2 * tuned.region.scale,
-    );
+    )
+}
+
+/// Trial `i` of the arena: every planner (see [`planners`]) from `starts[i]` (see
+/// [`starts`]), with the seed `o.seed + i`; one row per planner, in the order of
+/// `o.planners`.
+pub fn run_trial<const D: usize>(
+    world: &World<D>,
+    planners: &[Box<dyn Planner<D> + '_>],
+    o: &ArenaOptions,
+    starts: &[[f64; D]],
+    i: usize,
+    progress: &mut dyn FnMut(),
+) -> Result<Vec<Trial>, String> {
+    let s = starts
+        .get(i)
+        .ok_or_else(|| format!("trial {i}: {} has only {} starts", world.name, starts.len()))?;
+    let p = Problem::new(world, *s, world.destination).with_limits(o.limits);
+    let seed = o.seed.wrapping_add(i as u64);
     let mut out = Vec::new();
-    for (i, s) in starts.iter().enumerate() {
-        let p = Problem::new(world, *s, world.destination).with_limits(o.limits);
-        for (pl, name) in planners.iter().zip(&o.planners) {
-            let seed = o.seed.wrapping_add(i as u64);
-            let plan = pl.solve(&p, o.stop, seed);
-            let exec = pl.execute(&p, &plan);
-            let first = pl.first_command_s(&p, &plan);
-            out.push(measure(&p, &plan, &exec, first, &world.name, name, i, seed));
-            progress();
-        }
+    for (pl, name) in planners.iter().zip(&o.planners) {
+        let plan = pl.solve(&p, o.stop, seed);
+        let exec = pl.execute(&p, &plan);
+        let first = pl.first_command_s(&p, &plan);
+        out.push(measure(&p, &plan, &exec, first, &world.name, name, i, seed));
+        progress();
     }
     Ok(out)
 }
@@ -245,7 +308,7 @@ pub fn median_iqr(v: &[f64]) -> (f64, f64, f64) {
 }
 
 /// One planner on one world, summarised.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The world.
     pub world: String,
@@ -262,26 +325,36 @@ pub struct Summary {
     /// Plans that stalled or ended short (`approximate`).
     pub approximate: usize,
     /// Median, first and third quartile of the planning time of solved trials, s.
+    #[serde(deserialize_with = "nan3_if_null")]
     pub time_s: (f64, f64, f64),
     /// The same for the path length of solved trials.
+    #[serde(deserialize_with = "nan3_if_null")]
     pub length: (f64, f64, f64),
     /// The same for the minimum clearance of solved trials.
+    #[serde(deserialize_with = "nan3_if_null")]
     pub min_clearance: (f64, f64, f64),
     /// The same for the smoothness of solved trials.
+    #[serde(deserialize_with = "nan3_if_null")]
     pub smoothness: (f64, f64, f64),
     /// Executions that touched a true shape.
     pub exec_contacts: usize,
     /// Median and quartiles of the time to the first command, s (every trial).
+    #[serde(deserialize_with = "nan3_if_null")]
     pub first_command_s: (f64, f64, f64),
     /// The same for the execution time of solved trials, s.
+    #[serde(deserialize_with = "nan3_if_null")]
     pub exec_time_s: (f64, f64, f64),
     /// The same for the executed motion's minimum clearance (solved trials).
+    #[serde(deserialize_with = "nan3_if_null")]
     pub exec_min_clearance: (f64, f64, f64),
     /// The same for the peak command (solved trials), m/s².
+    #[serde(deserialize_with = "nan3_if_null")]
     pub max_u: (f64, f64, f64),
     /// The same for the effort `∫|u| dt` (solved trials), m/s.
+    #[serde(deserialize_with = "nan3_if_null")]
     pub effort: (f64, f64, f64),
     /// The same for `∫|u̇|² dt` (solved trials).
+    #[serde(deserialize_with = "nan3_if_null")]
     pub jerk: (f64, f64, f64),
 }
 

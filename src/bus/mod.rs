@@ -12,6 +12,7 @@
 //! scouting off. A `--config` file (Zenoh JSON5) can change both, and adds user/password
 //! authentication and TLS (see the README, "Running natmo as a service").
 
+pub mod arena;
 pub mod client;
 pub mod remote;
 pub mod server;

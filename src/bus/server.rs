@@ -151,6 +151,7 @@ impl Inner {
         let parsed = Key::parse(&key);
         let slow = parsed.is_some_and(|k| k.is_slow(&payload));
         let quick = parsed.is_some_and(|k| k.is_quick(&payload));
+        let arena = matches!(parsed, Some(Key::Arena(_)));
         let me = self.clone();
         let job = move || {
             let h = me.catalog.handle(&key, &payload, Some(&me.instance));
@@ -159,6 +160,14 @@ impl Inner {
             }
             me.served.fetch_add(1, Ordering::Relaxed);
             reply(&query, &h.reply, &me.instance);
+            if arena {
+                // An arena's trials take seconds: say each one (NATMO_LOG=natmo=info).
+                tracing::info!(
+                    "{key}: answered in {:.3} s{}",
+                    t0.elapsed().as_secs_f64(),
+                    if h.reply.is_err() { " (error)" } else { "" }
+                );
+            }
             if let Some(o) = &me.observer {
                 o.observe(QueryEvent {
                     client: query
@@ -302,6 +311,9 @@ impl Server {
             inner.declare_satellite(s)?;
         }
         inner.declare("natmo/info", false, false)?;
+        // One instance answers `natmo/arena`; `natmo/arena/{instance}` reaches this one.
+        inner.declare("natmo/arena", true, false)?;
+        inner.declare(&format!("natmo/arena/{instance}"), true, false)?;
         for k in [
             "natmo/world/*",
             "natmo/nav/*",

@@ -48,6 +48,12 @@ pub struct ArenaArgs {
     /// workspace radius).
     #[arg(long, value_name = "M_PER_S")]
     pub v_max: Option<f64>,
+    /// Spread the trials over every `natmo serve` alive on the bus at this endpoint (their
+    /// liveliness tokens), one query per trial; the rows are those of the local run for the
+    /// same seed. Every instance must serve the worlds under the same names, from the same
+    /// files and tuning.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub remote: Option<String>,
     /// Output folder (report.md, results.csv).
     #[arg(long, default_value = "arena")]
     pub out: PathBuf,
@@ -78,6 +84,7 @@ fn one<const D: usize>(
     cache: &CertCache,
     o: &ArenaOptions,
     skippable: bool,
+    remote: Option<&natmo::bus::Client>,
 ) -> Result<Option<WorldRun>, CliError> {
     let opts = a.tune.options(D)?;
     let sp = super::spinner(&format!("{}: certifying", w.name));
@@ -102,7 +109,36 @@ fn one<const D: usize>(
         pb.set_style(style);
     }
     let t0 = std::time::Instant::now();
-    let rows = run_world(w, &t, o, &mut || pb.inc(1)).map_err(CliError::usage)?;
+    let rows = match remote {
+        None => run_world(w, &t, o, &mut || pb.inc(1)).map_err(CliError::usage)?,
+        Some(client) => {
+            let starts = natmo::arena::starts(w, &t, o);
+            let (rows, stats) = natmo::bus::arena::run_remote(
+                client,
+                &w.name,
+                o,
+                &starts,
+                (t.kp, t.kd),
+                &natmo::bus::arena::RemoteOptions::default(),
+                &|n| pb.inc(n as u64),
+            )
+            .map_err(CliError::usage)?;
+            let by: Vec<String> = stats
+                .answered
+                .iter()
+                .map(|(i, n)| format!("{i}: {n}"))
+                .collect();
+            pb.suspend(|| {
+                eprintln!(
+                    "{}: trials per instance {}; re-sent {}",
+                    w.name,
+                    by.join(", "),
+                    stats.resent
+                )
+            });
+            rows
+        }
+    };
     let seconds = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     let mut params = Vec::new();
@@ -205,6 +241,13 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
                 .replace("--speed", "--v-max"),
         )
     })?;
+    let client = match &a.remote {
+        None => None,
+        Some(ep) => Some(
+            super::serve::client(ep, None, 30.0)
+                .map_err(|e| CliError::usage(e.message.replace("--connect", "--remote")))?,
+        ),
+    };
     let started = std::time::SystemTime::now();
     let mut runs = Vec::new();
     let mut ran: Vec<PathBuf> = Vec::new();
@@ -215,8 +258,8 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| CliError::usage(format!("{}: {e}", f.display())))?;
         let w = super::load_world(f)?;
         let got = match &w {
-            AnyWorld::D2(w) => one(w, &text, &a, &cache, &o, *skippable)?,
-            AnyWorld::D3(w) => one(w, &text, &a, &cache, &o, *skippable)?,
+            AnyWorld::D2(w) => one(w, &text, &a, &cache, &o, *skippable, client.as_ref())?,
+            AnyWorld::D3(w) => one(w, &text, &a, &cache, &o, *skippable, client.as_ref())?,
         };
         census.push((w.name().to_string(), f.clone(), got.is_some()));
         match got {

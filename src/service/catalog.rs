@@ -42,6 +42,8 @@ pub enum Key<'a> {
     Attitude(&'a str),
     /// `natmo/plan/{planner}/{world}`.
     Plan(&'a str, &'a str),
+    /// `natmo/arena` (any instance) or `natmo/arena/{instance}` (that one).
+    Arena(Option<&'a str>),
     /// `natmo/load/world/{world}`.
     LoadWorld(&'a str),
     /// `natmo/load/robot/{robot}`.
@@ -66,6 +68,8 @@ impl<'a> Key<'a> {
             ["satellite", s] if ok(s) => Key::Satellite(s),
             ["attitude", s] if ok(s) => Key::Attitude(s),
             ["plan", p, w] if ok(p) && ok(w) => Key::Plan(p, w),
+            ["arena"] => Key::Arena(None),
+            ["arena", i] if ok(i) => Key::Arena(Some(i)),
             ["load", "world", w] if ok(w) => Key::LoadWorld(w),
             ["load", "robot", r] if ok(r) => Key::LoadRobot(r),
             _ => return None,
@@ -90,6 +94,8 @@ impl<'a> Key<'a> {
             Key::LoadWorld(_) | Key::LoadRobot(_) => true,
             // A plan may search for seconds.
             Key::Plan(..) => true,
+            // An arena runs plans and executions for seconds to minutes.
+            Key::Arena(_) => true,
             // A goal override may need tuning on first use.
             Key::Nav(_) => payload.windows(6).any(|w| w == b"\"goal\""),
             _ => false,
@@ -533,6 +539,23 @@ impl Catalog {
                     to_value(&s.plan(p, &r, limits)?)
                 })?;
                 to_bytes(&out)
+            }
+            Key::Arena(i) => {
+                if let (Some(i), Some(me)) = (i, instance)
+                    && i != me
+                {
+                    return Err(ServiceError::not_found(format!(
+                        "natmo/arena/{i}: this is instance {me}"
+                    )));
+                }
+                let r: super::arena::ArenaRequest =
+                    from_value(json_payload(payload, limits)?, "arena request")?;
+                let s = self
+                    .find("world", &r.world, self.world(&r.world))
+                    .map_err(|e| {
+                        ServiceError::new(e.kind, format!("field \"world\": {}", e.error))
+                    })?;
+                to_bytes(&s.arena(&r)?)
             }
             Key::LoadWorld(name) => {
                 let svc = self.load_world(name, payload)?;

@@ -9,6 +9,7 @@
 //! `natmo/info`, `natmo/world/{world}` and the loads. Requests and replies are public serde
 //! types, so a Rust client can build the one and read the other.
 
+pub mod arena;
 pub mod arm;
 pub mod attitude;
 pub mod catalog;

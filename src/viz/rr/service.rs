@@ -88,6 +88,7 @@ fn kind(key: &str) -> &'static str {
         Some(Key::Satellite(_)) => "satellite",
         Some(Key::Attitude(_)) => "attitude",
         Some(Key::Plan(..)) => "plan",
+        Some(Key::Arena(_)) => "arena",
         Some(Key::LoadWorld(_)) | Some(Key::LoadRobot(_)) => "load",
         None => "other",
     }
