@@ -8,17 +8,17 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader, Read};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::io::{BufReader, Read};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
 use common::cluster::{Scratch, Serve, bounded, tcp};
-use common::{cache_dir, free_port, root};
+use common::{free_port, root};
 use natmo::bus::{Client, ClientError};
 
 /// How long a `natmo query` may run before the test kills it.
