@@ -3,7 +3,7 @@
 //! measurements per planner and trial; statistics per planner and world (success with a
 //! Wilson 95 % interval, medians and interquartile ranges); the rows as CSV and the summary
 //! as a Markdown report. Planners do not know they are compared: the arena only calls
-//! [`Planner::solve`](crate::planner::Planner::solve).
+//! [`Planner::solve`].
 
 pub mod ompl_log;
 pub mod plot;
