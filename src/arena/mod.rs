@@ -12,6 +12,7 @@ pub mod suites;
 use serde::{Deserialize, Serialize};
 
 use crate::certify::Tuned;
+use crate::planner::disturb::{Impulses, Recovery};
 use crate::planner::execute::Execution;
 use crate::planner::{Checker, Plan, Planner, Problem, Status, Termination, by_name};
 use crate::world::{Actuation, World};
@@ -97,6 +98,14 @@ pub struct Trial {
     /// Seconds the plant clipped the command.
     #[serde(deserialize_with = "nan_if_null")]
     pub saturated_s: f64,
+    /// Kicks that hit the execution (0 when undisturbed; see [`crate::planner::disturb`]).
+    pub disturbances: usize,
+    /// Kicks after which the motion came to the goal without touching a true shape.
+    pub recoveries: usize,
+    /// Times the executor planned again after a kick.
+    pub replans: usize,
+    /// Wall time of those plans, s.
+    pub replan_s: f64,
     /// The plan's path, one point (D coordinates) per waypoint, for the plots; not in the
     /// CSV or JSON.
     #[serde(skip)]
@@ -174,6 +183,10 @@ pub fn measure<const D: usize>(
         effort: exec.effort,
         jerk: exec.jerk,
         saturated_s: exec.saturated_s,
+        disturbances: 0,
+        recoveries: 0,
+        replans: 0,
+        replan_s: 0.0,
         path: if exec.trajectory.is_empty() {
             &plan.path
         } else {
@@ -199,6 +212,8 @@ pub struct ArenaOptions {
     /// Actuation limits overriding the worlds' (unset: the world's `[limits]`, else the
     /// defaults of [`crate::planner::execute::resolve`]).
     pub limits: Actuation,
+    /// Kicks during every execution (`None`: undisturbed runs).
+    pub disturb: Option<Impulses>,
 }
 
 /// Run every planner on `trials` seeded starts of `world` (at rest, free for the navigation
@@ -267,9 +282,15 @@ pub fn run_trial<const D: usize>(
     let mut out = Vec::new();
     for (pl, name) in planners.iter().zip(&o.planners) {
         let plan = pl.solve(&p, o.stop, seed);
-        let exec = pl.execute(&p, &plan);
+        let (exec, rec) = match &o.disturb {
+            None => (pl.execute(&p, &plan), Recovery::default()),
+            Some(d) => pl.execute_disturbed(&p, &plan, &d.schedule(&p, seed), o.stop, seed),
+        };
         let first = pl.first_command_s(&p, &plan);
-        out.push(measure(&p, &plan, &exec, first, &world.name, name, i, seed));
+        let mut t = measure(&p, &plan, &exec, first, &world.name, name, i, seed);
+        (t.disturbances, t.recoveries) = (rec.disturbances, rec.recoveries);
+        (t.replans, t.replan_s) = (rec.replans, rec.replan_s);
+        out.push(t);
         progress();
     }
     Ok(out)
@@ -356,6 +377,16 @@ pub struct Summary {
     /// The same for `∫|u̇|² dt` (solved trials).
     #[serde(deserialize_with = "nan3_if_null")]
     pub jerk: (f64, f64, f64),
+    /// Executions that came to the goal (every trial).
+    pub exec_reached: usize,
+    /// Kicks over every trial.
+    pub disturbances: usize,
+    /// Kicks recovered from, over every trial.
+    pub recoveries: usize,
+    /// Replans over every trial.
+    pub replans: usize,
+    /// Median and quartiles of the replanning wall time of the trials that replanned, s.
+    pub replan_s: (f64, f64, f64),
 }
 
 /// Summaries per (world, planner), in the order of first appearance.
@@ -399,6 +430,17 @@ pub fn summarise(rows: &[Trial]) -> Vec<Summary> {
                 max_u: col(&|r| r.max_u),
                 effort: col(&|r| r.effort),
                 jerk: col(&|r| r.jerk),
+                exec_reached: mine.iter().filter(|r| r.exec_reached).count(),
+                disturbances: mine.iter().map(|r| r.disturbances).sum(),
+                recoveries: mine.iter().map(|r| r.recoveries).sum(),
+                replans: mine.iter().map(|r| r.replans).sum(),
+                replan_s: median_iqr(
+                    &mine
+                        .iter()
+                        .filter(|r| r.replans > 0)
+                        .map(|r| r.replan_s)
+                        .collect::<Vec<_>>(),
+                ),
                 world: w,
                 planner: p,
             }
@@ -409,11 +451,11 @@ pub fn summarise(rows: &[Trial]) -> Vec<Summary> {
 /// The rows as CSV, one header line.
 pub fn csv(rows: &[Trial]) -> String {
     let mut s = String::from(
-        "world,planner,trial,seed,status,solved,contact,time_s,length,min_clearance,smoothness,waypoints,iterations,end_gap,first_command_s,exec_reached,exec_contact,exec_time_s,exec_length,exec_min_clearance,exec_mean_clearance,max_u,effort,jerk,saturated_s\n",
+        "world,planner,trial,seed,status,solved,contact,time_s,length,min_clearance,smoothness,waypoints,iterations,end_gap,first_command_s,exec_reached,exec_contact,exec_time_s,exec_length,exec_min_clearance,exec_mean_clearance,max_u,effort,jerk,saturated_s,disturbances,recoveries,replans,replan_s\n",
     );
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{:.6e},{:.6},{:.6},{:.6},{},{},{:.3e},{:.6e},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{:.4}\n",
+            "{},{},{},{},{},{},{},{:.6e},{:.6},{:.6},{:.6},{},{},{:.3e},{:.6e},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{:.4},{},{},{},{:.6e}\n",
             r.world,
             r.planner,
             r.trial,
@@ -438,7 +480,11 @@ pub fn csv(rows: &[Trial]) -> String {
             r.max_u,
             r.effort,
             r.jerk,
-            r.saturated_s
+            r.saturated_s,
+            r.disturbances,
+            r.recoveries,
+            r.replans,
+            r.replan_s
         ));
     }
     s
@@ -509,7 +555,35 @@ pub fn markdown(summaries: &[Summary]) -> String {
                 fmt_sci(x.jerk),
             ));
         }
+        let mine: Vec<&Summary> = summaries.iter().filter(|x| x.world == w).collect();
+        if mine.iter().any(|x| x.disturbances > 0) {
+            s.push_str(&disturbed_table(&mine));
+        }
         s.push('\n');
+    }
+    s
+}
+
+/// The disturbed executions of one world's planners as a Markdown table.
+fn disturbed_table(mine: &[&Summary]) -> String {
+    let mut s = String::from(
+        "\nDisturbed: seeded velocity kicks during execution, the same for every planner of a \
+         trial; a kick is recovered from when the motion still reaches the goal without touching \
+         a true shape after it; a path tracker thrown off its reference plans again from rest:\n\n\
+         | planner | reached | kicks | recovered | replans | replanning ms per trial, median [IQR] |\n\
+         | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for x in mine {
+        s.push_str(&format!(
+            "| `{}` | {}/{} | {} | {} | {} | {} |\n",
+            x.planner,
+            x.exec_reached,
+            x.trials,
+            x.disturbances,
+            x.recoveries,
+            x.replans,
+            fmt3(x.replan_s, 1e3, 3),
+        ));
     }
     s
 }

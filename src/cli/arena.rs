@@ -54,6 +54,12 @@ pub struct ArenaArgs {
     /// files and tuning.
     #[arg(long, value_name = "ENDPOINT")]
     pub remote: Option<String>,
+    /// Disturbed runs: N velocity kicks per execution, each of MAG × the speed limit (default
+    /// MAG 0.5), in random directions at random times within the shortest possible time from
+    /// start to goal; seeded, the same for every planner of a trial. A feedback law runs on; a
+    /// path tracker thrown off its path by more than v_max²/(8 a_max) stops and replans.
+    #[arg(long, value_name = "N[,MAG]")]
+    pub disturb: Option<String>,
     /// Output folder (report.md, results.csv).
     #[arg(long, default_value = "arena")]
     pub out: PathBuf,
@@ -222,6 +228,12 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     } else {
         CertCache::new(CertCache::default_dir())
     };
+    let disturb = a
+        .disturb
+        .as_deref()
+        .map(natmo::planner::disturb::Impulses::parse)
+        .transpose()
+        .map_err(|e| CliError::usage(format!("--disturb {e}")))?;
     let o = ArenaOptions {
         planners: a.planners.clone(),
         trials: a.trials,
@@ -234,6 +246,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
             acceleration: a.a_max,
             speed: a.v_max,
         },
+        disturb,
     };
     o.limits.check("--").map_err(|e| {
         CliError::usage(
@@ -303,6 +316,17 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
             a.out.join("worlds").display()
         ));
     }
+    let kicks = match &o.disturb {
+        None => String::new(),
+        Some(d) => format!(
+            " Disturbed (`--disturb {},{}`): every execution is kicked {} time(s), each kick adding \
+             {} × v_max to the velocity in a random direction at a random time within the \
+             shortest possible time from start to goal, the same kicks for every planner of a \
+             trial; a path tracker whose error exceeds v_max²/(8 a_max) brakes to rest and plans \
+             again with its planner.",
+            d.count, d.magnitude, d.count, d.magnitude
+        ),
+    };
     let report = format!(
         "# natmo arena\n\n`natmo arena` {} world(s), planners {}, {} trials each, seed {}, \
          {} s per plan. Every planner gets the same starts (at rest, random, free for the \
@@ -310,7 +334,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
          checker (parry's distance to the true shapes). `solved` = an exact plan whose path \
          never touches a true shape; medians and interquartile ranges are over solved trials; \
          the interval is Wilson's 95 % score interval. Planning time for `navfn` is the time to \
-         integrate its closed-loop motion (its function was certified beforehand).\n\n{worlds}\n\
+         integrate its closed-loop motion (its function was certified beforehand).{kicks}\n\n{worlds}\n\
          ## Results\n\n{tables}{stalls}{figures}## OMPL benchmark logs\n\n`ompl/<world>.log` holds one OMPL experiment per \
          world and `ompl.log` the whole arena as one experiment (the world as the run property \
          `world`); either goes through `ompl_benchmark_statistics.py` into the `benchmark.db` \

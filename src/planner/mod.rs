@@ -20,6 +20,7 @@
 
 pub mod apf;
 pub mod astar;
+pub mod disturb;
 pub mod execute;
 pub mod navfn;
 pub mod prm;
@@ -245,6 +246,22 @@ pub trait Planner<const D: usize>: Send + Sync {
     /// shared [`execute::Tracker`] follows the path; a feedback law runs itself.
     fn execute(&self, problem: &Problem<D>, plan: &Plan<D>) -> execute::Execution<D> {
         execute::track_plan(problem, plan)
+    }
+    /// Execute a plan while `kicks` hit the plant ([`disturb`]): by default the shared tracker
+    /// follows the path and, when a kick throws it farther than [`disturb::replan_error`] off
+    /// its reference, brakes to rest and plans again from there with this planner (the `k`-th
+    /// new plan with seed `seed + k`, under `stop`); a feedback law runs on through the kicks.
+    fn execute_disturbed(
+        &self,
+        problem: &Problem<D>,
+        plan: &Plan<D>,
+        kicks: &[crate::sim::point_mass::Kick<D>],
+        stop: Termination,
+        seed: u64,
+    ) -> (execute::Execution<D>, disturb::Recovery) {
+        disturb::track_disturbed(problem, plan, kicks, &mut |q, k| {
+            self.solve(q, stop, seed.wrapping_add(k as u64))
+        })
     }
     /// Seconds from the query to the first command the robot can act on: a path must be
     /// planned first (the default, the plan's time); a feedback law answers at once.

@@ -12,8 +12,10 @@ use std::sync::OnceLock;
 use crate::certify::Tuned;
 use crate::nav::NavigationFunction;
 use crate::sim::limited::{GradientBound, Law, Limited};
+use crate::sim::point_mass::Kick;
 use crate::sim::{Run, SimOptions, simulate_observed};
 
+use super::disturb::{Recovery, run_kicked};
 use super::execute::{Execution, Watch};
 use super::{Checker, Clock, Param, Plan, Planner, Problem, Status, Termination, dist};
 
@@ -59,8 +61,8 @@ impl<'a, const D: usize> NavFn<'a, D> {
         })
     }
 
-    /// Run the law on the plant from rest at the problem's start.
-    fn run(&self, p: &Problem<D>, w: &mut Watch<D>) -> Run {
+    /// Run the law on the plant from rest at the problem's start, kicked by `kicks`.
+    fn run(&self, p: &Problem<D>, w: &mut Watch<D>, kicks: &[Kick<D>]) -> (Run, Recovery) {
         let nav = &self.tuned.nav;
         let law = Limited::new(
             nav,
@@ -86,9 +88,12 @@ impl<'a, const D: usize> NavFn<'a, D> {
             ..Default::default()
         };
         let clearance = |q: &[f64; D]| p.world.clearance(q).0;
-        let run = simulate_observed(&law, nav.destination(), &clearance, &p.start, &o, w);
-        w.finish();
-        run
+        if kicks.is_empty() {
+            let run = simulate_observed(&law, nav.destination(), &clearance, &p.start, &o, w);
+            w.finish();
+            return (run, Recovery::default());
+        }
+        run_kicked(&law, nav.destination(), &clearance, &p.start, &o, w, kicks)
     }
 }
 
@@ -133,7 +138,7 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
             return Plan::fail(Status::InvalidGoal, &clock);
         }
         let mut w = Watch::new(0.05);
-        let run = self.run(p, &mut w);
+        let (run, _) = self.run(p, &mut w, &[]);
         if let Ok(mut l) = self.last.lock() {
             *l = Some((p.start, p.goal, Execution::from_run(&run, &w)));
         }
@@ -195,7 +200,24 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
             return e;
         }
         let mut w = Watch::new(0.05);
-        let run = self.run(p, &mut w);
+        let (run, _) = self.run(p, &mut w, &[]);
         Execution::from_run(&run, &w)
+    }
+
+    /// The law runs on through the kicks: no replanning.
+    fn execute_disturbed(
+        &self,
+        p: &Problem<D>,
+        plan: &Plan<D>,
+        kicks: &[Kick<D>],
+        _stop: Termination,
+        _seed: u64,
+    ) -> (Execution<D>, Recovery) {
+        if plan.path.is_empty() {
+            return (Execution::none(), Recovery::default());
+        }
+        let mut w = Watch::new(0.05);
+        let (run, rec) = self.run(p, &mut w, kicks);
+        (Execution::from_run(&run, &w), rec)
     }
 }

@@ -226,6 +226,21 @@ pub fn integrate<S: System + ?Sized>(
     o: &OdeOptions,
     on_step: &mut dyn FnMut(&Step<S::Aux>) -> Flow,
 ) -> Outcome<S::Aux> {
+    integrate_from(sys, 0.0, y0, t_max, o, on_step)
+}
+
+/// [`integrate`] from `y0` at time `t0`. A fresh start: the first stage is evaluated at
+/// `(t0, y0)` (nothing is carried over from an earlier run, so the first-same-as-last stage
+/// of a state that jumped — a velocity kick — is never reused), and the first step is
+/// [`OdeOptions::first_step`]. The last step is shortened to end at `t_max`.
+pub fn integrate_from<S: System + ?Sized>(
+    sys: &S,
+    t0: f64,
+    y0: &[f64],
+    t_max: f64,
+    o: &OdeOptions,
+    on_step: &mut dyn FnMut(&Step<S::Aux>) -> Flow,
+) -> Outcome<S::Aux> {
     let n = sys.dim();
     debug_assert_eq!(y0.len(), n);
     let mut y = y0.to_vec();
@@ -233,7 +248,7 @@ pub fn integrate<S: System + ?Sized>(
     let mut yi = vec![0.0; n];
     let mut y5 = vec![0.0; n];
     let mut evals = 1;
-    let mut aux = match sys.eval(0.0, &y, &mut k[0]) {
+    let mut aux = match sys.eval(t0, &y, &mut k[0]) {
         Ok(a) => a,
         Err(e) => {
             return Outcome {
@@ -241,7 +256,7 @@ pub fn integrate<S: System + ?Sized>(
                     StageError::Outside => End::OutsideAtStart,
                     StageError::Failed(s) => End::Failed(s),
                 },
-                t: 0.0,
+                t: t0,
                 y,
                 aux: None,
                 steps: 0,
@@ -250,7 +265,7 @@ pub fn integrate<S: System + ?Sized>(
             };
         }
     };
-    let (mut t, mut h) = (0.0, o.first_step.min(o.max_step));
+    let (mut t, mut h) = (t0, o.first_step.min(o.max_step));
     let (mut steps, mut rejected) = (0usize, 0usize);
     let end = loop {
         if t >= t_max {

@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::ode::{End, Flow, OdeOptions, StageError, System, integrate};
+use super::ode::{End, Flow, OdeOptions, StageError, System, integrate_from};
 use crate::nav::{NavigationFunction, Potential};
 use crate::service::nav::natural_motion;
 use crate::world::Actuation;
@@ -280,133 +280,319 @@ pub fn simulate_observed<const D: usize, F: PointFeedback<D> + ?Sized>(
     o: &SimOptions,
     obs: &mut dyn Observer<D>,
 ) -> Run {
-    let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
-    let plant = PointPlant {
-        f,
-        limits: o.limits,
+    let mut m = match Motion::start(f, goal, clearance, start, o, obs) {
+        Ok(m) => m,
+        Err(run) => return *run,
     };
-    let mut y0 = vec![0.0; 2 * D];
-    y0[..D].copy_from_slice(start);
-    let mut min_clearance = clearance(start);
-    let mut traj = vec![start.to_vec()];
-    let mut stats = Effort::default();
-    let mut max_energy = f64::NAN;
-    let mut last_rec = 0.0;
-    let reached0 = dist(start) < o.tolerance;
-    let mut reached = reached0;
-    // The start's stage, for the observer and the statistics (the integrator evaluates it
-    // again as its first stage; this is one evaluation per run, not per step).
-    let first = {
-        let mut dy = vec![0.0; 2 * D];
-        plant.eval(0.0, &y0, &mut dy)
-    };
-    let first = match first {
-        Ok(s) => s,
-        Err(e) => {
-            return Run {
-                start: start.to_vec(),
-                reached: false,
-                collided: min_clearance < 0.0,
-                steps: 0,
-                time_s: 0.0,
-                min_clearance,
-                final_distance: dist(start),
-                trajectory: traj,
-                max_energy_ratio: f64::NAN,
-                max_u: f64::NAN,
-                failure: match e {
-                    StageError::Failed(s) => Some(s),
-                    StageError::Outside => None,
-                },
-                ..Default::default()
-            };
+    m.advance(f, o.max_time_s, obs, &mut |_| false);
+    m.finish()
+}
+
+/// An instant change of velocity (an impulse on the unit mass): at time `t`, `q̇ += dv`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kick<const D: usize> {
+    /// When, s.
+    pub t: f64,
+    /// The velocity added, m/s.
+    pub dv: [f64; D],
+}
+
+/// How a [`Motion::advance`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Leg {
+    /// Within the tolerance of the goal (the run is over).
+    Reached,
+    /// At the requested time.
+    Until,
+    /// The caller's condition held after a step.
+    Event,
+    /// The integration could not go on (a stage kept leaving the domain, too many steps, or
+    /// the controller failed): the run is over.
+    Ended,
+}
+
+/// One run of the plant in legs: the state, time and statistics carry over from one
+/// [`Motion::advance`] to the next, the feedback may change between legs (a tracker that
+/// replans), and [`Motion::kick`] changes the velocity between them. Each leg is a fresh
+/// integration from the current state ([`crate::sim::ode::integrate_from`]), so a jump of
+/// the state never reuses a stage computed before it. [`simulate_observed`] is one leg.
+pub struct Motion<'a, const D: usize> {
+    goal: [f64; D],
+    clearance: &'a dyn Fn(&[f64; D]) -> f64,
+    o: &'a SimOptions,
+    start: [f64; D],
+    /// Simulated time, s.
+    pub t: f64,
+    /// Position.
+    pub q: [f64; D],
+    /// Velocity.
+    pub dq: [f64; D],
+    min_clearance: f64,
+    /// Time of the last step that touched a true shape (−∞ if none), s.
+    pub last_contact_s: f64,
+    traj: Vec<Vec<f64>>,
+    stats: Effort,
+    max_energy: f64,
+    last_rec: f64,
+    reached: bool,
+    over: bool,
+    steps: usize,
+    failure: Option<String>,
+}
+
+impl<'a, const D: usize> Motion<'a, D> {
+    /// A motion from rest at `start` under `f` (evaluated once at the start for the observer
+    /// and the statistics); `Err` with the finished run when the start cannot be evaluated.
+    pub fn start<F: PointFeedback<D> + ?Sized>(
+        f: &F,
+        goal: [f64; D],
+        clearance: &'a dyn Fn(&[f64; D]) -> f64,
+        start: &[f64; D],
+        o: &'a SimOptions,
+        obs: &mut dyn Observer<D>,
+    ) -> Result<Self, Box<Run>> {
+        let plant = PointPlant {
+            f,
+            limits: o.limits,
+        };
+        let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
+        let mut y0 = vec![0.0; 2 * D];
+        y0[..D].copy_from_slice(start);
+        let min_clearance = clearance(start);
+        let reached = dist(start) < o.tolerance;
+        let first = {
+            let mut dy = vec![0.0; 2 * D];
+            plant.eval(0.0, &y0, &mut dy)
+        };
+        let first = match first {
+            Ok(s) => s,
+            Err(e) => {
+                return Err(Box::new(Run {
+                    start: start.to_vec(),
+                    reached: false,
+                    collided: min_clearance < 0.0,
+                    steps: 0,
+                    time_s: 0.0,
+                    min_clearance,
+                    final_distance: dist(start),
+                    trajectory: vec![start.to_vec()],
+                    max_energy_ratio: f64::NAN,
+                    max_u: f64::NAN,
+                    failure: match e {
+                        StageError::Failed(s) => Some(s),
+                        StageError::Outside => None,
+                    },
+                    ..Default::default()
+                }));
+            }
+        };
+        let mut stats = Effort::default();
+        stats.start(&first.u, first.clipped);
+        obs.observe(&Sample {
+            t: 0.0,
+            step: 0,
+            q: *start,
+            dq: [0.0; D],
+            phi: first.phi,
+            u: first.u,
+            clearance: min_clearance,
+        });
+        Ok(Motion {
+            goal,
+            clearance,
+            o,
+            start: *start,
+            t: 0.0,
+            q: *start,
+            dq: [0.0; D],
+            min_clearance,
+            last_contact_s: if min_clearance > 0.0 {
+                f64::NEG_INFINITY
+            } else {
+                0.0
+            },
+            traj: vec![start.to_vec()],
+            stats,
+            max_energy: f64::NAN.max(first.phi),
+            last_rec: 0.0,
+            reached,
+            over: false,
+            steps: 0,
+            failure: None,
+        })
+    }
+
+    /// Whether the run is over (at the goal, or the integration ended).
+    pub fn is_over(&self) -> bool {
+        self.reached || self.over
+    }
+
+    /// Whether the run came within the tolerance of the goal.
+    pub fn reached(&self) -> bool {
+        self.reached
+    }
+
+    /// Integrate under `f` from the current state until time `until`, the goal, or a step
+    /// after which `stop` holds.
+    pub fn advance<F: PointFeedback<D> + ?Sized>(
+        &mut self,
+        f: &F,
+        until: f64,
+        obs: &mut dyn Observer<D>,
+        stop: &mut dyn FnMut(&Sample<D>) -> bool,
+    ) -> Leg {
+        if self.reached {
+            return Leg::Reached;
         }
-    };
-    max_energy = max_energy.max(first.phi);
-    stats.start(&first.u, first.clipped);
-    obs.observe(&Sample {
-        t: 0.0,
-        step: 0,
-        q: *start,
-        dq: [0.0; D],
-        phi: first.phi,
-        u: first.u,
-        clearance: min_clearance,
-    });
-    let mut last = (*start, [0.0; D]);
-    let ode = OdeOptions {
-        rtol: o.rtol,
-        atol: o.atol.max(1e-300),
-        max_step: o.max_step_s,
-        ..Default::default()
-    };
-    let t_max = if reached0 { 0.0 } else { o.max_time_s };
-    let mut mid = [0.0; D];
-    let out = integrate(&plant, &y0, t_max, &ode, &mut |s| {
-        let q1: [f64; D] = std::array::from_fn(|i| s.y1[i]);
-        let dq1: [f64; D] = std::array::from_fn(|i| s.y1[D + i]);
-        let c_end = clearance(&q1);
-        s.interpolate(0.5, &mut mid);
-        let mut c = c_end.min(clearance(&mid));
-        let travel = (0..D)
-            .map(|i| (s.y1[i] - s.y0[i]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        if c < travel {
-            for th in [0.25, 0.75] {
-                s.interpolate(th, &mut mid);
-                c = c.min(clearance(&mid));
+        if self.over {
+            return Leg::Ended;
+        }
+        let plant = PointPlant {
+            f,
+            limits: self.o.limits,
+        };
+        let goal = self.goal;
+        let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
+        let mut y0 = vec![0.0; 2 * D];
+        y0[..D].copy_from_slice(&self.q);
+        y0[D..].copy_from_slice(&self.dq);
+        let ode = OdeOptions {
+            rtol: self.o.rtol,
+            atol: self.o.atol.max(1e-300),
+            max_step: self.o.max_step_s,
+            ..Default::default()
+        };
+        let (o, clearance) = (self.o, self.clearance);
+        let mut mid = [0.0; D];
+        let mut event = false;
+        let out = integrate_from(&plant, self.t, &y0, until, &ode, &mut |s| {
+            let q1: [f64; D] = std::array::from_fn(|i| s.y1[i]);
+            let dq1: [f64; D] = std::array::from_fn(|i| s.y1[D + i]);
+            let c_end = clearance(&q1);
+            s.interpolate(0.5, &mut mid);
+            let mut c = c_end.min(clearance(&mid));
+            let travel = (0..D)
+                .map(|i| (s.y1[i] - s.y0[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if c < travel {
+                for th in [0.25, 0.75] {
+                    s.interpolate(th, &mut mid);
+                    c = c.min(clearance(&mid));
+                }
+            }
+            self.min_clearance = self.min_clearance.min(c);
+            let t = s.t1();
+            if !(c > 0.0) {
+                self.last_contact_s = t;
+            }
+            let a = s.aux;
+            self.max_energy = self
+                .max_energy
+                .max((0.5 * norm(&dq1).powi(2) + o.kp * a.phi) / o.kp);
+            self.stats.step(&a.u, a.clipped, s.h, norm(&dq1));
+            let sample = Sample {
+                t,
+                step: self.steps + s.count,
+                q: q1,
+                dq: dq1,
+                phi: a.phi,
+                u: a.u,
+                clearance: c_end,
+            };
+            obs.observe(&sample);
+            if o.record && t - self.last_rec >= o.max_step_s * 0.999 {
+                self.traj.push(q1.to_vec());
+                self.last_rec = t;
+            }
+            (self.q, self.dq) = (q1, dq1);
+            self.reached = dist(&q1) < o.tolerance;
+            if self.reached {
+                return Flow::Stop;
+            }
+            event = stop(&sample);
+            if event { Flow::Stop } else { Flow::Continue }
+        });
+        self.steps += out.steps;
+        self.t = out.t;
+        match out.end {
+            _ if self.reached => Leg::Reached,
+            End::Stopped if event => Leg::Event,
+            End::FinalTime => Leg::Until,
+            // The last step of the leg fell below the smallest step only because the leg's
+            // end was that close.
+            End::StepTooSmall if until - out.t <= 1e-9 * until.abs().max(1.0) => Leg::Until,
+            e => {
+                if let End::Failed(s) = e {
+                    self.failure = Some(s);
+                }
+                self.over = true;
+                Leg::Ended
             }
         }
-        min_clearance = min_clearance.min(c);
-        let t = s.t1();
-        let a = s.aux;
-        max_energy = max_energy.max((0.5 * norm(&dq1).powi(2) + o.kp * a.phi) / o.kp);
-        stats.step(&a.u, a.clipped, s.h, norm(&dq1));
-        obs.observe(&Sample {
-            t,
-            step: s.count,
-            q: q1,
-            dq: dq1,
-            phi: a.phi,
-            u: a.u,
-            clearance: c_end,
-        });
-        if o.record && t - last_rec >= o.max_step_s * 0.999 {
-            traj.push(q1.to_vec());
-            last_rec = t;
+    }
+
+    /// Add `dv` to the velocity now (an impulse), and evaluate `f` at the new state so that
+    /// the observer sees it and the command's jump is not counted as jerk.
+    pub fn kick<F: PointFeedback<D> + ?Sized>(
+        &mut self,
+        f: &F,
+        dv: &[f64; D],
+        obs: &mut dyn Observer<D>,
+    ) {
+        for i in 0..D {
+            self.dq[i] += dv[i];
         }
-        last = (q1, dq1);
-        reached = dist(&q1) < o.tolerance;
-        if reached { Flow::Stop } else { Flow::Continue }
-    });
-    let failure = match out.end {
-        End::Failed(s) => Some(s),
-        _ => None,
-    };
-    let q_end = last.0;
-    if o.record && traj.last().map(|p| p.as_slice()) != Some(&q_end[..]) {
-        traj.push(q_end.to_vec());
+        let plant = PointPlant {
+            f,
+            limits: self.o.limits,
+        };
+        let mut y = vec![0.0; 2 * D];
+        y[..D].copy_from_slice(&self.q);
+        y[D..].copy_from_slice(&self.dq);
+        let mut dy = vec![0.0; 2 * D];
+        if let Ok(s) = plant.eval(self.t, &y, &mut dy) {
+            self.stats.restart(&s.u, s.clipped);
+            obs.observe(&Sample {
+                t: self.t,
+                step: self.steps,
+                q: self.q,
+                dq: self.dq,
+                phi: s.phi,
+                u: s.u,
+                clearance: (self.clearance)(&self.q),
+            });
+        }
     }
-    if !o.record {
-        traj.clear();
-    }
-    Run {
-        start: start.to_vec(),
-        reached,
-        collided: min_clearance < 0.0,
-        steps: out.steps,
-        time_s: out.t,
-        min_clearance,
-        final_distance: dist(&q_end),
-        trajectory: traj,
-        max_energy_ratio: max_energy,
-        max_u: stats.max_u,
-        effort: stats.effort,
-        jerk: stats.jerk,
-        saturated_s: stats.saturated_s,
-        max_speed: stats.max_speed,
-        failure,
+
+    /// The run.
+    pub fn finish(self) -> Run {
+        let goal = self.goal;
+        let dist = |q: &[f64; D]| (0..D).map(|i| (q[i] - goal[i]).powi(2)).sum::<f64>().sqrt();
+        let mut traj = self.traj;
+        if self.o.record && traj.last().map(|p| p.as_slice()) != Some(&self.q[..]) {
+            traj.push(self.q.to_vec());
+        }
+        if !self.o.record {
+            traj.clear();
+        }
+        Run {
+            start: self.start.to_vec(),
+            reached: self.reached,
+            collided: self.min_clearance < 0.0,
+            steps: self.steps,
+            time_s: self.t,
+            min_clearance: self.min_clearance,
+            final_distance: dist(&self.q),
+            trajectory: traj,
+            max_energy_ratio: self.max_energy,
+            max_u: self.stats.max_u,
+            effort: self.stats.effort,
+            jerk: self.stats.jerk,
+            saturated_s: self.stats.saturated_s,
+            max_speed: self.stats.max_speed,
+            failure: self.failure,
+        }
     }
 }
 
@@ -432,6 +618,16 @@ impl Effort {
     pub fn start(&mut self, u: &[f64], clipped: bool) {
         self.max_u = u.iter().map(|x| x * x).sum::<f64>().sqrt();
         self.last_u = u.to_vec();
+        self.last_clipped = clipped;
+    }
+
+    /// A new command after the state jumped (an impulse): it becomes the reference of the
+    /// next step's difference, so the jump itself is not counted as jerk.
+    pub fn restart(&mut self, u: &[f64], clipped: bool) {
+        let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        self.max_u = self.max_u.max(n);
+        self.last_u.clear();
+        self.last_u.extend_from_slice(u);
         self.last_clipped = clipped;
     }
 
