@@ -131,6 +131,7 @@ pub fn run_remote<const D: usize>(
         a_max: o.limits.acceleration,
         v_max: o.limits.speed,
         trial: None,
+        disturb: o.disturb.map(|d| d.to_string()),
         paths: Some(true),
     };
     std::thread::scope(|scope| {

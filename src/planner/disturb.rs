@@ -39,6 +39,13 @@ pub struct Impulses {
 /// Mixed into the trial's seed, so that the kicks are not drawn from the planner's stream.
 const SALT: u64 = 0x6b69_636b_7300_0000;
 
+/// `N,MAG`, what [`Impulses::parse`] reads back to the same value.
+impl std::fmt::Display for Impulses {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{}", self.count, self.magnitude)
+    }
+}
+
 impl Impulses {
     /// The kick size when none is given: half the speed limit.
     pub const DEFAULT_MAGNITUDE: f64 = 0.5;

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::ServiceError;
 use super::nav::{AnyService, WorldService};
 use crate::arena::{self, ArenaOptions, Summary, Trial};
+use crate::planner::disturb::Impulses;
 use crate::planner::{NAMES, Termination};
 use crate::sim::limited::Law;
 use crate::world::Actuation;
@@ -52,6 +53,10 @@ pub struct ArenaRequest {
     /// sends.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trial: Option<usize>,
+    /// Disturbed runs, `"N"` or `"N,MAG"` as `natmo arena --disturb`: N velocity kicks per
+    /// execution of MAG × the speed limit (default 0.5); absent, undisturbed runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturb: Option<String>,
     /// Also return every row's path (the executed motion, sampled), for plots.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub paths: Option<bool>,
@@ -146,7 +151,14 @@ impl ArenaRequest {
                     .replace("speed", "field \"v_max\""),
             )
         })?;
+        let disturb = self
+            .disturb
+            .as_deref()
+            .map(Impulses::parse)
+            .transpose()
+            .map_err(|e| ServiceError::bad(format!("field \"disturb\": {e}")))?;
         Ok(ArenaOptions {
+            disturb,
             planners,
             trials,
             seed: self.seed.unwrap_or(0),
