@@ -314,3 +314,85 @@ fn navfn_solves_every_suite_world_and_apf_stalls_on_the_traps() {
     assert!(err.contains("nope") && err.contains("traps"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The named columns of results.csv, one vector per row.
+fn columns(out: &Path, names: &[&str]) -> Vec<Vec<String>> {
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).unwrap())
+        .collect();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            idx.iter().map(|&i| f[i].to_string()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_arms_suite_runs_every_planner_in_joint_space() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("natmo-arms-{}", std::process::id()));
+    let planners = ["navfn", "apf", "rrt_connect", "astar", "prm"];
+    let o = natmo(
+        root,
+        &[
+            "arena",
+            "--suite",
+            "arms",
+            "--trials",
+            "3",
+            "--time-limit",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    // Both arm worlds certified and ran, named after their arms.
+    for (w, urdf) in [
+        ("rr-cspace", "robots/rr.urdf"),
+        ("planar3-cspace", "robots/planar3.urdf"),
+    ] {
+        let line = format!("| {w} | `{urdf}` | yes |");
+        assert!(report.contains(&line), "{line} not in {report}");
+    }
+    assert!(report.contains("2 world(s)"), "{report}");
+    let rows = columns(
+        &out,
+        &[
+            "world",
+            "planner",
+            "status",
+            "contact",
+            "solved",
+            "exec_contact",
+        ],
+    );
+    let mut worlds: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+    worlds.dedup();
+    assert_eq!(worlds, ["rr-cspace", "planar3-cspace"]);
+    for w in ["rr-cspace", "planar3-cspace"] {
+        for p in planners {
+            let n = rows.iter().filter(|r| r[0] == w && r[1] == p).count();
+            assert_eq!(n, 3, "{w} {p}");
+        }
+        // navfn: every trial exact, its path and its execution free of contact with the
+        // C-obstacles' true shapes (the arm's parry distance).
+        for r in rows.iter().filter(|r| r[0] == w && r[1] == "navfn") {
+            assert_eq!(
+                (r[2].as_str(), r[3].as_str(), r[4].as_str(), r[5].as_str()),
+                ("exact", "false", "true", "false"),
+                "{r:?}"
+            );
+        }
+    }
+    // The 3-D world's OMPL log says so.
+    let log = std::fs::read_to_string(out.join("ompl/planar3-cspace.log")).unwrap();
+    assert!(log.contains("dimension INTEGER = 3"), "{log}");
+    let _ = std::fs::remove_dir_all(&out);
+}

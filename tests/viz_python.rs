@@ -1,7 +1,8 @@
 //! `natmo demo --rerun save=…` read back with Rerun's own tools from the pinned
 //! `rerun-sdk==0.36.3`: `rerun rrd verify` passes on the recording and on the committed
 //! dashboards, and `tests/python/check_rrd.py` (rerun.experimental.RrdReader) finds every
-//! scene with sensible values.
+//! scene with sensible values. `natmo arena --rerun FILE.rrd` the same way, against its
+//! results.csv (`tests/python/check_arena_rrd.py`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -86,5 +87,82 @@ fn the_demo_recording_reads_back_with_rerun_tools() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(out.contains(" 0 problems"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_arena_recording_reads_back_with_rerun_tools() {
+    let py = python();
+    let bin = py.parent().unwrap();
+    let dir = std::env::temp_dir().join(format!("natmo-arena-rrd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("arena.rrd");
+    let natmo = || {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_natmo"));
+        c.current_dir(root())
+            .env("NATMO_CACHE_DIR", root().join("target/test-cache"));
+        c
+    };
+    // A planar and a 3-D world, three planners, three trials; a bare FILE.rrd is save=FILE.
+    let mut arena = natmo();
+    arena
+        .args([
+            "arena",
+            "--worlds",
+            "worlds/me570.toml",
+            "worlds/spatial.toml",
+        ])
+        .args(["--planners", "navfn,apf,rrt_connect", "--trials", "3"])
+        .args(["--time-limit", "2", "--out"])
+        .arg(&dir)
+        .arg("--rerun")
+        .arg(&rrd);
+    let o = run(arena, 600);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut verify = Command::new(bin.join("rerun"));
+    verify
+        .args(["rrd", "verify"])
+        .arg(&rrd)
+        .env("RERUN_ANALYTICS", "off");
+    let o = run(verify, 120);
+    assert!(
+        o.status.success(),
+        "rerun rrd verify: {}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut check = Command::new(&py);
+    check
+        .arg(root().join("tests/python/check_arena_rrd.py"))
+        .arg(&rrd)
+        .arg(dir.join("results.csv"));
+    let o = run(check, 300);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.contains(" 0 problems"), "{out}");
+    for w in ["me570", "spatial"] {
+        for p in ["navfn", "apf", "rrt_connect"] {
+            let line = format!("{w} {p}: 3 trials");
+            assert!(out.contains(&line), "{line} not in {out}");
+        }
+    }
+    // A bad sink: one line naming the flag, exit 2, before any work.
+    let mut bad = natmo();
+    bad.args([
+        "arena",
+        "--worlds",
+        "worlds/me570.toml",
+        "--rerun",
+        "nowhere",
+    ]);
+    let o = run(bad, 60);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("--rerun nowhere"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -20,7 +20,8 @@ pub struct ArenaArgs {
     pub worlds: Vec<PathBuf>,
     /// A suite of worlds: `bundled` (every world in worlds/), `generated` (seeded random
     /// sphere and star worlds, written to OUT/worlds/), `traps` (suites/traps/: worlds where
-    /// potential fields stall).
+    /// potential fields stall), `arms` (the C-space star worlds of the RR and 3-joint arms,
+    /// in joint space).
     #[arg(long, value_name = "NAME")]
     pub suite: Option<String>,
     /// Planners, comma-separated (navfn, apf, rrt_connect, astar, prm; `navfn:LAW` runs the
@@ -69,6 +70,10 @@ pub struct ArenaArgs {
     /// Tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
+    /// Rerun output: every world's shapes and goal and every trial's executed motion, one
+    /// colour per planner (`arena/{world}/{planner}/trial_{i}`).
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// One world's part of the arena: its rows and what the logs and plots need.
@@ -83,6 +88,13 @@ struct WorldRun {
     seconds: f64,
 }
 
+/// Where a world's arena goes besides the report: trials over the bus, trajectories to Rerun.
+#[derive(Clone, Copy)]
+struct Sinks<'a> {
+    remote: Option<&'a natmo::bus::Client>,
+    rec: Option<&'a natmo::viz::rr::RecordingStream>,
+}
+
 fn one<const D: usize>(
     w: &World<D>,
     text: &str,
@@ -90,7 +102,7 @@ fn one<const D: usize>(
     cache: &CertCache,
     o: &ArenaOptions,
     skippable: bool,
-    remote: Option<&natmo::bus::Client>,
+    sinks: Sinks<'_>,
 ) -> Result<Option<WorldRun>, CliError> {
     let opts = a.tune.options(D)?;
     let sp = super::spinner(&format!("{}: certifying", w.name));
@@ -115,7 +127,7 @@ fn one<const D: usize>(
         pb.set_style(style);
     }
     let t0 = std::time::Instant::now();
-    let rows = match remote {
+    let rows = match sinks.remote {
         None => run_world(w, &t, o, &mut || pb.inc(1)).map_err(CliError::usage)?,
         Some(client) => {
             let starts = natmo::arena::starts(w, &t, o);
@@ -147,6 +159,9 @@ fn one<const D: usize>(
     };
     let seconds = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
+    if let Some(rec) = sinks.rec {
+        natmo::viz::rr::arena::log_world(rec, w, &rows, &o.planners);
+    }
     let mut params = Vec::new();
     for n in &o.planners {
         let p = by_name::<D>(n, Some(&t)).map_err(CliError::usage)?;
@@ -185,6 +200,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     // (file, from a suite: skipped with a note when it does not certify)
     let mut files: Vec<(PathBuf, bool)> = a.worlds.iter().map(|f| (f.clone(), false)).collect();
     let mut generated = Vec::new();
+    let mut arms = false;
     match a.suite.as_deref() {
         None => {}
         Some("bundled") => files.extend(
@@ -192,6 +208,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
                 .into_iter()
                 .map(|f| (f, true)),
         ),
+        Some("arms") => arms = true,
         Some("traps") => files.extend(
             super::world_files(std::path::Path::new(natmo::arena::suites::TRAPS_DIR))?
                 .into_iter()
@@ -214,13 +231,13 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
         }
         Some(s) => {
             return Err(CliError::usage(format!(
-                "--suite: unknown suite \"{s}\" (suites: bundled, generated, traps)"
+                "--suite: unknown suite \"{s}\" (suites: arms, bundled, generated, traps)"
             )));
         }
     }
-    if files.is_empty() {
+    if files.is_empty() && !arms {
         return Err(CliError::usage(
-            "no worlds: pass --worlds FILE... or --suite bundled|generated|traps",
+            "no worlds: pass --worlds FILE... or --suite arms|bundled|generated|traps",
         ));
     }
     let cache = if a.no_cache {
@@ -261,6 +278,11 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
                 .map_err(|e| CliError::usage(e.message.replace("--connect", "--remote")))?,
         ),
     };
+    let rec = a.rerun.open("arena")?;
+    let sinks = Sinks {
+        remote: client.as_ref(),
+        rec: rec.as_ref(),
+    };
     let started = std::time::SystemTime::now();
     let mut runs = Vec::new();
     let mut ran: Vec<PathBuf> = Vec::new();
@@ -271,8 +293,8 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| CliError::usage(format!("{}: {e}", f.display())))?;
         let w = super::load_world(f)?;
         let got = match &w {
-            AnyWorld::D2(w) => one(w, &text, &a, &cache, &o, *skippable, client.as_ref())?,
-            AnyWorld::D3(w) => one(w, &text, &a, &cache, &o, *skippable, client.as_ref())?,
+            AnyWorld::D2(w) => one(w, &text, &a, &cache, &o, *skippable, sinks)?,
+            AnyWorld::D3(w) => one(w, &text, &a, &cache, &o, *skippable, sinks)?,
         };
         census.push((w.name().to_string(), f.clone(), got.is_some()));
         match got {
@@ -286,6 +308,32 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
                 f.display()
             ),
         }
+    }
+    let mut arm_note = String::new();
+    if arms {
+        arm_note = arm_suite(
+            &a,
+            &cache,
+            &o,
+            rec.as_ref(),
+            &mut runs,
+            &mut ran,
+            &mut census,
+        )?;
+    }
+    if let Some(rec) = rec {
+        let worlds: Vec<(String, usize)> = runs
+            .iter()
+            .map(|r| (r.outline.name.clone(), r.dim))
+            .collect();
+        let d = natmo::viz::rr::arena::dashboard(&worlds, &o.planners);
+        if let Err(e) = d
+            .blueprint()
+            .send(&rec, rerun::blueprint::BlueprintActivation::default())
+        {
+            eprintln!("natmo: rerun: {e}");
+        }
+        super::close_recording(Some(rec));
     }
     let rows: Vec<Trial> = runs.iter().flat_map(|r| r.rows.iter().cloned()).collect();
     let summaries = summarise(&rows);
@@ -309,6 +357,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
             if *ok { "yes" } else { "no: skipped" }
         ));
     }
+    worlds.push_str(&arm_note);
     if !generated.is_empty() {
         worlds.push_str(&format!(
             "\nThe generated worlds are written next to this report, in `{}`: `natmo check FILE` \
@@ -340,7 +389,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
          `world`); either goes through `ompl_benchmark_statistics.py` into the `benchmark.db` \
          that Planner Arena (plannerarena.org) plots — one or the other, not both, or every run \
          counts twice.\n",
-        files.len(),
+        census.len(),
         a.planners.join(", "),
         a.trials,
         a.seed,
@@ -355,6 +404,82 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
         a.out.join("ompl.log").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The `arms` suite: build each arm's C-space world, certify it (through the cache) and run
+/// the planners on it, as [`one`] does for a file; a world that cannot be built or does not
+/// certify is skipped with a note. Returns the report's paragraph on the arm worlds.
+fn arm_suite(
+    a: &ArenaArgs,
+    cache: &CertCache,
+    o: &ArenaOptions,
+    rec: Option<&natmo::viz::rr::RecordingStream>,
+    runs: &mut Vec<WorldRun>,
+    ran: &mut Vec<PathBuf>,
+    census: &mut Vec<(String, PathBuf, bool)>,
+) -> Result<String, CliError> {
+    use natmo::arena::suites::{ARMS, arm_world};
+    let root = std::path::Path::new(".");
+    let mut lines = Vec::new();
+    for p in &ARMS {
+        let sp = super::spinner(&format!("{}: building its C-space world", p.urdf));
+        let t0 = std::time::Instant::now();
+        let got = match p.goal.len() {
+            2 => arm_world::<2>(root, p).map(|w| {
+                let s = (w.source.clone(), w.lipschitz, t0.elapsed().as_secs_f64());
+                sp.finish_and_clear();
+                (
+                    w.world.name.clone(),
+                    s,
+                    one(&w.world, &w.key, a, cache, o, true, rec),
+                )
+            }),
+            _ => arm_world::<3>(root, p).map(|w| {
+                let s = (w.source.clone(), w.lipschitz, t0.elapsed().as_secs_f64());
+                sp.finish_and_clear();
+                (
+                    w.world.name.clone(),
+                    s,
+                    one(&w.world, &w.key, a, cache, o, true, rec),
+                )
+            }),
+        };
+        sp.finish_and_clear();
+        match got {
+            Err(e) => {
+                eprintln!("{}: skipped, no C-space star world: {e}", p.urdf);
+                census.push((p.urdf.to_string(), PathBuf::from(p.urdf), false));
+                lines.push(format!("- `{}`: no C-space star world ({e}).", p.urdf));
+            }
+            Ok((name, (source, lip, build_s), r)) => {
+                let r = r?;
+                census.push((name.clone(), PathBuf::from(p.urdf), r.is_some()));
+                lines.push(format!(
+                    "- `{name}`: {source}; built in {build_s:.2} s, L = {lip:.3} m/rad."
+                ));
+                match r {
+                    Some(r) => {
+                        runs.push(r);
+                        ran.push(PathBuf::from(p.urdf));
+                    }
+                    None => eprintln!(
+                        "{name}: skipped, the navigation function is not certified \
+                         (natmo cspace {} --obstacles {} says why)",
+                        p.urdf, p.obstacles
+                    ),
+                }
+            }
+        }
+    }
+    Ok(format!(
+        "\nThe arm worlds are `natmo cspace`'s C-space star worlds, in joint space (rad): the \
+         workspace is the ball inscribed in the joint limits, the obstacles the star \
+         C-obstacles, and a C-obstacle's true shape is the arm's parry distance to what it \
+         touches (the true link shapes) divided by `L`, the bound on how fast that distance \
+         changes with the joints, so a clearance `c` means no contact within `c` rad. The \
+         plant is the unit mass in joint space under the same limits (rad/s², rad/s):\n\n{}\n",
+        lines.join("\n")
+    ))
 }
 
 fn write_file(path: &std::path::Path, bytes: &[u8]) -> Result<(), CliError> {

@@ -1,7 +1,7 @@
 //! Everything natmo computes, in the Rerun viewer: worlds and their navigation functions
 //! ([`world`]), runs as they go ([`run`]), arms ([`arm`]), satellites ([`satellite`]), the
-//! service's clients and load ([`service`]), and one blueprint per kind of scene
-//! ([`dashboards`]).
+//! service's clients and load ([`service`]), the planner arena's trajectories ([`arena`]),
+//! and one blueprint per kind of scene ([`dashboards`]).
 //!
 //! The math never imports this room: simulations call an [`Observer`](crate::sim::Observer)
 //! they are handed, the service a [`service::ServiceLog`]. Timelines: `sim_time` (seconds of
@@ -9,6 +9,7 @@
 //! the service. Entity paths are part of the interface: `docs/interface.md` ("Rerun
 //! recordings") lists them, and `tests/viz_rerun.rs` snapshots them.
 
+pub mod arena;
 pub mod arm;
 pub mod dashboards;
 pub mod run;
@@ -20,7 +21,7 @@ use std::path::PathBuf;
 
 pub use rerun::RecordingStream;
 
-/// Where a recording goes (`--rerun save=FILE | connect[=URL] | spawn`).
+/// Where a recording goes (`--rerun save=FILE | FILE.rrd | connect[=URL] | spawn`).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Sink {
     /// An `.rrd` file.
@@ -40,8 +41,10 @@ impl std::str::FromStr for Sink {
             Some(("connect", u)) if !u.is_empty() => Ok(Sink::Connect(Some(u.to_string()))),
             None if s == "connect" => Ok(Sink::Connect(None)),
             None if s == "spawn" => Ok(Sink::Spawn),
+            // A bare recording file name is `save=` it.
+            None if s.len() > 4 && s.ends_with(".rrd") => Ok(Sink::Save(PathBuf::from(s))),
             _ => Err(format!(
-                "--rerun {s}: expected save=FILE, connect, connect=URL or spawn"
+                "--rerun {s}: expected save=FILE, FILE.rrd, connect, connect=URL or spawn"
             )),
         }
     }

@@ -162,9 +162,58 @@ pub fn log_shapes<const D: usize>(
     w: &World<D>,
     scene: &WorldScene,
 ) -> f64 {
+    shapes(rec, root, w, scene, false)
+}
+
+/// [`log_shapes`] for a 2-D view: a planar world's outlines as `LineStrips2D` and its
+/// destination as `Points2D` (a 3-D world as [`log_shapes`] logs it).
+pub fn log_shapes_2d<const D: usize>(
+    rec: &RecordingStream,
+    root: &str,
+    w: &World<D>,
+    scene: &WorldScene,
+) -> f64 {
+    shapes(rec, root, w, scene, D == 2)
+}
+
+/// Planar strips (`z = 0`) as a 2-D or a 3-D archetype.
+fn strips(
+    flat: bool,
+    s: Vec<Vec<[f32; 3]>>,
+    color: rerun::Color,
+    points: f32,
+) -> Box<dyn rerun::AsComponents> {
+    let radius = rerun::components::Radius::new_ui_points(points);
+    if flat {
+        Box::new(
+            rerun::LineStrips2D::new(
+                s.into_iter()
+                    .map(|v| v.into_iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>()),
+            )
+            .with_colors([color])
+            .with_radii([radius]),
+        )
+    } else {
+        Box::new(
+            rerun::LineStrips3D::new(s)
+                .with_colors([color])
+                .with_radii([radius]),
+        )
+    }
+}
+
+fn shapes<const D: usize>(
+    rec: &RecordingStream,
+    root: &str,
+    w: &World<D>,
+    scene: &WorldScene,
+    flat: bool,
+) -> f64 {
     let prefix = &format!("{root}world");
     let region = crate::certify::region(w);
-    log_static(rec, prefix, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
+    if !flat {
+        log_static(rec, prefix, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
+    }
     let (lo, hi) = (region.lo, region.hi);
     let size = (0..D).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
     // Boundaries: the true shapes and the fitted envelopes.
@@ -182,9 +231,7 @@ pub fn log_shapes<const D: usize>(
         log_static(
             rec,
             &format!("{base}/envelope"),
-            &rerun::LineStrips3D::new(env)
-                .with_colors([rerun::Color::from_rgb(60, 110, 200)])
-                .with_radii([rerun::components::Radius::new_ui_points(1.0)]),
+            &*strips(flat, env, rerun::Color::from_rgb(60, 110, 200), 1.0),
         );
         if D == 2 {
             let truth = &b.truth;
@@ -210,9 +257,12 @@ pub fn log_shapes<const D: usize>(
             log_static(
                 rec,
                 &format!("{base}/true"),
-                &rerun::LineStrips3D::new(outline(&f, olo, ohi, n.max(16)))
-                    .with_colors([rerun::Color::from_rgb(30, 30, 30)])
-                    .with_radii([rerun::components::Radius::new_ui_points(1.5)]),
+                &*strips(
+                    flat,
+                    outline(&f, olo, ohi, n.max(16)),
+                    rerun::Color::from_rgb(30, 30, 30),
+                    1.5,
+                ),
             );
         } else if k > 0
             && let Some(s) = b.truth.surface()
@@ -227,14 +277,27 @@ pub fn log_shapes<const D: usize>(
             );
         }
     }
-    log_static(
-        rec,
-        &format!("{prefix}/destination"),
-        &rerun::Points3D::new([p3(&w.destination)])
-            .with_colors([rerun::Color::from_rgb(20, 60, 230)])
-            .with_radii([(0.012 * size) as f32])
-            .with_labels(["destination"]),
-    );
+    let (blue, r) = (rerun::Color::from_rgb(20, 60, 230), (0.012 * size) as f32);
+    let d = p3(&w.destination);
+    if flat {
+        log_static(
+            rec,
+            &format!("{prefix}/destination"),
+            &rerun::Points2D::new([[d[0], d[1]]])
+                .with_colors([blue])
+                .with_radii([r])
+                .with_labels(["destination"]),
+        );
+    } else {
+        log_static(
+            rec,
+            &format!("{prefix}/destination"),
+            &rerun::Points3D::new([d])
+                .with_colors([blue])
+                .with_radii([r])
+                .with_labels(["destination"]),
+        );
+    }
     size
 }
 
