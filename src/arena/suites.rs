@@ -105,7 +105,7 @@ impl<const D: usize> TrueShape<D> for JointClearance<D> {
 #[derive(Debug)]
 pub struct ArmWorld<const D: usize> {
     /// The C-space star world (named `<arm>-cspace`; its `path` is the URDF), with every
-    /// C-obstacle's true shape in rad ([`JointClearance`]).
+    /// C-obstacle's true shape in rad (the parry distance divided by `lipschitz`).
     pub world: World<D>,
     /// What the world is made from (the URDF's and the obstacle file's text, the goal, the
     /// options): the certificate cache's key text.
