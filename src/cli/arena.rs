@@ -311,15 +311,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     }
     let mut arm_note = String::new();
     if arms {
-        arm_note = arm_suite(
-            &a,
-            &cache,
-            &o,
-            rec.as_ref(),
-            &mut runs,
-            &mut ran,
-            &mut census,
-        )?;
+        arm_note = arm_suite(&a, &cache, &o, sinks, &mut runs, &mut ran, &mut census)?;
     }
     if let Some(rec) = rec {
         let worlds: Vec<(String, usize)> = runs
@@ -413,7 +405,7 @@ fn arm_suite(
     a: &ArenaArgs,
     cache: &CertCache,
     o: &ArenaOptions,
-    rec: Option<&natmo::viz::rr::RecordingStream>,
+    sinks: Sinks<'_>,
     runs: &mut Vec<WorldRun>,
     ran: &mut Vec<PathBuf>,
     census: &mut Vec<(String, PathBuf, bool)>,
@@ -421,6 +413,16 @@ fn arm_suite(
     use natmo::arena::suites::{ARMS, arm_world};
     let root = std::path::Path::new(".");
     let mut lines = Vec::new();
+    if sinks.remote.is_some() {
+        eprintln!(
+            "arena: the arms suite runs in this process (its C-space worlds are built here, no \
+             service serves them)"
+        );
+    }
+    let sinks = Sinks {
+        remote: None,
+        ..sinks
+    };
     for p in &ARMS {
         let sp = super::spinner(&format!("{}: building its C-space world", p.urdf));
         let t0 = std::time::Instant::now();
@@ -431,7 +433,7 @@ fn arm_suite(
                 (
                     w.world.name.clone(),
                     s,
-                    one(&w.world, &w.key, a, cache, o, true, rec),
+                    one(&w.world, &w.key, a, cache, o, true, sinks),
                 )
             }),
             _ => arm_world::<3>(root, p).map(|w| {
@@ -440,7 +442,7 @@ fn arm_suite(
                 (
                     w.world.name.clone(),
                     s,
-                    one(&w.world, &w.key, a, cache, o, true, rec),
+                    one(&w.world, &w.key, a, cache, o, true, sinks),
                 )
             }),
         };

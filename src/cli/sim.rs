@@ -44,8 +44,9 @@ pub struct SimArgs {
     /// Speed limit, m/s (overrides the world's `[limits]`).
     #[arg(long, value_name = "M_PER_S")]
     pub v_max: Option<f64>,
-    /// The law under the limits: natural (clipped by the plant), apriori, energy, speed
-    /// (default: speed when there are limits, natural otherwise).
+    /// The law under the limits: natural (clipped by the plant), apriori, energy, speed,
+    /// governor (default: speed when there are limits, natural otherwise; governor fills an
+    /// unset limit with 0.1 × the workspace radius).
     #[arg(long)]
     pub law: Option<String>,
     /// Print the runs as JSON on stdout.
@@ -373,6 +374,37 @@ fn sim_world<const D: usize>(
                 kd: o.kd,
             };
             run_all_with(w, &f, &starts, &o, rec.as_ref().map(|r| (r, map)))
+        } else if law.is_stateful() {
+            // The governor needs both limits: unset ones get the arena's defaults.
+            o.limits = natmo::planner::execute::resolve(limits, w.workspace.rho);
+            let clearance = |q: &[f64; D]| w.clearance(q).0;
+            let g = natmo::sim::governor::Governor::new(&t.nav, &clearance, o.limits)
+                .ok_or_else(|| CliError::usage("--law governor: needs positive limits"))?;
+            let size = natmo::certify::region(w).scale;
+            starts
+                .par_iter()
+                .enumerate()
+                .map(|(i, s)| match &rec {
+                    Some(r) => {
+                        let mut l = natmo::viz::rr::run::RunLogger::new(
+                            r,
+                            "",
+                            &i.to_string(),
+                            o.kp,
+                            map,
+                            size,
+                        );
+                        let run = g.run(s, w.destination, &o, &mut l, &[], &mut |_, _| {}).0;
+                        l.finish();
+                        run
+                    }
+                    None => {
+                        let mut none = natmo::sim::point_mass::NoObserver;
+                        g.run(s, w.destination, &o, &mut none, &[], &mut |_, _| {})
+                            .0
+                    }
+                })
+                .collect()
         } else {
             let r = &t.region;
             let world_clearance = |q: &[f64]| {

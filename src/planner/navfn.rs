@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 
 use crate::certify::Tuned;
 use crate::nav::NavigationFunction;
+use crate::sim::governor::Governor;
 use crate::sim::limited::{GradientBound, Law, Limited};
 use crate::sim::point_mass::Kick;
 use crate::sim::{Run, SimOptions, simulate_observed};
@@ -88,6 +89,27 @@ impl<'a, const D: usize> NavFn<'a, D> {
             ..Default::default()
         };
         let clearance = |q: &[f64; D]| p.world.clearance(q).0;
+        if self.law.is_stateful() {
+            let Some(g) = Governor::new(nav, &clearance, p.limits) else {
+                let run = Run {
+                    start: p.start.to_vec(),
+                    failure: Some(
+                        "the governor law needs both an acceleration and a speed limit".into(),
+                    ),
+                    ..Default::default()
+                };
+                return (run, Recovery::default());
+            };
+            let (run, kicked_at, last_contact) =
+                g.run(&p.start, nav.destination(), &o, w, kicks, &mut |_, _| {});
+            w.finish();
+            let rec = if kicks.is_empty() {
+                Recovery::default()
+            } else {
+                Recovery::of(&kicked_at, run.reached, last_contact)
+            };
+            return (run, rec);
+        }
         if kicks.is_empty() {
             let run = simulate_observed(&law, nav.destination(), &clearance, &p.start, &o, w);
             w.finish();
@@ -117,7 +139,7 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
             Param {
                 name: "law",
                 value: Law::ALL.iter().position(|l| *l == self.law).unwrap_or(0) as f64,
-                doc: "the law under the limits: 0 natural (clipped), 1 apriori, 2 energy, 3 speed",
+                doc: "the law under the limits: 0 natural (clipped), 1 apriori, 2 energy, 3 speed, 4 governor",
             },
             Param {
                 name: "max_time_s",

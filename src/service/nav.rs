@@ -271,6 +271,11 @@ impl<const D: usize> WorldService<D> {
                         "field \"law\": \"apriori\" fits its gains to a run's start; a single query has none (use speed or energy)",
                     ));
                 }
+                Law::Governor => {
+                    return Err(ServiceError::bad(
+                        "field \"law\": \"governor\" moves a reference point from one instant to the next; a single query has none (use speed or energy, or natmo sim/arena --law governor)",
+                    ));
+                }
                 Law::Speed | Law::Energy => {
                     let own;
                     let bound = if Arc::ptr_eq(&t, &self.tuned) {

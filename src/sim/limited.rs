@@ -10,7 +10,9 @@
 //! | `natural` | `−K_p∇φ − K_d q̇`, clipped by the plant | none once the plant clips (the baseline) |
 //! | `apriori` | the same law with gains `s·K_p`, `√s·K_d` fitted once from the start | from rest `|q̇| ≤ √(2sK_pφ₀)` and `‖∇φ‖ ≤ G(φ₀)` along the motion, so `|u| ≤ s(K_p G(φ₀) + K_d√(2K_pφ₀)) ≤ a_max` and `|q̇| ≤ v_max`: the plant never clips and the unlimited guarantees hold (safety, convergence from almost every start) |
 //! | `energy` | gains `s(x)·K_p`, `√s(x)·K_d` scheduled on the state | `|u| ≤ a_max`, `|q̇| ≤ v_max` at every state by construction; `W` non-increasing (hence safety) as long as `K̇_p ≥ −2K_dK_p`, checked along every run |
-//! | `speed` (default) | a velocity loop `K_d(v_ref − q̇) + (Dv_ref) q̇` on `v_ref = −(K_p/K_d)∇φ` capped at `0.9·v_max` and at the speed `√(a_max‖∇φ‖/(2‖∇²φ‖))` at which following the field's curvature takes half of `a_max`, and, given the clearance `d` to the true shapes, at `√(a_max d/2)` (room to brake at a quarter of `a_max`), and, given the clearance `d` to the true shapes, at `√(a_max d/2)` (room to brake at a quarter of `a_max`) (the feedforward from the analytic Hessian), scaled into `a_max` | `|u| ≤ a_max` by construction; the reference field has the integral curves of `−∇φ` (no spurious attractor, never reaches a boundary); unclipped, the velocity error obeys `ė = −K_d e`, and the motion decreases `φ` (`φ̇ = ∇φ·q̇ < 0`) whenever `|e| < |v_ref|`; from rest `|e(0)| = |v_ref|`, and where the acceleration limit binds the decay is slower: measured, not proved |
+//! | `speed` (default) | a velocity loop `K_d(v_ref − q̇) + (Dv_ref) q̇` on `v_ref = −(K_p/K_d)∇φ` capped at `0.9·v_max` and at the speed `√(a_max‖∇φ‖/(2‖∇²φ‖))` at which following the field's curvature takes half of `a_max`, and, given the clearance `d` to the true shapes, at `√(a_max d/2)` (room to brake at a quarter of `a_max`) (the feedforward from the analytic Hessian), scaled into `a_max` | `|u| ≤ a_max` by construction; the reference field has the integral curves of `−∇φ` (no spurious attractor, never reaches a boundary); unclipped, the velocity error obeys `ė = −K_d e`, and the motion decreases `φ` (`φ̇ = ∇φ·q̇ < 0`) whenever `|e| < |v_ref|`; from rest `|e(0)| = |v_ref|`, and where the acceleration limit binds the decay is slower: measured, not proved |
+//!
+//! | `governor` | a critically damped spring `−k(q − v) − 2√k q̇` to a reference `v` that a governor moves down `−∇φ` only while the state stays in the reference's safe level ([`crate::sim::governor`]) | `|u| ≤ a_max`, `|q̇| ≤ v_max` and no contact with the true shapes at every instant, by an invariant level set (no sampled bound, nothing clipped); `φ(v)` decreases at every move; arrival time measured |
 //!
 //! `G(c)` is the largest `‖∇φ‖` on the sublevel set `{φ ≤ c}` ([`GradientBound`]). Here it
 //! is *sampled* (many random free points) and enlarged by a margin, not proved: the laws
@@ -47,11 +49,20 @@ pub enum Law {
     /// A speed-limited velocity loop on the normalised gradient field.
     #[default]
     Speed,
+    /// A spring to a reference point that a governor moves down the function
+    /// ([`crate::sim::governor`]): stateful, so a run's law, not a single query's.
+    Governor,
 }
 
 impl Law {
     /// Every law.
-    pub const ALL: [Law; 4] = [Law::Natural, Law::Apriori, Law::Energy, Law::Speed];
+    pub const ALL: [Law; 5] = [
+        Law::Natural,
+        Law::Apriori,
+        Law::Energy,
+        Law::Speed,
+        Law::Governor,
+    ];
 
     /// Its name (`--law`, the `law` field of `natmo/nav`).
     pub fn name(self) -> &'static str {
@@ -60,6 +71,7 @@ impl Law {
             Law::Apriori => "apriori",
             Law::Energy => "energy",
             Law::Speed => "speed",
+            Law::Governor => "governor",
         }
     }
 
@@ -76,6 +88,12 @@ impl Law {
     /// Whether the law needs the start (fitted once per run).
     pub fn needs_start(self) -> bool {
         self == Law::Apriori
+    }
+
+    /// Whether the law carries state from one instant to the next (it is run by
+    /// [`crate::sim::governor::Governor::run`], not as a [`PointFeedback`]).
+    pub fn is_stateful(self) -> bool {
+        self == Law::Governor
     }
 }
 
@@ -283,7 +301,7 @@ impl<'a, N: ?Sized> Limited<'a, N> {
     /// law's are the certified ones).
     pub fn gains(&self, phi: f64, dq: &[f64]) -> (f64, f64) {
         let s = match self.law {
-            Law::Natural | Law::Speed => 1.0,
+            Law::Natural | Law::Speed | Law::Governor => 1.0,
             Law::Apriori => self.s0,
             Law::Energy => self.scale(phi, dq.iter().map(|x| x * x).sum()),
         };
@@ -298,6 +316,11 @@ impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for Lim
             return Ok(None);
         }
         let u = match self.law {
+            Law::Governor => {
+                return Err("the governor law carries a reference point: run it with \
+                     natmo::sim::governor::Governor::run"
+                    .into());
+            }
             Law::Speed => {
                 // v_ref = −c∇φ·σ, σ = min(1, V/(c|∇φ|)); its derivative along the motion
                 // (from the analytic Hessian) is fed forward, so that the velocity error

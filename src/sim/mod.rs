@@ -1,6 +1,7 @@
 //! Simulation of natural-motion closed loops.
 
 pub mod arm;
+pub mod governor;
 pub mod limited;
 pub mod ode;
 pub mod point_mass;

@@ -215,7 +215,8 @@ pub fn simulate_with<const D: usize, F: PointFeedback<D> + ?Sized>(
     simulate_observed(f, goal, clearance, start, o, &mut NoObserver)
 }
 
-struct NoObserver;
+/// An observer that keeps nothing.
+pub struct NoObserver;
 
 impl<const D: usize> Observer<D> for NoObserver {
     fn observe(&mut self, _: &Sample<D>) {}

@@ -2,11 +2,9 @@
 //! service on loopback at every stage — the same trajectory as in process, to 1e-12 (in fact
 //! to the last bit: the service computes the same expression and JSON carries `f64` exactly).
 
-mod common;
-
 use std::process::Command;
 
-use common::{blocking, bundled_catalog, client, root, serve, within};
+use crate::common::{blocking, bundled_catalog, client, root, serve, within};
 use natmo::attitude::Start;
 use natmo::attitude::track::{LocalAttitude, track};
 use natmo::bus::{RemoteArm, RemoteAttitude, RemoteNav};
@@ -151,7 +149,7 @@ async fn an_arm_and_a_satellite_follow_the_same_trajectory() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_command_line_simulators_agree_with_and_without_remote() {
     let (server, endpoint) = serve(bundled_catalog(false)).await;
-    let cache = common::cache_dir();
+    let cache = crate::common::cache_dir();
     blocking(600, move || {
         let run = |args: &[&str]| -> serde_json::Value {
             let o = Command::new(env!("CARGO_BIN_EXE_natmo"))

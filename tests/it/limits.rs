@@ -9,6 +9,7 @@ use natmo::certify::{Tuned, TuningOptions, tune};
 use natmo::nav::NavigationFunction;
 use natmo::planner::Problem;
 use natmo::planner::execute::{Tracker, track};
+use natmo::sim::governor::Governor;
 use natmo::sim::limited::{GradientBound, Law, Limited};
 use natmo::sim::{Sample, SimOptions, random_free_starts, simulate_observed};
 use natmo::world::{Actuation, AnyWorld, World};
@@ -137,6 +138,81 @@ fn the_speed_law_arrives_within_the_limits_without_contact() {
             // motion onto the field; it ends at the goal.
             assert!(samples.last().unwrap().phi < samples[0].phi, "{path}");
         }
+    }
+}
+
+#[test]
+fn the_governor_keeps_its_invariant_and_the_limits_at_every_step() {
+    // star_boxes included: the governor never leaves the ball of its reference's clearance.
+    for path in [
+        "worlds/me570.toml",
+        "worlds/star_boxes.toml",
+        "tests/data/worlds/gap.toml",
+    ] {
+        let w = load2(path);
+        let t = tuned(&w);
+        let clearance = |q: &[f64; 2]| w.clearance(q).0;
+        let g = Governor::new(&t.nav, &clearance, LIMITS).unwrap();
+        let starts = random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 8, 7, 1e-2);
+        let o = SimOptions {
+            kp: t.kp,
+            kd: t.kd,
+            max_time_s: 300.0,
+            limits: LIMITS,
+            record: false,
+            ..Default::default()
+        };
+        let mut reached = 0;
+        for s in &starts {
+            let mut samples: Vec<Sample<2>> = Vec::new();
+            let mut refs: Vec<(f64, [f64; 2])> = Vec::new();
+            let (r, kicked, _) = g.run(s, w.destination, &o, &mut samples, &[], &mut |t, v| {
+                refs.push((t, *v))
+            });
+            assert!(kicked.is_empty());
+            assert!(
+                !r.collided,
+                "{path} {s:?}: contact, min clearance {}",
+                r.min_clearance
+            );
+            assert!(r.max_u <= 1.0 + 1e-9, "{path}: peak {}", r.max_u);
+            assert!(r.max_speed <= 1.0 + 1e-9, "{path}: speed {}", r.max_speed);
+            assert_eq!(r.saturated_s, 0.0, "{path}: the plant clipped");
+            // φ of the reference never rises, and the reference ends at the goal when the
+            // robot does.
+            for p in refs.windows(2) {
+                assert!(
+                    t.nav.value(&p[1].1) <= t.nav.value(&p[0].1),
+                    "{path}: φ(v) rose"
+                );
+            }
+            // The invariant: at every sample, V ≤ Γ of the reference held at that instant.
+            let mut j = 0;
+            for smp in &samples {
+                while j + 1 < refs.len() && refs[j + 1].0 <= smp.t {
+                    j += 1;
+                }
+                let v = refs[j].1;
+                let (l, k) = g.level(&v);
+                let e = g.energy(&smp.q, &smp.dq, &v, k);
+                assert!(
+                    e <= l * (1.0 + 1e-6) + 1e-12,
+                    "{path} {s:?}: V = {e} above Γ = {l} at t = {}",
+                    smp.t
+                );
+            }
+            if r.reached {
+                reached += 1;
+                let v = refs.last().unwrap().1;
+                let d =
+                    ((v[0] - w.destination[0]).powi(2) + (v[1] - w.destination[1]).powi(2)).sqrt();
+                assert!(
+                    d < 1e-2 * t.region.scale,
+                    "{path}: the reference ended {d} from the goal"
+                );
+            }
+        }
+        assert!(reached >= 7, "{path}: {reached} of 8 arrived within 300 s");
     }
 }
 

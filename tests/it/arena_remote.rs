@@ -3,15 +3,13 @@
 //! `results.csv` must equal the local run's (every column but the wall-clock ones), also
 //! when one instance is SIGKILLed in the middle.
 
-mod common;
-
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use common::cluster::{Scratch, Serve, bounded, tcp};
-use common::{cache_dir, free_port, root};
+use crate::common::cluster::{Scratch, Serve, bounded, tcp};
+use crate::common::{cache_dir, free_port, root};
 use natmo::bus::{Client, ClientError};
 use natmo::service::arena::ArenaReply;
 

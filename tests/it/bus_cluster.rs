@@ -6,8 +6,6 @@
 //! Every child runs under a guard that kills it when dropped (also when a test panics), and
 //! every wait is bounded.
 
-mod common;
-
 use std::io::{BufReader, Read};
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -17,8 +15,8 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
-use common::cluster::{Scratch, Serve, bounded, tcp};
-use common::{free_port, root};
+use crate::common::cluster::{Scratch, Serve, bounded, tcp};
+use crate::common::{free_port, root};
 use natmo::bus::{Client, ClientError};
 
 /// How long a `natmo query` may run before the test kills it.

@@ -2,15 +2,13 @@
 //! and exits 0 on SIGTERM and SIGINT; `natmo query` exits 2 on an error reply; the Rust
 //! examples run as documented.
 
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::{cache_dir, free_port, root};
+use crate::common::{cache_dir, free_port, root};
 
 /// A child process, killed on drop.
 struct Proc(Child);

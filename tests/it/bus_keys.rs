@@ -2,9 +2,7 @@
 //! in-process math, bad payloads get `reply_err` of the right kind and the service keeps
 //! serving, batches, loads, liveliness, and many concurrent clients.
 
-mod common;
-
-use common::{blocking, bundled_catalog, client, serve, within};
+use crate::common::{blocking, bundled_catalog, client, serve, within};
 use natmo::bus::{Client, ClientError};
 use natmo::service::arm::{ArmRequest, RobotRequest};
 use natmo::service::attitude::AttitudeRequest;
@@ -528,7 +526,7 @@ async fn loads_serve_only_certified_worlds_and_read_no_files() {
         // An uncertifiable one (k = 1 leaves a spurious minimum) is refused and changes
         // nothing: me570 keeps its certified function.
         let before = c.world("me570").unwrap();
-        let bad = std::fs::read_to_string(common::root().join("worlds/me570.toml")).unwrap()
+        let bad = std::fs::read_to_string(crate::common::root().join("worlds/me570.toml")).unwrap()
             + "\n[tuning]\nk = 1\n";
         match c.request("natmo/load/world/me570", bad.as_bytes()) {
             Err(ClientError::Service(e)) => {
@@ -557,7 +555,7 @@ async fn loads_serve_only_certified_worlds_and_read_no_files() {
             }
         }
         // A robot from URDF text, primitives only.
-        let urdf = std::fs::read_to_string(common::root().join("robots/rr.urdf")).unwrap();
+        let urdf = std::fs::read_to_string(crate::common::root().join("robots/rr.urdf")).unwrap();
         let body = json!({"urdf": urdf, "arm": "ee = \"gripper\"\nkp = 20.0\nkd = 6.0\n"});
         let r: Value = serde_json::from_slice(
             &c.request("natmo/load/robot/rr2", &serde_json::to_vec(&body).unwrap())

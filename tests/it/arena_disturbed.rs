@@ -9,7 +9,7 @@ use std::process::Command;
 
 use natmo::planner::disturb::{Impulses, replan_error, track_disturbed};
 use natmo::planner::execute::track;
-use natmo::planner::{Planner, Problem, Termination, by_name, dist};
+use natmo::planner::{Problem, Termination, by_name, dist};
 use natmo::sim::point_mass::{Kick, Leg, Motion};
 use natmo::sim::{PointControl, PointFeedback, SimOptions};
 use natmo::world::{AnyWorld, World};
