@@ -105,6 +105,7 @@ pub struct Trial {
     /// Times the executor planned again after a kick.
     pub replans: usize,
     /// Wall time of those plans, s.
+    #[serde(deserialize_with = "nan_if_null")]
     pub replan_s: f64,
     /// The plan's path, one point (D coordinates) per waypoint, for the plots; not in the
     /// CSV or JSON.
@@ -386,6 +387,7 @@ pub struct Summary {
     /// Replans over every trial.
     pub replans: usize,
     /// Median and quartiles of the replanning wall time of the trials that replanned, s.
+    #[serde(deserialize_with = "nan3_if_null")]
     pub replan_s: (f64, f64, f64),
 }
 

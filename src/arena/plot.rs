@@ -86,18 +86,29 @@ fn distinct<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
     v
 }
 
-/// A row of coloured swatches and names, centred at height `y`.
+/// A row of coloured swatches and names, centred at height `y` (in a smaller font when the
+/// names would not fit the width).
 fn legend(root: &Area, planners: &[&str], y: i32) -> Result<(), String> {
-    let style = TextStyle::from((FONT, 16).into_font()).color(&BLACK);
-    let widths: Vec<i32> = planners
-        .iter()
-        .map(|p| {
-            root.estimate_text_size(p, &style)
-                .map_or(8 * p.len() as i32, |(w, _)| w as i32)
-        })
-        .collect();
+    let room = root.dim_in_pixel().0 as i32 - 16;
+    let measure = |size: f64| {
+        let style = TextStyle::from((FONT, size).into_font()).color(&BLACK);
+        let widths: Vec<i32> = planners
+            .iter()
+            .map(|p| {
+                root.estimate_text_size(p, &style)
+                    .map_or((size / 2.0) as i32 * p.len() as i32, |(w, _)| w as i32)
+            })
+            .collect();
+        (style, widths)
+    };
+    let mut size = 16.0;
+    let (mut style, mut widths) = measure(size);
+    while size > 9.0 && widths.iter().map(|w| w + 44).sum::<i32>() > room {
+        size -= 1.0;
+        (style, widths) = measure(size);
+    }
     let total: i32 = widths.iter().map(|w| w + 44).sum();
-    let mut x = (root.dim_in_pixel().0 as i32 - total) / 2;
+    let mut x = ((root.dim_in_pixel().0 as i32 - total) / 2).max(0);
     for (i, p) in planners.iter().enumerate() {
         let c = colour(p, i);
         root.draw(&Rectangle::new([(x, y - 7), (x + 18, y + 7)], c.filled()))

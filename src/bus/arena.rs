@@ -16,10 +16,11 @@ use zenoh::Wait;
 use zenoh::bytes::Encoding;
 use zenoh::sample::SampleKind;
 
+use super::client::{ClientError, reply_error};
 use super::{ALIVE, Client};
 use crate::arena::{ArenaOptions, Trial};
+use crate::service::ErrorKind;
 use crate::service::arena::{ArenaReply, ArenaRequest};
-use crate::service::{ErrorKind, ServiceError};
 
 /// How a remote arena spreads its trials.
 #[derive(Clone, Debug)]
@@ -279,24 +280,16 @@ fn ask(
                         serde_json::from_slice::<ArenaReply>(&sample.payload().to_bytes())
                             .map_err(|e| Failure::Fatal(format!("{key}: unexpected reply: {e}")))
                     }
-                    Err(e) => {
-                        let bytes = e.payload().to_bytes();
-                        match serde_json::from_slice::<ServiceError>(&bytes) {
-                            Ok(se) if se.kind == ErrorKind::NotFound => {
-                                Err(Failure::NotServed(se.error))
-                            }
-                            Ok(se) => Err(Failure::Fatal(format!(
-                                "{key}: {}: {}",
-                                se.kind.name(),
-                                se.error
-                            ))),
-                            // Zenoh's own error (a timeout): the instance did not answer.
-                            Err(_) => Err(Failure::Lost(format!(
-                                "{}",
-                                String::from_utf8_lossy(&bytes)
-                            ))),
+                    Err(e) => Err(match reply_error(&key, &e.payload().to_bytes()) {
+                        ClientError::Service(se) if se.kind == ErrorKind::NotFound => {
+                            Failure::NotServed(se.error)
                         }
-                    }
+                        ClientError::Service(se) => {
+                            Failure::Fatal(format!("{key}: {}: {}", se.kind.name(), se.error))
+                        }
+                        // Zenoh's own error (a timeout): the instance did not answer.
+                        e => Failure::Lost(e.to_string()),
+                    }),
                 };
             }
             Ok(None) => {

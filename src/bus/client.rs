@@ -192,14 +192,7 @@ impl Client {
                 }
                 Err(e) => {
                     if first_err.is_none() {
-                        let bytes = e.payload().to_bytes();
-                        first_err = Some(match serde_json::from_slice::<ServiceError>(&bytes) {
-                            Ok(se) => ClientError::Service(se),
-                            Err(_) => ClientError::Transport(format!(
-                                "{key}: {}",
-                                String::from_utf8_lossy(&bytes)
-                            )),
-                        });
+                        first_err = Some(reply_error(key, &e.payload().to_bytes()));
                     }
                 }
             }
@@ -360,5 +353,14 @@ impl Client {
             .close()
             .wait()
             .map_err(|e| err("cannot close the Zenoh session", e))
+    }
+}
+
+/// The error an error reply to `key` carries: the service's [`ServiceError`] when it is
+/// one, else Zenoh's own (a timeout, no route) as a transport error.
+pub(crate) fn reply_error(key: &str, bytes: &[u8]) -> ClientError {
+    match serde_json::from_slice::<ServiceError>(bytes) {
+        Ok(se) => ClientError::Service(se),
+        Err(_) => ClientError::Transport(format!("{key}: {}", String::from_utf8_lossy(bytes))),
     }
 }

@@ -59,7 +59,7 @@ impl Form {
 
 /// A navigation function on a free space in `R^D`.
 ///
-/// Every implementation passes the same contract suite (`tests/nav_contract.rs`).
+/// Every implementation passes the same contract suite (`tests/it/nav_contract.rs`).
 /// All methods take a configuration `q` in free space; outside it the results are
 /// unspecified (typically NaN) — use [`NavigationFunction::blocking`] first.
 pub trait NavigationFunction<const D: usize>: Send + Sync {

@@ -10,7 +10,7 @@
 use std::sync::OnceLock;
 
 use crate::certify::Tuned;
-use crate::nav::NavigationFunction;
+use crate::nav::{Nav, NavigationFunction};
 use crate::sim::governor::Governor;
 use crate::sim::limited::{GradientBound, Law, Limited};
 use crate::sim::point_mass::Kick;
@@ -62,10 +62,10 @@ impl<'a, const D: usize> NavFn<'a, D> {
         })
     }
 
-    /// Run the law on the plant from rest at the problem's start, kicked by `kicks`.
-    fn run(&self, p: &Problem<D>, w: &mut Watch<D>, kicks: &[Kick<D>]) -> (Run, Recovery) {
+    /// The (stateless) law under the problem's limits, fitted to its start.
+    fn limited(&self, p: &Problem<D>) -> Limited<'_, Nav<D>> {
         let nav = &self.tuned.nav;
-        let law = Limited::new(
+        Limited::new(
             nav,
             self.tuned.kp,
             self.tuned.kd,
@@ -73,7 +73,13 @@ impl<'a, const D: usize> NavFn<'a, D> {
             self.law,
             self.bound(),
             nav.value(&p.start),
-        );
+        )
+    }
+
+    /// Run the law on the plant from rest at the problem's start, kicked by `kicks`.
+    fn run(&self, p: &Problem<D>, w: &mut Watch<D>, kicks: &[Kick<D>]) -> (Run, Recovery) {
+        let nav = &self.tuned.nav;
+        let law = self.limited(p);
         let world_clearance = |q: &[f64]| {
             let a: [f64; D] = std::array::from_fn(|i| q[i]);
             p.world.clearance(&a).0
@@ -183,24 +189,23 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
     }
 
     /// One evaluation of the law at the start (the median of five): the feedback needs no
-    /// plan.
+    /// plan. The governor's first command is its reference's first safe level and move.
     fn first_command_s(&self, p: &Problem<D>, _plan: &Plan<D>) -> f64 {
         use crate::sim::PointFeedback;
-        let nav = &self.tuned.nav;
-        let b = self.bound();
+        let _ = self.bound();
+        let clearance = |q: &[f64; D]| p.world.clearance(q).0;
         let mut t: Vec<f64> = (0..5)
             .map(|_| {
                 let t0 = std::time::Instant::now();
-                let law = Limited::new(
-                    nav,
-                    self.tuned.kp,
-                    self.tuned.kd,
-                    p.limits,
-                    self.law,
-                    b,
-                    nav.value(&p.start),
-                );
-                let _ = std::hint::black_box(law.feedback(&p.start, &[0.0; D]));
+                if self.law.is_stateful() {
+                    if let Some(g) = Governor::new(&self.tuned.nav, &clearance, p.limits) {
+                        let v = (p.start, g.level(&p.start).1);
+                        let _ = std::hint::black_box(g.next(&p.start, &[0.0; D], v, &p.goal));
+                    }
+                } else {
+                    let law = self.limited(p);
+                    let _ = std::hint::black_box(law.feedback(&p.start, &[0.0; D]));
+                }
                 t0.elapsed().as_secs_f64()
             })
             .collect();

@@ -16,7 +16,7 @@
 //! because a point robot's checker here is exact but comparatively costly (conservative
 //! advancement along each segment): a round adds hundreds of edges and only the few on
 //! candidate paths are ever checked. Measured on OMPL's 70-circle world over 10 queries
-//! (`tests/planner_contract.rs`, `prm_lazy_checks_fewer_edges_than_eager`): lazy, a median of
+//! (`tests/it/planner_contract.rs`, `prm_lazy_checks_fewer_edges_than_eager`): lazy, a median of
 //! 60 edge checks and 2.4–4.4 ms (two runs on a shared machine); eager ([`Prm::eager`]), 601
 //! checks and 7.2 ms in both. One iteration of the [`Termination`] is one sample drawn.
 

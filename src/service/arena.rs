@@ -20,8 +20,8 @@ pub const DEFAULT_TRIALS: usize = 5;
 pub const MAX_PLANS: usize = 200;
 /// At most this many trials in the arena a single-trial request belongs to.
 pub const MAX_TRIALS: usize = 100_000;
-/// The longest `time_limit_s` a request may ask for.
-pub const MAX_TIME_LIMIT_S: f64 = 60.0;
+/// The longest `time_limit_s` a request may ask for (the same as `natmo/plan`'s).
+pub use super::plan::MAX_TIME_LIMIT_S;
 
 /// A comparison request.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -134,13 +134,7 @@ impl ArenaRequest {
             }
             _ => {}
         }
-        let time = self.time_limit_s.unwrap_or(5.0);
-        if !(time.is_finite() && time > 0.0 && time <= MAX_TIME_LIMIT_S) {
-            return Err(ServiceError::bad(format!(
-                "field \"time_limit_s\": must be a number of seconds in (0, {MAX_TIME_LIMIT_S}], \
-                 got {time}"
-            )));
-        }
+        let time = super::plan::time_limit(self.time_limit_s)?;
         let limits = Actuation {
             acceleration: self.a_max,
             speed: self.v_max,

@@ -10,6 +10,17 @@ use crate::planner::{NAMES, Planner, Problem, Status, Termination, by_name};
 /// The longest `time_limit_s` a request may ask for.
 pub const MAX_TIME_LIMIT_S: f64 = 60.0;
 
+/// A request's `time_limit_s` (5 s if absent), checked against [`MAX_TIME_LIMIT_S`].
+pub fn time_limit(t: Option<f64>) -> Result<f64, ServiceError> {
+    let time = t.unwrap_or(5.0);
+    if !(time.is_finite() && time > 0.0 && time <= MAX_TIME_LIMIT_S) {
+        return Err(ServiceError::bad(format!(
+            "field \"time_limit_s\": must be a number of seconds in (0, {MAX_TIME_LIMIT_S}], got {time}"
+        )));
+    }
+    Ok(time)
+}
+
 /// A planning request.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -61,12 +72,7 @@ impl<const D: usize> WorldService<D> {
         if let Some(g) = &r.goal {
             check_vector(g, "goal", Some(D), limits)?;
         }
-        let time = r.time_limit_s.unwrap_or(5.0);
-        if !(time.is_finite() && time > 0.0 && time <= MAX_TIME_LIMIT_S) {
-            return Err(ServiceError::bad(format!(
-                "field \"time_limit_s\": must be a number of seconds in (0, {MAX_TIME_LIMIT_S}], got {time}"
-            )));
-        }
+        let time = time_limit(r.time_limit_s)?;
         let start: [f64; D] = std::array::from_fn(|i| r.start[i]);
         let goal: [f64; D] = match &r.goal {
             Some(g) => std::array::from_fn(|i| g[i]),

@@ -4,7 +4,7 @@
 //!
 //! [`rkmk4_step`] is the Runge–Kutta–Munthe-Kaas method of order 4 on SO(3) × R³: the
 //! attitude only ever moves by `R ← R·exp(Θ)`, so it stays orthogonal to round-off
-//! (‖RᵀR − I‖ about 1e-13 after a million steps; see `tests/attitude_integrator.rs`): each
+//! (‖RᵀR − I‖ about 1e-13 after a million steps; see `tests/it/attitude_integrator.rs`): each
 //! step adds the increment `R·(exp(Θ) − I)`, so round-off stays relative to the step.
 //! [`euler_step`] is the naive explicit Euler method on the 3×3 matrix, for comparison: its
 //! attitude leaves SO(3) at a rate of order `dt·|r|²` per unit time.

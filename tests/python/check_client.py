@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Check examples/python/natmo_client.py against a running ``natmo serve`` and the contract of
 docs/interface.md: every key the client wraps, the values the replies must satisfy, and the
-error kinds. Run by tests/bus_python.rs:
+error kinds. Run by tests/it/bus_python.rs:
 
     python tests/python/check_client.py --connect tcp/127.0.0.1:7447
 

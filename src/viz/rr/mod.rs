@@ -7,7 +7,7 @@
 //! they are handed, the service a [`service::ServiceLog`]. Timelines: `sim_time` (seconds of
 //! simulated time) and `step` for simulations, wall-clock time (`log_time`, Rerun's own) for
 //! the service. Entity paths are part of the interface: `docs/interface.md` ("Rerun
-//! recordings") lists them, and `tests/viz_rerun.rs` snapshots them.
+//! recordings") lists them, and `tests/it/viz_rerun.rs` snapshots them.
 
 pub mod arena;
 pub mod arm;
