@@ -192,13 +192,28 @@ pub fn run_all_logged<const D: usize, F: natmo::sim::PointFeedback<D>>(
     log: Option<RunLog<'_, D>>,
     root: &str,
 ) -> Vec<Run> {
+    let clearance = |q: &[f64; D]| w.clearance(q).0;
+    run_all_by(w, starts, o, log, root, &|s, obs| {
+        natmo::sim::simulate_observed(f, w.destination, &clearance, s, o, obs)
+    })
+}
+
+/// One run per start by `run` (from a start, reporting to an observer), in parallel, with a
+/// progress bar, each logged to Rerun under `root` when `log` is given.
+fn run_all_by<const D: usize>(
+    w: &World<D>,
+    starts: &[[f64; D]],
+    o: &SimOptions,
+    log: Option<RunLog<'_, D>>,
+    root: &str,
+    run: &(dyn Fn(&[f64; D], &mut dyn natmo::sim::point_mass::Observer<D>) -> Run + Sync),
+) -> Vec<Run> {
     let pb = indicatif::ProgressBar::new(starts.len() as u64);
     pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
     pb.set_style(
         indicatif::ProgressStyle::with_template("simulating {bar:30} {pos}/{len} runs [{elapsed}]")
             .expect("template"),
     );
-    let clearance = |q: &[f64; D]| w.clearance(q).0;
     let size = natmo::certify::region(w).scale;
     let runs: Vec<Run> = starts
         .par_iter()
@@ -214,12 +229,11 @@ pub fn run_all_logged<const D: usize, F: natmo::sim::PointFeedback<D>>(
                         map,
                         size,
                     );
-                    let r =
-                        natmo::sim::simulate_observed(f, w.destination, &clearance, s, o, &mut l);
+                    let r = run(s, &mut l);
                     l.finish();
                     r
                 }
-                None => natmo::sim::simulate_with(f, w.destination, &clearance, s, o),
+                None => run(s, &mut natmo::sim::point_mass::NoObserver),
             };
             pb.inc(1);
             r
@@ -380,31 +394,14 @@ fn sim_world<const D: usize>(
             let clearance = |q: &[f64; D]| w.clearance(q).0;
             let g = natmo::sim::governor::Governor::new(&t.nav, &clearance, o.limits)
                 .ok_or_else(|| CliError::usage("--law governor: needs positive limits"))?;
-            let size = natmo::certify::region(w).scale;
-            starts
-                .par_iter()
-                .enumerate()
-                .map(|(i, s)| match &rec {
-                    Some(r) => {
-                        let mut l = natmo::viz::rr::run::RunLogger::new(
-                            r,
-                            "",
-                            &i.to_string(),
-                            o.kp,
-                            map,
-                            size,
-                        );
-                        let run = g.run(s, w.destination, &o, &mut l, &[], &mut |_, _| {}).0;
-                        l.finish();
-                        run
-                    }
-                    None => {
-                        let mut none = natmo::sim::point_mass::NoObserver;
-                        g.run(s, w.destination, &o, &mut none, &[], &mut |_, _| {})
-                            .0
-                    }
-                })
-                .collect()
+            run_all_by(
+                w,
+                &starts,
+                &o,
+                rec.as_ref().map(|r| (r, map)),
+                "",
+                &|s, obs| g.run(s, w.destination, &o, obs, &[], &mut |_, _| {}).0,
+            )
         } else {
             let r = &t.region;
             let world_clearance = |q: &[f64]| {
