@@ -43,7 +43,6 @@ struct Record<const D: usize> {
     kp: f64,
     kd: f64,
     omega: f64,
-    certified: bool,
     census: Census<D>,
     model_census: Option<Census<D>>,
     diffeo: Option<DiffeoCheck>,
@@ -110,6 +109,8 @@ impl CertCache {
             "{:016x}",
             fnv1a(&[
                 env!("CARGO_PKG_VERSION").as_bytes(),
+                // The record's schema and the census's rules.
+                b"cert-v2",
                 text.as_bytes(),
                 o.as_bytes()
             ])
@@ -178,7 +179,6 @@ impl CertCache {
         Some(Tuned {
             nav,
             census: r.census,
-            certified: r.certified,
             diffeo: r.diffeo,
             kp: r.kp,
             kd: r.kd,
@@ -201,7 +201,6 @@ impl CertCache {
             kp: t.kp,
             kd: t.kd,
             omega: t.omega,
-            certified: t.certified,
             census: t.census.clone(),
             model_census: t.model_census.clone(),
             diffeo: t.diffeo.clone(),

@@ -6,10 +6,16 @@
 //!    the starts, at least 200) at each candidate: up the ladder `2, 3, 4, 6, 8, 12, 16,
 //!    24, …, 384` ([`K_LADDER`]) to the first that passes, then by bisection over the
 //!    integers between it and the last that failed.
-//! 2. For a star world, `λ` runs over the powers of ten `1, 10, …, 10^40` until `h_λ` is a
-//!    diffeomorphism on samples ([`check_diffeo`]: `det Dh_λ > 0` at every free sample, free
-//!    space lands in the model free space, boundary samples land on the model spheres) and
-//!    the full census of `φ ∘ h_λ` ([`certify`]) passes.
+//!    Every census of the search is seeded with the critical points found at the `k`s tried
+//!    before (continuation in `k`), so a point found once is tracked as `k` moves and the
+//!    answer does not hang on the number of random starts.
+//! 2. For a star world, the star-to-sphere map `h`: with compact switches (the default) the
+//!    collars are fitted once ([`PurgingMap::fit_collars`]) and there is no parameter; with the
+//!    paper's analytic switches `λ` runs over the powers of ten `1, 10, …, 10^20`
+//!    ([`LAMBDA_MAX`]). `h` must be a diffeomorphism on samples ([`check_diffeo`]: `det Dh > 0`
+//!    at every free and near-boundary sample, and at least the proved bound for compact
+//!    switches; free space lands in the model free space; `h` evaluated beside every boundary
+//!    sample lands on its model sphere) and the full census of `φ ∘ h` ([`certify`]) pass.
 //! 3. Both forms share the census function, so the certificate covers both. The form served
 //!    is chosen from 16 trial runs from random starts at `ω = 1`: `conditioned` unless the
 //!    paper's `koditschek_rimon` brings its slowest trial to the goal sooner.
@@ -38,7 +44,9 @@ use serde::{Deserialize, Serialize};
 use crate::linalg::{norm, symmetric_eigenvalues};
 use crate::nav::census::{self, Census, CensusOptions, Region};
 use crate::nav::purging::determinant;
-use crate::nav::{Form, Nav, NavigationFunction, PurgingMap, SphereWorld, StarWorld};
+use crate::nav::{
+    Form, Nav, NavigationFunction, PurgingMap, SphereWorld, StarWorld, Switches, Transform,
+};
 use crate::world::World;
 
 /// Run the census of a navigation function. For a star world the model sphere world's
@@ -81,6 +89,9 @@ pub fn certify_with_model<const D: usize>(
     }
 }
 
+/// The largest `λ` the tuner tries and a world file's `[tuning] lambda` may give.
+pub const LAMBDA_MAX: f64 = 1e20;
+
 /// Options of the tuner.
 #[derive(Clone, Debug)]
 pub struct TuningOptions {
@@ -107,7 +118,7 @@ impl Default for TuningOptions {
         TuningOptions {
             census: CensusOptions::default(),
             k_max: 384.0,
-            log10_lambda_max: 40,
+            log10_lambda_max: 20,
             diffeo_samples: 4000,
             omega: None,
             target_time_s: 30.0,
@@ -116,29 +127,54 @@ impl Default for TuningOptions {
     }
 }
 
-/// Result of the diffeomorphism check of `h_λ` on samples.
+/// Result of the diffeomorphism check of `h` on samples.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DiffeoCheck {
-    /// Free-space samples checked.
+    /// Free-space samples checked (random and near-boundary).
     pub samples: usize,
-    /// Samples with `det Dh_λ ≤ 0` (folds).
+    /// Samples with `det Dh ≤ 0` (folds).
     pub folds: usize,
     /// Samples mapped outside the model free space.
     pub escaped: usize,
-    /// Largest distance of a mapped boundary sample from its model sphere, relative to the
-    /// sphere's radius (on boundary `j`, `h_λ = T_j` exactly; this checks the scaling and
-    /// that no other boundary touches it: a touching sample counts as infinite error).
+    /// Largest distance from its model sphere of `h` evaluated beside a boundary sample
+    /// (`β_j ≈ 2·10⁻¹²`), relative to the sphere's radius; a sample touched by another
+    /// boundary counts as infinite error.
     #[serde(deserialize_with = "report::nan_if_null")]
     pub boundary_error: f64,
-    /// Smallest `det Dh_λ` seen.
+    /// Smallest `det Dh` seen.
     #[serde(deserialize_with = "report::nan_if_null")]
     pub min_det: f64,
+    /// Compact switches: samples where `det Dh` fell below its proved lower bound
+    /// `(ρ_j/r̂_j(u))^D` (a sign that the collars overlap).
+    #[serde(default)]
+    pub below_bound: usize,
+    /// Compact switches: the smallest proved lower bound of `det Dh` over the samples.
+    #[serde(default, deserialize_with = "report::nan_if_null")]
+    pub det_bound: f64,
 }
 
 impl DiffeoCheck {
     /// Whether the check passed.
     pub fn passed(&self) -> bool {
-        self.folds == 0 && self.escaped == 0 && self.boundary_error < 1e-6
+        self.folds == 0 && self.escaped == 0 && self.boundary_error < 1e-6 && self.below_bound == 0
+    }
+
+    /// Why it failed, in words (empty when it passed).
+    pub fn reason(&self) -> String {
+        if self.passed() {
+            return String::new();
+        }
+        let mut r = format!(
+            "h not a diffeomorphism: {} folds, {} escaped of {} samples, boundary error {:.1e}",
+            self.folds, self.escaped, self.samples, self.boundary_error
+        );
+        if self.below_bound > 0 {
+            r += &format!(
+                ", {} samples below the determinant bound (overlapping collars)",
+                self.below_bound
+            );
+        }
+        r
     }
 }
 
@@ -160,8 +196,6 @@ pub struct Tuned<const D: usize> {
     pub nav: Nav<D>,
     /// The census of `nav` itself.
     pub census: Census<D>,
-    /// Whether the census (and the diffeomorphism check) certified it.
-    pub certified: bool,
     /// The diffeomorphism check (star worlds).
     pub diffeo: Option<DiffeoCheck>,
     /// Proportional gain.
@@ -181,6 +215,22 @@ pub struct Tuned<const D: usize> {
     pub steps: Vec<TuneStep>,
     /// The sampling region used by the census.
     pub region: Region<D>,
+}
+
+impl<const D: usize> Tuned<D> {
+    /// Whether the census (and, for a star world, the check of `h`) certify the function:
+    /// derived from the evidence, never stored beside it.
+    pub fn certified(&self) -> bool {
+        self.census.certified() && self.diffeo.as_ref().is_none_or(|d| d.passed())
+    }
+
+    /// The first reason it is not certified (empty when it is).
+    pub fn first_violation(&self) -> String {
+        match &self.diffeo {
+            Some(d) if !d.passed() => d.reason(),
+            _ => self.census.first_violation(),
+        }
+    }
 }
 
 /// The census region of a world: its workspace's bounding box and seeds just behind every
@@ -214,7 +264,8 @@ pub fn region<const D: usize>(world: &World<D>) -> Region<D> {
     }
 }
 
-/// The untuned function of a world (`k = 2`, `λ = 1`).
+/// The untuned function of a world (`k = 2`; a star world's map with its fitted collars, or
+/// analytic switches at the file's `λ` or 1).
 pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
     if world.is_sphere_world() {
         let ball = |b: &crate::geometry::Implicit<D>| match b {
@@ -235,18 +286,28 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
     } else {
         let map = PurgingMap {
             destination: world.destination,
-            lambda: 1.0,
+            switches: Switches::Analytic {
+                lambda: world.tuning.lambda.unwrap_or(1.0),
+            },
             workspace: world.workspace.implicit.fast(),
             workspace_rho: world.workspace.rho,
             obstacles: world.obstacles.iter().map(|o| o.implicit.fast()).collect(),
             rho: world.obstacles.iter().map(|o| o.rho).collect(),
         };
+        let map = match world.tuning.transform() {
+            Transform::Analytic => map,
+            Transform::Compact => {
+                let eps = map.fit_collars();
+                map.with_switches(Switches::Compact { eps })
+            }
+        };
         Nav::Star(StarWorld::new(map, 2.0, Form::KoditschekRimon))
     }
 }
 
-/// The world's function at a given `k`, `λ` (star worlds) and form, without tuning or
-/// certifying: what a cached or given tuning serves.
+/// The world's function at a given `k`, `λ` (star worlds: `Some` selects the analytic map,
+/// `None` the world's transform) and form, without tuning or certifying: what a cached or
+/// given tuning serves.
 pub fn rebuild<const D: usize>(
     world: &World<D>,
     k: f64,
@@ -255,11 +316,13 @@ pub fn rebuild<const D: usize>(
 ) -> Nav<D> {
     match base(world) {
         Nav::Sphere(s) => Nav::Sphere(s.with_tuning(k, form)),
-        Nav::Star(s) => Nav::Star(StarWorld::new(
-            s.map.with_lambda(lambda.unwrap_or(1.0)),
-            k,
-            form,
-        )),
+        Nav::Star(s) => {
+            let map = match lambda {
+                Some(l) => s.map.with_lambda(l),
+                None => s.map,
+            };
+            Nav::Star(StarWorld::new(map, k, form))
+        }
     }
 }
 
@@ -282,50 +345,113 @@ fn free_samples<const D: usize, N: NavigationFunction<D> + ?Sized>(
     out
 }
 
-/// Check that `h_λ` is a diffeomorphism onto the model world, on samples.
+/// Check that `h` is a diffeomorphism onto the model world, on samples.
 pub fn check_diffeo<const D: usize>(
     map: &PurgingMap<D>,
     samples: &[[f64; D]],
     boundary: &[(usize, [f64; D])],
 ) -> DiffeoCheck {
+    check_diffeo_with(map, &|q| map.jacobian(q), samples, boundary)
+}
+
+/// [`check_diffeo`] of a map `h` given as a function (`h(q)` and `Dh(q)`, `None` outside free
+/// space), with `map`'s boundaries, model world and (compact switches) determinant bound.
+/// Samples: the free samples given plus, for every boundary, [`SHELL_SAMPLES`] points next
+/// to it at `β_j` log-uniform in `[1e-6, 1]·w_j` (`w_j` the collar width, or 1), where a fold
+/// would hide; every boundary sample is checked through `h` itself, evaluated beside it.
+pub fn check_diffeo_with<const D: usize>(
+    map: &PurgingMap<D>,
+    h: &(dyn Fn(&[f64; D]) -> Option<([f64; D], [[f64; D]; D])> + Sync),
+    samples: &[[f64; D]],
+    boundary: &[(usize, [f64; D])],
+) -> DiffeoCheck {
     let model = map.model(2.0, Form::KoditschekRimon);
-    let mut folds = 0;
-    let mut escaped = 0;
-    let mut min_det = f64::INFINITY;
-    for q in samples {
-        match map.jacobian(q) {
-            Some((h, dh)) => {
+    let mut all: Vec<[f64; D]> = samples.to_vec();
+    all.extend(shell_samples(map, SHELL_SAMPLES, 0x5e11));
+    let compact = matches!(map.switches, Switches::Compact { .. });
+    let per: Vec<(bool, bool, f64, bool, f64)> = all
+        .par_iter()
+        .map(|q| match h(q) {
+            Some((p, dh)) => {
                 let det = determinant(dh);
-                min_det = min_det.min(det);
-                if !(det > 0.0) {
-                    folds += 1;
-                }
-                if model.blocking(&h).is_some() {
-                    escaped += 1;
+                let bound = if compact { map.det_bound(q) } else { f64::NAN };
+                let below = compact && !(det >= bound * (1.0 - 1e-9));
+                (!(det > 0.0), model.blocking(&p).is_some(), det, below, bound)
+            }
+            None => (false, true, f64::NAN, false, f64::NAN),
+        })
+        .collect();
+    let folds = per.iter().filter(|r| r.0).count();
+    let escaped = per.iter().filter(|r| r.1).count();
+    let min_det = per.iter().map(|r| r.2).filter(|d| !d.is_nan()).fold(f64::INFINITY, f64::min);
+    let below_bound = per.iter().filter(|r| r.3).count();
+    let det_bound = if compact {
+        per.iter().map(|r| r.4).filter(|d| !d.is_nan()).fold(f64::INFINITY, f64::min)
+    } else {
+        f64::NAN
+    };
+    let boundary_error = boundary
+        .par_iter()
+        .map(|(j, q)| {
+            let (imp, rho) = map.boundary(*j);
+            let c = imp.center();
+            for i in 0..map.boundaries() {
+                if i != *j && !(map.beta(i, q) > 0.0) {
+                    return f64::INFINITY;
                 }
             }
-            None => escaped += 1,
-        }
-    }
-    let mut boundary_error: f64 = 0.0;
-    for (j, q) in boundary {
-        let (imp, rho) = map.boundary(*j);
-        let c = imp.center();
-        let err = match map.boundary_image(*j, q) {
-            Some(h) => {
-                ((norm(&std::array::from_fn::<f64, D, _>(|i| h[i] - c[i])) - rho) / rho).abs()
+            match h(&map.beside_boundary(*j, q, 1e-12)) {
+                Some((p, _)) => {
+                    ((norm(&std::array::from_fn::<f64, D, _>(|i| p[i] - c[i])) - rho) / rho).abs()
+                }
+                None => f64::INFINITY,
             }
-            None => f64::INFINITY,
-        };
-        boundary_error = boundary_error.max(err);
-    }
+        })
+        .reduce(|| 0.0, f64::max);
     DiffeoCheck {
-        samples: samples.len(),
+        samples: all.len(),
         folds,
         escaped,
         boundary_error,
         min_det,
+        below_bound,
+        det_bound,
     }
+}
+
+/// Near-boundary samples per boundary in [`check_diffeo_with`].
+pub const SHELL_SAMPLES: usize = 400;
+
+/// Points of free space next to every boundary, at `β_j` log-uniform in `[1e-6, 1]·w_j`.
+fn shell_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) -> Vec<[f64; D]> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    for j in 0..map.boundaries() {
+        if map.is_fixed(j) {
+            continue;
+        }
+        let w = match &map.switches {
+            Switches::Compact { eps } => eps[j],
+            Switches::Analytic { .. } => 1.0,
+        };
+        let (imp, _) = map.boundary(j);
+        let c = imp.center();
+        for _ in 0..per {
+            let mut u: [f64; D] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let n = norm(&u);
+            if n < 1e-3 {
+                continue;
+            }
+            u = u.map(|v| v / n);
+            let b = w * 10f64.powf(-6.0 * rng.random_range(0.0..1.0));
+            let s = if j == 0 { (1.0 - b).max(0.0).sqrt() } else { (1.0 + b).sqrt() };
+            let q: [f64; D] = std::array::from_fn(|i| c[i] + u[i] * imp.radius(&u) * s);
+            if map.blocking(&q).is_none() {
+                out.push(q);
+            }
+        }
+    }
+    out
 }
 
 /// Points on every fitted boundary, `c + r̂(u)·u` for random directions `u` (`j = 0` the
@@ -386,17 +512,26 @@ pub fn tune<const D: usize>(
         Nav::Sphere(s) => s.clone(),
         Nav::Star(s) => s.model.clone(),
     };
-    let model_region = Region {
-        seeds: region.seeds.clone(),
-        ..region.clone()
-    };
+    // Continuation in k: every census starts from the region's seeds plus every critical
+    // point found at the ks tried before (a point moves continuously with k until it meets
+    // its partner; seeded from a neighbouring k, it is found again without luck).
+    let mut tracked: Vec<[f64; D]> = Vec::new();
     let mut try_k = |kc: f64, steps: &mut Vec<TuneStep>| -> bool {
         let m = model.with_tuning(kc, Form::Conditioned);
+        let mut model_region = region.clone();
+        model_region.seeds.extend(tracked.iter().copied());
         let c = census::run(&m, &model_region, &quick);
+        for p in c.critical_points.iter().filter(|p| !p.destination) {
+            if tracked.len() < 20_000
+                && !tracked.iter().any(|t| norm(&std::array::from_fn::<f64, D, _>(|i| t[i] - p.q[i])) < 1e-9 * region.scale)
+            {
+                tracked.push(p.q);
+            }
+        }
         let outcome = if c.certified() {
             "model sphere world certified".to_string()
         } else {
-            c.violations[0].clone()
+            c.first_violation()
         };
         progress(&format!("k = {kc}: {outcome}"));
         steps.push(TuneStep {
@@ -445,14 +580,17 @@ pub fn tune<const D: usize>(
         }
     };
 
-    // 2. λ for star worlds, then the census of the function (form-independent: both forms
-    //    share the census function).
+    let mut final_region = region.clone();
+    final_region.seeds.extend(tracked.iter().copied());
+    // 2. The star-to-sphere map for star worlds (its collars, or λ), then the census of the
+    //    function (form-independent: both forms share the census function). The final census
+    //    is also seeded with the model's critical points tracked through the k search.
     let form0 = Form::Conditioned;
     let mut model_census = None;
     let (nav, diffeo, census) = match &base {
         Nav::Sphere(s) => {
             let nav = Nav::Sphere(s.with_tuning(k, form0));
-            let c = census::run(&nav, &region, &opts.census);
+            let c = census::run(&nav, &final_region, &opts.census);
             (nav, None, c)
         }
         Nav::Star(s) => {
@@ -463,46 +601,61 @@ pub fn tune<const D: usize>(
                 opts.census.seed ^ 0xd1ff,
             );
             let bsamples = boundary_samples(&s.map, 64, opts.census.seed ^ 0xb0);
-            let lambdas: Vec<f64> = match world.tuning.lambda {
-                Some(l) => vec![l],
-                None => (0..=opts.log10_lambda_max).map(|e| 10f64.powi(e)).collect(),
+            let maps: Vec<PurgingMap<D>> = match (&s.map.switches, world.tuning.lambda) {
+                (Switches::Compact { .. }, _) => vec![s.map.clone()],
+                (Switches::Analytic { .. }, Some(l)) => vec![s.map.with_lambda(l)],
+                (Switches::Analytic { .. }, None) => (0..=opts.log10_lambda_max)
+                    .map(|e| s.map.with_lambda(10f64.powi(e)))
+                    .collect(),
             };
+            let given = maps.len() == 1;
             let mut last = None;
             let mut found = None;
-            for lam in lambdas {
-                let map = s.map.with_lambda(lam);
+            for map in maps {
+                let label = match map.lambda() {
+                    Some(l) => format!("lambda = {l:.0e}"),
+                    None => {
+                        let Switches::Compact { eps } = &map.switches else {
+                            unreachable!()
+                        };
+                        let active: Vec<f64> = eps.iter().copied().filter(|e| *e > 0.0).collect();
+                        format!(
+                            "compact switches (collars {:.2e}..{:.2e})",
+                            active.iter().copied().fold(f64::INFINITY, f64::min),
+                            active.iter().copied().fold(0.0, f64::max)
+                        )
+                    }
+                };
+                let lam = map.lambda();
                 let dc = check_diffeo(&map, &dsamples, &bsamples);
                 if !dc.passed() {
-                    let outcome = format!(
-                        "h_lambda not a diffeomorphism: {} folds, {} escaped of {} samples, boundary error {:.1e}",
-                        dc.folds, dc.escaped, dc.samples, dc.boundary_error
-                    );
-                    progress(&format!("lambda = {lam:.0e}: {outcome}"));
+                    let outcome = dc.reason();
+                    progress(&format!("{label}: {outcome}"));
                     steps.push(TuneStep {
                         k,
-                        lambda: Some(lam),
+                        lambda: lam,
                         outcome,
                     });
                     last = Some((Nav::Star(StarWorld::new(map, k, form0)), dc));
                     continue;
                 }
                 let nav = Nav::Star(StarWorld::new(map, k, form0));
-                let (c, mc) = certify_with_model(&nav, &region, &opts.census);
+                let (c, mc) = certify_with_model(&nav, &final_region, &opts.census);
                 model_census = mc;
                 let outcome = if c.certified() {
                     "certified".to_string()
                 } else {
-                    c.violations[0].clone()
+                    c.first_violation()
                 };
                 progress(&format!(
-                    "lambda = {lam:.0e}: diffeomorphism on samples; census: {outcome}"
+                    "{label}: diffeomorphism on samples; census: {outcome}"
                 ));
                 steps.push(TuneStep {
                     k,
-                    lambda: Some(lam),
+                    lambda: lam,
                     outcome,
                 });
-                if c.certified() || world.tuning.lambda.is_some() {
+                if c.certified() || given {
                     found = Some((nav, Some(dc), c));
                     break;
                 }
@@ -511,8 +664,8 @@ pub fn tune<const D: usize>(
             match found {
                 Some(f) => f,
                 None => {
-                    let (nav, dc) = last.expect("at least one lambda is tried");
-                    let (c, mc) = certify_with_model(&nav, &region, &opts.census);
+                    let (nav, dc) = last.expect("at least one map is tried");
+                    let (c, mc) = certify_with_model(&nav, &final_region, &opts.census);
                     model_census = mc;
                     (nav, Some(dc), c)
                 }
@@ -588,11 +741,9 @@ pub fn tune<const D: usize>(
     for p in &mut census.critical_points {
         p.phi = nav.value(&p.q);
     }
-    let certified = census.certified() && diffeo.as_ref().is_none_or(|d| d.passed());
     Tuned {
         nav,
         census,
-        certified,
         diffeo,
         kp: omega * omega / mu,
         kd: 2.0 * omega,

@@ -132,8 +132,15 @@ pub struct CheckReport {
     pub form: Form,
     /// The exponent.
     pub k: f64,
-    /// The purging map's parameter (`null` for sphere worlds).
+    /// The purging map's parameter (`null` for sphere worlds and compact switches).
     pub lambda: Option<f64>,
+    /// The star-to-sphere map: `"compact"` or `"analytic"` (`null` for sphere worlds).
+    #[serde(default)]
+    pub transform: Option<crate::nav::Transform>,
+    /// Compact switches: the collar widths `ε_j` in `β_j`, the workspace first (0 where no
+    /// switch is needed), then the obstacles in file order.
+    #[serde(default)]
+    pub collars: Option<Vec<f64>>,
     /// Proportional gain.
     pub kp: f64,
     /// Damping gain.
@@ -152,7 +159,7 @@ pub struct CheckReport {
     pub census: CensusSize,
     /// Star worlds: the model sphere world's census.
     pub model_census: Option<ModelCensusReport>,
-    /// Star worlds: the sampled diffeomorphism check of `h_λ`.
+    /// Star worlds: the sampled diffeomorphism check of `h`.
     pub diffeomorphism: Option<DiffeoCheck>,
     /// Natural frequency of the gains at the destination, rad/s.
     pub omega: f64,
@@ -191,17 +198,32 @@ impl CheckReport {
             name: w.name.clone(),
             path: w.path.display().to_string(),
             dim: D,
-            certified: t.certified,
+            certified: t.certified(),
             form: t.nav.form(),
             k: t.nav.k(),
             lambda: t.nav.lambda(),
+            transform: t.nav.transform(),
+            collars: match &t.nav {
+                crate::nav::Nav::Star(s) => match &s.map.switches {
+                    crate::nav::Switches::Compact { eps } => Some(eps.clone()),
+                    crate::nav::Switches::Analytic { .. } => None,
+                },
+                crate::nav::Nav::Sphere(_) => None,
+            },
             kp: t.kp,
             kd: t.kd,
             destination: w.destination.to_vec(),
             euler_characteristic: t.census.euler_characteristic,
             morse_sum: t.census.morse_sum,
             critical_points: cps,
-            violations: t.census.violations.clone(),
+            violations: t
+                .diffeo
+                .as_ref()
+                .filter(|d| !d.passed())
+                .map(|d| d.reason())
+                .into_iter()
+                .chain(t.census.violation_texts())
+                .collect(),
             census: CensusSize {
                 starts: t.census.starts,
                 seeds: t.census.seeds,

@@ -108,10 +108,10 @@ fn one<const D: usize>(
     let sp = super::spinner(&format!("{}: certifying", w.name));
     let (t, _) = cache.tune(w, text, &opts, &mut |_| {});
     sp.finish_and_clear();
-    if !t.certified && skippable {
+    if !t.certified() && skippable {
         return Ok(None);
     }
-    if !t.certified {
+    if !t.certified() {
         return Err(CliError::usage(format!(
             "{}: the navigation function is not certified (natmo check {} says why)",
             w.path.display(),

@@ -157,7 +157,7 @@ fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliErr
         "bench": "form",
         "obstacles": n,
         "seed": seed,
-        "certified": t.certified,
+        "certified": t.certified(),
         "k": t.nav.k(),
         "samples": pts.len(),
         "median_grad": {

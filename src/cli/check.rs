@@ -66,7 +66,7 @@ fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bo
     let report = natmo::certify::CheckReport::new(w, &tuned, t0.elapsed().as_secs_f64());
     let report = serde_json::to_value(report)
         .map_err(|e| CliError::usage(format!("cannot encode the report: {e}")))?;
-    Ok((report, tuned.certified))
+    Ok((report, tuned.certified()))
 }
 
 fn num(v: &Value) -> String {

@@ -245,7 +245,7 @@ fn finish<const D: usize>(
         .fold(f64::INFINITY, f64::min);
     let slowest = runs.iter().map(|r| r.time_s).fold(0.0, f64::max);
     let gains = cspace::arm_gains(&cs.scene.arm, &tuned);
-    let ok = tuned.certified && collided == 0 && reached == runs.len();
+    let ok = tuned.certified() && collided == 0 && reached == runs.len();
     if a.json {
         println!(
             "{}",
@@ -255,7 +255,7 @@ fn finish<const D: usize>(
                 "c_obstacles": cs.info,
                 "spacing": cs.spacing, "lipschitz": cs.lipschitz, "margin": cs.margin,
                 "parry_queries": cs.queries, "fit_s": fit_s, "tune_s": tune_s, "sim_s": sim_s,
-                "certified": tuned.certified, "k": tuned.nav.k(), "lambda": tuned.nav.lambda(),
+                "certified": tuned.certified(), "k": tuned.nav.k(), "lambda": tuned.nav.lambda(),
                 "form": tuned.nav.form(), "kp": gains.kp, "kd": gains.kd,
                 "runs": runs.len(), "reached": reached, "collided": collided,
                 "min_clearance": min_clear, "slowest_s": slowest,
@@ -276,7 +276,7 @@ fn finish<const D: usize>(
         }
         println!(
             "tuned in {tune_s:.2} s: certified {}, k {}, lambda {:?}, kp {:.3}, kd {:.3}",
-            tuned.certified,
+            tuned.certified(),
             tuned.nav.k(),
             tuned.nav.lambda(),
             gains.kp,

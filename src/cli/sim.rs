@@ -348,11 +348,11 @@ fn sim_world<const D: usize>(
         let pb = spinner(&format!("tuning {}", w.name));
         let t = certify::tune(w, &opts, &mut |l| pb.set_message(l.to_string()));
         pb.finish_and_clear();
-        if !t.certified {
+        if !t.certified() {
             tracing::warn!(
                 "{}: the navigation function is not certified: {}",
                 w.name,
-                t.census.violations.first().cloned().unwrap_or_default()
+                t.first_violation()
             );
         }
         for s in &given {
@@ -437,7 +437,7 @@ fn sim_world<const D: usize>(
         };
         (
             runs,
-            (t.nav.form().name(), t.nav.k(), t.nav.lambda(), t.certified),
+            (t.nav.form().name(), t.nav.k(), t.nav.lambda(), t.certified()),
         )
     };
     super::close_recording(rec);

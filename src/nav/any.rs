@@ -44,17 +44,27 @@ impl<const D: usize> NavigationFunction<D> for Nav<D> {
     fn census_function(&self, q: &[f64; D]) -> Jet2<D> {
         delegate!(self, n => n.census_function(q))
     }
+    fn census_model_hessian(&self, q: &[f64; D]) -> [[f64; D]; D] {
+        delegate!(self, n => n.census_model_hessian(q))
+    }
     fn blocking(&self, q: &[f64; D]) -> Option<Option<usize>> {
         delegate!(self, n => n.blocking(q))
     }
 }
 
 impl<const D: usize> Nav<D> {
-    /// `λ` for star worlds.
+    /// `λ` for star worlds with the paper's analytic switches.
     pub fn lambda(&self) -> Option<f64> {
         match self {
             Nav::Sphere(_) => None,
-            Nav::Star(s) => Some(s.lambda()),
+            Nav::Star(s) => s.lambda(),
+        }
+    }
+    /// The star-to-sphere map's switches (`None` for sphere worlds).
+    pub fn transform(&self) -> Option<super::purging::Transform> {
+        match self {
+            Nav::Sphere(_) => None,
+            Nav::Star(s) => Some(s.transform()),
         }
     }
     /// The same function with another `k` and form.

@@ -10,10 +10,16 @@
 //! Hessian's eigenvalues. The destination is added after checking that `φ`'s Hessian is
 //! positive definite there.
 //!
-//! A navigation function is certified when the census finds exactly one minimum, at the
-//! destination; no degenerate critical point; no interior maximum; and the Morse relation
-//! `Σ (−1)^index = χ(F)` holds, with `χ = 1 + (−1)^{D−1} M` for a ball with `M` star-shaped
-//! holes.
+//! A converged point counts only if its residual `‖∇L‖` is small and a Kantorovich-style test
+//! at it passes (a zero of `∇L` provably lies within a small ball of it, given the sampled
+//! Lipschitz constant of `∇²L`). Degeneracy is judged on the Hessian in the model world's
+//! coordinates ([`NavigationFunction::census_model_hessian`]), which a diffeomorphism
+//! `h` does not distort. Critical points near the destination are kept and classified.
+//!
+//! A navigation function is certified ([`Census::certified`]) when the census finds exactly
+//! one minimum, at the destination; no degenerate critical point; no interior maximum; and the
+//! Morse relation `Σ (−1)^index = χ(F)` holds, with `χ = 1 + (−1)^{D−1} M` for a ball with `M`
+//! star-shaped holes. What fails is a list of [`Violation`]s derived from the points found.
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -87,6 +93,82 @@ pub mod arr {
     }
 }
 
+/// What keeps a census from certifying.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Violation {
+    /// The destination is not a non-degenerate minimum of `φ`.
+    DestinationNotMinimum {
+        /// `φ`'s Hessian eigenvalues there, ascending.
+        eigenvalues: Vec<f64>,
+    },
+    /// A critical point whose Hessian is (numerically) singular.
+    Degenerate {
+        /// Where.
+        q: Vec<f64>,
+        /// The Hessian's eigenvalues (model coordinates), ascending.
+        eigenvalues: Vec<f64>,
+    },
+    /// A minimum other than the destination.
+    SpuriousMinimum {
+        /// Where.
+        q: Vec<f64>,
+        /// `φ` there.
+        phi: f64,
+    },
+    /// A maximum inside free space.
+    InteriorMaximum {
+        /// Where.
+        q: Vec<f64>,
+        /// `φ` there.
+        phi: f64,
+    },
+    /// `Σ (−1)^index ≠ χ(F)`: a critical point was missed (or found twice).
+    MorseRelation {
+        /// The sum over the points found.
+        morse_sum: i64,
+        /// `χ(F)`.
+        euler_characteristic: i64,
+        /// How many points were found.
+        points: usize,
+    },
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let at = |q: &[f64]| {
+            let parts: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
+            format!("({})", parts.join(", "))
+        };
+        match self {
+            Violation::DestinationNotMinimum { eigenvalues } => write!(
+                f,
+                "the destination is not a non-degenerate minimum (Hessian eigenvalues {eigenvalues:?})"
+            ),
+            Violation::Degenerate { q, eigenvalues } => write!(
+                f,
+                "degenerate critical point at {} (eigenvalues {eigenvalues:?})",
+                at(q)
+            ),
+            Violation::SpuriousMinimum { q, phi } => {
+                write!(f, "spurious minimum at {} (phi = {phi:.6})", at(q))
+            }
+            Violation::InteriorMaximum { q, phi } => {
+                write!(f, "interior maximum at {} (phi = {phi:.6})", at(q))
+            }
+            Violation::MorseRelation {
+                morse_sum,
+                euler_characteristic,
+                points,
+            } => write!(
+                f,
+                "Morse relation fails: sum of (-1)^index over {points} critical points is \
+                 {morse_sum}, but the free space has Euler characteristic {euler_characteristic}"
+            ),
+        }
+    }
+}
+
 /// The census result.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Census<const D: usize> {
@@ -101,16 +183,67 @@ pub struct Census<const D: usize> {
     /// How many of the starts were seeds (points behind obstacles, pulled-back model
     /// critical points) rather than random draws.
     pub seeds: usize,
-    /// Starts whose Newton iteration converged.
+    /// Starts whose Newton iteration converged (to a point that passed the residual and
+    /// Kantorovich tests).
     pub converged: usize,
-    /// What is wrong, in words; empty when certified.
-    pub violations: Vec<String>,
+    /// Starts whose iteration stopped on a short step at a point that failed the residual or
+    /// Kantorovich test (not counted as critical points).
+    #[serde(default)]
+    pub rejected: usize,
 }
 
 impl<const D: usize> Census<D> {
-    /// Whether the census certifies a navigation function.
+    /// What keeps the census from certifying, derived from the points found: empty when it
+    /// certifies.
+    pub fn violations(&self) -> Vec<Violation> {
+        let mut out = Vec::new();
+        for p in &self.critical_points {
+            if p.destination {
+                if p.degenerate || p.index != 0 {
+                    out.push(Violation::DestinationNotMinimum {
+                        eigenvalues: p.eigenvalues.to_vec(),
+                    });
+                }
+                continue;
+            }
+            let q = p.q.to_vec();
+            if p.degenerate {
+                out.push(Violation::Degenerate {
+                    q,
+                    eigenvalues: p.eigenvalues.to_vec(),
+                });
+            } else if p.index == 0 {
+                out.push(Violation::SpuriousMinimum { q, phi: p.phi });
+            } else if p.index == D {
+                out.push(Violation::InteriorMaximum { q, phi: p.phi });
+            }
+        }
+        if self.morse_sum != self.euler_characteristic {
+            out.push(Violation::MorseRelation {
+                morse_sum: self.morse_sum,
+                euler_characteristic: self.euler_characteristic,
+                points: self.critical_points.len(),
+            });
+        }
+        out
+    }
+
+    /// Whether the census certifies a navigation function: no [`Census::violations`].
     pub fn certified(&self) -> bool {
-        self.violations.is_empty()
+        self.violations().is_empty()
+    }
+
+    /// The first violation in words (empty when certified).
+    pub fn first_violation(&self) -> String {
+        self.violations()
+            .first()
+            .map(|v| v.to_string())
+            .unwrap_or_default()
+    }
+
+    /// Every violation in words.
+    pub fn violation_texts(&self) -> Vec<String> {
+        self.violations().iter().map(|v| v.to_string()).collect()
     }
 
     /// Number of critical points of each index `0..=D`.
@@ -169,20 +302,28 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
             drawn += 1;
         }
     }
-    let found: Vec<[f64; D]> = starts
+    let outcomes: Vec<Newton<D>> = starts
         .par_iter()
-        .filter_map(|q0| newton(nav, q0, region.scale, opts.max_iter))
+        .map(|q0| newton(nav, q0, region.scale, opts.max_iter))
+        .collect();
+    let rejected = outcomes
+        .iter()
+        .filter(|o| matches!(o, Newton::Rejected))
+        .count();
+    let found: Vec<[f64; D]> = outcomes
+        .into_iter()
+        .filter_map(|o| match o {
+            Newton::Converged(q) => Some(q),
+            _ => None,
+        })
         .collect();
     let converged = found.len();
 
-    // Deduplicate.
+    // Deduplicate. Points near the destination are kept: L has no critical point there
+    // (its gradient grows like 2k/‖q − q_d‖), so one that converged is a real one.
     let tol = 1e-6 * region.scale;
     let mut clusters: Vec<([f64; D], usize)> = Vec::new();
     for q in found {
-        let dest = nav.destination();
-        if norm(&sub(&q, &dest)) < 1e3 * tol {
-            continue;
-        }
         match clusters.iter_mut().find(|(c, _)| norm(&sub(c, &q)) < tol) {
             Some((_, n)) => *n += 1,
             None => clusters.push((q, 1)),
@@ -190,17 +331,11 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
     }
 
     let mut points = Vec::new();
-    let mut violations = Vec::new();
     // The destination.
     let dest = nav.destination();
     let hd = nav.hessian(&dest);
     let evd = symmetric_eigenvalues(hd.hess);
     let dest_ok = evd[0] > opts.degenerate_ratio * evd[D - 1].abs() && evd[0] > 0.0;
-    if !dest_ok {
-        violations.push(format!(
-            "the destination is not a non-degenerate minimum (Hessian eigenvalues {evd:?})"
-        ));
-    }
     points.push(CriticalPoint {
         q: dest,
         index: evd.iter().filter(|e| **e < 0.0).count(),
@@ -211,12 +346,17 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         hits: 0,
     });
     for (q, hits) in clusters {
-        let l = nav.census_function(&q);
-        let ev = symmetric_eigenvalues(l.hess);
+        // Classified on the Hessian in model coordinates (congruent to the composite's at a
+        // critical point, so the index is the same; undistorted by the map, so degeneracy
+        // is judged relative to the model's own scale). A disagreement of the two indices
+        // means the composite's Hessian is numerically unreliable: degenerate.
+        let ev = symmetric_eigenvalues(nav.census_model_hessian(&q));
+        let ev_composite = symmetric_eigenvalues(nav.census_function(&q).hess);
         let big = ev.iter().fold(0.0f64, |m, e| m.max(e.abs()));
         let small = ev.iter().fold(f64::INFINITY, |m, e| m.min(e.abs()));
-        let degenerate = !(small > opts.degenerate_ratio * big);
         let index = ev.iter().filter(|e| **e < 0.0).count();
+        let index_composite = ev_composite.iter().filter(|e| **e < 0.0).count();
+        let degenerate = !(small > opts.degenerate_ratio * big) || index != index_composite;
         points.push(CriticalPoint {
             q,
             index,
@@ -228,32 +368,10 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         });
     }
     points[1..].sort_by(|a, b| a.index.cmp(&b.index).then(a.phi.total_cmp(&b.phi)));
-
-    for p in points.iter().skip(1) {
-        let at = fmt_point(&p.q);
-        if p.degenerate {
-            violations.push(format!(
-                "degenerate critical point at {at} (eigenvalues {:?})",
-                p.eigenvalues
-            ));
-        } else if p.index == 0 {
-            violations.push(format!("spurious minimum at {at} (phi = {:.6})", p.phi));
-        } else if p.index == D {
-            violations.push(format!("interior maximum at {at} (phi = {:.6})", p.phi));
-        }
-    }
     let morse_sum: i64 = points
         .iter()
         .map(|p| if p.index.is_multiple_of(2) { 1 } else { -1 })
         .sum();
-    if morse_sum != region.euler_characteristic {
-        violations.push(format!(
-            "Morse relation fails: sum of (-1)^index over {} critical points is {morse_sum}, \
-             but the free space has Euler characteristic {}",
-            points.len(),
-            region.euler_characteristic
-        ));
-    }
     Census {
         critical_points: points,
         euler_characteristic: region.euler_characteristic,
@@ -261,7 +379,7 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         starts: starts.len(),
         seeds,
         converged,
-        violations,
+        rejected,
     }
 }
 
@@ -275,25 +393,92 @@ pub fn fmt_point<const D: usize>(q: &[f64; D]) -> String {
     format!("({})", parts.join(", "))
 }
 
+/// How one start ended.
+enum Newton<const D: usize> {
+    /// At a critical point that passed the residual and Kantorovich tests.
+    Converged([f64; D]),
+    /// On a short step at a point that failed them.
+    Rejected,
+    /// Diverged, left free space, or ran out of iterations.
+    Lost,
+}
+
+/// Whether a point where Newton's step became short is a critical point: the residual is
+/// small against the curvature (`‖∇L‖ ≤ 1e-7 ρ₀ ‖∇²L‖`), and a Kantorovich-style test
+/// holds: with `β = ‖(∇²L)⁻¹‖`, `η` the Newton step's length and `K` the largest
+/// `‖∇²L(x) − ∇²L(q)‖_F / ‖x − q‖` sampled at `2D` points at distance `r = max(4η, 1e-9 ρ₀)`,
+/// `h = βKη ≤ ½` — then (were `K` a true Lipschitz bound on that ball) a zero of `∇L` lies
+/// within `2η` of `q`, and it is the only one within `1/(βK)`.
+fn accept<const D: usize, N: NavigationFunction<D> + ?Sized>(
+    nav: &N,
+    q: &[f64; D],
+    scale: f64,
+) -> bool {
+    let j = nav.census_function(q);
+    let g = j.grad;
+    let gn = norm(&g);
+    let ev = symmetric_eigenvalues(j.hess);
+    let big = ev.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let small = ev.iter().fold(f64::INFINITY, |m, e| m.min(e.abs()));
+    if !(gn.is_finite() && big.is_finite()) || !(gn <= 1e-7 * scale * big) {
+        return false;
+    }
+    if !(small > 0.0) {
+        return false;
+    }
+    let Some(step) = solve(j.hess, g) else {
+        return false;
+    };
+    let eta = norm(&step);
+    let beta = 1.0 / small;
+    let r = (4.0 * eta).max(1e-9 * scale);
+    let mut k_lip = 0.0f64;
+    for i in 0..D {
+        for sign in [-1.0, 1.0] {
+            let mut x = *q;
+            x[i] += sign * r;
+            if !nav.is_free(&x) {
+                return false;
+            }
+            let hx = nav.census_function(&x).hess;
+            let mut d2 = 0.0;
+            for a in 0..D {
+                for b in 0..D {
+                    d2 += (hx[a][b] - j.hess[a][b]).powi(2);
+                }
+            }
+            k_lip = k_lip.max(d2.sqrt() / r);
+        }
+    }
+    k_lip.is_finite() && beta * k_lip * eta <= 0.5
+}
+
 /// Newton's method on `∇L = 0` with a backtracking line search on `‖∇L‖²`, staying in
-/// free space. Returns the critical point when it converges.
+/// free space; a point where the step becomes short is judged by [`accept`].
 fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
     nav: &N,
     q0: &[f64; D],
     scale: f64,
     max_iter: usize,
-) -> Option<[f64; D]> {
+) -> Newton<D> {
+    let judge = |q: [f64; D]| {
+        if accept(nav, &q, scale) {
+            Newton::Converged(q)
+        } else {
+            Newton::Rejected
+        }
+    };
     let mut q = *q0;
     let mut j = nav.census_function(&q);
     if !j.re.is_finite() {
-        return None;
+        return Newton::Lost;
     }
     let max_step = 0.25 * scale;
     for _ in 0..max_iter {
         let g = j.grad;
         let gn = norm(&g);
         if !gn.is_finite() {
-            return None;
+            return Newton::Lost;
         }
         let step = match solve(j.hess, g.map(|v| -v)) {
             Some(s) => s,
@@ -302,7 +487,7 @@ fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
                 let hg = crate::linalg::mat_vec(&j.hess, &g);
                 let n = norm(&hg);
                 if n == 0.0 {
-                    return None;
+                    return Newton::Lost;
                 }
                 hg.map(|v| -v * gn / n * 1e-3 * scale)
             }
@@ -314,7 +499,7 @@ fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
             sn = max_step;
         }
         if sn < 1e-12 * scale {
-            return Some(q);
+            return judge(q);
         }
         let mut alpha = 1.0;
         let mut accepted = false;
@@ -335,8 +520,12 @@ fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
         if !accepted {
             // No decrease possible: converged only if the full Newton step is already tiny
             // (round-off stops the decrease), otherwise stuck.
-            return (sn < 1e-9 * scale).then_some(q);
+            return if sn < 1e-9 * scale {
+                judge(q)
+            } else {
+                Newton::Lost
+            };
         }
     }
-    None
+    Newton::Lost
 }

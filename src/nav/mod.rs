@@ -7,7 +7,8 @@
 //! touches a boundary.
 //!
 //! - [`SphereWorld`]: Koditschek–Rimon on a ball with ball-shaped holes (the paper's eq. 3).
-//! - [`StarWorld`]: the same pulled back through the purging map `h_λ` ([`PurgingMap`]) from
+//! - [`StarWorld`]: the same pulled back through a star-to-sphere map `h` ([`PurgingMap`]: the
+//!   paper's `h_λ` or compact switches) from
 //!   a world of star-shaped obstacles onto its model sphere world (eqs. 4–6).
 //! - [`census`]: finds every critical point and checks the navigation-function properties.
 //! - [`Nav`]: either kind behind one type.
@@ -27,7 +28,7 @@ pub mod star_world;
 pub use any::Nav;
 pub use census::{Census, CensusOptions, CriticalPoint};
 pub use potential::{Blocked, Potential};
-pub use purging::PurgingMap;
+pub use purging::{PurgingMap, Switches, Transform};
 pub use sphere_world::SphereWorld;
 pub use star_world::StarWorld;
 
@@ -80,6 +81,14 @@ pub trait NavigationFunction<const D: usize>: Send + Sync {
     /// the destination both have the same critical points with the same indices, and `L` is
     /// far better conditioned when `k` is large. `−∞` at the destination.
     fn census_function(&self, q: &[f64; D]) -> Jet2<D>;
+    /// The Hessian of the census function in the coordinates of the model the function is
+    /// built on: for a star world `∇²L_model(h(q))`, which at a critical point equals
+    /// `Dh⁻ᵀ ∇²(L ∘ h) Dh⁻¹` (congruent: same index) and is undistorted by the map's
+    /// stretching. The census judges degeneracy on it. Default: the census function's own
+    /// Hessian.
+    fn census_model_hessian(&self, q: &[f64; D]) -> [[f64; D]; D] {
+        self.census_function(q).hess
+    }
     /// `None` when `q` is in the (fitted) free space; otherwise the boundary it violates:
     /// `Some(None)` for the workspace, `Some(Some(i))` for obstacle `i`.
     fn blocking(&self, q: &[f64; D]) -> Option<Option<usize>>;

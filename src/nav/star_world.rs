@@ -1,8 +1,9 @@
-//! Star-world navigation functions: `φ̃ = φ ∘ h_λ`, the model sphere world's navigation
-//! function pulled back through the purging map (Proposition 2 with Theorem 3).
+//! Star-world navigation functions: `φ̃ = φ ∘ h`, the model sphere world's navigation
+//! function pulled back through a star-to-sphere map `h` ([`PurgingMap`]: the paper's `h_λ`,
+//! Proposition 2 with Theorem 3, or compact switches).
 //!
 //! Derivatives come from the chain rule carried by the jets:
-//! `∇φ̃(q) = Dh_λ(q)ᵀ ∇φ(h_λ(q))`, and the Hessian adds `Σ_k ∂_kφ ∇²h_k`.
+//! `∇φ̃(q) = Dh(q)ᵀ ∇φ(h(q))`, and the Hessian adds `Σ_k ∂_kφ ∇²h_k`.
 
 use super::{Form, NavigationFunction, PurgingMap, SphereWorld};
 use crate::scalar::{Jet1, Jet2};
@@ -23,9 +24,14 @@ impl<const D: usize> StarWorld<D> {
         StarWorld { map, model }
     }
 
-    /// The switch parameter `λ`.
-    pub fn lambda(&self) -> f64 {
-        self.map.lambda
+    /// The switch parameter `λ` of analytic switches.
+    pub fn lambda(&self) -> Option<f64> {
+        self.map.lambda()
+    }
+
+    /// Which switches the map uses.
+    pub fn transform(&self) -> super::purging::Transform {
+        self.map.switches.transform()
     }
 }
 
@@ -70,6 +76,13 @@ impl<const D: usize> NavigationFunction<D> for StarWorld<D> {
         match self.map.map(&Jet2::point(q)) {
             Some(p) => self.model.census_eval(&p),
             None => crate::scalar::Scalar::cst(f64::NAN),
+        }
+    }
+
+    fn census_model_hessian(&self, q: &[f64; D]) -> [[f64; D]; D] {
+        match self.map.map(q) {
+            Some(p) => self.model.census_eval(&Jet2::point(&p)).hess,
+            None => [[f64::NAN; D]; D],
         }
     }
 

@@ -181,14 +181,14 @@ impl<const D: usize> WorldService<D> {
             let mut w = self.world.clone();
             w.destination = g;
             let t = certify::tune(&w, &self.opts, &mut |_| {});
-            if t.certified {
+            if t.certified() {
                 Ok(Arc::new(t))
             } else {
                 Err(ServiceError::infeasible(format!(
                     "field \"goal\": no certified navigation function for goal {} in world \"{}\": {}",
                     fmt_point(&g),
                     self.world.name,
-                    t.census.violations.first().cloned().unwrap_or_default()
+                    t.first_violation()
                 )))
             }
         })

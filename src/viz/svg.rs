@@ -222,7 +222,7 @@ pub fn world_svg(w: &World<2>, t: &Tuned<2>, pic: &Picture) -> String {
             .lambda()
             .map(|l| format!(", λ = {l:.0e}"))
             .unwrap_or_default(),
-        if t.certified {
+        if t.certified() {
             "certified"
         } else {
             "NOT certified"

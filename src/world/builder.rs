@@ -203,9 +203,17 @@ impl<const D: usize> WorldBuilder<D> {
         self
     }
 
-    /// The optional `[tuning]`: the exponent `k` and the purging map's `λ`.
+    /// The optional `[tuning]`: the exponent `k` and the purging map's `λ` (which selects
+    /// the analytic transform).
     pub fn tuning(mut self, k: Option<f64>, lambda: Option<f64>) -> Self {
-        self.tuning = TuningTable { k, lambda };
+        self.tuning.k = k;
+        self.tuning.lambda = lambda;
+        self
+    }
+
+    /// `[tuning] transform`: the star-to-sphere map (`compact` when not given).
+    pub fn transform(mut self, transform: crate::nav::Transform) -> Self {
+        self.tuning.transform = Some(transform.name().to_string());
         self
     }
 

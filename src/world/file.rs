@@ -166,8 +166,10 @@ impl ShapeSpec {
 pub struct TuningTable {
     /// The exponent `k` (≥ 1).
     pub k: Option<f64>,
-    /// The purging map's `λ` (> 0).
+    /// The purging map's `λ` (> 0; implies `transform = "analytic"`).
     pub lambda: Option<f64>,
+    /// The star-to-sphere map: `"compact"` (default) or `"analytic"` (the paper's `h_λ`).
+    pub transform: Option<String>,
 }
 
 /// `[limits]`: the robot's actuation limits (unit mass).

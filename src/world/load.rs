@@ -249,12 +249,31 @@ fn tuning(file: &WorldFile, path: &Path) -> Result<TuningSpec, WorldError> {
         .map(|k| num("k", k))
         .transpose()
         .map_err(terr)?;
-    let lambda = file
-        .tuning
-        .lambda
-        .map(|l| num("lambda", l))
-        .transpose()
-        .map_err(terr)?;
+    let lambda = match file.tuning.lambda {
+        Some(l) if !l.is_finite() => {
+            return Err(terr(format!("lambda must be a finite number (got {l})")));
+        }
+        Some(l) if l > crate::certify::LAMBDA_MAX => {
+            return Err(terr(format!(
+                "lambda is too large (got {l:e}; the tuner searches up to {:e})",
+                crate::certify::LAMBDA_MAX
+            )));
+        }
+        l => l,
+    };
+    let transform = match file.tuning.transform.as_deref() {
+        None => None,
+        Some(t) => Some(crate::nav::Transform::from_name(t).ok_or_else(|| {
+            terr(format!(
+                "transform must be \"compact\" or \"analytic\" (got \"{t}\")"
+            ))
+        })?),
+    };
+    if transform == Some(crate::nav::Transform::Compact) && lambda.is_some() {
+        return Err(terr(
+            "lambda is a parameter of transform = \"analytic\", not of \"compact\"".into(),
+        ));
+    }
     if let Some(k) = k
         && k < 1.0
     {
@@ -265,7 +284,11 @@ fn tuning(file: &WorldFile, path: &Path) -> Result<TuningSpec, WorldError> {
     {
         return Err(terr(format!("lambda must be > 0 (got {l})")));
     }
-    Ok(TuningSpec { k, lambda })
+    Ok(TuningSpec {
+        k,
+        lambda,
+        transform,
+    })
 }
 
 fn check_disjoint<const D: usize, S: Build<D>>(

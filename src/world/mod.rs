@@ -62,8 +62,23 @@ pub struct Boundary<const D: usize> {
 pub struct TuningSpec {
     /// The exponent `k` (≥ 1).
     pub k: Option<f64>,
-    /// The purging map's `λ` (> 0; star worlds only).
+    /// The purging map's `λ` (> 0, at most [`crate::certify::LAMBDA_MAX`]; star worlds
+    /// only; implies the analytic transform).
     pub lambda: Option<f64>,
+    /// The star-to-sphere map (star worlds only): compact switches when `None`, or analytic
+    /// when a `λ` is given.
+    pub transform: Option<crate::nav::Transform>,
+}
+
+impl TuningSpec {
+    /// The transform a star world with this tuning uses.
+    pub fn transform(&self) -> crate::nav::Transform {
+        match (self.transform, self.lambda) {
+            (Some(t), _) => t,
+            (None, Some(_)) => crate::nav::Transform::Analytic,
+            (None, None) => crate::nav::Transform::Compact,
+        }
+    }
 }
 
 /// The actuation limits of a unit-mass robot (the world file's `[limits]`, the

@@ -24,7 +24,7 @@ fn load2(path: &str) -> World<2> {
 
 fn tuned(w: &World<2>) -> Tuned<2> {
     let t = tune(w, &TuningOptions::default(), &mut |_| {});
-    assert!(t.certified, "{}", w.name);
+    assert!(t.certified(), "{}", w.name);
     t
 }
 

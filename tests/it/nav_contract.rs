@@ -56,7 +56,7 @@ fn star(k: f64, form: Form, lambda: f64) -> StarWorld<2> {
     };
     let map = PurgingMap {
         destination: [6.0, -1.0],
-        lambda,
+        switches: natmo::nav::Switches::Analytic { lambda },
         workspace: Implicit::Ball {
             center: [0.0, 0.0],
             radius: 10.0,
@@ -210,7 +210,7 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
     }
     // The census.
     let c = certify(n, reg, &CensusOptions::default());
-    assert!(c.certified(), "{name}: {:?}", c.violations);
+    assert!(c.certified(), "{name}: {:?}", c.violation_texts());
     assert_eq!(c.critical_points.iter().filter(|p| p.index == 0).count(), 1);
 }
 
@@ -242,7 +242,7 @@ fn star_world_contract() {
 fn census_finds_the_saddles_of_me570() {
     let w = me570(6.0, Form::Conditioned);
     let c = census::run(&w, &region([0.0, 0.0], 10.0, 3), &CensusOptions::default());
-    assert!(c.certified(), "{:?}", c.violations);
+    assert!(c.certified(), "{:?}", c.violation_texts());
     assert_eq!(c.counts(), vec![1, 3, 0]);
     // A too-small k leaves a spurious minimum behind the big obstacle.
     let w = me570(1.0, Form::Conditioned);

@@ -19,7 +19,7 @@ fn world(path: &str) -> World<2> {
 
 fn tuned(w: &World<2>) -> Tuned<2> {
     let t = tune(w, &TuningOptions::default(), &mut |_| {});
-    assert!(t.certified, "{} certifies", w.name);
+    assert!(t.certified(), "{} certifies", w.name);
     t
 }
 

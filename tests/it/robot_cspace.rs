@@ -64,7 +64,7 @@ fn rr_arm_reaches_goal_from_100_starts_without_contact() {
     let t = Instant::now();
     let tuned = tune(w, &TuningOptions::default(), &mut |_| {});
     let t_tune = t.elapsed();
-    assert!(tuned.certified, "{:?}", tuned.census.violations);
+    assert!(tuned.certified(), "{:?}", tuned.first_violation());
 
     let mut rng = StdRng::seed_from_u64(7);
     let mut starts = Vec::new();
@@ -232,7 +232,7 @@ fn cuboid_and_capsule_obstacles_are_navigated_without_contact() {
     let cs = cspace::build(scene(obs), [0.0, 2.0], &CSpaceOptions::default()).unwrap();
     assert_eq!(cs.info.len(), 2);
     let tuned = tune(&cs.world, &TuningOptions::default(), &mut |_| {});
-    assert!(tuned.certified, "{:?}", tuned.census.violations);
+    assert!(tuned.certified(), "{:?}", tuned.first_violation());
     let opts = ArmSimOptions {
         t_max: 300.0,
         gravity: false,
@@ -299,7 +299,7 @@ fn planar3_arm_reaches_goal_from_random_starts_without_contact() {
     let t = Instant::now();
     let tuned = tune(w, &TuningOptions::default(), &mut |_| {});
     let t_tune = t.elapsed();
-    assert!(tuned.certified, "{:?}", tuned.census.violations);
+    assert!(tuned.certified(), "{:?}", tuned.first_violation());
     let mut rng = StdRng::seed_from_u64(3);
     let n_starts = 100;
     let mut starts = Vec::new();

@@ -12,9 +12,10 @@ use natmo::world::{AnyWorld, World};
 fn run_world<const D: usize>(w: &World<D>) {
     let t = tune(w, &TuningOptions::default(), &mut |_| {});
     assert!(
-        t.certified,
+        t.certified(),
         "{}: not certified: {:?}",
-        w.name, t.census.violations
+        w.name,
+        t.first_violation()
     );
     let starts = random_free_starts(w, &t.nav, t.region.lo, t.region.hi, 200, 42, 1e-3);
     assert_eq!(
