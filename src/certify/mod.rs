@@ -33,6 +33,7 @@
 
 pub mod cache;
 pub mod report;
+pub mod stress;
 
 pub use report::CheckReport;
 
@@ -118,7 +119,7 @@ impl Default for TuningOptions {
         TuningOptions {
             census: CensusOptions::default(),
             k_max: 384.0,
-            log10_lambda_max: 20,
+            log10_lambda_max: LAMBDA_MAX.log10() as i32,
             diffeo_samples: 4000,
             omega: None,
             target_time_s: 30.0,
@@ -376,17 +377,30 @@ pub fn check_diffeo_with<const D: usize>(
                 let det = determinant(dh);
                 let bound = if compact { map.det_bound(q) } else { f64::NAN };
                 let below = compact && !(det >= bound * (1.0 - 1e-9));
-                (!(det > 0.0), model.blocking(&p).is_some(), det, below, bound)
+                (
+                    !(det > 0.0),
+                    model.blocking(&p).is_some(),
+                    det,
+                    below,
+                    bound,
+                )
             }
             None => (false, true, f64::NAN, false, f64::NAN),
         })
         .collect();
     let folds = per.iter().filter(|r| r.0).count();
     let escaped = per.iter().filter(|r| r.1).count();
-    let min_det = per.iter().map(|r| r.2).filter(|d| !d.is_nan()).fold(f64::INFINITY, f64::min);
+    let min_det = per
+        .iter()
+        .map(|r| r.2)
+        .filter(|d| !d.is_nan())
+        .fold(f64::INFINITY, f64::min);
     let below_bound = per.iter().filter(|r| r.3).count();
     let det_bound = if compact {
-        per.iter().map(|r| r.4).filter(|d| !d.is_nan()).fold(f64::INFINITY, f64::min)
+        per.iter()
+            .map(|r| r.4)
+            .filter(|d| !d.is_nan())
+            .fold(f64::INFINITY, f64::min)
     } else {
         f64::NAN
     };
@@ -444,7 +458,11 @@ fn shell_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) -> 
             }
             u = u.map(|v| v / n);
             let b = w * 10f64.powf(-6.0 * rng.random_range(0.0..1.0));
-            let s = if j == 0 { (1.0 - b).max(0.0).sqrt() } else { (1.0 + b).sqrt() };
+            let s = if j == 0 {
+                (1.0 - b).max(0.0).sqrt()
+            } else {
+                (1.0 + b).sqrt()
+            };
             let q: [f64; D] = std::array::from_fn(|i| c[i] + u[i] * imp.radius(&u) * s);
             if map.blocking(&q).is_none() {
                 out.push(q);
@@ -493,24 +511,32 @@ pub const K_LADDER: [f64; 16] = [
     2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0, 96.0, 128.0, 192.0, 256.0, 384.0,
 ];
 
-/// Tune and certify a world's navigation function. `progress` receives one line per step.
-pub fn tune<const D: usize>(
+/// The `k` search of [`tune`] (step 1), on the world's model sphere world: the `k` chosen,
+/// the search log and every critical point found along the way (the continuation's seeds).
+pub fn search_k<const D: usize>(
     world: &World<D>,
     opts: &TuningOptions,
     progress: &mut dyn FnMut(&str),
-) -> Tuned<D> {
+) -> (f64, Vec<TuneStep>, Vec<[f64; D]>) {
     let region = region(world);
-    let base = base(world);
+    let model = match base(world) {
+        Nav::Sphere(s) => s,
+        Nav::Star(s) => s.model,
+    };
+    search_k_on(&model, world.tuning.k, &region, opts, progress)
+}
+
+fn search_k_on<const D: usize>(
+    model: &SphereWorld<D>,
+    given: Option<f64>,
+    region: &Region<D>,
+    opts: &TuningOptions,
+    progress: &mut dyn FnMut(&str),
+) -> (f64, Vec<TuneStep>, Vec<[f64; D]>) {
     let mut steps = Vec::new();
     let quick = CensusOptions {
         starts: (opts.census.starts / 10).max(200),
         ..opts.census.clone()
-    };
-
-    // 1. k on the model sphere world.
-    let model = match &base {
-        Nav::Sphere(s) => s.clone(),
-        Nav::Star(s) => s.model.clone(),
     };
     // Continuation in k: every census starts from the region's seeds plus every critical
     // point found at the ks tried before (a point moves continuously with k until it meets
@@ -522,9 +548,10 @@ pub fn tune<const D: usize>(
         model_region.seeds.extend(tracked.iter().copied());
         let c = census::run(&m, &model_region, &quick);
         for p in c.critical_points.iter().filter(|p| !p.destination) {
-            if tracked.len() < 20_000
-                && !tracked.iter().any(|t| norm(&std::array::from_fn::<f64, D, _>(|i| t[i] - p.q[i])) < 1e-9 * region.scale)
-            {
+            let near = |t: &[f64; D]| {
+                norm(&std::array::from_fn::<f64, D, _>(|i| t[i] - p.q[i])) < 1e-9 * region.scale
+            };
+            if tracked.len() < 20_000 && !tracked.iter().any(near) {
                 tracked.push(p.q);
             }
         }
@@ -541,7 +568,7 @@ pub fn tune<const D: usize>(
         });
         c.certified()
     };
-    let k = match world.tuning.k {
+    let k = match given {
         Some(k) => {
             try_k(k, &mut steps);
             k
@@ -579,6 +606,24 @@ pub fn tune<const D: usize>(
             }
         }
     };
+    (k, steps, tracked)
+}
+
+/// Tune and certify a world's navigation function. `progress` receives one line per step.
+pub fn tune<const D: usize>(
+    world: &World<D>,
+    opts: &TuningOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Tuned<D> {
+    let region = region(world);
+    let base = base(world);
+
+    // 1. k on the model sphere world.
+    let model = match &base {
+        Nav::Sphere(s) => s.clone(),
+        Nav::Star(s) => s.model.clone(),
+    };
+    let (k, mut steps, tracked) = search_k_on(&model, world.tuning.k, &region, opts, progress);
 
     let mut final_region = region.clone();
     final_region.seeds.extend(tracked.iter().copied());
@@ -609,7 +654,10 @@ pub fn tune<const D: usize>(
                     .collect(),
             };
             let given = maps.len() == 1;
+            // Without a certifying map: the last one whose check of h passed, with its census
+            // (else the last one tried).
             let mut last = None;
+            let mut last_passed: Option<(Nav<D>, DiffeoCheck, Census<D>, Option<Census<D>>)> = None;
             let mut found = None;
             for map in maps {
                 let label = match map.lambda() {
@@ -659,11 +707,15 @@ pub fn tune<const D: usize>(
                     found = Some((nav, Some(dc), c));
                     break;
                 }
-                last = Some((nav, dc));
+                last_passed = Some((nav, dc, c, model_census.take()));
             }
-            match found {
-                Some(f) => f,
-                None => {
+            match (found, last_passed) {
+                (Some(f), _) => f,
+                (None, Some((nav, dc, c, mc))) => {
+                    model_census = mc;
+                    (nav, Some(dc), c)
+                }
+                (None, None) => {
                     let (nav, dc) = last.expect("at least one map is tried");
                     let (c, mc) = certify_with_model(&nav, &final_region, &opts.census);
                     model_census = mc;

@@ -6,6 +6,8 @@
 //!   world, its certified `k`, and the median `|∇φ|` of both forms over free space.
 //! - `natmo bench bus`: the service over Zenoh beside a raw Zenoh echo ([`super::bench_bus`]).
 //! - `natmo bench rrt`: `rrt_connect` beside OMPL's RRTConnect ([`super::bench_rrt`]).
+//! - `natmo bench stress`: the star-world stress suite ([`natmo::certify::stress`]), each
+//!   world certified with compact switches, the paper's analytic ones, or both side by side.
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -43,6 +45,9 @@ pub enum BenchCommand {
     /// rrt_connect on OMPL's 70-circle world and queries, side by side with OMPL's RRTConnect
     /// (the program scripts/build-ompl-bench.sh builds): solve times, successes, path lengths.
     Rrt(super::bench_rrt::RrtBenchArgs),
+    /// The star-world stress suite: certify every world (and simulate random starts in the
+    /// certified ones) with compact switches, the paper's analytic switches, or both.
+    Stress(StressArgs),
     /// Random disk world: certified k and the gradients of both forms.
     Form {
         /// Number of disk obstacles.
@@ -55,6 +60,164 @@ pub enum BenchCommand {
         #[command(flatten)]
         tune: TuneArgs,
     },
+}
+
+/// Arguments of `natmo bench stress`.
+#[derive(Args, Debug)]
+pub struct StressArgs {
+    /// Planar worlds (the first N of the suite's 200).
+    #[arg(long, default_value_t = natmo::certify::stress::PLANAR)]
+    pub planar: usize,
+    /// Spatial worlds (the first N of the suite's 50).
+    #[arg(long, default_value_t = natmo::certify::stress::SPATIAL)]
+    pub spatial: usize,
+    /// Start at this index of each list (with --planar/--spatial as the end).
+    #[arg(long, default_value_t = 0)]
+    pub from: usize,
+    /// Which transform: compact, analytic or both.
+    #[arg(long, default_value = "compact")]
+    pub transform: String,
+    /// Simulated runs from random starts in each certified world.
+    #[arg(long, default_value_t = 50)]
+    pub runs: usize,
+    /// The folder with spiky_cube.obj for the spatial worlds' meshes.
+    #[arg(long, default_value = "worlds/meshes")]
+    pub mesh_dir: std::path::PathBuf,
+    /// Also write every world as a world file into this folder (`natmo check DIR/NAME.toml`
+    /// reproduces it).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Census and tuning settings.
+    #[command(flatten)]
+    pub tune: TuneArgs,
+}
+
+fn write_world(dir: Option<&std::path::Path>, name: &str, toml: String) -> Result<(), CliError> {
+    if let Some(d) = dir {
+        std::fs::create_dir_all(d)
+            .and_then(|_| std::fs::write(d.join(format!("{name}.toml")), toml))
+            .map_err(|e| CliError::usage(format!("{}: cannot write: {e}", d.display())))?;
+    }
+    Ok(())
+}
+
+fn stress(a: &StressArgs) -> Result<Value, CliError> {
+    use natmo::certify::stress;
+    use natmo::nav::Transform;
+    let transforms: Vec<Transform> = match a.transform.as_str() {
+        "both" => vec![Transform::Compact, Transform::Analytic],
+        t => vec![Transform::from_name(t).ok_or_else(|| {
+            CliError::usage(format!(
+                "--transform {t}: must be compact, analytic or both"
+            ))
+        })?],
+    };
+    if a.planar > stress::PLANAR || a.spatial > stress::SPATIAL {
+        return Err(CliError::usage(format!(
+            "--planar at most {}, --spatial at most {}",
+            stress::PLANAR,
+            stress::SPATIAL
+        )));
+    }
+    let mesh_dir = a
+        .mesh_dir
+        .join("spiky_cube.obj")
+        .is_file()
+        .then_some(a.mesh_dir.as_path());
+    let o2 = a.tune.options(2)?;
+    let o3 = a.tune.options(3)?;
+    let total =
+        (a.planar.saturating_sub(a.from) + a.spatial.saturating_sub(a.from)) * transforms.len();
+    let pb = indicatif::ProgressBar::new(total as u64);
+    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "stress {bar:30} {pos}/{len} worlds [{elapsed}, eta {eta}] {msg}",
+    ) {
+        pb.set_style(style);
+    }
+    let mut rows = Vec::new();
+    let t0 = Instant::now();
+    for i in a.from.min(a.planar)..a.planar {
+        let b = stress::planar(i).map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
+        let w = b
+            .build()
+            .map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
+        write_world(a.out.as_deref(), &w.name, b.to_toml())?;
+        for &t in &transforms {
+            pb.set_message(format!("{} ({})", w.name, t.name()));
+            rows.push(stress::run(&w, Some(t), &o2, a.runs));
+            pb.inc(1);
+        }
+    }
+    if let (Some(out), Some(md), true) = (a.out.as_deref(), mesh_dir, a.spatial > 0) {
+        // The spatial worlds name their mesh beside them.
+        std::fs::create_dir_all(out)
+            .and_then(|_| std::fs::copy(md.join("spiky_cube.obj"), out.join("spiky_cube.obj")))
+            .map_err(|e| CliError::usage(format!("{}: cannot write: {e}", out.display())))?;
+    }
+    for i in a.from.min(a.spatial)..a.spatial {
+        let b = stress::spatial(i, mesh_dir)
+            .map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
+        let w = b
+            .build()
+            .map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
+        write_world(a.out.as_deref(), &w.name, b.to_toml())?;
+        for &t in &transforms {
+            pb.set_message(format!("{} ({})", w.name, t.name()));
+            rows.push(stress::run(&w, Some(t), &o3, a.runs));
+            pb.inc(1);
+        }
+    }
+    pb.finish_and_clear();
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let mut summary = Vec::new();
+    for &t in &transforms {
+        for dim in [2usize, 3] {
+            let r: Vec<&natmo::certify::stress::Row> = rows
+                .iter()
+                .filter(|r| r.transform == t && r.dim == dim)
+                .collect();
+            if r.is_empty() {
+                continue;
+            }
+            let times: Vec<f64> = r.iter().map(|r| r.check_s).collect();
+            let certified = r.iter().filter(|r| r.certified).count();
+            let line = json!({
+                "transform": t.name(),
+                "dim": dim,
+                "worlds": r.len(),
+                "certified": certified,
+                "certified_fraction": certified as f64 / r.len() as f64,
+                "check_s_median": median(times.clone()),
+                "check_s_max": times.iter().copied().fold(0.0, f64::max),
+                "k_median": median(r.iter().map(|r| r.k).collect()),
+                "runs": r.iter().map(|r| r.runs).sum::<usize>(),
+                "reached": r.iter().map(|r| r.reached).sum::<usize>(),
+                "contacts": r.iter().map(|r| r.contacts).sum::<usize>(),
+                "min_det_median": median(r.iter().map(|r| r.min_det).filter(|d| d.is_finite()).collect()),
+            });
+            eprintln!(
+                "{:>8} {dim}-D: {certified}/{} certified, check median {:.2} s (max {:.2} s), runs reached {}/{}, contacts {}",
+                t.name(),
+                r.len(),
+                line["check_s_median"].as_f64().unwrap_or(f64::NAN),
+                line["check_s_max"].as_f64().unwrap_or(f64::NAN),
+                line["reached"],
+                line["runs"],
+                line["contacts"]
+            );
+            summary.push(line);
+        }
+    }
+    Ok(json!({
+        "bench": "stress",
+        "wall_s": t0.elapsed().as_secs_f64(),
+        "summary": summary,
+        "worlds": rows,
+    }))
 }
 
 fn time_eval<const D: usize>(t: &Tuned<D>, w: &World<D>) -> Value {
@@ -109,6 +272,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
             }
             json!({"bench": "eval", "worlds": rows})
         }
+        BenchCommand::Stress(s) => stress(&s)?,
         BenchCommand::Form {
             obstacles,
             seed,

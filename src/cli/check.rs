@@ -114,6 +114,31 @@ pub fn human(r: &Value) -> String {
         num(&r["kp"]),
         num(&r["kd"])
     );
+    match r["transform"].as_str() {
+        Some("compact") => {
+            let eps: Vec<f64> = r["collars"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|v| v.as_f64())
+                .filter(|e| *e > 0.0)
+                .collect();
+            s += &format!(
+                "  transform compact: switches on disjoint collars, widths {}..{} in beta\n",
+                num(&serde_json::json!(
+                    eps.iter().copied().fold(f64::INFINITY, f64::min)
+                )),
+                num(&serde_json::json!(eps.iter().copied().fold(0.0, f64::max)))
+            );
+        }
+        Some("analytic") => {
+            s += &format!(
+                "  transform analytic: the paper's h_lambda, lambda = {}\n",
+                num(&r["lambda"])
+            );
+        }
+        _ => {}
+    }
     s += &format!(
         "  {:<16} {:<10} {:<24} {:>9} {:>10} {:>9}\n",
         "boundary", "shape", "centre", "rho", "fit error", "margin"
@@ -146,7 +171,7 @@ pub fn human(r: &Value) -> String {
     s += &format!(
         "  census{}: {} starts ({} seeded), {} converged; critical points by index {:?}; Morse sum {} (chi = {})\n",
         if r["model_census"].is_object() {
-            " of phi o h_lambda"
+            " of phi o h"
         } else {
             ""
         },
@@ -159,11 +184,19 @@ pub fn human(r: &Value) -> String {
     );
     if let Some(d) = r["diffeomorphism"].as_object() {
         s += &format!(
-            "  h_lambda on {} samples: {} folds, {} escaped, min det {}, boundary error {}\n",
+            "  h on {} samples: {} folds, {} escaped, min det {}{}, boundary error {}\n",
             d["samples"],
             d["folds"],
             d["escaped"],
             num(&d["min_det"]),
+            match d.get("det_bound").and_then(|b| b.as_f64()) {
+                Some(b) => format!(
+                    " (proved bound {}, {} below it)",
+                    num(&serde_json::json!(b)),
+                    d["below_bound"]
+                ),
+                None => String::new(),
+            },
             num(&d["boundary_error"])
         );
     }

@@ -437,7 +437,12 @@ fn sim_world<const D: usize>(
         };
         (
             runs,
-            (t.nav.form().name(), t.nav.k(), t.nav.lambda(), t.certified()),
+            (
+                t.nav.form().name(),
+                t.nav.k(),
+                t.nav.lambda(),
+                t.certified(),
+            ),
         )
     };
     super::close_recording(rec);

@@ -18,6 +18,7 @@
 
 mod any;
 pub mod census;
+pub mod contract;
 pub mod kinematic;
 pub mod potential;
 pub mod purging;

@@ -329,7 +329,10 @@ impl<const D: usize> PurgingMap<D> {
         let radii: Vec<Vec<f64>> = (0..m)
             .map(|j| dirs.iter().map(|u| self.boundary(j).0.radius(u)).collect())
             .collect();
-        let r_max: Vec<f64> = radii.iter().map(|r| r.iter().copied().fold(0.0, f64::max)).collect();
+        let r_max: Vec<f64> = radii
+            .iter()
+            .map(|r| r.iter().copied().fold(0.0, f64::max))
+            .collect();
         let r_min: Vec<f64> = radii
             .iter()
             .map(|r| r.iter().copied().fold(f64::INFINITY, f64::min))
@@ -340,7 +343,11 @@ impl<const D: usize> PurgingMap<D> {
                 if self.is_fixed(j) {
                     return 0.0;
                 }
-                let e = if j == 0 { EPS_MAX_WORKSPACE } else { EPS_MAX_OBSTACLE };
+                let e = if j == 0 {
+                    EPS_MAX_WORKSPACE
+                } else {
+                    EPS_MAX_OBSTACLE
+                };
                 e.min(0.5 * self.beta(j, &self.destination))
             })
             .collect();
@@ -381,7 +388,11 @@ impl<const D: usize> PurgingMap<D> {
                         for (u, r) in dirs.iter().zip(&radii[j]) {
                             for (l, t) in LAYERS.iter().enumerate() {
                                 let b = t * eps[j];
-                                let s = if j == 0 { (1.0 - b).sqrt() } else { (1.0 + b).sqrt() };
+                                let s = if j == 0 {
+                                    (1.0 - b).sqrt()
+                                } else {
+                                    (1.0 + b).sqrt()
+                                };
                                 let p: [f64; D] =
                                     std::array::from_fn(|k| centers[j][k] + s * r * u[k]);
                                 if !(self.beta(i, &p) > need) {
@@ -567,7 +578,10 @@ mod tests {
         assert_eq!(zeta(0.0), (1.0, 0.0, 0.0));
         assert_eq!(zeta(1.0), (0.0, 0.0, 0.0));
         let (z, z1, _) = zeta(0.5);
-        assert!((z - 0.5).abs() < 1e-15 && (z1 + 2.0).abs() < 1e-12, "{z} {z1}");
+        assert!(
+            (z - 0.5).abs() < 1e-15 && (z1 + 2.0).abs() < 1e-12,
+            "{z} {z1}"
+        );
         for i in 1..100 {
             let x = i as f64 / 100.0;
             let (z, z1, z2) = zeta(x);
@@ -576,8 +590,14 @@ mod tests {
             let h = 1e-6;
             let fd1 = (zeta(x + h).0 - zeta(x - h).0) / (2.0 * h);
             let fd2 = (zeta(x + h).1 - zeta(x - h).1) / (2.0 * h);
-            assert!((fd1 - z1).abs() < 1e-6 * (1.0 + z1.abs()), "{x}: {fd1} vs {z1}");
-            assert!((fd2 - z2).abs() < 1e-5 * (1.0 + z2.abs()), "{x}: {fd2} vs {z2}");
+            assert!(
+                (fd1 - z1).abs() < 1e-6 * (1.0 + z1.abs()),
+                "{x}: {fd1} vs {z1}"
+            );
+            assert!(
+                (fd2 - z2).abs() < 1e-5 * (1.0 + z2.abs()),
+                "{x}: {fd2} vs {z2}"
+            );
         }
     }
 
@@ -585,7 +605,10 @@ mod tests {
     fn compact_switches_fix_the_outside_and_bound_the_determinant() {
         let mut h = map();
         let eps = h.fit_collars();
-        assert_eq!(eps[0], 0.0, "a ball workspace with rho0 = radius needs no switch");
+        assert_eq!(
+            eps[0], 0.0,
+            "a ball workspace with rho0 = radius needs no switch"
+        );
         assert!(eps[1] > 0.1, "{eps:?}");
         h.switches = Switches::Compact { eps: eps.clone() };
         // Outside the collar h is the identity.

@@ -250,3 +250,165 @@ pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<
     }
     Ok(b)
 }
+
+/// Random spatial star worlds: `obstacles` shapes of bounding radius in `size`, aspect ratio
+/// up to `aspect_max`, cycling through rotated boxes, ellipsoids, capsules and either the
+/// bundled star-shaped mesh `spiky_cube.obj` (when `mesh_dir` holds it) or the convex hull of
+/// random points, inside a ball workspace of radius `workspace_radius`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Star3Params {
+    /// Number of obstacles.
+    pub obstacles: usize,
+    /// Smallest and largest bounding radius.
+    pub size: (f64, f64),
+    /// The largest aspect ratio (≥ 1).
+    pub aspect_max: f64,
+    /// Smallest gap between bounding spheres, to the boundary, and around the destination.
+    pub clearance: f64,
+    /// The workspace ball's radius.
+    pub workspace_radius: f64,
+    /// A folder with `spiky_cube.obj` (the repository's `worlds/meshes`); the world's path is
+    /// set beside it so the mesh resolves.
+    pub mesh_dir: Option<std::path::PathBuf>,
+}
+
+impl Default for Star3Params {
+    fn default() -> Self {
+        Star3Params {
+            obstacles: 6,
+            size: (0.6, 1.2),
+            aspect_max: 3.0,
+            clearance: 0.5,
+            workspace_radius: 6.0,
+            mesh_dir: None,
+        }
+    }
+}
+
+/// The spatial shapes, in the order the generator cycles through them (`mesh` is a
+/// `polyhedron` when no mesh folder is given).
+pub const STAR3_KINDS: [&str; 4] = ["box", "ellipsoid", "capsule", "mesh"];
+
+fn dist3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// A point uniform in the ball of radius `r` about the origin.
+fn in_ball(rng: &mut StdRng, r: f64) -> [f64; 3] {
+    loop {
+        let p: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        let n2 = p.iter().map(|x| x * x).sum::<f64>();
+        if n2 <= 1.0 {
+            return p.map(|x| x * r);
+        }
+    }
+}
+
+/// A random spatial star world named `name`; obstacle `i` is of kind `STAR3_KINDS[i % 4]`.
+pub fn star3_world(name: &str, p: &Star3Params, seed: u64) -> Result<WorldBuilder<3>, String> {
+    check(
+        p.obstacles,
+        p.size.0,
+        p.size.1,
+        p.clearance,
+        p.workspace_radius,
+    )?;
+    if !(p.aspect_max >= 1.0 && p.aspect_max.is_finite()) {
+        return Err(format!("aspect_max must be >= 1 (got {})", p.aspect_max));
+    }
+    let mut rng = StdRng::seed_from_u64(seed);
+    let sizes: Vec<f64> = (0..p.obstacles)
+        .map(|_| rng.random_range(p.size.0..=p.size.1))
+        .collect();
+    let r_ws = p.workspace_radius;
+    let mut centers: Vec<[f64; 3]> = Vec::new();
+    for &s in &sizes {
+        let c = (0..ATTEMPTS)
+            .map(|_| in_ball(&mut rng, r_ws - s - p.clearance))
+            .find(|c| {
+                centers
+                    .iter()
+                    .zip(&sizes)
+                    .all(|(o, so)| dist3(o, c) >= s + so + p.clearance)
+            })
+            .ok_or_else(|| {
+                format!(
+                    "{} shapes of size up to {} with clearance {} do not fit in a ball of radius {r_ws}",
+                    p.obstacles, p.size.1, p.clearance
+                )
+            })?;
+        centers.push(c);
+    }
+    let dest = (0..ATTEMPTS)
+        .map(|_| in_ball(&mut rng, r_ws - p.clearance))
+        .find(|d| {
+            centers
+                .iter()
+                .zip(&sizes)
+                .all(|(o, so)| dist3(o, d) >= so + p.clearance)
+        })
+        .ok_or("no room for the destination")?;
+    let mut b = WorldBuilder::<3>::new(name)
+        .workspace(shape::ball(&[0.0, 0.0, 0.0], r_ws))
+        .destination(dest.map(r4));
+    if let Some(d) = &p.mesh_dir {
+        b = b.path(d.join(format!("{name}.toml")));
+    }
+    for (i, (c, s)) in centers.iter().zip(&sizes).enumerate() {
+        let kind = STAR3_KINDS[i % STAR3_KINDS.len()];
+        let aspect = rng.random_range(1.0..=p.aspect_max);
+        let rpy = [
+            r4(rng.random_range(-3.0..3.0)),
+            r4(rng.random_range(-1.5..1.5)),
+            r4(rng.random_range(-3.0..3.0)),
+        ];
+        let c = c.map(r4);
+        let spec = match kind {
+            "box" => {
+                // Half extents a, a/aspect, a/√aspect: the bounding radius is s.
+                let f = (1.0 + 1.0 / (aspect * aspect) + 1.0 / aspect).sqrt();
+                let a = s / f;
+                shape::cuboid3(&c, &[r4(a), r4(a / aspect), r4(a / aspect.sqrt())], rpy)
+            }
+            "ellipsoid" => {
+                shape::ellipsoid(&c, &[r4(*s), r4(s / aspect), r4(s / aspect.sqrt())], rpy)
+            }
+            "capsule" => {
+                let radius = s / (1.0 + aspect.max(1.5));
+                shape::capsule3(&c, r4(s - radius), r4(radius), rpy)
+            }
+            _ => match &p.mesh_dir {
+                Some(_) => {
+                    // spiky_cube.obj reaches 1 from its centre.
+                    let scale = r4(*s);
+                    super::file::ShapeSpec::Mesh(super::file::MeshSpec {
+                        file: "spiky_cube.obj".into(),
+                        scale: Some(super::file::Scale::Uniform(scale)),
+                        center: Some(c.to_vec()),
+                        translation: Some(c.to_vec()),
+                        rpy: Some(rpy.to_vec()),
+                        quat: None,
+                    })
+                }
+                None => {
+                    let pts: Vec<[f64; 3]> = (0..12)
+                        .map(|_| {
+                            let mut u: [f64; 3] =
+                                std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                            let n = u.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-6);
+                            u = u.map(|x| x / n);
+                            [
+                                r4(c[0] + s * u[0]),
+                                r4(c[1] + s / aspect * u[1]),
+                                r4(c[2] + s * u[2] / aspect.sqrt()),
+                            ]
+                        })
+                        .collect();
+                    shape::polyhedron(&pts, None)
+                }
+            },
+        };
+        b = b.obstacle(&format!("{kind}_{i}"), spec);
+    }
+    Ok(b)
+}

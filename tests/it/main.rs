@@ -34,6 +34,7 @@ mod robot_nav;
 mod self_contained;
 mod service_catalog;
 mod sim_bundled;
+mod star_certificate;
 mod viz_python;
 mod viz_rerun;
 mod world_files;

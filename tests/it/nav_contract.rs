@@ -8,9 +8,8 @@ use natmo::certify::certify;
 use natmo::geometry::{Implicit, RadialFn};
 use natmo::nav::Nav;
 use natmo::nav::census::{self, CensusOptions, Region};
-use natmo::nav::{Form, NavigationFunction, PurgingMap, SphereWorld, StarWorld};
-use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use natmo::nav::contract::{self, ContractOptions};
+use natmo::nav::{Form, NavigationFunction, PurgingMap, SphereWorld, StarWorld, Switches};
 
 fn me570(k: f64, form: Form) -> SphereWorld<2> {
     SphereWorld {
@@ -89,126 +88,15 @@ fn region<const D: usize>(c: [f64; D], r: f64, m: usize) -> Region<D> {
     }
 }
 
-fn central_gradient<const D: usize, N: NavigationFunction<D>>(
-    n: &N,
-    q: &[f64; D],
-    h: f64,
-) -> [f64; D] {
-    std::array::from_fn(|i| {
-        let mut a = *q;
-        let mut b = *q;
-        a[i] += h;
-        b[i] -= h;
-        (n.value(&a) - n.value(&b)) / (2.0 * h)
-    })
+/// The library's contract suite (`natmo::nav::contract`), then the census.
+fn check_contract<const D: usize, N: NavigationFunction<D>>(n: &N, reg: &Region<D>, name: &str) {
+    let c = contract::check(n, reg.lo, reg.hi, reg.scale, &ContractOptions::default())
+        .unwrap_or_else(|f| panic!("{name}: {} failures:\n{}", f.len(), f.join("\n")));
+    assert!(c.derivatives > 100, "{name}: only {c:?} compared");
 }
 
-fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
-    let dest = n.destination();
-    assert_eq!(n.value(&dest), 0.0, "{name}: phi(destination)");
-    let mut runner = TestRunner::new(Config {
-        cases: 256,
-        failure_persistence: None,
-        max_global_rejects: 4096,
-        ..Config::default()
-    });
-    let lo = reg.lo;
-    let hi = reg.hi;
-    let unit = proptest::array::uniform::<_, D>(0.0f64..1.0);
-    runner
-        .run(&unit, |t| {
-            let q: [f64; D] = std::array::from_fn(|i| lo[i] + t[i] * (hi[i] - lo[i]));
-            prop_assume!(n.is_free(&q));
-            let (phi, g) = n.gradient(&q);
-            prop_assert!((0.0..=1.0).contains(&phi), "{name}: phi = {phi} at {q:?}");
-            let dist: f64 = (0..D).map(|i| (q[i] - dest[i]).powi(2)).sum::<f64>().sqrt();
-            if dist > 1e-9 {
-                prop_assert!(
-                    phi > 0.0,
-                    "{name}: phi = 0 away from the destination at {q:?}"
-                );
-            }
-            prop_assert!((phi - n.value(&q)).abs() < 1e-14);
-            // Gradient against central differences, where the differences themselves have
-            // converged (steps h and h/4 agree): right next to a boundary the third
-            // derivatives are huge and a central difference is no reference.
-            let h = 1e-5 * reg.scale;
-            let fd = central_gradient(n, &q, h);
-            let fd4 = central_gradient(n, &q, h / 4.0);
-            let gn: f64 = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let converged = (0..D).all(|i| (fd[i] - fd4[i]).abs() <= 1e-7 * gn + 1e-10);
-            prop_assume!(converged);
-            for i in 0..D {
-                prop_assert!(
-                    (g[i] - fd4[i]).abs() <= 1e-6 * gn + 1e-9,
-                    "{name}: d/dq{i} analytic {} vs central {} at {q:?}",
-                    g[i],
-                    fd4[i]
-                );
-            }
-            // Hessian against central differences of the gradient.
-            let j = n.hessian(&q);
-            prop_assert!((j.re - phi).abs() < 1e-12);
-            for i in 0..D {
-                prop_assert!((j.grad[i] - g[i]).abs() <= 1e-9 * gn + 1e-12);
-            }
-            let hn: f64 = j.hess.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
-            for c in 0..D {
-                let mut a = q;
-                let mut b = q;
-                a[c] += h;
-                b[c] -= h;
-                let (ga, gb) = (n.gradient(&a).1, n.gradient(&b).1);
-                for r in 0..D {
-                    let fd = (ga[r] - gb[r]) / (2.0 * h);
-                    prop_assert!(
-                        (j.hess[r][c] - fd).abs() <= 1e-5 * hn + 1e-8,
-                        "{name}: H[{r}][{c}] analytic {} vs central {fd} at {q:?}",
-                        j.hess[r][c]
-                    );
-                }
-            }
-            Ok(())
-        })
-        .unwrap();
-    // φ → 1 at the boundary: along rays from the destination, bisect to the first boundary
-    // crossed (to 1e-13 of the world's scale). The paper's form approaches 1 like 1 − O(β),
-    // the conditioned one like 1 − O(β^{1/k}): compare 1 − φ there with 1 − φ a thousand
-    // times farther from the boundary.
-    let (abs_tol, ratio) = match n.form() {
-        Form::KoditschekRimon => (1e-3, 0.05),
-        Form::Conditioned => (1.0, 1e-3f64.powf(1.0 / n.k()) * 2.0),
-    };
-    for ray in 0..24 {
-        let a = ray as f64 * 0.2618;
-        let dir: [f64; D] = std::array::from_fn(|i| match i {
-            0 => a.cos(),
-            1 => a.sin(),
-            _ => 0.3,
-        });
-        let at = |t: f64| -> [f64; D] { std::array::from_fn(|i| dest[i] + t * dir[i]) };
-        let (mut lo, mut hi) = (0.0, 2.0 * reg.scale);
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            let free_path = (1..=64).all(|s| n.is_free(&at(mid * s as f64 / 64.0)));
-            if free_path && n.is_free(&at(mid)) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-            if hi - lo < 1e-13 * reg.scale {
-                break;
-            }
-        }
-        let near = 1.0 - n.value(&at(lo));
-        let far = 1.0 - n.value(&at(lo - 1e-10 * reg.scale));
-        assert!(
-            (0.0..abs_tol).contains(&near) && near <= ratio * far,
-            "{name}: 1 - phi = {near} next to the boundary at {:?}, {far} farther in",
-            at(lo)
-        );
-    }
-    // The census.
+fn check_contract_and_census<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
+    check_contract(n, reg, name);
     let c = certify(n, reg, &CensusOptions::default());
     assert!(c.certified(), "{name}: {:?}", c.violation_texts());
     assert_eq!(c.critical_points.iter().filter(|p| p.index == 0).count(), 1);
@@ -218,7 +106,7 @@ fn check_contract<const D: usize>(n: &Nav<D>, reg: &Region<D>, name: &str) {
 fn sphere_world_2d_contract() {
     for form in [Form::KoditschekRimon, Form::Conditioned] {
         let w = Nav::Sphere(me570(6.0, form));
-        check_contract(&w, &region([0.0, 0.0], 10.0, 3), &format!("me570 {form:?}"));
+        check_contract_and_census(&w, &region([0.0, 0.0], 10.0, 3), &format!("me570 {form:?}"));
     }
 }
 
@@ -226,7 +114,7 @@ fn sphere_world_2d_contract() {
 fn sphere_world_3d_contract() {
     for form in [Form::KoditschekRimon, Form::Conditioned] {
         let w = Nav::Sphere(balls3(6.0, form));
-        check_contract(&w, &region([0.0; 3], 6.0, 3), &format!("balls3 {form:?}"));
+        check_contract_and_census(&w, &region([0.0; 3], 6.0, 3), &format!("balls3 {form:?}"));
     }
 }
 
@@ -234,7 +122,20 @@ fn sphere_world_3d_contract() {
 fn star_world_contract() {
     for form in [Form::KoditschekRimon, Form::Conditioned] {
         let w = Nav::Star(star(6.0, form, 1e4));
-        check_contract(&w, &region([0.0, 0.0], 10.0, 2), &format!("star {form:?}"));
+        check_contract_and_census(&w, &region([0.0, 0.0], 10.0, 2), &format!("star {form:?}"));
+        // The same world through compact switches.
+        let s = star(6.0, form, 1.0);
+        let eps = s.map.fit_collars();
+        let w = Nav::Star(StarWorld::new(
+            s.map.with_switches(Switches::Compact { eps }),
+            6.0,
+            form,
+        ));
+        check_contract_and_census(
+            &w,
+            &region([0.0, 0.0], 10.0, 2),
+            &format!("star compact {form:?}"),
+        );
     }
 }
 
@@ -250,23 +151,47 @@ fn census_finds_the_saddles_of_me570() {
     assert!(!c.certified());
 }
 
-/// The contract on the functions natmo actually serves: tuned bundled worlds, including fitted
-/// radial envelopes (trigonometric in 2-D, spherical harmonics in 3-D) under h_λ.
+/// The contract on the functions natmo actually serves: every bundled world tuned, including
+/// fitted radial envelopes (trigonometric in 2-D, spherical harmonics in 3-D) under compact
+/// switches, the star worlds also under the paper's analytic switches, both forms each.
 #[test]
 fn bundled_worlds_contract() {
     use natmo::certify::{TuningOptions, region, tune};
-    use natmo::world::AnyWorld;
+    use natmo::nav::Transform;
+    use natmo::world::{AnyWorld, World};
+    fn run<const D: usize>(w: &World<D>, name: &str) {
+        let mut transforms = vec![None];
+        if !w.is_sphere_world() {
+            transforms.push(Some(Transform::Analytic));
+        }
+        for t in transforms {
+            let mut w = w.clone();
+            w.tuning.transform = t;
+            let tuned = tune(&w, &TuningOptions::default(), &mut |_| {});
+            assert!(
+                tuned.certified(),
+                "{name} {t:?}: {}",
+                tuned.first_violation()
+            );
+            for form in [Form::KoditschekRimon, Form::Conditioned] {
+                let n = tuned.nav.retuned(tuned.nav.k(), form);
+                check_contract(&n, &region(&w), &format!("{name} {t:?} {form:?}"));
+            }
+        }
+    }
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
-    for name in ["star_boxes.toml", "me570.toml", "spatial.toml"] {
-        match natmo::world::load(&dir.join(name)).unwrap() {
-            AnyWorld::D2(w) => {
-                let t = tune(&w, &TuningOptions::default(), &mut |_| {});
-                check_contract(&t.nav, &region(&w), name);
-            }
-            AnyWorld::D3(w) => {
-                let t = tune(&w, &TuningOptions::default(), &mut |_| {});
-                check_contract(&t.nav, &region(&w), name);
-            }
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 5, "{files:?}");
+    for f in files {
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        match natmo::world::load(&f).unwrap() {
+            AnyWorld::D2(w) => run(&w, &name),
+            AnyWorld::D3(w) => run(&w, &name),
         }
     }
 }

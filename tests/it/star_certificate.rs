@@ -1,0 +1,210 @@
+//! Star worlds as real maps have them: the stress suite certifies with compact switches and
+//! its certified worlds drive random starts home without touching a true shape; the check of
+//! the star-to-sphere map evaluates the map itself at the boundaries; the tuned `k` does not
+//! hang on the census's size.
+
+use natmo::certify::{self, TuningOptions, check_diffeo, check_diffeo_with, stress};
+use natmo::nav::{Nav, PurgingMap, Switches};
+use natmo::world::AnyWorld;
+
+fn bundled(name: &str) -> AnyWorld {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
+    natmo::world::load(&dir.join(name)).unwrap()
+}
+
+fn star_map(name: &str) -> (PurgingMap<2>, natmo::nav::census::Region<2>) {
+    let AnyWorld::D2(w) = bundled(name) else {
+        panic!("{name} is planar")
+    };
+    let Nav::Star(s) = certify::base(&w) else {
+        panic!("{name} is a star world")
+    };
+    (s.map, certify::region(&w))
+}
+
+/// Random free points of a map's fitted free space and points on its boundaries.
+fn samples(map: &PurgingMap<2>, n: usize) -> (Vec<[f64; 2]>, Vec<(usize, [f64; 2])>) {
+    let mut free = Vec::new();
+    let mut k = 0u64;
+    while free.len() < n {
+        k += 1;
+        // A deterministic low-discrepancy walk over the box [-10, 10]².
+        let x = ((k as f64 * 0.754_877_666) % 1.0) * 20.0 - 10.0;
+        let y = ((k as f64 * 0.569_840_29) % 1.0) * 20.0 - 10.0;
+        if map.blocking(&[x, y]).is_none() {
+            free.push([x, y]);
+        }
+    }
+    let mut boundary = Vec::new();
+    for j in 0..map.boundaries() {
+        let (imp, _) = map.boundary(j);
+        let c = imp.center();
+        for t in 0..64 {
+            let a = t as f64 * std::f64::consts::TAU / 64.0;
+            let u = [a.cos(), a.sin()];
+            let r = imp.radius(&u);
+            boundary.push((j, [c[0] + r * u[0], c[1] + r * u[1]]));
+        }
+    }
+    (free, boundary)
+}
+
+#[test]
+fn the_boundary_check_evaluates_h_and_fails_a_broken_switch() {
+    let (map, _) = star_map("star_boxes.toml");
+    assert!(matches!(map.switches, Switches::Compact { .. }));
+    let (free, boundary) = samples(&map, 2000);
+    let good = check_diffeo(&map, &free, &boundary);
+    assert!(good.passed(), "{good:?}");
+    assert!(good.boundary_error < 1e-9, "{good:?}");
+    assert!(good.min_det >= good.det_bound * (1.0 - 1e-9), "{good:?}");
+    // The same map with every switch scaled by 0.9: h(q) = q + 0.9 (h(q) − q). Free space
+    // still maps without folds, but boundary points no longer land on the model spheres.
+    let broken = |q: &[f64; 2]| {
+        let (h, dh) = map.jacobian(q)?;
+        let hb: [f64; 2] = std::array::from_fn(|i| q[i] + 0.9 * (h[i] - q[i]));
+        let db: [[f64; 2]; 2] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let id = if i == j { 1.0 } else { 0.0 };
+                id + 0.9 * (dh[i][j] - id)
+            })
+        });
+        Some((hb, db))
+    };
+    let bad = check_diffeo_with(&map, &broken, &free, &boundary);
+    assert!(!bad.passed(), "{bad:?}");
+    assert!(bad.boundary_error > 1e-3, "{bad:?}");
+    assert!(bad.reason().contains("boundary error"), "{}", bad.reason());
+    // The paper's analytic switches at λ = 1e40: the shell next to each boundary is thinner
+    // than the check's offset, and the check says so (it used to report ~1e-15 here).
+    let steep = map.with_lambda(1e40);
+    let c = check_diffeo(&steep, &free, &boundary);
+    assert!(!c.passed() && c.boundary_error > 1e-6, "{c:?}");
+}
+
+#[test]
+fn compact_collars_are_disjoint_and_avoid_the_destination() {
+    for name in ["star_boxes.toml", "star_ellipses.toml"] {
+        let (map, _) = star_map(name);
+        let Switches::Compact { eps } = &map.switches else {
+            panic!("compact by default")
+        };
+        for (j, e) in eps.iter().enumerate() {
+            assert!(
+                map.beta(j, &map.destination) >= 2.0 * e,
+                "{name} collar {j}"
+            );
+            if j > 0 {
+                assert!(*e > 1e-3, "{name}: collar {j} squeezed to {e}");
+            }
+        }
+        // No point of one collar is inside another's (dense rays, every layer).
+        for j in 1..map.boundaries() {
+            let (imp, _) = map.boundary(j);
+            let c = imp.center();
+            for t in 0..2000 {
+                let a = t as f64 * std::f64::consts::TAU / 2000.0;
+                let u = [a.cos(), a.sin()];
+                for l in 0..=10 {
+                    let s = (1.0 + eps[j] * l as f64 / 10.0).sqrt() * imp.radius(&u);
+                    let p = [c[0] + s * u[0], c[1] + s * u[1]];
+                    for (i, e) in eps.iter().enumerate() {
+                        if i != j {
+                            assert!(
+                                map.beta(i, &p) > *e,
+                                "{name}: collars {j} and {i} meet at {p:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_tuned_k_does_not_depend_on_the_census_size() {
+    fn k_for<const D: usize>(w: &natmo::world::World<D>, starts: usize) -> f64 {
+        let mut o = TuningOptions::default();
+        o.census.starts = starts;
+        certify::search_k(w, &o, &mut |_| {}).0
+    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 5);
+    for f in files {
+        let (a, b) = match natmo::world::load(&f).unwrap() {
+            AnyWorld::D2(w) => (k_for(&w, 3000), k_for(&w, 30_000)),
+            AnyWorld::D3(w) => (k_for(&w, 3000), k_for(&w, 30_000)),
+        };
+        assert_eq!(
+            a,
+            b,
+            "{}: k = {a} with 3000 census starts, {b} with 30 000",
+            f.display()
+        );
+    }
+}
+
+/// Every fifth world of the suite (`NATMO_STRESS=full` for all 250), each certified and, when
+/// certified, 50 random starts simulated with the tuned gains.
+#[test]
+fn the_stress_suite_certifies_and_its_runs_reach_without_contact() {
+    let full = std::env::var("NATMO_STRESS").is_ok_and(|v| v == "full");
+    let step = if full { 1 } else { 5 };
+    let meshes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/meshes");
+    let mut rows = Vec::new();
+    let o2 = TuningOptions::default();
+    let mut o3 = TuningOptions::default();
+    o3.census.starts = 6000;
+    for i in (0..stress::PLANAR).step_by(step) {
+        let w = stress::planar(i).unwrap().build().unwrap();
+        rows.push(stress::run(&w, None, &o2, 50));
+    }
+    for i in (0..stress::SPATIAL).step_by(step) {
+        let w = stress::spatial(i, Some(&meshes)).unwrap().build().unwrap();
+        rows.push(stress::run(&w, None, &o3, 50));
+    }
+    let certified = rows.iter().filter(|r| r.certified).count();
+    let mut report = Vec::new();
+    for r in &rows {
+        if !r.certified {
+            assert!(
+                !r.reason.is_empty(),
+                "{}: uncertified without a reason",
+                r.name
+            );
+            report.push(format!("{}: not certified: {}", r.name, r.reason));
+        } else if r.reached != r.runs || r.contacts > 0 || r.runs < 50 {
+            report.push(format!(
+                "{} (k = {}): {}/{} runs reached, {} contacts",
+                r.name, r.k, r.reached, r.runs, r.contacts
+            ));
+        }
+    }
+    eprintln!("{}", report.join("\n"));
+    assert!(
+        certified as f64 >= 0.99 * rows.len() as f64,
+        "{certified}/{} certified:\n{}",
+        rows.len(),
+        report.join("\n")
+    );
+    // No run of a certified function touches a true shape. A few runs in worlds tuned to a
+    // small k with many obstacles do not arrive within the 300 s of simulated time (the
+    // function is very flat there: docs/theory.md, "Compact switches"); they are reported
+    // above and must stay rare.
+    let runs: usize = rows.iter().map(|r| r.runs).sum();
+    let reached: usize = rows.iter().map(|r| r.reached).sum();
+    let contacts: usize = rows.iter().map(|r| r.contacts).sum();
+    assert_eq!(contacts, 0, "{}", report.join("\n"));
+    assert!(
+        reached as f64 >= 0.98 * runs as f64,
+        "{reached}/{runs} runs reached:\n{}",
+        report.join("\n")
+    );
+}
