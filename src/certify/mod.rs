@@ -346,6 +346,10 @@ fn free_samples<const D: usize, N: NavigationFunction<D> + ?Sized>(
     out
 }
 
+/// A star-to-sphere map as a function: `h(q)` and `Dh(q)` (rows), `None` outside free space.
+pub type MapFn<'a, const D: usize> =
+    dyn Fn(&[f64; D]) -> Option<([f64; D], [[f64; D]; D])> + Sync + 'a;
+
 /// Check that `h` is a diffeomorphism onto the model world, on samples.
 pub fn check_diffeo<const D: usize>(
     map: &PurgingMap<D>,
@@ -362,7 +366,7 @@ pub fn check_diffeo<const D: usize>(
 /// would hide; every boundary sample is checked through `h` itself, evaluated beside it.
 pub fn check_diffeo_with<const D: usize>(
     map: &PurgingMap<D>,
-    h: &(dyn Fn(&[f64; D]) -> Option<([f64; D], [[f64; D]; D])> + Sync),
+    h: &MapFn<'_, D>,
     samples: &[[f64; D]],
     boundary: &[(usize, [f64; D])],
 ) -> DiffeoCheck {

@@ -40,7 +40,7 @@ pub fn planar(i: usize) -> Result<WorldBuilder<2>, String> {
     let p = StarParams {
         obstacles: n,
         size: (0.7 * shrink, 1.8 * shrink),
-        aspect_max: if i % 2 == 0 { 10.0 } else { 4.0 },
+        aspect_max: if i.is_multiple_of(2) { 10.0 } else { 4.0 },
         clearance: [0.3, 0.5, 0.8][i % 3],
         workspace_radius: 10.0,
     };

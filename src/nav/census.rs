@@ -420,7 +420,7 @@ fn accept<const D: usize, N: NavigationFunction<D> + ?Sized>(
     let ev = symmetric_eigenvalues(j.hess);
     let big = ev.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     let small = ev.iter().fold(f64::INFINITY, |m, e| m.min(e.abs()));
-    if !(gn.is_finite() && big.is_finite()) || !(gn <= 1e-7 * scale * big) {
+    if !(gn.is_finite() && big.is_finite() && gn <= 1e-7 * scale * big) {
         return false;
     }
     if !(small > 0.0) {

@@ -586,7 +586,7 @@ mod tests {
             let x = i as f64 / 100.0;
             let (z, z1, z2) = zeta(x);
             assert!((z + zeta(1.0 - x).0 - 1.0).abs() < 1e-14);
-            assert!(z1 <= 0.0 && z1 >= -2.0 - 1e-12, "{x}: {z1}");
+            assert!((-2.0 - 1e-12..=0.0).contains(&z1), "{x}: {z1}");
             let h = 1e-6;
             let fd1 = (zeta(x + h).0 - zeta(x - h).0) / (2.0 * h);
             let fd2 = (zeta(x + h).1 - zeta(x - h).1) / (2.0 * h);

@@ -22,8 +22,11 @@ fn star_map(name: &str) -> (PurgingMap<2>, natmo::nav::census::Region<2>) {
     (s.map, certify::region(&w))
 }
 
+/// Points on boundaries, with the boundary's index.
+type OnBoundary = Vec<(usize, [f64; 2])>;
+
 /// Random free points of a map's fitted free space and points on its boundaries.
-fn samples(map: &PurgingMap<2>, n: usize) -> (Vec<[f64; 2]>, Vec<(usize, [f64; 2])>) {
+fn samples(map: &PurgingMap<2>, n: usize) -> (Vec<[f64; 2]>, OnBoundary) {
     let mut free = Vec::new();
     let mut k = 0u64;
     while free.len() < n {
