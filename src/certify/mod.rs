@@ -9,9 +9,10 @@
 //!    Every census of the search is seeded with the critical points found at the `k`s tried
 //!    before (continuation in `k`), so a point found once is tracked as `k` moves and the
 //!    answer does not hang on the number of random starts.
-//! 2. For a star world, the star-to-sphere map `h`: with compact switches (the default) the
+//! 2. For a star world, the star-to-sphere map `h`: with compact switches (`[tuning]
+//!    transform = "compact"`) the
 //!    collars are fitted once ([`PurgingMap::fit_collars`]) and there is no parameter; with the
-//!    paper's analytic switches `λ` runs over the powers of ten `1, 10, …, 10^20`
+//!    paper's analytic switches `λ` runs over the powers of ten `1, 10, …, 10^40`
 //!    ([`LAMBDA_MAX`]). `h` must be a diffeomorphism on samples ([`check_diffeo`]: `det Dh > 0`
 //!    at every free and near-boundary sample, and at least the proved bound for compact
 //!    switches; free space lands in the model free space; `h` evaluated beside every boundary
@@ -91,7 +92,7 @@ pub fn certify_with_model<const D: usize>(
 }
 
 /// The largest `λ` the tuner tries and a world file's `[tuning] lambda` may give.
-pub const LAMBDA_MAX: f64 = 1e20;
+pub const LAMBDA_MAX: f64 = 1e40;
 
 /// Options of the tuner.
 #[derive(Clone, Debug)]

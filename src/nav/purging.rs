@@ -12,9 +12,9 @@
 //!
 //! with one of two families of switches ([`Switches`]):
 //!
-//! - **analytic** (the paper's): `σ_j = γ_d β̄_j / (γ_d β̄_j + λ β̃_j)`, `β̄_j = ∏_{i≠j} β̃_i`,
-//!   on the normalised `β̃_i = β_i/(1 + β_i) ∈ (0, 1)` so that `β̄_j ≤ 1` and `λ` need not grow
-//!   with the number of obstacles. Evaluated in log space.
+//! - **analytic** (the paper's): `σ_j = γ_d β̄_j / (γ_d β̄_j + λ β_j)`, `β̄_j = ∏_{i≠j} β_i`,
+//!   evaluated in log space. `λ` must outgrow `γ_d β̄_j`, a product of `M` factors of order
+//!   `‖q − c_i‖²`: about two decades per obstacle.
 //! - **compact**: `σ_j = ζ(β_j/ε_j)` with `ζ` a smooth step from 1 at 0 to 0 at 1 ([`zeta`]),
 //!   non-zero only on the collar `0 ≤ β_j < ε_j`. The collars are disjoint and avoid the
 //!   destination ([`PurgingMap::fit_collars`]), so at most one switch is active anywhere in free space; each
@@ -36,7 +36,7 @@ use crate::scalar::{Jet1, Scalar, vec};
 pub enum Transform {
     /// The paper's analytic switches with parameter `λ`.
     Analytic,
-    /// Compact-support switches on disjoint collars (the default).
+    /// Compact-support switches on disjoint collars (`[tuning] transform = "compact"`).
     Compact,
 }
 
@@ -249,7 +249,6 @@ impl<const D: usize> PurgingMap<D> {
 
     fn map_analytic<T: Scalar>(&self, q: &[T; D], lambda: f64) -> Option<[T; D]> {
         let m = self.boundaries();
-        // ln β̃_j = ln β_j − ln(1 + β_j).
         let mut ln_betas: Vec<T> = Vec::with_capacity(m);
         let mut ln_beta = T::cst(0.0);
         for j in 0..m {
@@ -257,7 +256,7 @@ impl<const D: usize> PurgingMap<D> {
             if b.re().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                 return None;
             }
-            let l = b.ln() - (b + 1.0).ln();
+            let l = b.ln();
             ln_beta = ln_beta + l;
             ln_betas.push(l);
         }

@@ -168,7 +168,7 @@ pub struct TuningTable {
     pub k: Option<f64>,
     /// The purging map's `λ` (> 0; implies `transform = "analytic"`).
     pub lambda: Option<f64>,
-    /// The star-to-sphere map: `"compact"` (default) or `"analytic"` (the paper's `h_λ`).
+    /// The star-to-sphere map: `"analytic"` (the paper's `h_λ`, the default) or `"compact"`.
     pub transform: Option<String>,
 }
 

@@ -65,8 +65,7 @@ pub struct TuningSpec {
     /// The purging map's `λ` (> 0, at most [`crate::certify::LAMBDA_MAX`]; star worlds
     /// only; implies the analytic transform).
     pub lambda: Option<f64>,
-    /// The star-to-sphere map (star worlds only): compact switches when `None`, or analytic
-    /// when a `λ` is given.
+    /// The star-to-sphere map (star worlds only): the paper's analytic switches when `None`.
     pub transform: Option<crate::nav::Transform>,
 }
 
@@ -75,8 +74,7 @@ impl TuningSpec {
     pub fn transform(&self) -> crate::nav::Transform {
         match (self.transform, self.lambda) {
             (Some(t), _) => t,
-            (None, Some(_)) => crate::nav::Transform::Analytic,
-            (None, None) => crate::nav::Transform::Compact,
+            (None, _) => crate::nav::Transform::Analytic,
         }
     }
 }

@@ -152,8 +152,9 @@ fn census_finds_the_saddles_of_me570() {
 }
 
 /// The contract on the functions natmo actually serves: every bundled world tuned, including
-/// fitted radial envelopes (trigonometric in 2-D, spherical harmonics in 3-D) under compact
-/// switches, the star worlds also under the paper's analytic switches, both forms each.
+/// fitted radial envelopes (trigonometric in 2-D, spherical harmonics in 3-D) under the paper's
+/// analytic switches (the default), the star worlds also under compact switches, both forms
+/// each.
 #[test]
 fn bundled_worlds_contract() {
     use natmo::certify::{TuningOptions, region, tune};
@@ -162,7 +163,7 @@ fn bundled_worlds_contract() {
     fn run<const D: usize>(w: &World<D>, name: &str) {
         let mut transforms = vec![None];
         if !w.is_sphere_world() {
-            transforms.push(Some(Transform::Analytic));
+            transforms.push(Some(Transform::Compact));
         }
         for t in transforms {
             let mut w = w.clone();

@@ -4,7 +4,7 @@
 //! hang on the census's size.
 
 use natmo::certify::{self, TuningOptions, check_diffeo, check_diffeo_with, stress};
-use natmo::nav::{Nav, PurgingMap, Switches};
+use natmo::nav::{Nav, PurgingMap, Switches, Transform};
 use natmo::world::AnyWorld;
 
 fn bundled(name: &str) -> AnyWorld {
@@ -16,6 +16,8 @@ fn star_map(name: &str) -> (PurgingMap<2>, natmo::nav::census::Region<2>) {
     let AnyWorld::D2(w) = bundled(name) else {
         panic!("{name} is planar")
     };
+    let mut w = w;
+    w.tuning.transform = Some(Transform::Compact);
     let Nav::Star(s) = certify::base(&w) else {
         panic!("{name} is a star world")
     };
@@ -167,11 +169,11 @@ fn the_stress_suite_certifies_and_its_runs_reach_without_contact() {
     o3.census.starts = 6000;
     for i in (0..stress::PLANAR).step_by(step) {
         let w = stress::planar(i).unwrap().build().unwrap();
-        rows.push(stress::run(&w, None, &o2, 50));
+        rows.push(stress::run(&w, Some(Transform::Compact), &o2, 50));
     }
     for i in (0..stress::SPATIAL).step_by(step) {
         let w = stress::spatial(i, Some(&meshes)).unwrap().build().unwrap();
-        rows.push(stress::run(&w, None, &o3, 50));
+        rows.push(stress::run(&w, Some(Transform::Compact), &o3, 50));
     }
     let certified = rows.iter().filter(|r| r.certified).count();
     let mut report = Vec::new();

@@ -192,6 +192,26 @@ fn vectors_numbers_and_sizes() {
         &format!("{HEAD2}[tuning]\nlambda = inf\n"),
         &["tuning", "finite"],
     );
+    // The whole range the tuner searches is accepted, and no more.
+    rejects(
+        &format!("{HEAD2}[tuning]\nlambda = 1e41\n"),
+        &["tuning", "lambda is too large", "1e40"],
+    );
+    rejects(
+        &format!("{HEAD2}[tuning]\ntransform = \"round\"\n"),
+        &[
+            "tuning",
+            "transform must be \"compact\" or \"analytic\"",
+            "round",
+        ],
+    );
+    rejects(
+        &format!("{HEAD2}[tuning]\ntransform = \"compact\"\nlambda = 10.0\n"),
+        &[
+            "tuning",
+            "lambda is a parameter of transform = \"analytic\"",
+        ],
+    );
     rejects(
         &with2(
             "[[obstacles]]\nname = \"b\"\nshape = \"cuboid\"\ncenter = [3, 0]\nhalf_extents = [1, 1]\nrpy = [0, 0, 1]\n",
