@@ -150,9 +150,10 @@ pub struct DiffeoCheck {
     /// `(ρ_j/r̂_j(u))^D` (a sign that the collars overlap).
     #[serde(default)]
     pub below_bound: usize,
-    /// Compact switches: the smallest proved lower bound of `det Dh` over the samples.
-    #[serde(default, deserialize_with = "report::nan_if_null")]
-    pub det_bound: f64,
+    /// Compact switches: the smallest proved lower bound of `det Dh` over the samples (`None`
+    /// for analytic switches, which have no such bound).
+    #[serde(default)]
+    pub det_bound: Option<f64>,
 }
 
 impl DiffeoCheck {
@@ -401,14 +402,12 @@ pub fn check_diffeo_with<const D: usize>(
         .filter(|d| !d.is_nan())
         .fold(f64::INFINITY, f64::min);
     let below_bound = per.iter().filter(|r| r.3).count();
-    let det_bound = if compact {
+    let det_bound = compact.then(|| {
         per.iter()
             .map(|r| r.4)
             .filter(|d| !d.is_nan())
             .fold(f64::INFINITY, f64::min)
-    } else {
-        f64::NAN
-    };
+    });
     let boundary_error = boundary
         .par_iter()
         .map(|(j, q)| {

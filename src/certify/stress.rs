@@ -181,7 +181,7 @@ pub fn run<const D: usize>(
         lambda,
         collars,
         min_det: d.map_or(f64::NAN, |d| d.min_det),
-        det_bound: d.map(|d| d.det_bound).filter(|b| b.is_finite()),
+        det_bound: d.and_then(|d| d.det_bound).filter(|b| b.is_finite()),
         check_s,
         runs: n,
         reached,

@@ -62,7 +62,8 @@ fn the_boundary_check_evaluates_h_and_fails_a_broken_switch() {
     let good = check_diffeo(&map, &free, &boundary);
     assert!(good.passed(), "{good:?}");
     assert!(good.boundary_error < 1e-9, "{good:?}");
-    assert!(good.min_det >= good.det_bound * (1.0 - 1e-9), "{good:?}");
+    let bound = good.det_bound.expect("compact switches have a bound");
+    assert!(good.min_det >= bound * (1.0 - 1e-9), "{good:?}");
     // The same map with every switch scaled by 0.9: h(q) = q + 0.9 (h(q) − q). Free space
     // still maps without folds, but boundary points no longer land on the model spheres.
     let broken = |q: &[f64; 2]| {
