@@ -455,12 +455,9 @@ fn shell_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) -> 
         let (imp, _) = map.boundary(j);
         let c = imp.center();
         for _ in 0..per {
-            let mut u: [f64; D] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-            let n = norm(&u);
-            if n < 1e-3 {
+            let Some(u) = random_direction(&mut rng) else {
                 continue;
-            }
-            u = u.map(|v| v / n);
+            };
             let b = w * 10f64.powf(-6.0 * rng.random_range(0.0..1.0));
             let s = if j == 0 {
                 (1.0 - b).max(0.0).sqrt()
@@ -476,6 +473,14 @@ fn shell_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) -> 
     out
 }
 
+/// A random unit direction (a uniform draw in the cube, normalised); `None` for a draw too
+/// close to the origin to normalise well.
+fn random_direction<const D: usize>(rng: &mut StdRng) -> Option<[f64; D]> {
+    let u: [f64; D] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+    let n = norm(&u);
+    (n >= 1e-3).then(|| u.map(|v| v / n))
+}
+
 /// Points on every fitted boundary, `c + r̂(u)·u` for random directions `u` (`j = 0` the
 /// workspace).
 fn boundary_samples<const D: usize>(
@@ -489,12 +494,9 @@ fn boundary_samples<const D: usize>(
         let (imp, _) = map.boundary(j);
         let c = imp.center();
         for _ in 0..per {
-            let mut u: [f64; D] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-            let n = norm(&u);
-            if n < 1e-3 {
+            let Some(u) = random_direction(&mut rng) else {
                 continue;
-            }
-            u = u.map(|v| v / n);
+            };
             let r = imp.radius(&u);
             out.push((j, std::array::from_fn(|i| c[i] + u[i] * r)));
         }
