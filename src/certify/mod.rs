@@ -263,7 +263,7 @@ pub fn region<const D: usize>(world: &World<D>) -> Region<D> {
         hi,
         scale: r0,
         seeds,
-        euler_characteristic: census::euler_characteristic(D, world.obstacles.len()),
+        euler_characteristic: census::euler_characteristic(D, world.compounds()),
     }
 }
 
@@ -287,16 +287,44 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
             form: Form::KoditschekRimon,
         })
     } else {
-        let map = PurgingMap {
+        let ids: Vec<usize> = (0..world.obstacles.len())
+            .filter(|&i| world.obstacles[i].parent.is_none())
+            .collect();
+        let mut leaves: Vec<crate::nav::tree::Leaf<D>> = world
+            .obstacles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| {
+                let (p, c) = (o.parent?, o.junction?);
+                let root = world.root_of(i);
+                let leaf = crate::nav::tree::Leaf::new(
+                    i,
+                    ids.iter().position(|&r| r == root)?,
+                    world.depth_of(i),
+                    o.implicit.fast(),
+                    world.obstacles[p].implicit.fast(),
+                    c,
+                );
+                // The loader ran the same construction; a world built otherwise is refused
+                // there, not here.
+                leaf.map_err(|e| tracing::error!("{}: {}: {e}", world.name, o.name))
+                    .ok()
+            })
+            .collect();
+        leaves.sort_by(|a, b| b.depth.cmp(&a.depth).then(a.id.cmp(&b.id)));
+        let mut map = PurgingMap {
             destination: world.destination,
             switches: Switches::Analytic {
                 lambda: world.tuning.lambda.unwrap_or(1.0),
             },
             workspace: world.workspace.implicit.fast(),
             workspace_rho: world.workspace.rho,
-            obstacles: world.obstacles.iter().map(|o| o.implicit.fast()).collect(),
-            rho: world.obstacles.iter().map(|o| o.rho).collect(),
+            obstacles: ids.iter().map(|&i| world.obstacles[i].implicit.fast()).collect(),
+            rho: ids.iter().map(|&i| world.obstacles[i].rho).collect(),
+            ids,
+            leaves,
         };
+        map.fit_leaf_collars();
         let map = match world.tuning.transform() {
             Transform::Analytic => map,
             Transform::Compact => {
@@ -408,17 +436,40 @@ pub fn check_diffeo_with<const D: usize>(
             .filter(|d| !d.is_nan())
             .fold(f64::INFINITY, f64::min)
     });
+    let m = map.boundaries();
     let boundary_error = boundary
         .par_iter()
         .map(|(j, q)| {
-            let (imp, rho) = map.boundary(*j);
+            // Boundaries j < m are the workspace and the obstacles (roots of compound ones);
+            // j ≥ m the effective boundary of leaf j − m.
+            let (beside, target) = if *j < m {
+                (map.beside_boundary(*j, q, 1e-12), *j)
+            } else {
+                let l = &map.leaves[*j - m];
+                (l.beside(q, 1e-12), l.root + 1)
+            };
+            let (imp, rho) = map.boundary(target);
             let c = imp.center();
-            for i in 0..map.boundaries() {
-                if i != *j && !(map.beta(i, q) > 0.0) {
+            for i in 0..m {
+                if i != target && !(map.beta(i, &beside) > 0.0) {
                     return f64::INFINITY;
                 }
             }
-            match h(&map.beside_boundary(*j, q, 1e-12)) {
+            if let Some(b) = map.blocking(&beside) {
+                // Covered by a part of the same compound obstacle: not a boundary of free
+                // space. Anything else is an overlap.
+                let same = |id: usize| {
+                    map.leaves
+                        .iter()
+                        .any(|l| l.id == id && l.root + 1 == target)
+                        || (target > 0 && map.ids[target - 1] == id)
+                };
+                return match b {
+                    Some(id) if same(id) => 0.0,
+                    _ => f64::INFINITY,
+                };
+            }
+            match h(&beside) {
                 Some((p, _)) => {
                     ((norm(&std::array::from_fn::<f64, D, _>(|i| p[i] - c[i])) - rho) / rho).abs()
                 }
@@ -470,6 +521,23 @@ fn shell_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) -> 
             }
         }
     }
+    for l in &map.leaves {
+        let w = l.eps.max(crate::nav::purging::MIN_COLLAR);
+        for _ in 0..per {
+            let Some(u) = random_direction(&mut rng) else {
+                continue;
+            };
+            let b = w * 10f64.powf(-6.0 * rng.random_range(0.0..1.0));
+            let Some((p, true)) = l.boundary_point(&u) else {
+                continue;
+            };
+            let f = (1.0 + b).sqrt();
+            let q: [f64; D] = std::array::from_fn(|i| l.center[i] + (p[i] - l.center[i]) * f);
+            if map.blocking(&q).is_none() {
+                out.push(q);
+            }
+        }
+    }
     out
 }
 
@@ -499,6 +567,17 @@ fn boundary_samples<const D: usize>(
             };
             let r = imp.radius(&u);
             out.push((j, std::array::from_fn(|i| c[i] + u[i] * r)));
+        }
+    }
+    let m = map.boundaries();
+    for (k, l) in map.leaves.iter().enumerate() {
+        for _ in 0..per {
+            let Some(u) = random_direction(&mut rng) else {
+                continue;
+            };
+            if let Some((p, true)) = l.boundary_point(&u) {
+                out.push((m + k, p));
+            }
         }
     }
     out

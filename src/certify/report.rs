@@ -27,9 +27,30 @@ pub struct BoundaryReport {
     pub exact: bool,
     /// The shape's parameters as given in the file.
     pub params: serde_json::Value,
+    /// For a part of a compound obstacle: the name of the part it is attached to (absent
+    /// otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<String>,
+    /// For such a part: its junction's purge centre (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub junction: Option<Vec<f64>>,
+    /// For such a part: the collar width `ε` of its purge, in `β̃` (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collar: Option<f64>,
 }
 
 impl BoundaryReport {
+    fn part<const D: usize>(w: &World<D>, i: usize, nav: &crate::nav::Nav<D>) -> Self {
+        let b = &w.obstacles[i];
+        let mut r = Self::new(b);
+        r.parent = b.parent.map(|p| w.obstacles[p].name.clone());
+        r.junction = b.junction.map(|c| c.to_vec());
+        if let crate::nav::Nav::Star(s) = nav {
+            r.collar = s.map.leaves.iter().find(|l| l.id == i).map(|l| l.eps);
+        }
+        r
+    }
+
     fn new<const D: usize>(b: &Boundary<D>) -> Self {
         BoundaryReport {
             name: b.name.clone(),
@@ -40,6 +61,9 @@ impl BoundaryReport {
             margin: b.margin,
             exact: b.exact,
             params: b.spec.clone(),
+            parent: None,
+            junction: None,
+            collar: None,
         }
     }
 }
@@ -138,7 +162,8 @@ pub struct CheckReport {
     #[serde(default)]
     pub transform: Option<crate::nav::Transform>,
     /// Compact switches: the collar widths `ε_j` in `β_j`, the workspace first (0 where no
-    /// switch is needed), then the obstacles in file order.
+    /// switch is needed), then the obstacles in file order (a compound obstacle's root for
+    /// the compound; its other parts' collars are in `obstacles`).
     #[serde(default)]
     pub collars: Option<Vec<f64>>,
     /// Proportional gain.
@@ -240,7 +265,9 @@ impl CheckReport {
             median_gradient: PerForm::new(&t.median_gradient),
             trial_time_at_omega_1_s: PerForm::new(&t.trial_time_s),
             workspace: BoundaryReport::new(&w.workspace),
-            obstacles: w.obstacles.iter().map(BoundaryReport::new).collect(),
+            obstacles: (0..w.obstacles.len())
+                .map(|i| BoundaryReport::part(w, i, &t.nav))
+                .collect(),
             tuning_steps: t.steps.clone(),
             elapsed_s,
         }

@@ -192,6 +192,21 @@ pub enum Implicit<const D: usize> {
         /// `b₀ (unused, 0), b₁, …, b_L`.
         sin: Vec<f64>,
     },
+    /// A rounded box: `β = (Σ_i (x_i/a_i)^p)^{2/p} − 1` with `x_i = e_i·(q − c)` the
+    /// coordinates along the box's axes `e_i` and `p` even, so `r̂(u) = (Σ_i (e_i·u/a_i)^p)^{−1/p}`.
+    /// Convex and smooth; with `a_i = h_i·D^{1/p}` it contains the box of half extents `h_i`
+    /// and touches it at the corners. The envelope of boxes in compound obstacles, where
+    /// every point inside must see the whole boundary.
+    Superquadric {
+        /// Centre `c`.
+        center: [f64; D],
+        /// The box's axes `e_i` (rows, orthonormal).
+        axes: [[f64; D]; D],
+        /// The semi-axes `a_i`.
+        semi: [f64; D],
+        /// The even exponent `p`.
+        p: u32,
+    },
     /// `β = ‖q − c‖²/r̂(u)² − 1` with a fitted [`RadialFn`].
     Radial {
         /// Centre `c` (a point of the shape's kernel).
@@ -207,6 +222,7 @@ impl<const D: usize> Implicit<D> {
         match self {
             Implicit::Ball { center, .. }
             | Implicit::Quadric { center, .. }
+            | Implicit::Superquadric { center, .. }
             | Implicit::Trig { center, .. }
             | Implicit::Radial { center, .. } => *center,
         }
@@ -232,6 +248,23 @@ impl<const D: usize> Implicit<D> {
                     s = s + d[i] * row;
                 }
                 s - 1.0
+            }
+            Implicit::Superquadric {
+                center,
+                axes,
+                semi,
+                p,
+            } => {
+                let d = vec::sub_c(q, center);
+                let mut sum = T::cst(0.0);
+                for i in 0..D {
+                    let mut x = d[0] * (axes[i][0] / semi[i]);
+                    for (k, dk) in d.iter().enumerate().skip(1) {
+                        x = x + *dk * (axes[i][k] / semi[i]);
+                    }
+                    sum = sum + x.powf(*p as f64);
+                }
+                sum.powf(2.0 / *p as f64) - 1.0
             }
             Implicit::Trig { center, cos, sin } => {
                 let d = vec::sub_c(q, center);
@@ -291,7 +324,9 @@ impl<const D: usize> Implicit<D> {
             Implicit::Trig { center, cos, sin } => {
                 trig_radius(&vec::sub_c(q, center), cos, sin).recip()
             }
-            Implicit::Quadric { center, .. } | Implicit::Radial { center, .. } => {
+            Implicit::Quadric { center, .. }
+            | Implicit::Superquadric { center, .. }
+            | Implicit::Radial { center, .. } => {
                 let d = vec::sub_c(q, center);
                 let n2 = vec::norm2(&d);
                 ((self.beta(q) + 1.0) / n2).sqrt()
@@ -311,6 +346,14 @@ impl<const D: usize> Implicit<D> {
                     }
                 }
                 1.0 / s.sqrt()
+            }
+            Implicit::Superquadric { axes, semi, p, .. } => {
+                let mut sum = 0.0;
+                for i in 0..D {
+                    let x: f64 = (0..D).map(|k| axes[i][k] * u[k]).sum::<f64>() / semi[i];
+                    sum += x.powi(*p as i32);
+                }
+                sum.powf(-1.0 / *p as f64)
             }
             Implicit::Trig { cos, sin, .. } => trig_radius(u, cos, sin),
             Implicit::Radial { radial, .. } => radial.eval(u),

@@ -25,6 +25,7 @@ pub mod purging;
 pub mod so3;
 pub mod sphere_world;
 pub mod star_world;
+pub mod tree;
 
 pub use any::Nav;
 pub use census::{Census, CensusOptions, CriticalPoint};

@@ -129,6 +129,12 @@ pub struct PurgingMap<const D: usize> {
     pub obstacles: Vec<Implicit<D>>,
     /// The model ball radii `ρ_i`.
     pub rho: Vec<f64>,
+    /// Each obstacle's index among the world's obstacles (`blocking` reports these): the
+    /// obstacles here are the roots of compound obstacles and the simple ones.
+    pub ids: Vec<usize>,
+    /// The leaf parts of compound obstacles, deepest first: purged into their parents
+    /// before the star-to-sphere map ([`super::tree`]).
+    pub leaves: Vec<super::tree::Leaf<D>>,
 }
 
 /// The widest collar of an obstacle, in `β`: out to twice its radius.
@@ -214,25 +220,51 @@ impl<const D: usize> PurgingMap<D> {
     }
 
     /// `None` when `q` is in free space; else the boundary violated (`Some(None)` for the
-    /// workspace, `Some(Some(i))` for obstacle `i`).
+    /// workspace, `Some(Some(i))` for the world's obstacle `i`, a part of a compound one
+    /// included).
     pub fn blocking(&self, q: &[f64; D]) -> Option<Option<usize>> {
         if -self.workspace.beta(q) <= 0.0 {
             return Some(None);
         }
         // `!(β > 0)`, not `β <= 0`: at an obstacle's star centre β is 0/0, and the centre is
         // inside.
-        self.obstacles
-            .iter()
-            .position(|o| !(o.beta(q) > 0.0))
-            .map(Some)
+        if let Some(i) = self.obstacles.iter().position(|o| !(o.beta(q) > 0.0)) {
+            return Some(Some(self.ids[i]));
+        }
+        if let Some(l) = self.leaves.iter().find(|l| !(l.part.beta(q) > 0.0)) {
+            return Some(Some(l.id));
+        }
+        // The filled junctions, stage by stage.
+        let mut p = *q;
+        for l in &self.leaves {
+            if !(l.beta(&p) > 0.0) {
+                return Some(Some(l.id));
+            }
+            p = l.apply(&p)?;
+        }
+        None
     }
 
     /// `h(q)` with whatever derivatives `T` carries; `None` outside free space.
     pub fn map<T: Scalar>(&self, q: &[T; D]) -> Option<[T; D]> {
-        match &self.switches {
-            Switches::Analytic { lambda } => self.map_analytic(q, *lambda),
-            Switches::Compact { eps } => self.map_compact(q, eps),
+        let mut p = *q;
+        for l in &self.leaves {
+            p = l.apply(&p)?;
         }
+        match &self.switches {
+            Switches::Analytic { lambda } => self.map_analytic(&p, *lambda),
+            Switches::Compact { eps } => self.map_compact(&p, eps),
+        }
+    }
+
+    /// The leaves' purge alone (the identity without compound obstacles): `q` in the world
+    /// whose compound obstacles are their roots.
+    pub fn purge_leaves(&self, q: &[f64; D]) -> Option<[f64; D]> {
+        let mut p = *q;
+        for l in &self.leaves {
+            p = l.apply(&p)?;
+        }
+        Some(p)
     }
 
     /// `q + σ (T_j(q) − q) = q + σ (ρ_j/r̂_j(u) − 1)(q − c_j)` added to `h`.
@@ -417,22 +449,123 @@ impl<const D: usize> PurgingMap<D> {
         eps
     }
 
-    /// The lower bound `(ρ_j/r̂_j(u))^D` of `det Dh` that compact switches guarantee at a
-    /// point `q` of collar `j` (1 for the workspace and outside every collar; `docs/theory.md`,
-    /// "Compact switches").
+    /// The lower bound of `det Dh` that compact switches guarantee at `q`: the product of
+    /// `t(u)^D` of an active leaf collar at each purge stage ([`super::tree`]) and
+    /// `(ρ_j/r̂_j(u))^D` of an active collar `j` of the star-to-sphere map (1 outside every
+    /// collar and for the workspace; `docs/theory.md`, "Compact switches"). 0 for analytic
+    /// switches, which have no such bound.
     pub fn det_bound(&self, q: &[f64; D]) -> f64 {
         let Switches::Compact { eps } = &self.switches else {
             return 0.0;
         };
         let mut bound = 1.0f64;
-        for (j, &e) in eps.iter().enumerate().skip(1) {
-            let b = self.beta(j, q);
-            if b >= 0.0 && b < e {
-                let (imp, rho) = self.boundary(j);
-                bound = bound.min((rho * imp.inv_radius_at(q)).powi(D as i32));
+        let mut p = *q;
+        for l in &self.leaves {
+            bound *= l.det_bound(&p);
+            match l.apply(&p) {
+                Some(x) => p = x,
+                None => return 0.0,
             }
         }
-        bound
+        let mut star = 1.0f64;
+        for (j, &e) in eps.iter().enumerate().skip(1) {
+            let b = self.beta(j, &p);
+            if b >= 0.0 && b < e {
+                let (imp, rho) = self.boundary(j);
+                star = star.min((rho * imp.inv_radius_at(&p)).powi(D as i32));
+            }
+        }
+        bound * star
+    }
+
+    /// Collar widths of the leaves ([`super::tree::Leaf::eps`]), each the largest `ε` (at
+    /// most [`super::tree::EPS_MAX_LEAF`], at most half of `β̃` at the destination) such that,
+    /// on samples ([`COLLAR_DIRECTIONS`] directions from the purge centre where the leaf
+    /// sticks out, five layers `β̃ ∈ {0, ¼, ½, ¾, 1}·ε`), the collar is clear of what exists at
+    /// its stage: inside the workspace, outside every other part no deeper than the leaf (its
+    /// parent excepted) and every such leaf's filled junction, and outside the buffered active
+    /// collar (`β̃ < 2ε` where that leaf sticks out) of every leaf of the same depth. A
+    /// violation shrinks the widths involved by 0.8 until none is left.
+    pub fn fit_leaf_collars(&mut self) {
+        let n = self.leaves.len();
+        if n == 0 {
+            return;
+        }
+        let dirs = crate::geometry::fit::directions::<D>(COLLAR_DIRECTIONS[D - 2], 0.53);
+        // Per leaf: the sticking-out directions with r̃.
+        let rays: Vec<Vec<([f64; D], f64)>> = self
+            .leaves
+            .iter()
+            .map(|l| {
+                dirs.iter()
+                    .filter_map(|u| match l.radii(u) {
+                        Some((_, rp, rt)) if rt > rp => Some((*u, rt)),
+                        _ => None,
+                    })
+                    .collect()
+            })
+            .collect();
+        for l in self.leaves.iter_mut() {
+            l.eps = super::tree::EPS_MAX_LEAF.min(0.5 * l.beta(&self.destination));
+        }
+        const LAYERS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+        for _ in 0..200 {
+            let mut changed = false;
+            for a in 0..n {
+                if self.leaves[a].eps < MIN_COLLAR {
+                    continue;
+                }
+                let la = &self.leaves[a];
+                let mut hit: Option<Option<usize>> = None;
+                'search: for (u, rt) in &rays[a] {
+                    for t in LAYERS {
+                        let s = (1.0 + t * la.eps).sqrt() * rt;
+                        let p: [f64; D] = std::array::from_fn(|k| la.center[k] + s * u[k]);
+                        if !(-self.workspace.beta(&p) > 0.0) {
+                            hit = Some(None);
+                            break 'search;
+                        }
+                        if self
+                            .obstacles
+                            .iter()
+                            .any(|o| *o != la.parent && !(o.beta(&p) > 0.0))
+                        {
+                            hit = Some(None);
+                            break 'search;
+                        }
+                        for (b, lb) in self.leaves.iter().enumerate() {
+                            if b == a || lb.depth > la.depth {
+                                continue;
+                            }
+                            let far = crate::scalar::vec::dist(&p, &lb.center)
+                                > lb.reach * (1.0 + 2.0 * lb.eps).sqrt();
+                            if far {
+                                continue;
+                            }
+                            let clash = (lb.part != la.parent && !(lb.part.beta(&p) > 0.0))
+                                || !(lb.beta(&p) > 0.0)
+                                || (lb.depth == la.depth
+                                    && lb.beta(&p) < 2.0 * lb.eps
+                                    && lb.in_sticking_out(&p));
+                            if clash {
+                                hit = Some((lb.depth == la.depth).then_some(b));
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+                if let Some(other) = hit {
+                    self.leaves[a].eps *= 0.8;
+                    if let Some(b) = other {
+                        self.leaves[b].eps *= 0.8;
+                    }
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
     }
 
     /// `h(q)` and its Jacobian `Dh(q)` (rows: components of `h`); `None` outside free
@@ -554,6 +687,8 @@ mod tests {
                 a: [[1.0 / 9.0, 0.0], [0.0, 1.0]],
             }],
             rho: vec![1.0],
+            ids: vec![0],
+            leaves: vec![],
         }
     }
 

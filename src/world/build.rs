@@ -43,6 +43,9 @@ pub struct Built<const D: usize, S> {
     pub center: Option<[f64; D]>,
     /// The exact implicit function.
     pub exact: Option<Exact<D>>,
+    /// For a box: its centre, axes (rows) and half extents (the envelope of a box in a
+    /// compound obstacle is built from them).
+    pub cuboid: Option<([f64; D], [[f64; D]; D], [f64; D])>,
 }
 
 /// Shapes of one dimension that world files can describe.
@@ -142,16 +145,19 @@ impl Build<2> for Solid2 {
                     solid: Solid2::ball(center, radius)?,
                     center: None,
                     exact: Some(Exact::Ball { center, radius }),
+                    cuboid: None,
                 })
             }
             ShapeSpec::Cuboid(c) => {
                 let center = vecn::<2>("center", &c.center)?;
                 let half = vecn::<2>("half_extents", &c.half_extents)?;
                 let angle = angle2(c.angle, &c.rpy, &c.quat)?;
+                let (c, sn) = (angle.cos(), angle.sin());
                 Ok(Built {
                     solid: Solid2::cuboid(center, half, angle)?,
                     center: None,
                     exact: None,
+                    cuboid: Some((center, [[c, sn], [-sn, c]], half)),
                 })
             }
             ShapeSpec::Capsule(c) => {
@@ -167,6 +173,7 @@ impl Build<2> for Solid2 {
                     solid,
                     center: None,
                     exact: None,
+                    cuboid: None,
                 })
             }
             ShapeSpec::Polygon(p) => {
@@ -185,6 +192,7 @@ impl Build<2> for Solid2 {
                     solid: Solid2::polygon(vertices)?,
                     center,
                     exact: None,
+                    cuboid: None,
                 })
             }
             ShapeSpec::Ellipse(e) => ellipse(e),
@@ -211,6 +219,7 @@ fn ellipse(e: &EllipsoidSpec) -> Result<Built<2, Solid2>, String> {
             a,
             semi_axes,
         }),
+        cuboid: None,
     })
 }
 
@@ -224,16 +233,19 @@ impl Build<3> for Solid3 {
                     solid: Solid3::ball(center, radius)?,
                     center: None,
                     exact: Some(Exact::Ball { center, radius }),
+                    cuboid: None,
                 })
             }
             ShapeSpec::Cuboid(c) => {
                 let center = vecn::<3>("center", &c.center)?;
                 let half = vecn::<3>("half_extents", &c.half_extents)?;
                 let rot = rot3(c.angle, &c.rpy, &c.quat)?;
+                let axes: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| rot[k][i]));
                 Ok(Built {
                     solid: Solid3::cuboid(center, half, rot)?,
                     center: None,
                     exact: None,
+                    cuboid: Some((center, axes, half)),
                 })
             }
             ShapeSpec::Capsule(c) => {
@@ -249,6 +261,7 @@ impl Build<3> for Solid3 {
                     solid,
                     center: None,
                     exact: None,
+                    cuboid: None,
                 })
             }
             ShapeSpec::Ellipsoid(e) => {
@@ -267,6 +280,7 @@ impl Build<3> for Solid3 {
                         a,
                         semi_axes,
                     }),
+                    cuboid: None,
                 })
             }
             ShapeSpec::Polyhedron(p) => {
@@ -285,6 +299,7 @@ impl Build<3> for Solid3 {
                     solid: Solid3::polyhedron(&points)?,
                     center,
                     exact: None,
+                    cuboid: None,
                 })
             }
             ShapeSpec::Mesh(m) => mesh(m, dir),
@@ -368,5 +383,6 @@ fn mesh(m: &MeshSpec, dir: &Path) -> Result<Built<3, Solid3>, String> {
         solid,
         center,
         exact: None,
+        cuboid: None,
     })
 }

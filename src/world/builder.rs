@@ -261,6 +261,7 @@ impl<const D: usize> WorldBuilder<D> {
                 name: "workspace".into(),
                 shape: ws.clone(),
                 spec: spec_json(ws),
+                parent: None,
             },
             obstacles: self
                 .obstacles
@@ -269,6 +270,7 @@ impl<const D: usize> WorldBuilder<D> {
                     name: n.clone(),
                     shape: s.clone(),
                     spec: spec_json(s),
+                    parent: None,
                 })
                 .collect(),
             tuning: self.tuning.clone(),

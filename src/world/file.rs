@@ -191,6 +191,10 @@ pub struct NamedShape {
     pub shape: ShapeSpec,
     /// The table as written (without `name`), as JSON.
     pub spec: serde_json::Value,
+    /// For a part of a compound obstacle (`parts = [...]`): the index (among the file's
+    /// obstacles, every part counted) of the part it is attached to; `None` for a simple
+    /// obstacle, a compound's root part and the workspace.
+    pub parent: Option<usize>,
 }
 
 /// A world file after the first parsing stage (syntax and types checked).
@@ -343,6 +347,10 @@ pub fn parse_file(text: &str, path: &Path) -> Result<WorldFile, WorldError> {
                         ));
                     }
                 };
+                if let Some(parts) = t.remove("parts") {
+                    parse_parts(parts, &t, &name, path, &mut obstacles)?;
+                    continue;
+                }
                 let obj = Object::Obstacle(name.clone());
                 obstacles.push(parse_shape(&t, name, path, obj)?);
             }
@@ -417,5 +425,71 @@ fn parse_shape(
         .try_into::<ShapeSpec>()
         .map_err(|e| WorldError::new(path, object.clone(), value_message(&e)))?;
     let spec = serde_json::to_value(t).unwrap_or(serde_json::Value::Null);
-    Ok(NamedShape { name, shape, spec })
+    Ok(NamedShape {
+        name,
+        shape,
+        spec,
+        parent: None,
+    })
+}
+
+/// `parts = [...]` of a compound obstacle `name`: each part a shape table with an optional
+/// `parent` (the index of an earlier part; the root, part 0, has none; later parts default to
+/// 0). Part `k` is named `<name>/<k>`.
+fn parse_parts(
+    parts: toml::Value,
+    rest: &toml::Table,
+    name: &str,
+    path: &Path,
+    obstacles: &mut Vec<NamedShape>,
+) -> Result<(), WorldError> {
+    let err = |r: String| WorldError::new(path, Object::Obstacle(name.to_string()), r);
+    if let Some(k) = rest.keys().next() {
+        return Err(err(format!(
+            "unknown key `{k}` beside `parts` (a compound obstacle has only `name` and `parts`;              each part has its own `shape`)"
+        )));
+    }
+    let toml::Value::Array(items) = parts else {
+        return Err(err(format!(
+            "`parts` must be an array of shape tables, not {}",
+            parts.type_str()
+        )));
+    };
+    if items.is_empty() {
+        return Err(err("`parts` is empty (give at least one shape)".into()));
+    }
+    let base = obstacles.len();
+    for (k, item) in items.iter().enumerate() {
+        let part = format!("{name}/{k}");
+        let perr = |r: String| WorldError::new(path, Object::Obstacle(part.clone()), r);
+        let toml::Value::Table(t) = item else {
+            return Err(perr(format!("must be a table, not {}", item.type_str())));
+        };
+        let mut t = t.clone();
+        if t.contains_key("name") {
+            return Err(perr(format!(
+                "unknown key `name` (parts are named by their index: this one is \"{part}\")"
+            )));
+        }
+        let parent = match (k, t.remove("parent")) {
+            (0, None) => None,
+            (0, Some(_)) => {
+                return Err(perr(
+                    "`parent`: part 0 is the root of the tree and has no parent".into(),
+                ));
+            }
+            (_, None) => Some(0),
+            (_, Some(toml::Value::Integer(p))) if p >= 0 && (p as usize) < k => Some(p as usize),
+            (_, Some(v)) => {
+                return Err(perr(format!(
+                    "`parent` must be the index of an earlier part (0 to {}), not {v}",
+                    k - 1
+                )));
+            }
+        };
+        let mut shape = parse_shape(&t, part.clone(), path, Object::Obstacle(part.clone()))?;
+        shape.parent = parent.map(|p| base + p);
+        obstacles.push(shape);
+    }
+    Ok(())
 }

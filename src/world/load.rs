@@ -122,6 +122,10 @@ struct Item<const D: usize, S> {
     built: Built<D, S>,
     center: [f64; D],
     spec: serde_json::Value,
+    parent: Option<usize>,
+    junction: Option<[f64; D]>,
+    /// A part of a compound obstacle (a leaf or a root with leaves).
+    compound: bool,
 }
 
 fn item<const D: usize, S: Build<D>>(
@@ -144,6 +148,9 @@ fn item<const D: usize, S: Build<D>>(
         built,
         center,
         spec: n.spec.clone(),
+        parent: n.parent,
+        junction: None,
+        compound: false,
     })
 }
 
@@ -193,9 +200,46 @@ fn build_world<const D: usize, S: Build<D>>(
             }
         }
     }
-    // True shapes: pairwise disjoint.
+    // True shapes: pairwise disjoint, but for a part and its parent, which overlap about
+    // their junction centre.
+    let mut obs = obs;
+    let parents: Vec<Option<usize>> = obs.iter().map(|o| o.parent).collect();
+    let root = |mut i: usize| {
+        while let Some(p) = parents[i] {
+            i = p;
+        }
+        i
+    };
+    for j in 0..obs.len() {
+        if let Some(p) = parents[j] {
+            obs[j].compound = true;
+            obs[p].compound = true;
+        }
+    }
     for i in 0..obs.len() {
         for j in i + 1..obs.len() {
+            if parents[j] == Some(i) {
+                let c = junction_center(&obs[j], &obs[i], path)?;
+                obs[j].junction = Some(c);
+                // A fitted part is fitted about its junction centre, so that every ray from
+                // it leaves the part's envelope once.
+                obs[j].center = c;
+                continue;
+            }
+            if root(i) == root(j) {
+                check_disjoint(&obs[i], &obs[j], path).map_err(|e| {
+                    WorldError::new(
+                        path,
+                        obs[j].object.clone(),
+                        format!(
+                            "{} (parts of one obstacle may overlap only their parent: give it                              `parent = {}` or move it)",
+                            e.reason,
+                            i - (0..=i).rev().find(|&k| parents[k].is_none()).unwrap_or(0)
+                        ),
+                    )
+                })?;
+                continue;
+            }
             check_disjoint(&obs[i], &obs[j], path)?;
         }
     }
@@ -229,6 +273,7 @@ fn build_world<const D: usize, S: Build<D>>(
     let obstacles: Vec<Boundary<D>> = fitted.into_iter().collect::<Result<_, _>>()?;
 
     check_fitted(&workspace, &obstacles, &dest, path)?;
+    check_junctions(&obstacles, &dest, path)?;
 
     Ok(World {
         name: file.name.clone(),
@@ -372,8 +417,11 @@ fn boundary<const D: usize, S: Build<D>>(
             margin: 0.0,
             degree: 0,
         },
-        None => fit::fit_radial(&it.built.solid, it.center, role, opts)
-            .map_err(|r| WorldError::new(path, it.object.clone(), r))?,
+        None => match it.built.cuboid {
+            Some((center, axes, half)) if it.compound => box_envelope(center, axes, half),
+            _ => fit::fit_radial(&it.built.solid, it.center, role, opts)
+                .map_err(|r| WorldError::new(path, it.object.clone(), r))?,
+        },
     };
     Ok(Boundary {
         name: match role {
@@ -388,6 +436,8 @@ fn boundary<const D: usize, S: Build<D>>(
         margin: f.margin,
         truth: Arc::new(it.built.solid),
         spec: it.spec,
+        parent: it.parent,
+        junction: it.junction,
     })
 }
 
@@ -427,7 +477,7 @@ fn check_fitted<const D: usize>(
             )));
         }
         for (j, other) in obs.iter().enumerate() {
-            if i == j {
+            if i == j || o.parent == Some(j) || other.parent == Some(i) {
                 continue;
             }
             let (ci, cj) = (o.implicit.center(), other.implicit.center());
@@ -521,4 +571,153 @@ fn obs_ws_clearance<const D: usize>(o: &Boundary<D>, ws: &Boundary<D>) -> f64 {
         .map(|p| -ws.truth.signed_distance(p))
         .fold(f64::INFINITY, f64::min)
         .max(0.0)
+}
+
+/// The purge centre of a leaf part and its parent: the point of their overlap deepest inside
+/// both true shapes (a grid search over the overlap of their bounding boxes, refined twice),
+/// which must be strictly inside both and, for polygons and polyhedra, in both kernels.
+fn junction_center<const D: usize, S: Build<D>>(
+    leaf: &Item<D, S>,
+    parent: &Item<D, S>,
+    path: &Path,
+) -> Result<[f64; D], WorldError> {
+    let err = |r: String| WorldError::new(path, leaf.object.clone(), r);
+    let (la, ha) = leaf.built.solid.aabb();
+    let (lb, hb) = parent.built.solid.aabb();
+    let mut lo: [f64; D] = std::array::from_fn(|i| la[i].max(lb[i]));
+    let mut hi: [f64; D] = std::array::from_fn(|i| ha[i].min(hb[i]));
+    if (0..D).any(|i| !(lo[i] < hi[i])) {
+        return Err(err(format!(
+            "does not overlap its parent part \"{}\" (a part must overlap the part it is attached to)",
+            parent.name
+        )));
+    }
+    // Deepest in both; ties (a flat maximum) go to the middle of the boxes' overlap.
+    let mid: [f64; D] = std::array::from_fn(|i| 0.5 * (lo[i] + hi[i]));
+    let scale = size(&leaf.built.solid).min(size(&parent.built.solid));
+    let depth = |x: &[f64; D]| {
+        (-leaf.built.solid.signed_distance(x)).min(-parent.built.solid.signed_distance(x))
+            - 1e-4 * la::dist(x, &mid).min(scale)
+    };
+    let n: usize = if D == 2 { 41 } else { 15 };
+    let mut best = (f64::NEG_INFINITY, lo);
+    for _pass in 0..3 {
+        let total = n.pow(D as u32);
+        for idx in 0..total {
+            let mut r = idx;
+            let x: [f64; D] = std::array::from_fn(|i| {
+                let k = r % n;
+                r /= n;
+                lo[i] + (hi[i] - lo[i]) * (k as f64 + 0.5) / n as f64
+            });
+            let d = depth(&x);
+            if d > best.0 {
+                best = (d, x);
+            }
+        }
+        let c = best.1;
+        let half: [f64; D] = std::array::from_fn(|i| 2.0 * (hi[i] - lo[i]) / n as f64);
+        lo = std::array::from_fn(|i| c[i] - half[i]);
+        hi = std::array::from_fn(|i| c[i] + half[i]);
+    }
+    let (d, c) = best;
+    let tol = 1e-3 * size(&leaf.built.solid).min(size(&parent.built.solid));
+    if !(d > tol) {
+        return Err(err(format!(
+            "does not overlap its parent part \"{}\" enough (the deepest common point is {:.2e} \
+             inside both; a part must overlap the part it is attached to)",
+            parent.name,
+            d.max(0.0)
+        )));
+    }
+    fit::check_star_center(&leaf.built.solid, &c)
+        .and_then(|_| fit::check_star_center(&parent.built.solid, &c))
+        .map_err(|r| err(format!("junction with \"{}\": {r}", parent.name)))?;
+    Ok(c)
+}
+
+/// The fitted junctions: every leaf's purge centre inside both envelopes and in both kernels
+/// ([`crate::nav::tree::Leaf::new`]); the destination outside the filled junction; the filled
+/// junction clear of every other obstacle's envelope (its own tree's parts too, but for the
+/// leaf, its parent and its children).
+fn check_junctions<const D: usize>(
+    obs: &[Boundary<D>],
+    dest: &[f64; D],
+    path: &Path,
+) -> Result<(), WorldError> {
+    for (i, o) in obs.iter().enumerate() {
+        let (Some(p), Some(c)) = (o.parent, o.junction) else {
+            continue;
+        };
+        let err = |r: String| WorldError::new(path, Object::Obstacle(o.name.clone()), r);
+        let leaf = crate::nav::tree::Leaf::new(
+            i,
+            0,
+            1,
+            o.implicit.fast(),
+            obs[p].implicit.fast(),
+            c,
+        )
+        .map_err(err)?;
+        if !(leaf.beta(dest) > 0.0) {
+            return Err(WorldError::new(
+                path,
+                Object::Destination,
+                format!(
+                    "{} is inside the filled junction of \"{}\" and \"{}\"; move it further \
+                     from the corner",
+                    fmt_point(dest),
+                    o.name,
+                    obs[p].name
+                ),
+            ));
+        }
+        let dirs = fit::directions::<D>(if D == 2 { 720 } else { 2000 }, 0.17);
+        for u in &dirs {
+            let Some((q, true)) = leaf.boundary_point(u) else {
+                continue;
+            };
+            for (j, x) in obs.iter().enumerate() {
+                if j == i || j == p || x.parent == Some(i) {
+                    continue;
+                }
+                if !(x.implicit.beta(&q) > 0.0) {
+                    return Err(err(format!(
+                        "its filled junction with \"{}\" reaches the envelope of obstacle \"{}\" \
+                         (at {}); leave more space",
+                        obs[p].name,
+                        x.name,
+                        fmt_point(&q)
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The exponent of the rounded-box envelope of boxes in compound obstacles.
+pub const BOX_EXPONENT: u32 = 12;
+
+/// The convex envelope of a box in a compound obstacle: an
+/// [`Implicit::Superquadric`] with exponent [`BOX_EXPONENT`] through the box's corners,
+/// widened by 1e-3 (every point inside a convex envelope sees its whole boundary, which the
+/// purge of a leaf needs from its junction centre).
+fn box_envelope<const D: usize>(center: [f64; D], axes: [[f64; D]; D], half: [f64; D]) -> Fit<D> {
+    let p = BOX_EXPONENT;
+    let grow = (D as f64).powf(1.0 / p as f64) * (1.0 + 1e-3);
+    let semi = half.map(|h| h * grow);
+    Fit {
+        implicit: Implicit::Superquadric {
+            center,
+            axes,
+            semi,
+            p,
+        },
+        exact: false,
+        rho: semi.iter().cloned().fold(f64::INFINITY, f64::min),
+        fit_error: 0.0,
+        margin: (0..D).map(|i| semi[i] - half[i]).fold(0.0, f64::max),
+        degree: 0,
+    }
 }

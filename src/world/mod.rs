@@ -55,6 +55,12 @@ pub struct Boundary<const D: usize> {
     /// The shape's parameters as given in the file (centre, radius, vertices, ...), echoed on
     /// `natmo/world/{world}`.
     pub spec: serde_json::Value,
+    /// For a part of a compound obstacle: the index (in [`World::obstacles`]) of the part it
+    /// is attached to (`None` for simple obstacles, roots and the workspace).
+    pub parent: Option<usize>,
+    /// For such a part: the purge centre, inside both it and its parent and in both
+    /// envelopes' kernels ([`crate::nav::tree`]).
+    pub junction: Option<[f64; D]>,
 }
 
 /// Optional fixed tuning from the world file's `[tuning]` table (checked, not trusted).
@@ -183,11 +189,35 @@ impl<const D: usize> World<D> {
     /// Whether the workspace and every obstacle is a ball: a Koditschek–Rimon sphere world,
     /// served without the purging map.
     pub fn is_sphere_world(&self) -> bool {
-        matches!(self.workspace.implicit, Implicit::Ball { .. })
+        self.obstacles.iter().all(|o| o.parent.is_none())
+            && matches!(self.workspace.implicit, Implicit::Ball { .. })
             && self
                 .obstacles
                 .iter()
                 .all(|o| matches!(o.implicit, Implicit::Ball { .. }))
+    }
+
+    /// The number of obstacles counting a compound one once: the roots and simple ones.
+    pub fn compounds(&self) -> usize {
+        self.obstacles.iter().filter(|o| o.parent.is_none()).count()
+    }
+
+    /// The root part of obstacle `i`'s tree (`i` itself for simple obstacles and roots).
+    pub fn root_of(&self, mut i: usize) -> usize {
+        while let Some(p) = self.obstacles[i].parent {
+            i = p;
+        }
+        i
+    }
+
+    /// Depth of obstacle `i` in its tree: 0 for simple obstacles and roots.
+    pub fn depth_of(&self, mut i: usize) -> usize {
+        let mut d = 0;
+        while let Some(p) = self.obstacles[i].parent {
+            i = p;
+            d += 1;
+        }
+        d
     }
 
     /// The clearance of `q` against the true shapes: the distance to the nearest boundary

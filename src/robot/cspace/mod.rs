@@ -352,6 +352,8 @@ pub fn build(
             margin: f.raise,
             truth,
             spec: serde_json::json!({ "center": center, "sources": names, "nodes": members.len() }),
+            parent: None,
+            junction: None,
         });
     }
     check_separable(&obstacles, c0, r0, goal)?;
@@ -371,6 +373,8 @@ pub fn build(
             radius: r0,
         }),
         spec: serde_json::json!({ "center": c0, "radius": r0 }),
+        parent: None,
+        junction: None,
     };
     let world = World {
         name: format!("{}-cspace", scene.arm.name),

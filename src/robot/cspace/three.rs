@@ -432,6 +432,8 @@ pub fn build3(
                 sources,
             }),
             spec: serde_json::json!({ "center": center, "sources": names, "nodes": members.len() }),
+            parent: None,
+            junction: None,
         });
     }
     check_separable3(&obstacles, &ver_dirs, c0, r0, goal)?;
@@ -451,6 +453,8 @@ pub fn build3(
             radius: r0,
         }),
         spec: serde_json::json!({ "center": c0, "radius": r0 }),
+        parent: None,
+        junction: None,
     };
     let world = World {
         name: format!("{}-cspace", scene.arm.name),

@@ -1,0 +1,427 @@
+//! Trees of stars: compound obstacles made of overlapping star-shaped parts, purged leaf by
+//! leaf into their parents before the star-to-sphere map (`docs/theory.md`, "Trees of stars").
+//!
+//! A leaf part `L` with parent `P` overlaps it; its purge centre `c` lies inside both
+//! envelopes and sees both boundaries once along every ray (it is in both kernels). Along the
+//! ray from `c` in direction `u` the two envelopes end at `r_L(u)` and `r_P(u)`, found by
+//! solving `β(c + s u) = 0` (derivatives by implicit differentiation). Their union is the
+//! star `s ≤ max(r_L, r_P)` about `c`; natmo works with
+//!
+//! ```text
+//! r̃(u) = r_P + b_δ(r_L − r_P) ≥ max(r_L, r_P)     (b_δ a C² blend of max(x, 0), width δ)
+//! t(u) = r_P(u) / r̃(u) ≤ 1
+//! β̃(q) = ‖q − c‖² / r̃(u)² − 1
+//! h_L(q) = q + ζ(β̃/ε) (t(u) − 1)(q − c)
+//! ```
+//!
+//! The effective obstacle `β̃ ≤ 0` is the union with its concave junction corners filled to a
+//! depth of at most `δ`. `h_L` maps each ray from `c` onto itself, monotonically: the
+//! union's boundary `s = r̃` onto the parent's `s = r_P`, the outside of the collar
+//! `β̃ ≥ ε` fixed, and `t = 1` (the identity) in every direction where the leaf stays
+//! `δ` inside its parent. Its Jacobian determinant is at least `t(u)^D`, as for compact
+//! switches (the same ray-wise argument). After every leaf is purged, a compound obstacle is
+//! its root part, an ordinary star.
+
+use crate::geometry::Implicit;
+use crate::scalar::{Jet1, Jet2, Scalar, vec};
+
+use super::census::fmt_point;
+use super::purging::zeta;
+
+/// The junction blend's width `δ` as a fraction of the smallest of `r_L`, `r_P` seen from the
+/// purge centre.
+pub const DELTA_REL: f64 = 0.1;
+/// The widest leaf collar, in `β̃`.
+pub const EPS_MAX_LEAF: f64 = 1.0;
+
+/// One leaf part of a compound obstacle and how it is purged into its parent. See the module
+/// documentation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Leaf<const D: usize> {
+    /// This part's index among the world's obstacles (`World::obstacles`).
+    pub id: usize,
+    /// The compound's root, as an index into [`super::PurgingMap::obstacles`].
+    pub root: usize,
+    /// Depth in the tree: 1 for a child of the root.
+    pub depth: usize,
+    /// This part's envelope.
+    pub part: Implicit<D>,
+    /// The parent part's envelope.
+    pub parent: Implicit<D>,
+    /// The purge centre `c`, inside both envelopes and in both kernels.
+    pub center: [f64; D],
+    /// The junction blend's width `δ`.
+    pub delta: f64,
+    /// The collar width `ε` in `β̃` (0 until fitted: then the map is the identity).
+    pub eps: f64,
+    /// A distance from the centre beyond which the purge is the identity (past every
+    /// collar).
+    pub reach: f64,
+    /// Upper bounds of the exit distances from `c` of the part and of the parent.
+    bounds: [f64; 2],
+}
+
+/// The C² blend `b_δ(x)` of `max(x, 0)` with its first two derivatives: 0 for `x ≤ −δ`, `x`
+/// for `x ≥ δ`, and between them `2δ(τ³ − τ⁴/2)`, `τ = (x + δ)/(2δ)`. Convex, so `b_δ(x) ≥
+/// max(x, 0)`; `b′ = 3τ² − 2τ³ ∈ [0, 1]`.
+pub fn blend(x: f64, delta: f64) -> (f64, f64, f64) {
+    if x <= -delta {
+        return (0.0, 0.0, 0.0);
+    }
+    if x >= delta {
+        return (x, 1.0, 0.0);
+    }
+    let t = (x + delta) / (2.0 * delta);
+    (
+        2.0 * delta * (t * t * t - 0.5 * t * t * t * t),
+        t * t * (3.0 - 2.0 * t),
+        6.0 * t * (1.0 - t) / (2.0 * delta),
+    )
+}
+
+/// The distance `s` from `c` along the unit direction `u` at which `β(c + s u) = 0`, found
+/// by safeguarded Newton in `[0, hi]` (`β(c) < 0 < β(c + hi·u)`); `None` when the bracket
+/// fails.
+fn exit_plain<const D: usize>(imp: &Implicit<D>, c: &[f64; D], u: &[f64; D], hi: f64) -> Option<f64> {
+    let at = |s: f64| -> [f64; D] { std::array::from_fn(|i| c[i] + s * u[i]) };
+    let mut hi = hi;
+    let mut grow = 0;
+    while !(imp.beta(&at(hi)) > 0.0) {
+        hi *= 2.0;
+        grow += 1;
+        if grow > 40 {
+            return None;
+        }
+    }
+    let mut lo = 0.0;
+    let mut s = 0.5 * hi;
+    for _ in 0..200 {
+        let j = imp.beta(&Jet1::point(&at(s)));
+        let f = j.re;
+        if f < 0.0 {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        let fs: f64 = (0..D).map(|i| j.grad[i] * u[i]).sum();
+        let mut next = s - f / fs;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - s).abs() <= 4.0 * f64::EPSILON * s || hi - lo <= 4.0 * f64::EPSILON * hi {
+            return Some(next);
+        }
+        s = next;
+    }
+    Some(s)
+}
+
+/// [`exit_plain`] as a function of the direction jets `u`: the value by root finding, its
+/// first and second derivatives in `u` by implicit differentiation of `F(s, u) = β(c + s u)`.
+fn exit<T: Scalar, const D: usize>(imp: &Implicit<D>, c: &[f64; D], u: &[T; D], hi: f64) -> Option<T> {
+    let u0 = vec::re(u);
+    let s = exit_plain(imp, c, &u0, hi)?;
+    if T::ORDER == 0 {
+        return Some(T::cst(s));
+    }
+    let x: [f64; D] = std::array::from_fn(|i| c[i] + s * u0[i]);
+    let j = imp.beta(&Jet2::point(&x));
+    let g = j.grad;
+    let hm = j.hess;
+    let fs: f64 = (0..D).map(|i| g[i] * u0[i]).sum();
+    if !(fs > 0.0) {
+        return None;
+    }
+    // s_u = −F_u / F_s with F_u = s g.
+    let su: [f64; D] = std::array::from_fn(|i| -s * g[i] / fs);
+    let mut suu = [[0.0; D]; D];
+    if T::ORDER >= 2 {
+        // F_ss = uᵀHu, F_su = g + s H u, F_uu = s² H;
+        // s_uu = −(F_uu + F_su s_uᵀ + s_u F_suᵀ + F_ss s_u s_uᵀ) / F_s.
+        let hu: [f64; D] = std::array::from_fn(|i| (0..D).map(|k| hm[i][k] * u0[k]).sum());
+        let fss: f64 = (0..D).map(|i| u0[i] * hu[i]).sum();
+        let fsu: [f64; D] = std::array::from_fn(|i| g[i] + s * hu[i]);
+        for a in 0..D {
+            for b in 0..D {
+                suu[a][b] = -(s * s * hm[a][b]
+                    + fsu[a] * su[b]
+                    + su[a] * fsu[b]
+                    + fss * su[a] * su[b])
+                    / fs;
+            }
+        }
+    }
+    Some(T::compose(u, s, &su, &suu))
+}
+
+impl<const D: usize> Leaf<D> {
+    /// Set up the purge of `part` into `parent` about `center`, checking on
+    /// [`super::purging::COLLAR_DIRECTIONS`] directions that `center` is inside both envelopes and that every
+    /// ray from it leaves each envelope once, transversally (`center` is in both kernels).
+    /// The collar width is 0 until [`super::PurgingMap::fit_leaf_collars`].
+    pub fn new(
+        id: usize,
+        root: usize,
+        depth: usize,
+        part: Implicit<D>,
+        parent: Implicit<D>,
+        center: [f64; D],
+    ) -> Result<Leaf<D>, String> {
+        for (what, imp) in [("its own", &part), ("its parent's", &parent)] {
+            // (β is 0/0 at its own star centre, which is inside.)
+            if !(imp.beta(&center) < 0.0 || imp.center() == center) {
+                return Err(format!(
+                    "the junction centre {} is not inside {what} fitted envelope",
+                    fmt_point(&center)
+                ));
+            }
+        }
+        let dirs = crate::geometry::fit::directions::<D>(
+            super::purging::COLLAR_DIRECTIONS[D - 2],
+            0.29,
+        );
+        let mut bounds = [0.0f64; 2];
+        for (k, imp) in [&part, &parent].into_iter().enumerate() {
+            let c0 = imp.center();
+            let rmax = dirs.iter().map(|u| imp.radius(u)).fold(0.0, f64::max);
+            bounds[k] = 1.1 * (vec::dist(&c0, &center) + rmax);
+        }
+        let mut leaf = Leaf {
+            id,
+            root,
+            depth,
+            part,
+            parent,
+            center,
+            delta: 0.0,
+            eps: 0.0,
+            reach: 0.0,
+            bounds,
+        };
+        let at = |r: f64, u: &[f64; D]| -> [f64; D] { std::array::from_fn(|d| center[d] + r * u[d]) };
+        let mut radii = Vec::with_capacity(dirs.len());
+        for u in &dirs {
+            let mut r = [0.0; 2];
+            for (k, imp) in [&leaf.part, &leaf.parent].into_iter().enumerate() {
+                let what = if k == 0 { "its own" } else { "its parent's" };
+                r[k] = exit_plain(imp, &center, u, bounds[k]).ok_or_else(|| {
+                    format!(
+                        "the ray from the junction centre {} in direction {} does not leave {what} envelope",
+                        fmt_point(&center),
+                        fmt_point(u)
+                    )
+                })?;
+            }
+            radii.push(r);
+        }
+        let rmin = radii.iter().map(|r| r[0].min(r[1])).fold(f64::INFINITY, f64::min);
+        leaf.delta = DELTA_REL * rmin;
+        // The part must leave its own envelope once along every ray; the parent only where
+        // the part sticks out or the junction is blended (elsewhere the purge is the
+        // identity and the parent's own boundary function stands).
+        for (u, r) in dirs.iter().zip(&radii) {
+            for (k, imp) in [&leaf.part, &leaf.parent].into_iter().enumerate() {
+                if k == 1 && r[0] <= r[1] - leaf.delta {
+                    continue;
+                }
+                let s = r[k];
+                let once = (1..64).all(|i| {
+                    let f = i as f64 / 64.0;
+                    (k == 1 || imp.beta(&at(f * s, u)) < 0.0)
+                        && imp.beta(&at(s + f * (bounds[k] - s), u)) > 0.0
+                });
+                if !once {
+                    let what = if k == 0 { "its own" } else { "its parent's" };
+                    return Err(format!(
+                        "the junction centre {} does not see all of {what} envelope where it \
+                         sticks out (the ray in direction {} crosses its boundary more than \
+                         once): make the parts overlap more",
+                        fmt_point(&center),
+                        fmt_point(u)
+                    ));
+                }
+            }
+        }
+        let rmax = radii.iter().map(|r| r[0].max(r[1])).fold(0.0, f64::max);
+        leaf.reach = 1.05 * (1.0 + EPS_MAX_LEAF).sqrt() * (rmax + leaf.delta);
+        Ok(leaf)
+    }
+
+    /// `(r_L, r_P, r̃)` along the unit direction `u` from the purge centre.
+    pub fn radii(&self, u: &[f64; D]) -> Option<(f64, f64, f64)> {
+        let rl = exit_plain(&self.part, &self.center, u, self.bounds[0])?;
+        let rp = exit_plain(&self.parent, &self.center, u, self.bounds[1])?;
+        Some((rl, rp, rp + blend(rl - rp, self.delta).0))
+    }
+
+    /// `r̃` where the purge acts (the part sticks out of its parent or the junction is
+    /// blended: `r_L > r_P − δ`), `None` elsewhere (there it is the identity).
+    fn active_radii(&self, u: &[f64; D]) -> Option<(f64, f64, f64)> {
+        self.radii(u).filter(|(rl, rp, _)| *rl > *rp - self.delta)
+    }
+
+    /// `β̃(q)` where the purge acts: negative inside the effective obstacle (the parts'
+    /// union with its junction corners filled), positive outside; `+∞` in the directions
+    /// where the part stays `δ` inside its parent (the parent's own `β` stands there) and
+    /// `-1` at the centre.
+    pub fn beta(&self, q: &[f64; D]) -> f64 {
+        let d = vec::sub_c(q, &self.center);
+        let s2 = vec::norm2(&d);
+        if s2 == 0.0 {
+            return -1.0;
+        }
+        let s = s2.sqrt();
+        if s > self.reach {
+            return f64::INFINITY;
+        }
+        let u = d.map(|v| v / s);
+        match self.active_radii(&u) {
+            Some((_, _, rt)) => s2 / (rt * rt) - 1.0,
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Whether `q` is in the active collar `0 ≤ β̃ < ε` where the leaf sticks out (`t < 1`).
+    pub fn in_collar(&self, q: &[f64; D]) -> bool {
+        self.ratio(q) < 1.0
+    }
+
+    /// Whether the leaf sticks out of its parent (`r̃ > r_P`) in the direction of `q` from the
+    /// centre.
+    pub fn in_sticking_out(&self, q: &[f64; D]) -> bool {
+        let d = vec::sub_c(q, &self.center);
+        let s = vec::norm2(&d).sqrt();
+        if s == 0.0 {
+            return false;
+        }
+        let u = d.map(|v| v / s);
+        matches!(self.radii(&u), Some((_, rp, rt)) if rt > rp)
+    }
+
+    /// `t(u)^D` at a point of the active collar, 1 elsewhere: the lower bound of the purge's
+    /// `det Dh` at `q`.
+    pub fn det_bound(&self, q: &[f64; D]) -> f64 {
+        self.ratio(q).powi(D as i32)
+    }
+
+    /// `t(u)` when `q` is in the collar (`0 ≤ β̃ < ε`), else 1.
+    fn ratio(&self, q: &[f64; D]) -> f64 {
+        let d = vec::sub_c(q, &self.center);
+        let s = vec::norm2(&d).sqrt();
+        if s == 0.0 || s > self.reach {
+            return 1.0;
+        }
+        let u = d.map(|v| v / s);
+        match self.active_radii(&u) {
+            Some((_, rp, rt)) => {
+                let b = s * s / (rt * rt) - 1.0;
+                if b >= 0.0 && b < self.eps { rp / rt } else { 1.0 }
+            }
+            None => 1.0,
+        }
+    }
+
+    /// The point of the effective boundary in direction `u` from the centre, and whether the
+    /// leaf sticks out there (`t < 1`: the boundary is the leaf's or the filled junction's).
+    pub fn boundary_point(&self, u: &[f64; D]) -> Option<([f64; D], bool)> {
+        let (_, rp, rt) = self.active_radii(u)?;
+        Some((std::array::from_fn(|i| self.center[i] + rt * u[i]), rt > rp))
+    }
+
+    /// The point `q` moved a relative `η` away from the centre.
+    pub fn beside(&self, q: &[f64; D], eta: f64) -> [f64; D] {
+        std::array::from_fn(|i| self.center[i] + (q[i] - self.center[i]) * (1.0 + eta))
+    }
+
+    /// `h_L(q)` with whatever derivatives `T` carries; `None` inside the effective obstacle.
+    pub fn apply<T: Scalar>(&self, q: &[T; D]) -> Option<[T; D]> {
+        let qr = vec::re(q);
+        let d0 = vec::sub_c(&qr, &self.center);
+        let s2 = vec::norm2(&d0);
+        if s2 > self.reach * self.reach {
+            return Some(*q);
+        }
+        if s2 == 0.0 {
+            return None;
+        }
+        let s = s2.sqrt();
+        let u0 = d0.map(|v| v / s);
+        let (rl, rp, rt) = self.radii(&u0)?;
+        if rl <= rp - self.delta {
+            return Some(*q);
+        }
+        let b = s2 / (rt * rt) - 1.0;
+        if !(b > 0.0) {
+            return None;
+        }
+        if b >= self.eps {
+            return Some(*q);
+        }
+        let (z, z1, z2) = zeta(b / self.eps);
+        if z == 0.0 {
+            return Some(*q);
+        }
+        let d = vec::sub_c(q, &self.center);
+        let n2 = vec::norm2(&d);
+        let inv = n2.sqrt().recip();
+        let u: [T; D] = std::array::from_fn(|i| d[i] * inv);
+        let rl = exit(&self.part, &self.center, &u, self.bounds[0])?;
+        let rp = exit(&self.parent, &self.center, &u, self.bounds[1])?;
+        let (bv, b1, b2) = blend(rl.re() - rp.re(), self.delta);
+        let rt = rp + (rl - rp).chain(bv, b1, b2);
+        let bt = n2 / (rt * rt) - 1.0;
+        let e = self.eps;
+        let sigma = bt.chain(z, z1 / e, z2 / (e * e));
+        let f = sigma * (rp / rt - 1.0);
+        Some(std::array::from_fn(|i| q[i] + f * d[i]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blend_is_c2_and_above_max() {
+        let d = 0.3;
+        for i in -100..=100 {
+            let x = i as f64 * 0.005;
+            let (v, v1, v2) = blend(x, d);
+            assert!(v >= x.max(0.0) - 1e-15, "{x}: {v}");
+            let h = 1e-6;
+            let fd1 = (blend(x + h, d).0 - blend(x - h, d).0) / (2.0 * h);
+            let fd2 = (blend(x + h, d).1 - blend(x - h, d).1) / (2.0 * h);
+            assert!((fd1 - v1).abs() < 1e-6, "{x}: {fd1} {v1}");
+            assert!((fd2 - v2).abs() < 1e-4, "{x}: {fd2} {v2}");
+        }
+        // C²: continuous second derivative at the ends.
+        assert!(blend(-d + 1e-9, d).2 < 1e-6 && blend(d - 1e-9, d).2 < 1e-6);
+    }
+
+    #[test]
+    fn exits_of_an_ellipse_and_their_derivatives() {
+        let imp = Implicit::Quadric {
+            center: [1.0, 0.0],
+            a: [[1.0 / 4.0, 0.0], [0.0, 1.0]],
+        };
+        let c = [0.5, 0.2];
+        let f = |th: f64| exit_plain(&imp, &c, &[th.cos(), th.sin()], 10.0).unwrap();
+        for k in 0..12 {
+            let th = k as f64 * 0.52 + 0.1;
+            let s = f(th);
+            let x = [c[0] + s * th.cos(), c[1] + s * th.sin()];
+            assert!(imp.beta(&x).abs() < 1e-12);
+            // d s/dθ through the jets of u(θ) = (cos θ, sin θ).
+            let u = [
+                Jet2::<1> { re: th.cos(), grad: [-th.sin()], hess: [[-th.cos()]] },
+                Jet2::<1> { re: th.sin(), grad: [th.cos()], hess: [[-th.sin()]] },
+            ];
+            let j = exit(&imp, &c, &u, 10.0).unwrap();
+            let h = 1e-5;
+            let d1 = (f(th + h) - f(th - h)) / (2.0 * h);
+            let d2 = (f(th + h) - 2.0 * s + f(th - h)) / (h * h);
+            assert!((j.grad[0] - d1).abs() < 1e-7 * (1.0 + d1.abs()), "{} {d1}", j.grad[0]);
+            assert!((j.hess[0][0] - d2).abs() < 1e-4 * (1.0 + d2.abs()), "{} {d2}", j.hess[0][0]);
+        }
+    }
+}
