@@ -319,7 +319,10 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
             },
             workspace: world.workspace.implicit.fast(),
             workspace_rho: world.workspace.rho,
-            obstacles: ids.iter().map(|&i| world.obstacles[i].implicit.fast()).collect(),
+            obstacles: ids
+                .iter()
+                .map(|&i| world.obstacles[i].implicit.fast())
+                .collect(),
             rho: ids.iter().map(|&i| world.obstacles[i].rho).collect(),
             ids,
             leaves,

@@ -415,7 +415,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     }
     .zenoh(&[])
     .map_err(|e| CliError::usage(e.0))?;
-    let point_worlds: Vec<&str> = ["me570", "star_boxes", "spatial"]
+    let point_worlds: Vec<&str> = ["me570", "star_boxes", "office", "warehouse", "spatial"]
         .into_iter()
         .filter(|w| catalog.world(w).is_some())
         .collect();
@@ -430,7 +430,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
             .map(|w| {
                 let star = catalog
                     .world(w)
-                    .is_some_and(|s| s.report().lambda.is_some());
+                    .is_some_and(|s| s.report().transform.is_some());
                 (w.to_string(), star)
             })
             .collect::<Vec<_>>(),

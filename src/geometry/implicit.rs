@@ -255,16 +255,28 @@ impl<const D: usize> Implicit<D> {
                 semi,
                 p,
             } => {
+                // Integer powers by the chain rule (one `powf` per call: the outer root).
                 let d = vec::sub_c(q, center);
+                let pi = *p as i32;
                 let mut sum = T::cst(0.0);
                 for i in 0..D {
                     let mut x = d[0] * (axes[i][0] / semi[i]);
                     for (k, dk) in d.iter().enumerate().skip(1) {
                         x = x + *dk * (axes[i][k] / semi[i]);
                     }
-                    sum = sum + x.powf(*p as f64);
+                    let xr = x.re();
+                    let x2 = xr.powi(pi - 2);
+                    sum = sum
+                        + x.chain(
+                            x2 * xr * xr,
+                            pi as f64 * x2 * xr,
+                            (pi * (pi - 1)) as f64 * x2,
+                        );
                 }
-                sum.powf(2.0 / *p as f64) - 1.0
+                let sr = sum.re();
+                let e = 2.0 / *p as f64;
+                let v = sr.powf(e);
+                sum.chain(v, e * v / sr, e * (e - 1.0) * v / (sr * sr)) - 1.0
             }
             Implicit::Trig { center, cos, sin } => {
                 let d = vec::sub_c(q, center);

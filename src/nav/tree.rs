@@ -82,7 +82,15 @@ pub fn blend(x: f64, delta: f64) -> (f64, f64, f64) {
 /// The distance `s` from `c` along the unit direction `u` at which `β(c + s u) = 0`, found
 /// by safeguarded Newton in `[0, hi]` (`β(c) < 0 < β(c + hi·u)`); `None` when the bracket
 /// fails.
-fn exit_plain<const D: usize>(imp: &Implicit<D>, c: &[f64; D], u: &[f64; D], hi: f64) -> Option<f64> {
+fn exit_plain<const D: usize>(
+    imp: &Implicit<D>,
+    c: &[f64; D],
+    u: &[f64; D],
+    hi: f64,
+) -> Option<f64> {
+    if imp.center() == *c {
+        return Some(imp.radius(u));
+    }
     let at = |s: f64| -> [f64; D] { std::array::from_fn(|i| c[i] + s * u[i]) };
     let mut hi = hi;
     let mut grow = 0;
@@ -96,14 +104,17 @@ fn exit_plain<const D: usize>(imp: &Implicit<D>, c: &[f64; D], u: &[f64; D], hi:
     let mut lo = 0.0;
     let mut s = 0.5 * hi;
     for _ in 0..200 {
+        // Newton on ψ − 1, ψ = √(1 + β) (the envelope's gauge about its centre: convex along
+        // the ray for a convex envelope, nearly linear for any).
         let j = imp.beta(&Jet1::point(&at(s)));
-        let f = j.re;
+        let psi = (1.0 + j.re).max(0.0).sqrt();
+        let f = psi - 1.0;
         if f < 0.0 {
             lo = s;
         } else {
             hi = s;
         }
-        let fs: f64 = (0..D).map(|i| j.grad[i] * u[i]).sum();
+        let fs: f64 = (0..D).map(|i| j.grad[i] * u[i]).sum::<f64>() / (2.0 * psi);
         let mut next = s - f / fs;
         if !(next > lo && next < hi) {
             next = 0.5 * (lo + hi);
@@ -118,8 +129,18 @@ fn exit_plain<const D: usize>(imp: &Implicit<D>, c: &[f64; D], u: &[f64; D], hi:
 
 /// [`exit_plain`] as a function of the direction jets `u`: the value by root finding, its
 /// first and second derivatives in `u` by implicit differentiation of `F(s, u) = β(c + s u)`.
-fn exit<T: Scalar, const D: usize>(imp: &Implicit<D>, c: &[f64; D], u: &[T; D], hi: f64) -> Option<T> {
+fn exit<T: Scalar, const D: usize>(
+    imp: &Implicit<D>,
+    c: &[f64; D],
+    u: &[T; D],
+    hi: f64,
+) -> Option<T> {
     let u0 = vec::re(u);
+    if imp.center() == *c {
+        // r̂(u) itself: 1/r̂ = √(1 + β)/‖q − c‖ at q = c + u.
+        let q: [T; D] = std::array::from_fn(|i| u[i] + c[i]);
+        return Some(imp.inv_radius_at(&q).recip());
+    }
     let s = exit_plain(imp, c, &u0, hi)?;
     if T::ORDER == 0 {
         return Some(T::cst(s));
@@ -143,11 +164,9 @@ fn exit<T: Scalar, const D: usize>(imp: &Implicit<D>, c: &[f64; D], u: &[T; D], 
         let fsu: [f64; D] = std::array::from_fn(|i| g[i] + s * hu[i]);
         for a in 0..D {
             for b in 0..D {
-                suu[a][b] = -(s * s * hm[a][b]
-                    + fsu[a] * su[b]
-                    + su[a] * fsu[b]
-                    + fss * su[a] * su[b])
-                    / fs;
+                suu[a][b] =
+                    -(s * s * hm[a][b] + fsu[a] * su[b] + su[a] * fsu[b] + fss * su[a] * su[b])
+                        / fs;
             }
         }
     }
@@ -176,10 +195,8 @@ impl<const D: usize> Leaf<D> {
                 ));
             }
         }
-        let dirs = crate::geometry::fit::directions::<D>(
-            super::purging::COLLAR_DIRECTIONS[D - 2],
-            0.29,
-        );
+        let dirs =
+            crate::geometry::fit::directions::<D>(super::purging::COLLAR_DIRECTIONS[D - 2], 0.29);
         let mut bounds = [0.0f64; 2];
         for (k, imp) in [&part, &parent].into_iter().enumerate() {
             let c0 = imp.center();
@@ -198,7 +215,8 @@ impl<const D: usize> Leaf<D> {
             reach: 0.0,
             bounds,
         };
-        let at = |r: f64, u: &[f64; D]| -> [f64; D] { std::array::from_fn(|d| center[d] + r * u[d]) };
+        let at =
+            |r: f64, u: &[f64; D]| -> [f64; D] { std::array::from_fn(|d| center[d] + r * u[d]) };
         let mut radii = Vec::with_capacity(dirs.len());
         for u in &dirs {
             let mut r = [0.0; 2];
@@ -214,7 +232,10 @@ impl<const D: usize> Leaf<D> {
             }
             radii.push(r);
         }
-        let rmin = radii.iter().map(|r| r[0].min(r[1])).fold(f64::INFINITY, f64::min);
+        let rmin = radii
+            .iter()
+            .map(|r| r[0].min(r[1]))
+            .fold(f64::INFINITY, f64::min);
         leaf.delta = DELTA_REL * rmin;
         // The part must leave its own envelope once along every ray; the parent only where
         // the part sticks out or the junction is blended (elsewhere the purge is the
@@ -242,8 +263,10 @@ impl<const D: usize> Leaf<D> {
                 }
             }
         }
-        let rmax = radii.iter().map(|r| r[0].max(r[1])).fold(0.0, f64::max);
-        leaf.reach = 1.05 * (1.0 + EPS_MAX_LEAF).sqrt() * (rmax + leaf.delta);
+        // Where the purge acts, r_L > r_P − δ, so r̃ ≤ max(r_L, r_P) + δ < r_L + 2δ: the
+        // collars lie within √(1 + ε) (max r_L + 2δ) of the centre.
+        let rmax = radii.iter().map(|r| r[0]).fold(0.0, f64::max);
+        leaf.reach = 1.05 * (1.0 + EPS_MAX_LEAF).sqrt() * (rmax + 2.0 * leaf.delta);
         Ok(leaf)
     }
 
@@ -315,7 +338,11 @@ impl<const D: usize> Leaf<D> {
         match self.active_radii(&u) {
             Some((_, rp, rt)) => {
                 let b = s * s / (rt * rt) - 1.0;
-                if b >= 0.0 && b < self.eps { rp / rt } else { 1.0 }
+                if b >= 0.0 && b < self.eps {
+                    rp / rt
+                } else {
+                    1.0
+                }
             }
             None => 1.0,
         }
@@ -413,15 +440,31 @@ mod tests {
             assert!(imp.beta(&x).abs() < 1e-12);
             // d s/dθ through the jets of u(θ) = (cos θ, sin θ).
             let u = [
-                Jet2::<1> { re: th.cos(), grad: [-th.sin()], hess: [[-th.cos()]] },
-                Jet2::<1> { re: th.sin(), grad: [th.cos()], hess: [[-th.sin()]] },
+                Jet2::<1> {
+                    re: th.cos(),
+                    grad: [-th.sin()],
+                    hess: [[-th.cos()]],
+                },
+                Jet2::<1> {
+                    re: th.sin(),
+                    grad: [th.cos()],
+                    hess: [[-th.sin()]],
+                },
             ];
             let j = exit(&imp, &c, &u, 10.0).unwrap();
             let h = 1e-5;
             let d1 = (f(th + h) - f(th - h)) / (2.0 * h);
             let d2 = (f(th + h) - 2.0 * s + f(th - h)) / (h * h);
-            assert!((j.grad[0] - d1).abs() < 1e-7 * (1.0 + d1.abs()), "{} {d1}", j.grad[0]);
-            assert!((j.hess[0][0] - d2).abs() < 1e-4 * (1.0 + d2.abs()), "{} {d2}", j.hess[0][0]);
+            assert!(
+                (j.grad[0] - d1).abs() < 1e-7 * (1.0 + d1.abs()),
+                "{} {d1}",
+                j.grad[0]
+            );
+            assert!(
+                (j.hess[0][0] - d2).abs() < 1e-4 * (1.0 + d2.abs()),
+                "{} {d2}",
+                j.hess[0][0]
+            );
         }
     }
 }

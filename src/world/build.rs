@@ -240,7 +240,8 @@ impl Build<3> for Solid3 {
                 let center = vecn::<3>("center", &c.center)?;
                 let half = vecn::<3>("half_extents", &c.half_extents)?;
                 let rot = rot3(c.angle, &c.rpy, &c.quat)?;
-                let axes: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|k| rot[k][i]));
+                let axes: [[f64; 3]; 3] =
+                    std::array::from_fn(|i| std::array::from_fn(|k| rot[k][i]));
                 Ok(Built {
                     solid: Solid3::cuboid(center, half, rot)?,
                     center: None,

@@ -444,9 +444,15 @@ fn parse_parts(
     obstacles: &mut Vec<NamedShape>,
 ) -> Result<(), WorldError> {
     let err = |r: String| WorldError::new(path, Object::Obstacle(name.to_string()), r);
-    if let Some(k) = rest.keys().next() {
+    let stray = if rest.contains_key("shape") {
+        Some("shape")
+    } else {
+        rest.keys().next().map(|k| k.as_str())
+    };
+    if let Some(k) = stray {
         return Err(err(format!(
-            "unknown key `{k}` beside `parts` (a compound obstacle has only `name` and `parts`;              each part has its own `shape`)"
+            "unknown key `{k}` beside `parts` (a compound obstacle has only `name` and \
+             `parts`; each part has its own `shape`)"
         )));
     }
     let toml::Value::Array(items) = parts else {

@@ -650,15 +650,9 @@ fn check_junctions<const D: usize>(
             continue;
         };
         let err = |r: String| WorldError::new(path, Object::Obstacle(o.name.clone()), r);
-        let leaf = crate::nav::tree::Leaf::new(
-            i,
-            0,
-            1,
-            o.implicit.fast(),
-            obs[p].implicit.fast(),
-            c,
-        )
-        .map_err(err)?;
+        let leaf =
+            crate::nav::tree::Leaf::new(i, 0, 1, o.implicit.fast(), obs[p].implicit.fast(), c)
+                .map_err(err)?;
         if !(leaf.beta(dest) > 0.0) {
             return Err(WorldError::new(
                 path,

@@ -106,7 +106,7 @@ fn serve_answers_query_and_exits_0_on_sigterm_and_sigint() {
         let o = query(&["natmo/info", "--connect", &ep, "--timeout", "5"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        assert_eq!(info["worlds"].as_array().unwrap().len(), 5);
+        assert_eq!(info["worlds"].as_array().unwrap().len(), 7);
         let o = query(&["natmo/nav/me570", r#"{"q": [-7, 1]}"#, "--connect", &ep]);
         assert!(o.status.success());
         let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -37,7 +37,7 @@ async fn every_key_answers_like_the_in_process_math() {
     blocking(120, move || {
         // info
         let info = c.info().unwrap();
-        assert_eq!(info.worlds.len(), 5);
+        assert_eq!(info.worlds.len(), 7);
         assert!(info.robots.contains(&"rr".to_string()));
         assert!(info.satellites.contains(&"mst2011".to_string()));
         assert!(info.instance.is_some());

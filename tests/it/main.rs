@@ -23,6 +23,7 @@ mod bus_keys;
 mod bus_python;
 mod bus_remote;
 mod cli;
+mod compound;
 mod limits;
 mod nav_contract;
 mod planner_contract;

@@ -69,6 +69,8 @@ fn star(k: f64, form: Form, lambda: f64) -> StarWorld<2> {
             tri,
         ],
         rho: vec![0.0, 1.05],
+        ids: vec![0, 1],
+        leaves: vec![],
     };
     // ρ of the quadric: 1/sqrt(λ_max(A)).
     let a: [[f64; 2]; 2] = [[0.25, 0.1], [0.1, 0.8]];
@@ -187,7 +189,7 @@ fn bundled_worlds_contract() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
-    assert_eq!(files.len(), 5, "{files:?}");
+    assert_eq!(files.len(), 7, "{files:?}");
     for f in files {
         let name = f.file_name().unwrap().to_string_lossy().to_string();
         match natmo::world::load(&f).unwrap() {

@@ -142,7 +142,7 @@ fn the_tuned_k_does_not_depend_on_the_census_size() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
-    assert_eq!(files.len(), 5);
+    assert_eq!(files.len(), 7);
     for f in files {
         let (a, b) = match natmo::world::load(&f).unwrap() {
             AnyWorld::D2(w) => (k_for(&w, 3000), k_for(&w, 30_000)),
