@@ -137,14 +137,23 @@ pub fn check<const D: usize, N: NavigationFunction<D> + ?Sized>(
             fails.push(format!("hessian's value or gradient disagrees at {q:?}"));
         }
         let hn = j.hess.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
-        for c in 0..D {
+        // Central differences of the gradient at steps h and h/4; compared only where they
+        // have converged (a collar's steep step can leave h too coarse).
+        let column = |c: usize, step: f64| -> [f64; D] {
             let mut a = q;
             let mut b = q;
-            a[c] += h;
-            b[c] -= h;
+            a[c] += step;
+            b[c] -= step;
             let (ga, gb) = (n.gradient(&a).1, n.gradient(&b).1);
+            std::array::from_fn(|r| (ga[r] - gb[r]) / (2.0 * step))
+        };
+        for c in 0..D {
+            let (f1, f4) = (column(c, h), column(c, h / 4.0));
+            if !(0..D).all(|r| (f1[r] - f4[r]).abs() <= 1e-6 * hn + 1e-9) {
+                continue;
+            }
             for r in 0..D {
-                let fd = (ga[r] - gb[r]) / (2.0 * h);
+                let fd = f4[r];
                 if (j.hess[r][c] - fd).abs() > 1e-5 * hn + 1e-8 {
                     fails.push(format!(
                         "H[{r}][{c}]: analytic {} vs central {fd} at {q:?}",

@@ -8,7 +8,7 @@
 //! star `s ≤ max(r_L, r_P)` about `c`; natmo works with
 //!
 //! ```text
-//! r̃(u) = r_P + b_δ(r_L − r_P) ≥ max(r_L, r_P)     (b_δ a C² blend of max(x, 0), width δ)
+//! r̃(u) = r_P + b_δ(r_L − r_P) ≥ max(r_L, r_P)     (b_δ a C³ blend of max(x, 0), width δ)
 //! t(u) = r_P(u) / r̃(u) ≤ 1
 //! β̃(q) = ‖q − c‖² / r̃(u)² − 1
 //! h_L(q) = q + ζ(β̃/ε) (t(u) − 1)(q − c)
@@ -61,9 +61,10 @@ pub struct Leaf<const D: usize> {
     bounds: [f64; 2],
 }
 
-/// The C² blend `b_δ(x)` of `max(x, 0)` with its first two derivatives: 0 for `x ≤ −δ`, `x`
-/// for `x ≥ δ`, and between them `2δ(τ³ − τ⁴/2)`, `τ = (x + δ)/(2δ)`. Convex, so `b_δ(x) ≥
-/// max(x, 0)`; `b′ = 3τ² − 2τ³ ∈ [0, 1]`.
+/// The C³ blend `b_δ(x)` of `max(x, 0)` with its first two derivatives: 0 for `x ≤ −δ`, `x`
+/// for `x ≥ δ`, and between them `2δ(τ⁶ − 3τ⁵ + 5τ⁴/2)`, `τ = (x + δ)/(2δ)`, so that
+/// `b′ = 6τ⁵ − 15τ⁴ + 10τ³ ∈ [0, 1]` rises with zero first and second derivatives at both ends
+/// (the Hessians of the maps built on it are C¹). Convex, so `b_δ(x) ≥ max(x, 0)`.
 pub fn blend(x: f64, delta: f64) -> (f64, f64, f64) {
     if x <= -delta {
         return (0.0, 0.0, 0.0);
@@ -72,10 +73,12 @@ pub fn blend(x: f64, delta: f64) -> (f64, f64, f64) {
         return (x, 1.0, 0.0);
     }
     let t = (x + delta) / (2.0 * delta);
+    let t2 = t * t;
+    let t3 = t2 * t;
     (
-        2.0 * delta * (t * t * t - 0.5 * t * t * t * t),
-        t * t * (3.0 - 2.0 * t),
-        6.0 * t * (1.0 - t) / (2.0 * delta),
+        2.0 * delta * t2 * t2 * (t2 - 3.0 * t + 2.5),
+        t3 * (6.0 * t2 - 15.0 * t + 10.0),
+        30.0 * t2 * (1.0 - t) * (1.0 - t) / (2.0 * delta),
     )
 }
 
@@ -409,7 +412,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn blend_is_c2_and_above_max() {
+    fn blend_is_c3_and_above_max() {
         let d = 0.3;
         for i in -100..=100 {
             let x = i as f64 * 0.005;
@@ -421,8 +424,9 @@ mod tests {
             assert!((fd1 - v1).abs() < 1e-6, "{x}: {fd1} {v1}");
             assert!((fd2 - v2).abs() < 1e-4, "{x}: {fd2} {v2}");
         }
-        // C²: continuous second derivative at the ends.
-        assert!(blend(-d + 1e-9, d).2 < 1e-6 && blend(d - 1e-9, d).2 < 1e-6);
+        // Continuous second (and third) derivative at the ends.
+        assert!(blend(-d + 1e-6, d).2 < 1e-6 && blend(d - 1e-6, d).2 < 1e-6);
+        assert!((blend(d, d).0 - d).abs() < 1e-15 && blend(-d, d).0 == 0.0);
     }
 
     #[test]

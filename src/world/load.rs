@@ -227,12 +227,12 @@ fn build_world<const D: usize, S: Build<D>>(
                 continue;
             }
             if root(i) == root(j) {
-                check_disjoint(&obs[i], &obs[j], path).map_err(|e| {
+                check_disjoint(&obs[j], &obs[i], path).map_err(|e| {
                     WorldError::new(
                         path,
                         obs[j].object.clone(),
                         format!(
-                            "{} (parts of one obstacle may overlap only their parent: give it                              `parent = {}` or move it)",
+                            "{} (parts of one obstacle may overlap only their parent: give it `parent = {}` or move it)",
                             e.reason,
                             i - (0..=i).rev().find(|&k| parents[k].is_none()).unwrap_or(0)
                         ),
@@ -419,6 +419,9 @@ fn boundary<const D: usize, S: Build<D>>(
         },
         None => match it.built.cuboid {
             Some((center, axes, half)) if it.compound => box_envelope(center, axes, half),
+            Some((center, axes, half)) if role == Role::Workspace => {
+                room_envelope(center, axes, half)
+            }
             _ => fit::fit_radial(&it.built.solid, it.center, role, opts)
                 .map_err(|r| WorldError::new(path, it.object.clone(), r))?,
         },
@@ -712,6 +715,36 @@ fn box_envelope<const D: usize>(center: [f64; D], axes: [[f64; D]; D], half: [f6
         rho: semi.iter().cloned().fold(f64::INFINITY, f64::min),
         fit_error: 0.0,
         margin: (0..D).map(|i| semi[i] - half[i]).fold(0.0, f64::max),
+        degree: 0,
+    }
+}
+
+/// The envelope of a box workspace (a room): the rounded box `(Σ (x_i/a_i)^p)^{2/p} ≤ 1`
+/// touching the walls' middles, `a_i = h_i(1 − 10⁻³)`, exponent [`BOX_EXPONENT`]: inside the
+/// box, convex and without the ripples of a fitted radial function along straight walls.
+fn room_envelope<const D: usize>(center: [f64; D], axes: [[f64; D]; D], half: [f64; D]) -> Fit<D> {
+    let p = BOX_EXPONENT;
+    let semi = half.map(|h| h * (1.0 - 1e-3));
+    let implicit = Implicit::Superquadric {
+        center,
+        axes,
+        semi,
+        p,
+    };
+    // ρ₀ ≥ max r̂: the corners' directions, sampled, widened like a fit's.
+    let rmax = fit::directions::<D>(if D == 2 { 2880 } else { 12000 }, 0.0)
+        .iter()
+        .map(|u| implicit.radius(u))
+        .fold(0.0, f64::max);
+    Fit {
+        implicit,
+        exact: false,
+        rho: rmax * (1.0 + 1e-3),
+        fit_error: 0.0,
+        margin: (0..D).map(|i| half[i] - semi[i]).fold(0.0, f64::max).max(
+            // at the corners the rounded box is inside by the corner's distance
+            la::norm(&half) - rmax,
+        ),
         degree: 0,
     }
 }

@@ -92,7 +92,7 @@ fn bad_compounds_are_one_line_errors_naming_the_part() {
         ),
         (
             // two leaves of one root overlapping each other
-            "[[obstacles]]\nname = \"d\"\nparts = [{ shape = \"cuboid\", center = [0, 0], half_extents = [2, 0.3] }, { shape = \"cuboid\", center = [0, 1], half_extents = [0.3, 1] }, { shape = \"cuboid\", center = [0.2, 1.5], half_extents = [0.8, 0.2] }]\n".into(),
+            "[[obstacles]]\nname = \"d\"\nparts = [{ shape = \"cuboid\", center = [0, 0], half_extents = [2, 0.3] }, { shape = \"cuboid\", center = [0, 1], half_extents = [0.3, 1] }, { shape = \"cuboid\", center = [0.8, 0.3], half_extents = [0.8, 0.2] }]\n".into(),
             vec!["obstacle \"d/2\"", "overlaps obstacle \"d/1\"", "parent = 1"],
         ),
         (

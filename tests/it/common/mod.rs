@@ -40,7 +40,7 @@ pub fn bundled_catalog(allow_load: bool) -> Arc<Catalog> {
     });
     let r = c.load_folders(&root().join("worlds"), &root().join("robots"), &|_| {});
     assert!(r.skipped.is_empty(), "{:?}", r.skipped);
-    assert_eq!(r.worlds.len(), 5);
+    assert_eq!(r.worlds.len(), 7);
     Arc::new(c)
 }
 
