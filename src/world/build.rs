@@ -33,6 +33,17 @@ pub enum Exact<const D: usize> {
     },
 }
 
+/// A box's centre, axes (rows, orthonormal) and half extents along them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxPose<const D: usize> {
+    /// Centre.
+    pub center: [f64; D],
+    /// The box's axes in the world frame (rows).
+    pub axes: [[f64; D]; D],
+    /// Half extents along the axes.
+    pub half: [f64; D],
+}
+
 /// A validated shape: the true shape, the star centre given in the file (if any), and its
 /// exact implicit function (if any).
 #[derive(Clone, Debug)]
@@ -43,9 +54,9 @@ pub struct Built<const D: usize, S> {
     pub center: Option<[f64; D]>,
     /// The exact implicit function.
     pub exact: Option<Exact<D>>,
-    /// For a box: its centre, axes (rows) and half extents (the envelope of a box in a
-    /// compound obstacle is built from them).
-    pub cuboid: Option<([f64; D], [[f64; D]; D], [f64; D])>,
+    /// For a box: its pose and size (the envelope of a box in a compound obstacle, or of a
+    /// box workspace, is built from them).
+    pub cuboid: Option<BoxPose<D>>,
 }
 
 /// Shapes of one dimension that world files can describe.
@@ -157,7 +168,11 @@ impl Build<2> for Solid2 {
                     solid: Solid2::cuboid(center, half, angle)?,
                     center: None,
                     exact: None,
-                    cuboid: Some((center, [[c, sn], [-sn, c]], half)),
+                    cuboid: Some(BoxPose {
+                        center,
+                        axes: [[c, sn], [-sn, c]],
+                        half,
+                    }),
                 })
             }
             ShapeSpec::Capsule(c) => {
@@ -246,7 +261,7 @@ impl Build<3> for Solid3 {
                     solid: Solid3::cuboid(center, half, rot)?,
                     center: None,
                     exact: None,
-                    cuboid: Some((center, axes, half)),
+                    cuboid: Some(BoxPose { center, axes, half }),
                 })
             }
             ShapeSpec::Capsule(c) => {

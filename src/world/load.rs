@@ -418,10 +418,8 @@ fn boundary<const D: usize, S: Build<D>>(
             degree: 0,
         },
         None => match it.built.cuboid {
-            Some((center, axes, half)) if it.compound => box_envelope(center, axes, half),
-            Some((center, axes, half)) if role == Role::Workspace => {
-                room_envelope(center, axes, half)
-            }
+            Some(b) if it.compound => box_envelope(b.center, b.axes, b.half),
+            Some(b) if role == Role::Workspace => room_envelope(b.center, b.axes, b.half),
             _ => fit::fit_radial(&it.built.solid, it.center, role, opts)
                 .map_err(|r| WorldError::new(path, it.object.clone(), r))?,
         },
