@@ -415,7 +415,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     }
     .zenoh(&[])
     .map_err(|e| CliError::usage(e.0))?;
-    let point_worlds: Vec<&str> = ["me570", "star_boxes", "office", "warehouse", "spatial"]
+    let point_worlds: Vec<&str> = ["me570", "star_boxes", "office", "spatial"]
         .into_iter()
         .filter(|w| catalog.world(w).is_some())
         .collect();
