@@ -531,7 +531,7 @@ fn shell_samples<const D: usize>(map: &PurgingMap<D>, per: usize, seed: u64) -> 
                 continue;
             };
             let b = w * 10f64.powf(-6.0 * rng.random_range(0.0..1.0));
-            let Some((p, true)) = l.boundary_point(&u) else {
+            let Some(p) = l.boundary_point(&u) else {
                 continue;
             };
             let f = (1.0 + b).sqrt();
@@ -578,7 +578,7 @@ fn boundary_samples<const D: usize>(
             let Some(u) = random_direction(&mut rng) else {
                 continue;
             };
-            if let Some((p, true)) = l.boundary_point(&u) {
+            if let Some(p) = l.boundary_point(&u) {
                 out.push((m + k, p));
             }
         }

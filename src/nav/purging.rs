@@ -247,10 +247,7 @@ impl<const D: usize> PurgingMap<D> {
 
     /// `h(q)` with whatever derivatives `T` carries; `None` outside free space.
     pub fn map<T: Scalar>(&self, q: &[T; D]) -> Option<[T; D]> {
-        let mut p = *q;
-        for l in &self.leaves {
-            p = l.apply(&p)?;
-        }
+        let p = self.purge(q)?;
         match &self.switches {
             Switches::Analytic { lambda } => self.map_analytic(&p, *lambda),
             Switches::Compact { eps } => self.map_compact(&p, eps),
@@ -260,6 +257,11 @@ impl<const D: usize> PurgingMap<D> {
     /// The leaves' purge alone (the identity without compound obstacles): `q` in the world
     /// whose compound obstacles are their roots.
     pub fn purge_leaves(&self, q: &[f64; D]) -> Option<[f64; D]> {
+        self.purge(q)
+    }
+
+    /// The leaves' purge stages, deepest first, with whatever derivatives `T` carries.
+    fn purge<T: Scalar>(&self, q: &[T; D]) -> Option<[T; D]> {
         let mut p = *q;
         for l in &self.leaves {
             p = l.apply(&p)?;
@@ -544,9 +546,8 @@ impl<const D: usize> PurgingMap<D> {
                             }
                             let clash = (lb.part != la.parent && !(lb.part.beta(&p) > 0.0))
                                 || !(lb.beta(&p) > 0.0)
-                                || (lb.depth == la.depth
-                                    && lb.beta(&p) < 2.0 * lb.eps
-                                    && lb.in_sticking_out(&p));
+                                // (β̃ is finite only where that leaf's purge acts.)
+                                || (lb.depth == la.depth && lb.beta(&p) < 2.0 * lb.eps);
                             if clash {
                                 hit = Some((lb.depth == la.depth).then_some(b));
                                 break 'search;

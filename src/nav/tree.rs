@@ -307,23 +307,6 @@ impl<const D: usize> Leaf<D> {
         }
     }
 
-    /// Whether `q` is in the active collar `0 ≤ β̃ < ε` where the leaf sticks out (`t < 1`).
-    pub fn in_collar(&self, q: &[f64; D]) -> bool {
-        self.ratio(q) < 1.0
-    }
-
-    /// Whether the leaf sticks out of its parent (`r̃ > r_P`) in the direction of `q` from the
-    /// centre.
-    pub fn in_sticking_out(&self, q: &[f64; D]) -> bool {
-        let d = vec::sub_c(q, &self.center);
-        let s = vec::norm2(&d).sqrt();
-        if s == 0.0 {
-            return false;
-        }
-        let u = d.map(|v| v / s);
-        matches!(self.radii(&u), Some((_, rp, rt)) if rt > rp)
-    }
-
     /// `t(u)^D` at a point of the active collar, 1 elsewhere: the lower bound of the purge's
     /// `det Dh` at `q`.
     pub fn det_bound(&self, q: &[f64; D]) -> f64 {
@@ -351,11 +334,12 @@ impl<const D: usize> Leaf<D> {
         }
     }
 
-    /// The point of the effective boundary in direction `u` from the centre, and whether the
-    /// leaf sticks out there (`t < 1`: the boundary is the leaf's or the filled junction's).
-    pub fn boundary_point(&self, u: &[f64; D]) -> Option<([f64; D], bool)> {
-        let (_, rp, rt) = self.active_radii(u)?;
-        Some((std::array::from_fn(|i| self.center[i] + rt * u[i]), rt > rp))
+    /// The point of the effective boundary in direction `u` from the centre where the purge
+    /// acts (the leaf sticks out or the junction is blended, so `r̃ > r_P`: the boundary is the
+    /// leaf's or the filled junction's); `None` elsewhere.
+    pub fn boundary_point(&self, u: &[f64; D]) -> Option<[f64; D]> {
+        let (_, _, rt) = self.active_radii(u)?;
+        Some(std::array::from_fn(|i| self.center[i] + rt * u[i]))
     }
 
     /// The point `q` moved a relative `η` away from the centre.

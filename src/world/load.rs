@@ -669,7 +669,7 @@ fn check_junctions<const D: usize>(
         }
         let dirs = fit::directions::<D>(if D == 2 { 720 } else { 2000 }, 0.17);
         for u in &dirs {
-            let Some((q, true)) = leaf.boundary_point(u) else {
+            let Some(q) = leaf.boundary_point(u) else {
                 continue;
             };
             for (j, x) in obs.iter().enumerate() {

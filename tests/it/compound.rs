@@ -123,7 +123,7 @@ fn collar_points(l: &Leaf<2>, rays: usize, layers: &[f64]) -> Vec<[f64; 2]> {
     for k in 0..rays {
         let a = (k as f64 + 0.37) * std::f64::consts::TAU / rays as f64;
         let u = [a.cos(), a.sin()];
-        let Some((p, true)) = l.boundary_point(&u) else {
+        let Some(p) = l.boundary_point(&u) else {
             continue;
         };
         for f in layers {
@@ -150,7 +150,7 @@ fn a_leaf_purge_maps_its_boundary_onto_the_parent_with_the_proved_determinant() 
         // The effective boundary lands on the parent's envelope.
         for k in 0..720 {
             let a = k as f64 * std::f64::consts::TAU / 720.0;
-            let Some((p, true)) = l.boundary_point(&[a.cos(), a.sin()]) else {
+            let Some(p) = l.boundary_point(&[a.cos(), a.sin()]) else {
                 continue;
             };
             let q = l
