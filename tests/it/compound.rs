@@ -203,16 +203,23 @@ fn a_leaf_purge_maps_its_boundary_onto_the_parent_with_the_proved_determinant() 
     assert!(checked > 1000, "{checked}");
 }
 
+/// Office and warehouse certify with each compound one hole (Morse sum = χ over compounds, not
+/// parts); their runs from 200 random starts are in `sim_bundled`.
 #[test]
-fn bundled_compound_worlds_certify_and_their_runs_reach_without_contact() {
+fn bundled_compound_worlds_certify_with_one_hole_per_compound() {
     for name in ["office.toml", "warehouse.toml"] {
         let AnyWorld::D2(w) = bundled(name) else {
             panic!("planar")
         };
-        let row = stress::run(&w, None, &TuningOptions::default(), 40);
-        assert!(row.certified, "{name}: {}", row.reason);
-        assert_eq!(row.contacts, 0, "{name}");
-        assert!(row.reached >= 39, "{name}: {} of {}", row.reached, row.runs);
+        let t = crate::common::tuned(&w);
+        assert!(t.certified(), "{name}: {}", t.first_violation());
+        assert!(
+            w.compounds() < w.obstacles.len(),
+            "{name} has compound obstacles"
+        );
+        let chi = natmo::nav::census::euler_characteristic(2, w.compounds());
+        assert_eq!(t.census.euler_characteristic, chi, "{name}");
+        assert_eq!(t.census.morse_sum, chi, "{name}");
     }
 }
 

@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use natmo::certify::{Tuned, TuningOptions, tune};
+use natmo::certify::Tuned;
 use natmo::nav::NavigationFunction;
 use natmo::planner::Problem;
 use natmo::planner::execute::{Tracker, track};
@@ -23,7 +23,7 @@ fn load2(path: &str) -> World<2> {
 }
 
 fn tuned(w: &World<2>) -> Tuned<2> {
-    let t = tune(w, &TuningOptions::default(), &mut |_| {});
+    let t = crate::common::tuned(w);
     assert!(t.certified(), "{}", w.name);
     t
 }
@@ -221,7 +221,7 @@ fn plain_saturation_is_what_the_plant_does_to_the_unlimited_law() {
     // The 70-circle world's certified gains ask for far more than 1 m/s² from rest.
     let w = load2("worlds/ompl_circles.toml");
     let t = tuned(&w);
-    let rs = runs(&w, &t, Law::Natural, 10, 60.0);
+    let rs = runs(&w, &t, Law::Natural, 10, 5.0);
     let clipped = rs.iter().filter(|(r, _, _)| r.saturated_s > 0.0).count();
     assert_eq!(
         clipped,

@@ -159,7 +159,7 @@ fn census_finds_the_saddles_of_me570() {
 /// each.
 #[test]
 fn bundled_worlds_contract() {
-    use natmo::certify::{TuningOptions, region, tune};
+    use natmo::certify::region;
     use natmo::nav::Transform;
     use natmo::world::{AnyWorld, World};
     fn run<const D: usize>(w: &World<D>, name: &str) {
@@ -170,7 +170,7 @@ fn bundled_worlds_contract() {
         for t in transforms {
             let mut w = w.clone();
             w.tuning.transform = t;
-            let tuned = tune(&w, &TuningOptions::default(), &mut |_| {});
+            let tuned = crate::common::tuned(&w);
             assert!(
                 tuned.certified(),
                 "{name} {t:?}: {}",

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use natmo::certify::{Tuned, TuningOptions, tune};
+use natmo::certify::Tuned;
 use natmo::planner::{Checker, NAMES, Problem, Status, Termination, by_name};
 use natmo::world::{AnyWorld, World};
 
@@ -18,7 +18,7 @@ fn world(path: &str) -> World<2> {
 }
 
 fn tuned(w: &World<2>) -> Tuned<2> {
-    let t = tune(w, &TuningOptions::default(), &mut |_| {});
+    let t = crate::common::tuned(w);
     assert!(t.certified(), "{} certifies", w.name);
     t
 }

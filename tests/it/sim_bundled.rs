@@ -4,13 +4,12 @@
 
 use std::path::Path;
 
-use natmo::certify::{TuningOptions, tune};
 use natmo::nav::NavigationFunction;
 use natmo::sim::{SimOptions, random_free_starts, simulate};
 use natmo::world::{AnyWorld, World};
 
 fn run_world<const D: usize>(w: &World<D>) {
-    let t = tune(w, &TuningOptions::default(), &mut |_| {});
+    let t = crate::common::tuned(w);
     assert!(
         t.certified(),
         "{}: not certified: {:?}",

@@ -6,7 +6,6 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use natmo::certify::{TuningOptions, tune};
 use natmo::nav::kinematic::{KinematicNav, Task};
 use natmo::nav::{Nav, NavigationFunction};
 use natmo::service::{QueryEvent, QueryObserver};
@@ -70,7 +69,7 @@ fn world_scene<const D: usize>(
     root: &str,
     runs: usize,
 ) -> (World<D>, natmo::certify::Tuned<D>) {
-    let t = tune(&w, &TuningOptions::default(), &mut |_| {});
+    let t = crate::common::tuned(&w);
     log_world(rec, root, &w, &t, &Default::default());
     let starts =
         natmo::sim::random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, runs, 0, 1e-3);

@@ -4,13 +4,16 @@
 
 pub mod cluster;
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Duration;
 
 use natmo::bus::{BusConfig, Client, Mode, Server};
 use natmo::certify::cache::CertCache;
+use natmo::certify::{Tuned, TuningOptions};
 use natmo::service::{Catalog, CatalogOptions};
+use natmo::world::World;
 
 /// The repository.
 pub fn root() -> &'static Path {
@@ -31,8 +34,31 @@ pub fn free_port() -> u16 {
         .port()
 }
 
-/// The bundled worlds and robots, certified (or from the test cache).
+/// `tune(w, &TuningOptions::default(), ..)` through the test cache, keyed by the world's full
+/// description (its `Debug` form, transform included): the tests that need the same certified
+/// world share one tuning per test run, and concurrent requests for it wait for the first.
+pub fn tuned<const D: usize>(w: &World<D>) -> Tuned<D> {
+    static LOCKS: OnceLock<Mutex<HashMap<String, Arc<Mutex<()>>>>> = OnceLock::new();
+    let text = format!("{w:?}");
+    let lock = LOCKS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap()
+        .entry(text.clone())
+        .or_default()
+        .clone();
+    let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
+    let cache = CertCache::new(Some(cache_dir()));
+    cache
+        .tune(w, &text, &TuningOptions::default(), &mut |_| {})
+        .0
+}
+
+/// The bundled worlds and robots, certified (or from the test cache). Calls are serialised,
+/// so on a fresh clone the first one tunes and fills the cache and the others read it.
 pub fn bundled_catalog(allow_load: bool) -> Arc<Catalog> {
+    static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+    let _held = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let c = Catalog::new(CatalogOptions {
         allow_load,
         cache: CertCache::new(Some(cache_dir())),
