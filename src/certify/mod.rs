@@ -316,6 +316,7 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
             destination: world.destination,
             switches: Switches::Analytic {
                 lambda: world.tuning.lambda.unwrap_or(1.0),
+                normalized: world.tuning.transform() == Transform::Normalized,
             },
             workspace: world.workspace.implicit.fast(),
             workspace_rho: world.workspace.rho,
@@ -329,7 +330,7 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
         };
         map.fit_leaf_collars();
         let map = match world.tuning.transform() {
-            Transform::Analytic => map,
+            Transform::Analytic | Transform::Normalized => map,
             Transform::Compact => {
                 let eps = map.fit_collars();
                 map.with_switches(Switches::Compact { eps })

@@ -133,7 +133,7 @@ pub fn run<const D: usize>(
     let certified = t.certified();
     let (transform, lambda, collars) = match &t.nav {
         Nav::Star(s) => match &s.map.switches {
-            Switches::Analytic { lambda } => (Transform::Analytic, Some(*lambda), None),
+            Switches::Analytic { lambda, .. } => (s.map.switches.transform(), Some(*lambda), None),
             Switches::Compact { eps } => {
                 let active: Vec<f64> = eps.iter().copied().filter(|e| *e > 0.0).collect();
                 let lo = active.iter().copied().fold(f64::INFINITY, f64::min);

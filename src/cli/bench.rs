@@ -74,12 +74,16 @@ pub struct StressArgs {
     /// Start at this index of each list (with --planar/--spatial as the end).
     #[arg(long, default_value_t = 0)]
     pub from: usize,
-    /// Which transform: compact, analytic or both.
+    /// Which transforms: compact, normalized, analytic, a comma-separated list of them, both
+    /// (compact and analytic) or all three.
     #[arg(long, default_value = "compact")]
     pub transform: String,
     /// Simulated runs from random starts in each certified world.
     #[arg(long, default_value_t = 50)]
     pub runs: usize,
+    /// Worlds certified at a time (1 keeps each world's check time free of the others').
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
     /// The folder with spiky_cube.obj for the spatial worlds' meshes.
     #[arg(long, default_value = "worlds/meshes")]
     pub mesh_dir: std::path::PathBuf,
@@ -106,11 +110,21 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
     use natmo::nav::Transform;
     let transforms: Vec<Transform> = match a.transform.as_str() {
         "both" => vec![Transform::Compact, Transform::Analytic],
-        t => vec![Transform::from_name(t).ok_or_else(|| {
-            CliError::usage(format!(
-                "--transform {t}: must be compact, analytic or both"
-            ))
-        })?],
+        "all" => vec![
+            Transform::Compact,
+            Transform::Normalized,
+            Transform::Analytic,
+        ],
+        list => list
+            .split(',')
+            .map(|t| {
+                Transform::from_name(t.trim()).ok_or_else(|| {
+                    CliError::usage(format!(
+                        "--transform {t}: must be compact, normalized, analytic (or a comma-separated list of them), both or all"
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?,
     };
     if a.planar > stress::PLANAR || a.spatial > stress::SPATIAL {
         return Err(CliError::usage(format!(
@@ -135,19 +149,15 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
     ) {
         pb.set_style(style);
     }
-    let mut rows = Vec::new();
     let t0 = Instant::now();
+    let mut planar = Vec::new();
     for i in a.from.min(a.planar)..a.planar {
         let b = stress::planar(i).map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
         let w = b
             .build()
             .map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
         write_world(a.out.as_deref(), &w.name, b.to_toml())?;
-        for &t in &transforms {
-            pb.set_message(format!("{} ({})", w.name, t.name()));
-            rows.push(stress::run(&w, Some(t), &o2, a.runs));
-            pb.inc(1);
-        }
+        planar.extend(transforms.iter().map(|&t| (w.clone(), t)));
     }
     if let (Some(out), Some(md), true) = (a.out.as_deref(), mesh_dir, a.spatial > 0) {
         // The spatial worlds name their mesh beside them.
@@ -155,6 +165,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
             .and_then(|_| std::fs::copy(md.join("spiky_cube.obj"), out.join("spiky_cube.obj")))
             .map_err(|e| CliError::usage(format!("{}: cannot write: {e}", out.display())))?;
     }
+    let mut spatial = Vec::new();
     for i in a.from.min(a.spatial)..a.spatial {
         let b = stress::spatial(i, mesh_dir)
             .map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
@@ -162,12 +173,40 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
             .build()
             .map_err(|e| CliError::usage(format!("stress world {i}: {e}")))?;
         write_world(a.out.as_deref(), &w.name, b.to_toml())?;
-        for &t in &transforms {
-            pb.set_message(format!("{} ({})", w.name, t.name()));
-            rows.push(stress::run(&w, Some(t), &o3, a.runs));
-            pb.inc(1);
-        }
+        spatial.extend(transforms.iter().map(|&t| (w.clone(), t)));
     }
+    // `--jobs` worlds at a time; each world's own parallel work runs in the same pool.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs.max(1))
+        .build()
+        .map_err(|e| CliError::usage(format!("--jobs {}: {e}", a.jobs)))?;
+    let one = |name: &str, t: Transform| pb.set_message(format!("{name} ({})", t.name()));
+    let rows: Vec<natmo::certify::stress::Row> = pool.install(|| {
+        use rayon::prelude::*;
+        let mut rows: Vec<_> = planar
+            .par_iter()
+            .with_max_len(1)
+            .map(|(w, t)| {
+                one(&w.name, *t);
+                let r = stress::run(w, Some(*t), &o2, a.runs);
+                pb.inc(1);
+                r
+            })
+            .collect();
+        rows.extend(
+            spatial
+                .par_iter()
+                .with_max_len(1)
+                .map(|(w, t)| {
+                    one(&w.name, *t);
+                    let r = stress::run(w, Some(*t), &o3, a.runs);
+                    pb.inc(1);
+                    r
+                })
+                .collect::<Vec<_>>(),
+        );
+        rows
+    });
     pb.finish_and_clear();
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -194,6 +233,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
                 "check_s_median": median(times.clone()),
                 "check_s_max": times.iter().copied().fold(0.0, f64::max),
                 "k_median": median(r.iter().map(|r| r.k).collect()),
+                "lambda_median": median(r.iter().filter(|r| r.certified).filter_map(|r| r.lambda).collect()),
                 "runs": r.iter().map(|r| r.runs).sum::<usize>(),
                 "reached": r.iter().map(|r| r.reached).sum::<usize>(),
                 "contacts": r.iter().map(|r| r.contacts).sum::<usize>(),

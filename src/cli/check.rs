@@ -137,6 +137,12 @@ pub fn human(r: &Value) -> String {
                 num(&r["lambda"])
             );
         }
+        Some("normalized") => {
+            s += &format!(
+                "  transform normalized: the paper's h_lambda on beta/(1 + beta), lambda = {}\n",
+                num(&r["lambda"])
+            );
+        }
         _ => {}
     }
     s += &format!(

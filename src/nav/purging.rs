@@ -15,6 +15,9 @@
 //! - **analytic** (the paper's): `σ_j = γ_d β̄_j / (γ_d β̄_j + λ β_j)`, `β̄_j = ∏_{i≠j} β_i`,
 //!   evaluated in log space. `λ` must outgrow `γ_d β̄_j`, a product of `M` factors of order
 //!   `‖q − c_i‖²`: about two decades per obstacle.
+//! - **normalized**: the same switches on `β̃_i = β_i/(1 + β_i) ∈ (0, 1)`, which vanishes
+//!   exactly where `β_i` does with `dβ̃_i/dβ_i = 1` there (so it is an obstacle function too):
+//!   `β̄_j ≤ 1`, and `λ` of order `max γ_d` suffices away from the obstacles whatever `M`.
 //! - **compact**: `σ_j = ζ(β_j/ε_j)` with `ζ` a smooth step from 1 at 0 to 0 at 1 ([`zeta`]),
 //!   non-zero only on the collar `0 ≤ β_j < ε_j`. The collars are disjoint and avoid the
 //!   destination ([`PurgingMap::fit_collars`]), so at most one switch is active anywhere in free space; each
@@ -34,8 +37,11 @@ use crate::scalar::{Jet1, Scalar, vec};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Transform {
-    /// The paper's analytic switches with parameter `λ`.
+    /// The paper's analytic switches with parameter `λ`, on the obstacle functions `β_i`.
     Analytic,
+    /// The paper's analytic switches on the normalised `β̃_i = β_i/(1 + β_i) ∈ (0, 1)`:
+    /// `λ` need not outgrow a product of `M` large factors.
+    Normalized,
     /// Compact-support switches on disjoint collars (`[tuning] transform = "compact"`).
     Compact,
 }
@@ -45,6 +51,7 @@ impl Transform {
     pub fn name(self) -> &'static str {
         match self {
             Transform::Analytic => "analytic",
+            Transform::Normalized => "normalized",
             Transform::Compact => "compact",
         }
     }
@@ -53,6 +60,7 @@ impl Transform {
     pub fn from_name(s: &str) -> Option<Transform> {
         match s {
             "analytic" => Some(Transform::Analytic),
+            "normalized" => Some(Transform::Normalized),
             "compact" => Some(Transform::Compact),
             _ => None,
         }
@@ -66,6 +74,8 @@ pub enum Switches {
     Analytic {
         /// The switch parameter `λ`.
         lambda: f64,
+        /// On the normalised `β̃_i = β_i/(1 + β_i)` instead of `β_i`.
+        normalized: bool,
     },
     /// Compact-support switches: collar widths `ε_j` in `β_j` (`j = 0` the workspace, `0`
     /// when the workspace needs no switch because `T₀` is the identity).
@@ -79,7 +89,12 @@ impl Switches {
     /// The family's name.
     pub fn transform(&self) -> Transform {
         match self {
-            Switches::Analytic { .. } => Transform::Analytic,
+            Switches::Analytic {
+                normalized: false, ..
+            } => Transform::Analytic,
+            Switches::Analytic {
+                normalized: true, ..
+            } => Transform::Normalized,
             Switches::Compact { .. } => Transform::Compact,
         }
     }
@@ -161,10 +176,18 @@ impl<const D: usize> PurgingMap<D> {
         }
     }
 
-    /// The same map with the paper's analytic switches at `λ`.
+    /// The same map with the paper's analytic switches at `λ` (normalised when the map's
+    /// switches are; the paper's `β` otherwise).
     pub fn with_lambda(&self, lambda: f64) -> Self {
+        let normalized = matches!(
+            self.switches,
+            Switches::Analytic {
+                normalized: true,
+                ..
+            }
+        );
         PurgingMap {
-            switches: Switches::Analytic { lambda },
+            switches: Switches::Analytic { lambda, normalized },
             ..self.clone()
         }
     }
@@ -180,7 +203,7 @@ impl<const D: usize> PurgingMap<D> {
     /// `λ` of analytic switches.
     pub fn lambda(&self) -> Option<f64> {
         match &self.switches {
-            Switches::Analytic { lambda } => Some(*lambda),
+            Switches::Analytic { lambda, .. } => Some(*lambda),
             Switches::Compact { .. } => None,
         }
     }
@@ -249,7 +272,9 @@ impl<const D: usize> PurgingMap<D> {
     pub fn map<T: Scalar>(&self, q: &[T; D]) -> Option<[T; D]> {
         let p = self.purge(q)?;
         match &self.switches {
-            Switches::Analytic { lambda } => self.map_analytic(&p, *lambda),
+            Switches::Analytic { lambda, normalized } => {
+                self.map_analytic(&p, *lambda, *normalized)
+            }
             Switches::Compact { eps } => self.map_compact(&p, eps),
         }
     }
@@ -281,7 +306,7 @@ impl<const D: usize> PurgingMap<D> {
         }
     }
 
-    fn map_analytic<T: Scalar>(&self, q: &[T; D], lambda: f64) -> Option<[T; D]> {
+    fn map_analytic<T: Scalar>(&self, q: &[T; D], lambda: f64, normalized: bool) -> Option<[T; D]> {
         let m = self.boundaries();
         let mut ln_betas: Vec<T> = Vec::with_capacity(m);
         let mut ln_beta = T::cst(0.0);
@@ -290,7 +315,12 @@ impl<const D: usize> PurgingMap<D> {
             if b.re().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                 return None;
             }
-            let l = b.ln();
+            // Normalised: ln β̃_j = ln β_j − ln(1 + β_j).
+            let l = if normalized {
+                b.ln() - (b + 1.0).ln()
+            } else {
+                b.ln()
+            };
             ln_beta = ln_beta + l;
             ln_betas.push(l);
         }
@@ -677,7 +707,10 @@ mod tests {
     fn map() -> PurgingMap<2> {
         PurgingMap {
             destination: [8.0, 0.0],
-            switches: Switches::Analytic { lambda: 100.0 },
+            switches: Switches::Analytic {
+                lambda: 100.0,
+                normalized: false,
+            },
             workspace: Implicit::Ball {
                 center: [0.0, 0.0],
                 radius: 10.0,

@@ -166,9 +166,10 @@ impl ShapeSpec {
 pub struct TuningTable {
     /// The exponent `k` (≥ 1).
     pub k: Option<f64>,
-    /// The purging map's `λ` (> 0; implies `transform = "analytic"`).
+    /// The purging map's `λ` (> 0; analytic or normalised switches).
     pub lambda: Option<f64>,
-    /// The star-to-sphere map: `"analytic"` (the paper's `h_λ`, the default) or `"compact"`.
+    /// The star-to-sphere map: `"analytic"` (the paper's `h_λ`, the default), `"normalized"` (`h_λ` on `β/(1+β)`)
+    /// or `"compact"`.
     pub transform: Option<String>,
 }
 

@@ -310,13 +310,13 @@ fn tuning(file: &WorldFile, path: &Path) -> Result<TuningSpec, WorldError> {
         None => None,
         Some(t) => Some(crate::nav::Transform::from_name(t).ok_or_else(|| {
             terr(format!(
-                "transform must be \"compact\" or \"analytic\" (got \"{t}\")"
+                "transform must be \"compact\", \"normalized\" or \"analytic\" (got \"{t}\")"
             ))
         })?),
     };
     if transform == Some(crate::nav::Transform::Compact) && lambda.is_some() {
         return Err(terr(
-            "lambda is a parameter of transform = \"analytic\", not of \"compact\"".into(),
+            "lambda is a parameter of transform = \"analytic\" or \"normalized\", not of \"compact\"".into(),
         ));
     }
     if let Some(k) = k

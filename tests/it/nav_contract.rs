@@ -55,7 +55,10 @@ fn star(k: f64, form: Form, lambda: f64) -> StarWorld<2> {
     };
     let map = PurgingMap {
         destination: [6.0, -1.0],
-        switches: natmo::nav::Switches::Analytic { lambda },
+        switches: natmo::nav::Switches::Analytic {
+            lambda,
+            normalized: false,
+        },
         workspace: Implicit::Ball {
             center: [0.0, 0.0],
             radius: 10.0,
@@ -155,8 +158,8 @@ fn census_finds_the_saddles_of_me570() {
 
 /// The contract on the functions natmo actually serves: every bundled world tuned, including
 /// fitted radial envelopes (trigonometric in 2-D, spherical harmonics in 3-D) under the paper's
-/// analytic switches (the default), the star worlds also under compact switches, both forms
-/// each.
+/// analytic switches (the default), the star worlds also under compact switches (two of them
+/// under normalised ones), both forms each.
 #[test]
 fn bundled_worlds_contract() {
     use natmo::certify::region;
@@ -166,6 +169,12 @@ fn bundled_worlds_contract() {
         let mut transforms = vec![None];
         if !w.is_sphere_world() {
             transforms.push(Some(Transform::Compact));
+        }
+        // The normalised switches differ from the paper's only in their values: two worlds.
+        // (Not the office: there φ ∘ h under them is not monotone within the ladder's 1 % of
+        // the scale from the room's wall — docs/theory.md, "Normalised analytic switches".)
+        if name == "star_ellipses.toml" || name == "star_boxes.toml" {
+            transforms.push(Some(Transform::Normalized));
         }
         for t in transforms {
             let mut w = w.clone();

@@ -214,3 +214,41 @@ fn the_stress_suite_certifies_and_its_runs_reach_without_contact() {
         report.join("\n")
     );
 }
+
+/// `transform = "normalized"` (the paper's switches on `β/(1+β)`): the same bundled world
+/// certifies at a `λ` decades below the one the paper's `β` needs, and `natmo check` names
+/// the transform.
+#[test]
+fn normalized_switches_certify_at_a_small_lambda_and_are_named() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("natmo-normalized-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root.join("worlds/star_ellipses.toml")).unwrap();
+    assert!(!text.contains("[tuning]"), "the bundled file has no tuning");
+    let check = |name: &str, extra: &str| -> serde_json::Value {
+        let f = dir.join(format!("{name}.toml"));
+        std::fs::write(&f, format!("{text}\n{extra}")).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
+            .args(["check", f.to_str().unwrap(), "--json"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let normalized = check("normalized", "[tuning]\ntransform = \"normalized\"\n");
+    let paper = check("paper", "");
+    assert_eq!(normalized["transform"], "normalized");
+    assert_eq!(paper["transform"], "analytic");
+    let (ln, lp) = (
+        normalized["lambda"].as_f64().unwrap(),
+        paper["lambda"].as_f64().unwrap(),
+    );
+    assert!(ln <= 1e6, "normalized lambda {ln:e}");
+    assert!(lp >= 1e3 * ln, "paper's lambda {lp:e}, normalized {ln:e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

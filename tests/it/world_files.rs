@@ -201,7 +201,7 @@ fn vectors_numbers_and_sizes() {
         &format!("{HEAD2}[tuning]\ntransform = \"round\"\n"),
         &[
             "tuning",
-            "transform must be \"compact\" or \"analytic\"",
+            "transform must be \"compact\", \"normalized\" or \"analytic\"",
             "round",
         ],
     );
@@ -209,7 +209,7 @@ fn vectors_numbers_and_sizes() {
         &format!("{HEAD2}[tuning]\ntransform = \"compact\"\nlambda = 10.0\n"),
         &[
             "tuning",
-            "lambda is a parameter of transform = \"analytic\"",
+            "lambda is a parameter of transform = \"analytic\" or \"normalized\"",
         ],
     );
     rejects(
