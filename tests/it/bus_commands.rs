@@ -22,6 +22,9 @@ impl Drop for Proc {
 
 /// Start `exe args...` and wait (at most 120 s) for a stderr line starting with `ready`.
 fn start(exe: &std::path::Path, args: &[&str], ready: &str) -> (Proc, String) {
+    if args.first() == Some(&"serve") {
+        crate::common::warm_bundled_cache();
+    }
     let mut child = Command::new(exe)
         .args(args)
         .current_dir(root())

@@ -59,6 +59,7 @@ struct Server {
 
 impl Server {
     fn start(extra: &[&str]) -> Server {
+        crate::common::warm_bundled_cache();
         let endpoint = format!("tcp/127.0.0.1:{}", free_port());
         let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
             .args(["serve", "--listen", &endpoint])

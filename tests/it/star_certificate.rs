@@ -157,12 +157,13 @@ fn the_tuned_k_does_not_depend_on_the_census_size() {
     }
 }
 
-/// Every fifth world of the suite (`NATMO_STRESS=full` for all 250), each certified and, when
-/// certified, 50 random starts simulated with the tuned gains.
+/// Every tenth world of the suite (`NATMO_STRESS=full` for all 250; `natmo bench stress` runs
+/// them all), each certified and, when certified, 50 random starts simulated with the tuned
+/// gains.
 #[test]
 fn the_stress_suite_certifies_and_its_runs_reach_without_contact() {
     let full = std::env::var("NATMO_STRESS").is_ok_and(|v| v == "full");
-    let step = if full { 1 } else { 5 };
+    let step = if full { 1 } else { 10 };
     let meshes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/meshes");
     let mut rows = Vec::new();
     let o2 = TuningOptions::default();

@@ -50,6 +50,7 @@ fn the_demo_recording_reads_back_with_rerun_tools() {
     let dir = std::env::temp_dir().join(format!("natmo-viz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("demo.rrd");
+    crate::common::warm_bundled_cache();
     let mut demo = Command::new(env!("CARGO_BIN_EXE_natmo"));
     demo.args(["demo", "--starts", "3", "--rerun"])
         .arg(format!("save={}", rrd.display()))

@@ -70,6 +70,12 @@ pub fn bundled_catalog(allow_load: bool) -> Arc<Catalog> {
     Arc::new(c)
 }
 
+/// Certify the bundled worlds into the test cache before a `natmo serve` or `natmo demo`
+/// process starts, so that processes started together read it instead of each tuning.
+pub fn warm_bundled_cache() {
+    bundled_catalog(false);
+}
+
 /// Run `f` on a blocking thread, failing the test after `secs`.
 pub async fn blocking<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
     tokio::time::timeout(Duration::from_secs(secs), tokio::task::spawn_blocking(f))
