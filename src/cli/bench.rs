@@ -181,6 +181,35 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
         .build()
         .map_err(|e| CliError::usage(format!("--jobs {}: {e}", a.jobs)))?;
     let one = |name: &str, t: Transform| pb.set_message(format!("{name} ({})", t.name()));
+    // A line per world as it finishes, above the bar (or on stderr when there is none, as in
+    // a CI log), so that a long run shows its results before its JSON.
+    let done = |r: &natmo::certify::stress::Row| {
+        let line = format!(
+            "{} ({}): {} in {:.2} s{}",
+            r.name,
+            r.transform.name(),
+            if r.certified {
+                format!("certified, k = {}", r.k)
+            } else {
+                format!("not certified: {}", r.reason)
+            },
+            r.check_s,
+            if r.runs > 0 {
+                format!(
+                    ", {}/{} runs reached, {} contacts",
+                    r.reached, r.runs, r.contacts
+                )
+            } else {
+                String::new()
+            }
+        );
+        if pb.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            pb.println(line);
+        }
+        pb.inc(1);
+    };
     let rows: Vec<natmo::certify::stress::Row> = pool.install(|| {
         use rayon::prelude::*;
         let mut rows: Vec<_> = planar
@@ -189,7 +218,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
             .map(|(w, t)| {
                 one(&w.name, *t);
                 let r = stress::run(w, Some(*t), &o2, a.runs);
-                pb.inc(1);
+                done(&r);
                 r
             })
             .collect();
@@ -200,7 +229,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
                 .map(|(w, t)| {
                     one(&w.name, *t);
                     let r = stress::run(w, Some(*t), &o3, a.runs);
-                    pb.inc(1);
+                    done(&r);
                     r
                 })
                 .collect::<Vec<_>>(),
