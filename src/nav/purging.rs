@@ -179,13 +179,7 @@ impl<const D: usize> PurgingMap<D> {
     /// The same map with the paper's analytic switches at `λ` (normalised when the map's
     /// switches are; the paper's `β` otherwise).
     pub fn with_lambda(&self, lambda: f64) -> Self {
-        let normalized = matches!(
-            self.switches,
-            Switches::Analytic {
-                normalized: true,
-                ..
-            }
-        );
+        let normalized = self.switches.transform() == Transform::Normalized;
         PurgingMap {
             switches: Switches::Analytic { lambda, normalized },
             ..self.clone()
