@@ -10,6 +10,7 @@ pub mod bus;
 pub mod certify;
 pub mod control;
 pub mod geometry;
+pub mod interval;
 pub mod linalg;
 pub mod nav;
 pub mod planner;

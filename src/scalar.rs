@@ -58,6 +58,15 @@ pub trait Scalar:
     fn recip(self) -> Self {
         Self::cst(1.0) / self
     }
+    /// `self²` (for intervals tighter than `self * self`, whose factors are independent).
+    fn sqr(self) -> Self {
+        self * self
+    }
+    /// The constant `v²`: `v * v` rounded for plain numbers, an enclosure of the exact square
+    /// for intervals (so a world's `ρ²` is the exact one in a proof).
+    fn square_of(v: f64) -> Self {
+        Self::cst(v * v)
+    }
     /// The logistic function `1/(1+e^{-x})`, evaluated without overflow.
     fn logistic(self) -> Self {
         let x = self.re();
@@ -171,22 +180,113 @@ impl Scalar for f64 {
     }
 }
 
-/// A value with its gradient with respect to `D` variables.
+/// The number type a jet's value and derivatives are made of: `f64` at a point, or an
+/// [`Interval`](crate::interval::Interval) for enclosures over a box. Jets are written once
+/// over `Base`, so the product rule, quotient rule and chain rule are the same code for both.
+pub trait Base:
+    Copy
+    + Debug
+    + Send
+    + Sync
+    + PartialEq
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+{
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// The exact number `v`.
+    fn from_f64(v: f64) -> Self;
+    /// A number that [`Scalar::chain`] or [`Scalar::compose`] computed at the value's
+    /// representative point only: itself for `f64`, the whole line for an interval (it says
+    /// nothing about the rest of a box).
+    fn uncertain(v: f64) -> Self;
+    /// A representative plain number (the value itself, or an interval's midpoint).
+    fn mid(self) -> f64;
+    /// `e^x`.
+    fn exp(self) -> Self;
+    /// `ln x`.
+    fn ln(self) -> Self;
+    /// `√x`.
+    fn sqrt(self) -> Self;
+    /// `x^p`.
+    fn powf(self, p: f64) -> Self;
+    /// `x²`.
+    fn sqr(self) -> Self;
+    /// `1/(1+e^{-x})`.
+    fn logistic(self) -> Self;
+    /// `ln(1+e^x)`.
+    fn softplus(self) -> Self;
+}
+
+impl Base for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    #[inline]
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    #[inline]
+    fn uncertain(v: f64) -> Self {
+        v
+    }
+    #[inline]
+    fn mid(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        f64::exp(self)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        f64::ln(self)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline]
+    fn powf(self, p: f64) -> Self {
+        f64::powf(self, p)
+    }
+    #[inline]
+    fn sqr(self) -> Self {
+        self * self
+    }
+    #[inline]
+    fn logistic(self) -> Self {
+        logistic(self)
+    }
+    #[inline]
+    fn softplus(self) -> Self {
+        softplus(self)
+    }
+}
+
+/// A value with its gradient with respect to `D` variables, in numbers of type `B` (plain
+/// `f64` unless said).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Jet1<const D: usize> {
+pub struct Jet1<const D: usize, B = f64> {
     /// The value.
-    pub re: f64,
+    pub re: B,
     /// ∂/∂x_j of the value.
-    pub grad: [f64; D],
+    pub grad: [B; D],
 }
 
 impl<const D: usize> Jet1<D> {
     /// The `i`-th coordinate variable at value `v` (gradient `e_i`).
     #[inline]
     pub fn variable(v: f64, i: usize) -> Self {
-        let mut grad = [0.0; D];
-        grad[i] = 1.0;
-        Jet1 { re: v, grad }
+        Self::seeded(v, i)
     }
     /// The point `q` as a vector of seeded variables.
     #[inline]
@@ -195,28 +295,81 @@ impl<const D: usize> Jet1<D> {
     }
 }
 
-/// A value with its gradient and Hessian with respect to `D` variables.
+impl<const D: usize, B: Base> Jet1<D, B> {
+    /// The constant `v` (all derivatives zero).
+    #[inline]
+    pub fn constant(v: B) -> Self {
+        Jet1 {
+            re: v,
+            grad: [B::ZERO; D],
+        }
+    }
+    /// The `i`-th coordinate variable with value `v` (gradient `e_i`).
+    #[inline]
+    pub fn seeded(v: B, i: usize) -> Self {
+        let mut grad = [B::ZERO; D];
+        grad[i] = B::ONE;
+        Jet1 { re: v, grad }
+    }
+    /// The box or point `q` as a vector of seeded variables.
+    #[inline]
+    pub fn seeded_point(q: &[B; D]) -> [Self; D] {
+        std::array::from_fn(|i| Self::seeded(q[i], i))
+    }
+    /// Multiply the value and every derivative by `c`.
+    #[inline]
+    fn scale(mut self, c: B) -> Self {
+        self.re = self.re * c;
+        for g in &mut self.grad {
+            *g = *g * c;
+        }
+        self
+    }
+    /// `g ∘ self` for a scalar function `g` with value `f` and derivative `d1` at the value
+    /// (the second derivative is not needed at first order).
+    #[inline]
+    pub fn lift(mut self, f: B, d1: B, _d2: B) -> Self {
+        self.re = f;
+        for g in &mut self.grad {
+            *g = d1 * *g;
+        }
+        self
+    }
+    /// `g(inner)` for `g: R^N → R` with value `f` and gradient `df` at the values of `inner`.
+    #[inline]
+    pub fn compose_with<const N: usize>(
+        inner: &[Self; N],
+        f: B,
+        df: &[B; N],
+        _d2f: &[[B; N]; N],
+    ) -> Self {
+        let mut grad = [B::ZERO; D];
+        for (x, d) in inner.iter().zip(df) {
+            for j in 0..D {
+                grad[j] = grad[j] + *d * x.grad[j];
+            }
+        }
+        Jet1 { re: f, grad }
+    }
+}
+
+/// A value with its gradient and Hessian with respect to `D` variables, in numbers of type
+/// `B` (plain `f64` unless said).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Jet2<const D: usize> {
+pub struct Jet2<const D: usize, B = f64> {
     /// The value.
-    pub re: f64,
+    pub re: B,
     /// ∂/∂x_j of the value.
-    pub grad: [f64; D],
+    pub grad: [B; D],
     /// ∂²/∂x_j∂x_k of the value (symmetric).
-    pub hess: [[f64; D]; D],
+    pub hess: [[B; D]; D],
 }
 
 impl<const D: usize> Jet2<D> {
     /// The `i`-th coordinate variable at value `v` (gradient `e_i`, Hessian 0).
     #[inline]
     pub fn variable(v: f64, i: usize) -> Self {
-        let mut grad = [0.0; D];
-        grad[i] = 1.0;
-        Jet2 {
-            re: v,
-            grad,
-            hess: [[0.0; D]; D],
-        }
+        Self::seeded(v, i)
     }
     /// The point `q` as a vector of seeded variables.
     #[inline]
@@ -225,37 +378,138 @@ impl<const D: usize> Jet2<D> {
     }
 }
 
-macro_rules! scalar_ops_with_f64 {
+impl<const D: usize, B: Base> Jet2<D, B> {
+    /// The constant `v` (all derivatives zero).
+    #[inline]
+    pub fn constant(v: B) -> Self {
+        Jet2 {
+            re: v,
+            grad: [B::ZERO; D],
+            hess: [[B::ZERO; D]; D],
+        }
+    }
+    /// The `i`-th coordinate variable with value `v` (gradient `e_i`, Hessian 0).
+    #[inline]
+    pub fn seeded(v: B, i: usize) -> Self {
+        let mut grad = [B::ZERO; D];
+        grad[i] = B::ONE;
+        Jet2 {
+            re: v,
+            grad,
+            hess: [[B::ZERO; D]; D],
+        }
+    }
+    /// The box or point `q` as a vector of seeded variables.
+    #[inline]
+    pub fn seeded_point(q: &[B; D]) -> [Self; D] {
+        std::array::from_fn(|i| Self::seeded(q[i], i))
+    }
+    /// Multiply the value and every derivative by `c`.
+    #[inline]
+    fn scale(mut self, c: B) -> Self {
+        self.re = self.re * c;
+        for j in 0..D {
+            self.grad[j] = self.grad[j] * c;
+            for k in 0..D {
+                self.hess[j][k] = self.hess[j][k] * c;
+            }
+        }
+        self
+    }
+    /// `g ∘ self` for a scalar function `g` with value `f`, first derivative `d1` and second
+    /// derivative `d2` at the value.
+    #[inline]
+    pub fn lift(self, f: B, d1: B, d2: B) -> Self {
+        let mut out = Jet2 {
+            re: f,
+            grad: [B::ZERO; D],
+            hess: [[B::ZERO; D]; D],
+        };
+        for j in 0..D {
+            out.grad[j] = d1 * self.grad[j];
+            for k in 0..D {
+                out.hess[j][k] = d1 * self.hess[j][k] + d2 * self.grad[j] * self.grad[k];
+            }
+        }
+        out
+    }
+    /// `g(inner)` for `g: R^N → R` with value `f`, gradient `df` and Hessian `d2f` at the
+    /// values of `inner` (the multivariate chain rule).
+    #[inline]
+    pub fn compose_with<const N: usize>(
+        inner: &[Self; N],
+        f: B,
+        df: &[B; N],
+        d2f: &[[B; N]; N],
+    ) -> Self {
+        let mut out = Jet2 {
+            re: f,
+            grad: [B::ZERO; D],
+            hess: [[B::ZERO; D]; D],
+        };
+        for a in 0..N {
+            let x = &inner[a];
+            for j in 0..D {
+                out.grad[j] = out.grad[j] + df[a] * x.grad[j];
+                for k in 0..D {
+                    out.hess[j][k] = out.hess[j][k] + df[a] * x.hess[j][k];
+                }
+            }
+            for b in 0..N {
+                let c = d2f[a][b];
+                if c == B::ZERO {
+                    continue;
+                }
+                let y = &inner[b];
+                for j in 0..D {
+                    for k in 0..D {
+                        out.hess[j][k] = out.hess[j][k] + c * x.grad[j] * y.grad[k];
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+macro_rules! jet_ops {
     ($t:ident) => {
-        impl<const D: usize> Add<f64> for $t<D> {
+        impl<const D: usize, B: Base> Add<f64> for $t<D, B> {
             type Output = Self;
             #[inline]
             fn add(mut self, rhs: f64) -> Self {
-                self.re += rhs;
+                self.re = self.re + rhs;
                 self
             }
         }
-        impl<const D: usize> Sub<f64> for $t<D> {
+        impl<const D: usize, B: Base> Sub<f64> for $t<D, B> {
             type Output = Self;
             #[inline]
             fn sub(mut self, rhs: f64) -> Self {
-                self.re -= rhs;
+                self.re = self.re - rhs;
                 self
             }
         }
-        impl<const D: usize> Div<f64> for $t<D> {
+        impl<const D: usize, B: Base> Mul<f64> for $t<D, B> {
+            type Output = Self;
+            #[inline]
+            fn mul(self, rhs: f64) -> Self {
+                self.scale(B::from_f64(rhs))
+            }
+        }
+        impl<const D: usize, B: Base> Div<f64> for $t<D, B> {
             type Output = Self;
             #[inline]
             fn div(self, rhs: f64) -> Self {
                 // The derivatives scale by 1/rhs; the value is the plain quotient, so a jet's
                 // value is bit-for-bit what the same expression gives on f64.
                 let re = self.re / rhs;
-                let mut out = self * (1.0 / rhs);
+                let mut out = self.scale(B::ONE / rhs);
                 out.re = re;
                 out
             }
         }
-        impl<const D: usize> Div for $t<D> {
+        impl<const D: usize, B: Base> Div for $t<D, B> {
             type Output = Self;
             #[inline]
             #[allow(clippy::suspicious_arithmetic_impl)]
@@ -268,60 +522,131 @@ macro_rules! scalar_ops_with_f64 {
                 out
             }
         }
-        impl<const D: usize> Sub for $t<D> {
+        impl<const D: usize, B: Base> Sub for $t<D, B> {
             type Output = Self;
             #[inline]
             fn sub(self, rhs: Self) -> Self {
                 self + (-rhs)
             }
         }
+        impl<const D: usize, B: Base> Neg for $t<D, B> {
+            type Output = Self;
+            #[inline]
+            fn neg(self) -> Self {
+                self.scale(-B::ONE)
+            }
+        }
+        impl<const D: usize, B: Base> Scalar for $t<D, B> {
+            #[inline]
+            fn cst(v: f64) -> Self {
+                Self::constant(B::from_f64(v))
+            }
+            #[inline]
+            fn re(self) -> f64 {
+                self.re.mid()
+            }
+            #[inline]
+            fn square_of(v: f64) -> Self {
+                Self::constant(B::from_f64(v).sqr())
+            }
+            #[inline]
+            fn exp(self) -> Self {
+                let e = self.re.exp();
+                self.lift(e, e, e)
+            }
+            #[inline]
+            fn ln(self) -> Self {
+                let r = B::ONE / self.re;
+                self.lift(self.re.ln(), r, -r * r)
+            }
+            #[inline]
+            fn sqrt(self) -> Self {
+                let s = self.re.sqrt();
+                self.lift(s, (B::ONE / s) * 0.5, -(B::ONE / (s * self.re)) * 0.25)
+            }
+            #[inline]
+            fn powf(self, p: f64) -> Self {
+                let f = self.re.powf(p);
+                let d1 = self.re.powf(p - 1.0) * p;
+                let d2 = if Self::ORDER >= 2 {
+                    self.re.powf(p - 2.0) * (p * (p - 1.0))
+                } else {
+                    B::ZERO
+                };
+                self.lift(f, d1, d2)
+            }
+            #[inline]
+            fn recip(self) -> Self {
+                let r = B::ONE / self.re;
+                self.lift(r, -r * r, r * r * r * 2.0)
+            }
+            #[inline]
+            fn sqr(self) -> Self {
+                self.lift(self.re.sqr(), self.re * 2.0, B::from_f64(2.0))
+            }
+            #[inline]
+            fn logistic(self) -> Self {
+                let s = self.re.logistic();
+                let d1 = s * (-s + 1.0);
+                self.lift(s, d1, d1 * (-(s * 2.0) + 1.0))
+            }
+            #[inline]
+            fn softplus(self) -> Self {
+                let s = self.re.logistic();
+                self.lift(self.re.softplus(), s, s * (-s + 1.0))
+            }
+            #[inline]
+            fn chain(self, f: f64, d1: f64, d2: f64) -> Self {
+                self.lift(B::uncertain(f), B::uncertain(d1), B::uncertain(d2))
+            }
+            const ORDER: u8 = jet_order!($t);
+            #[inline]
+            fn compose<const N: usize>(
+                inner: &[Self; N],
+                f: f64,
+                df: &[f64; N],
+                d2f: &[[f64; N]; N],
+            ) -> Self {
+                Self::compose_with(
+                    inner,
+                    B::uncertain(f),
+                    &df.map(B::uncertain),
+                    &d2f.map(|r| r.map(B::uncertain)),
+                )
+            }
+        }
     };
 }
 
-scalar_ops_with_f64!(Jet1);
-scalar_ops_with_f64!(Jet2);
+macro_rules! jet_order {
+    (Jet1) => {
+        1
+    };
+    (Jet2) => {
+        2
+    };
+}
 
-impl<const D: usize> Add for Jet1<D> {
+jet_ops!(Jet1);
+jet_ops!(Jet2);
+
+impl<const D: usize, B: Base> Add for Jet1<D, B> {
     type Output = Self;
     #[inline]
     fn add(mut self, rhs: Self) -> Self {
-        self.re += rhs.re;
+        self.re = self.re + rhs.re;
         for j in 0..D {
-            self.grad[j] += rhs.grad[j];
+            self.grad[j] = self.grad[j] + rhs.grad[j];
         }
         self
     }
 }
 
-impl<const D: usize> Neg for Jet1<D> {
-    type Output = Self;
-    #[inline]
-    fn neg(mut self) -> Self {
-        self.re = -self.re;
-        for g in &mut self.grad {
-            *g = -*g;
-        }
-        self
-    }
-}
-
-impl<const D: usize> Mul<f64> for Jet1<D> {
-    type Output = Self;
-    #[inline]
-    fn mul(mut self, rhs: f64) -> Self {
-        self.re *= rhs;
-        for g in &mut self.grad {
-            *g *= rhs;
-        }
-        self
-    }
-}
-
-impl<const D: usize> Mul for Jet1<D> {
+impl<const D: usize, B: Base> Mul for Jet1<D, B> {
     type Output = Self;
     #[inline]
     fn mul(self, rhs: Self) -> Self {
-        let mut grad = [0.0; D];
+        let mut grad = [B::ZERO; D];
         for (j, g) in grad.iter_mut().enumerate() {
             *g = self.grad[j] * rhs.re + self.re * rhs.grad[j];
         }
@@ -332,116 +657,29 @@ impl<const D: usize> Mul for Jet1<D> {
     }
 }
 
-impl<const D: usize> Scalar for Jet1<D> {
-    #[inline]
-    fn cst(v: f64) -> Self {
-        Jet1 {
-            re: v,
-            grad: [0.0; D],
-        }
-    }
-    #[inline]
-    fn re(self) -> f64 {
-        self.re
-    }
-    #[inline]
-    fn exp(self) -> Self {
-        let e = self.re.exp();
-        self.chain(e, e, e)
-    }
-    #[inline]
-    fn ln(self) -> Self {
-        let r = 1.0 / self.re;
-        self.chain(self.re.ln(), r, -r * r)
-    }
-    #[inline]
-    fn sqrt(self) -> Self {
-        let s = self.re.sqrt();
-        self.chain(s, 0.5 / s, -0.25 / (s * self.re))
-    }
-    #[inline]
-    fn powf(self, p: f64) -> Self {
-        let f = self.re.powf(p);
-        let d1 = p * self.re.powf(p - 1.0);
-        self.chain(f, d1, 0.0)
-    }
-    #[inline]
-    fn recip(self) -> Self {
-        let r = 1.0 / self.re;
-        self.chain(r, -r * r, 2.0 * r * r * r)
-    }
-    #[inline]
-    fn chain(mut self, f: f64, d1: f64, _d2: f64) -> Self {
-        self.re = f;
-        for g in &mut self.grad {
-            *g *= d1;
-        }
-        self
-    }
-    const ORDER: u8 = 1;
-    #[inline]
-    fn compose<const N: usize>(
-        inner: &[Self; N],
-        f: f64,
-        df: &[f64; N],
-        _d2f: &[[f64; N]; N],
-    ) -> Self {
-        let mut grad = [0.0; D];
-        for (x, d) in inner.iter().zip(df) {
-            for j in 0..D {
-                grad[j] += d * x.grad[j];
-            }
-        }
-        Jet1 { re: f, grad }
-    }
-}
-
-impl<const D: usize> Add for Jet2<D> {
+impl<const D: usize, B: Base> Add for Jet2<D, B> {
     type Output = Self;
     #[inline]
     fn add(mut self, rhs: Self) -> Self {
-        self.re += rhs.re;
+        self.re = self.re + rhs.re;
         for j in 0..D {
-            self.grad[j] += rhs.grad[j];
+            self.grad[j] = self.grad[j] + rhs.grad[j];
             for k in 0..D {
-                self.hess[j][k] += rhs.hess[j][k];
+                self.hess[j][k] = self.hess[j][k] + rhs.hess[j][k];
             }
         }
         self
     }
 }
 
-impl<const D: usize> Neg for Jet2<D> {
-    type Output = Self;
-    #[inline]
-    fn neg(self) -> Self {
-        self * -1.0
-    }
-}
-
-impl<const D: usize> Mul<f64> for Jet2<D> {
-    type Output = Self;
-    #[inline]
-    fn mul(mut self, rhs: f64) -> Self {
-        self.re *= rhs;
-        for j in 0..D {
-            self.grad[j] *= rhs;
-            for k in 0..D {
-                self.hess[j][k] *= rhs;
-            }
-        }
-        self
-    }
-}
-
-impl<const D: usize> Mul for Jet2<D> {
+impl<const D: usize, B: Base> Mul for Jet2<D, B> {
     type Output = Self;
     #[inline]
     fn mul(self, rhs: Self) -> Self {
         let mut out = Jet2 {
             re: self.re * rhs.re,
-            grad: [0.0; D],
-            hess: [[0.0; D]; D],
+            grad: [B::ZERO; D],
+            hess: [[B::ZERO; D]; D],
         };
         for j in 0..D {
             out.grad[j] = self.grad[j] * rhs.re + self.re * rhs.grad[j];
@@ -450,99 +688,6 @@ impl<const D: usize> Mul for Jet2<D> {
                     + self.re * rhs.hess[j][k]
                     + self.grad[j] * rhs.grad[k]
                     + self.grad[k] * rhs.grad[j];
-            }
-        }
-        out
-    }
-}
-
-impl<const D: usize> Scalar for Jet2<D> {
-    #[inline]
-    fn cst(v: f64) -> Self {
-        Jet2 {
-            re: v,
-            grad: [0.0; D],
-            hess: [[0.0; D]; D],
-        }
-    }
-    #[inline]
-    fn re(self) -> f64 {
-        self.re
-    }
-    #[inline]
-    fn exp(self) -> Self {
-        let e = self.re.exp();
-        self.chain(e, e, e)
-    }
-    #[inline]
-    fn ln(self) -> Self {
-        let r = 1.0 / self.re;
-        self.chain(self.re.ln(), r, -r * r)
-    }
-    #[inline]
-    fn sqrt(self) -> Self {
-        let s = self.re.sqrt();
-        self.chain(s, 0.5 / s, -0.25 / (s * self.re))
-    }
-    #[inline]
-    fn powf(self, p: f64) -> Self {
-        let f = self.re.powf(p);
-        let d1 = p * self.re.powf(p - 1.0);
-        let d2 = p * (p - 1.0) * self.re.powf(p - 2.0);
-        self.chain(f, d1, d2)
-    }
-    #[inline]
-    fn recip(self) -> Self {
-        let r = 1.0 / self.re;
-        self.chain(r, -r * r, 2.0 * r * r * r)
-    }
-    #[inline]
-    fn chain(self, f: f64, d1: f64, d2: f64) -> Self {
-        let mut out = Jet2 {
-            re: f,
-            grad: [0.0; D],
-            hess: [[0.0; D]; D],
-        };
-        for j in 0..D {
-            out.grad[j] = d1 * self.grad[j];
-            for k in 0..D {
-                out.hess[j][k] = d1 * self.hess[j][k] + d2 * self.grad[j] * self.grad[k];
-            }
-        }
-        out
-    }
-    const ORDER: u8 = 2;
-    #[inline]
-    fn compose<const N: usize>(
-        inner: &[Self; N],
-        f: f64,
-        df: &[f64; N],
-        d2f: &[[f64; N]; N],
-    ) -> Self {
-        let mut out = Jet2 {
-            re: f,
-            grad: [0.0; D],
-            hess: [[0.0; D]; D],
-        };
-        for a in 0..N {
-            let x = &inner[a];
-            for j in 0..D {
-                out.grad[j] += df[a] * x.grad[j];
-                for k in 0..D {
-                    out.hess[j][k] += df[a] * x.hess[j][k];
-                }
-            }
-            for b in 0..N {
-                let c = d2f[a][b];
-                if c == 0.0 {
-                    continue;
-                }
-                let y = &inner[b];
-                for j in 0..D {
-                    for k in 0..D {
-                        out.hess[j][k] += c * x.grad[j] * y.grad[k];
-                    }
-                }
             }
         }
         out
@@ -562,9 +707,9 @@ pub mod vec {
     /// `‖a‖²`.
     #[inline]
     pub fn norm2<T: Scalar, const D: usize>(a: &[T; D]) -> T {
-        let mut s = a[0] * a[0];
+        let mut s = a[0].sqr();
         for x in a.iter().skip(1) {
-            s = s + *x * *x;
+            s = s + x.sqr();
         }
         s
     }

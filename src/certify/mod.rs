@@ -33,6 +33,7 @@
 //! critical-point census").
 
 pub mod cache;
+pub mod prove;
 pub mod report;
 pub mod stress;
 

@@ -138,6 +138,10 @@ impl PerForm {
     }
 }
 
+fn sampled() -> super::prove::Certificate {
+    super::prove::Certificate::Sampled
+}
+
 /// The report (see the module docs). Non-finite numbers (an unreached trial time) are
 /// written as `null`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,8 +154,16 @@ pub struct CheckReport {
     pub path: String,
     /// 2 or 3.
     pub dim: usize,
-    /// Whether the census (and for star worlds the diffeomorphism check) passed.
+    /// Whether the census (and for star worlds the diffeomorphism check) passed, and no
+    /// interval proof refuted it.
     pub certified: bool,
+    /// How the certificate was obtained: `"sampled"` (the census), or `"proved"` when an
+    /// interval proof (`natmo check --prove`) covers the whole function.
+    #[serde(default = "sampled")]
+    pub certificate: super::prove::Certificate,
+    /// The interval proof's outcome and statistics (`null` without `--prove`).
+    #[serde(default)]
+    pub proof: Option<super::prove::Proof>,
     /// The function served.
     pub form: Form,
     /// The exponent.
@@ -178,7 +190,8 @@ pub struct CheckReport {
     pub morse_sum: i64,
     /// The critical points, destination first.
     pub critical_points: Vec<CriticalPointReport>,
-    /// What failed, one line each (empty when certified).
+    /// What failed, one line each (empty when certified, except for census findings that a
+    /// complete proof overruled, marked so).
     pub violations: Vec<String>,
     /// The census's size.
     pub census: CensusSize,
@@ -224,6 +237,8 @@ impl CheckReport {
             path: w.path.display().to_string(),
             dim: D,
             certified: t.certified(),
+            certificate: super::prove::Certificate::Sampled,
+            proof: None,
             form: t.nav.form(),
             k: t.nav.k(),
             lambda: t.nav.lambda(),
@@ -271,6 +286,32 @@ impl CheckReport {
             tuning_steps: t.steps.clone(),
             elapsed_s,
         }
+    }
+
+    /// The report with an interval proof's outcome: `certificate` becomes `"proved"` when
+    /// the proof is complete and the census agreed; a proof that *refutes* the function
+    /// (a proved spurious minimum or maximum) makes it uncertified, with its reasons first
+    /// among the violations. An incomplete proof changes neither.
+    pub fn with_proof(mut self, proof: super::prove::Proof) -> Self {
+        if proof.refuted() {
+            self.certified = false;
+            let mut v: Vec<String> = proof
+                .violations
+                .iter()
+                .map(|l| format!("proof: {l}"))
+                .collect();
+            v.append(&mut self.violations);
+            self.violations = v;
+        } else if proof.proved() {
+            // The proof is a theorem; a census that disagreed missed something.
+            self.certified = true;
+            self.certificate = super::prove::Certificate::Proved;
+            for v in &mut self.violations {
+                *v = format!("census (overruled by the proof): {v}");
+            }
+        }
+        self.proof = Some(proof);
+        self
     }
 
     /// Critical points by Morse index `0..=dim`.

@@ -18,6 +18,15 @@ pub struct CheckArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Also prove the tuned function a navigation function with interval arithmetic (branch
+    /// and bound over the whole workspace; docs/theory.md, "The proved certificate"): the
+    /// report's `certificate` becomes "proved" when the proof is complete, and a proved
+    /// spurious minimum makes the world uncertified.
+    #[arg(long)]
+    pub prove: bool,
+    /// Give the proof up after this many seconds (what is left is reported open).
+    #[arg(long, default_value_t = 600.0, value_name = "S")]
+    pub proof_time_limit: f64,
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
@@ -47,6 +56,12 @@ pub fn run(a: CheckArgs) -> Result<ExitCode, CliError> {
 
 fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bool), CliError> {
     let opts = a.tune.options(D)?;
+    if !(a.proof_time_limit.is_finite() && a.proof_time_limit > 0.0) {
+        return Err(CliError::usage(format!(
+            "--proof-time-limit {}: must be a finite number of seconds > 0",
+            a.proof_time_limit
+        )));
+    }
     let t0 = Instant::now();
     let pb = spinner(&format!("tuning {}", w.name));
     let tuned = certify::tune(w, &opts, &mut |line| {
@@ -63,10 +78,26 @@ fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bo
         natmo::viz::rr::world::log_world(&rec, "", w, &tuned, &Default::default());
         super::close_recording(Some(rec));
     }
-    let report = natmo::certify::CheckReport::new(w, &tuned, t0.elapsed().as_secs_f64());
+    let mut report = natmo::certify::CheckReport::new(w, &tuned, t0.elapsed().as_secs_f64());
+    if a.prove {
+        let pb = spinner(&format!("proving {}", w.name));
+        let opts = natmo::certify::prove::ProofOptions {
+            time_limit_s: a.proof_time_limit,
+            ..Default::default()
+        };
+        let proof = natmo::certify::prove::prove(&tuned.nav, &opts, &|boxes, next| {
+            pb.set_message(format!(
+                "proving {}: {boxes} boxes examined, {next} to split",
+                w.name
+            ));
+        });
+        pb.finish_and_clear();
+        report = report.with_proof(proof);
+    }
+    let certified = report.certified;
     let report = serde_json::to_value(report)
         .map_err(|e| CliError::usage(format!("cannot encode the report: {e}")))?;
-    Ok((report, tuned.certified()))
+    Ok((report, certified))
 }
 
 fn num(v: &Value) -> String {
@@ -100,10 +131,10 @@ pub fn human(r: &Value) -> String {
         r["world"].as_str().unwrap_or("?"),
         r["dim"],
         obstacles.len(),
-        if certified {
-            "certified navigation function"
-        } else {
-            "NOT certified"
+        match (certified, r["certificate"].as_str()) {
+            (true, Some("proved")) => "certified navigation function (proved)",
+            (true, _) => "certified navigation function (sampled)",
+            (false, _) => "NOT certified",
         }
     );
     s += &format!(
@@ -206,6 +237,9 @@ pub fn human(r: &Value) -> String {
             num(&d["boundary_error"])
         );
     }
+    if let Some(p) = r["proof"].as_object() {
+        s += &proof_lines(p);
+    }
     s += &format!("  {:>5}  {:>12}  q\n", "index", "phi");
     for p in cps.iter().take(40) {
         s += &format!(
@@ -224,11 +258,62 @@ pub fn human(r: &Value) -> String {
         s += &format!("  ... {} more\n", cps.len() - 40);
     }
     for v in r["violations"].as_array().cloned().unwrap_or_default() {
-        s += &format!("  violation: {}\n", v.as_str().unwrap_or("?"));
+        let v = v.as_str().unwrap_or("?");
+        // The proof's own lines are printed with the proof above.
+        if !v.starts_with("proof: ") {
+            s += &format!("  violation: {v}\n");
+        }
     }
     s += &format!(
         "  done in {:.2} s\n",
         r["elapsed_s"].as_f64().unwrap_or(0.0)
     );
+    s
+}
+
+/// The proof's lines of the readable report.
+fn proof_lines(p: &serde_json::Map<String, Value>) -> String {
+    let cps = p["critical_points"].as_array().cloned().unwrap_or_default();
+    let dim = p["dim"].as_u64().unwrap_or(2) as usize;
+    let mut counts = vec![0; dim + 1];
+    for c in &cps {
+        if let Some(i) = c["index"].as_u64() {
+            counts[(i as usize).min(dim)] += 1;
+        }
+    }
+    let verdict = if p["violations"].as_array().is_some_and(|v| v.is_empty()) {
+        if p["subject"].as_str() == Some("sphere_world") {
+            "proved"
+        } else {
+            "model sphere world proved"
+        }
+    } else {
+        "NOT proved"
+    };
+    let c = &p["closed_by"];
+    let mut s = format!(
+        "  proof (interval arithmetic): {verdict}; {} boxes in {:.2} s ({:.0}/s), depth {}; closed \
+         outside {}, radial {}, collar {}, gradient {}, Krawczyk no zero {} / one zero {}\n",
+        p["boxes"],
+        p["elapsed_s"].as_f64().unwrap_or(0.0),
+        p["boxes_per_s"].as_f64().unwrap_or(0.0),
+        p["max_depth"],
+        c["outside"],
+        c["radial"],
+        c["collar"],
+        c["gradient"],
+        c["krawczyk_empty"],
+        c["krawczyk_unique"]
+    );
+    s += &format!(
+        "  proved critical points by index {:?}; Morse sum {} (chi = {})\n",
+        counts, p["morse_sum"], p["euler_characteristic"]
+    );
+    for v in p["violations"].as_array().into_iter().flatten() {
+        s += &format!("  proof: {}\n", v.as_str().unwrap_or("?"));
+    }
+    for v in p["unproved"].as_array().into_iter().flatten() {
+        s += &format!("  not proved: {}\n", v.as_str().unwrap_or("?"));
+    }
     s
 }

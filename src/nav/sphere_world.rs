@@ -72,22 +72,34 @@ pub(crate) fn phi_and_slope(y: f64, k: f64, form: Form) -> (f64, f64) {
 }
 
 impl<const D: usize> SphereWorld<D> {
+    /// `γ = ‖q − q_d‖²` for generic scalars.
+    #[inline]
+    pub fn gamma<T: Scalar>(&self, q: &[T; D]) -> T {
+        vec::norm2(&vec::sub_c(q, &self.destination))
+    }
+
+    /// `β_i` for generic scalars: `i = 0` is the workspace's `ρ₀² − ‖q − q₀‖²`, `i ≥ 1`
+    /// obstacle `i − 1`'s `‖q − q_i‖² − ρ_i²`. Free space is where every `β_i > 0`.
+    #[inline]
+    pub fn beta<T: Scalar>(&self, i: usize, q: &[T; D]) -> T {
+        if i == 0 {
+            T::square_of(self.workspace_radius) - vec::norm2(&vec::sub_c(q, &self.workspace_center))
+        } else {
+            vec::norm2(&vec::sub_c(q, &self.centers[i - 1])) - T::square_of(self.radii[i - 1])
+        }
+    }
+
     /// `(γ, ln β)` for generic scalars; `None` when `q` is not in free space.
     #[inline]
     fn gamma_ln_beta<T: Scalar>(&self, q: &[T; D]) -> Option<(T, T)> {
-        let gamma = vec::norm2(&vec::sub_c(q, &self.destination));
-        let b0 = -(vec::norm2(&vec::sub_c(q, &self.workspace_center)))
-            + self.workspace_radius * self.workspace_radius;
-        if b0.re() <= 0.0 {
-            return None;
-        }
-        let mut ln_beta = b0.ln();
-        for (c, r) in self.centers.iter().zip(&self.radii) {
-            let bi = vec::norm2(&vec::sub_c(q, c)) - r * r;
+        let gamma = self.gamma(q);
+        let mut ln_beta = T::cst(0.0);
+        for i in 0..=self.centers.len() {
+            let bi = self.beta(i, q);
             if bi.re() <= 0.0 {
                 return None;
             }
-            ln_beta = ln_beta + bi.ln();
+            ln_beta = if i == 0 { bi.ln() } else { ln_beta + bi.ln() };
         }
         Some((gamma, ln_beta))
     }

@@ -1,0 +1,634 @@
+//! The proved certificate: a computer-assisted proof, by interval arithmetic and branch and
+//! bound, that a sphere world's function is a navigation function (`docs/theory.md`, "The
+//! proved certificate").
+//!
+//! The census ([`crate::nav::census`]) samples: it finds the critical points its Newton starts
+//! converge to. The proof covers the workspace's bounding box with boxes and closes every box
+//! by one of five interval tests, each a theorem about *every* point of the box
+//! ([`crate::interval`] encloses `β_i`, `γ`, `∇L` and `∇²L` over it, rounded outwards):
+//!
+//! 1. **outside**: some `β_i < 0` on the whole box (it lies in an obstacle or outside the
+//!    workspace);
+//! 2. **radial**: `2k − Σ_j (q − q_d)·∇β_j/β_j > 0`, i.e. `φ̂ = γ^k/β` strictly increases along
+//!    rays from the destination: no critical point but `q_d` itself (this closes the boxes
+//!    around the destination);
+//! 3. **collar**: the box meets one boundary `β_i = 0` and
+//!    `β_i (k ∇γ·∇β_i/γ − Σ_{j≠i} ∇β_j·∇β_i/β_j) − ‖∇β_i‖² < 0` on it, i.e.
+//!    `∇L·∇β_i < 0` at every free point: no critical point in the box, and `φ` rises towards
+//!    the boundary;
+//! 4. **gradient**: a component of `∇L = k∇γ/γ − Σ ∇β_j/β_j` keeps its sign on the box;
+//! 5. **Krawczyk**: with `c` the box's midpoint and `Y ≈ (∇²L(c))⁻¹`, the Krawczyk image
+//!    `K = c − Y∇L(c) + (I − Y∇²L(X))(X − c)` misses the box (no zero of `∇L` in it) or lies in
+//!    its interior (exactly one zero, in `K`). A proved zero's Morse index is read from the
+//!    signs of the enclosed Hessian's determinant, trace and principal minors, which must be
+//!    certain.
+//!
+//! A box no test closes is bisected (at a slightly off-centre point, so a critical point on a
+//! symmetry plane is not cut in two for ever); one narrower than [`ProofOptions::min_width`]
+//! times the workspace radius, or left when the box or time budget runs out, is reported
+//! *open*. The function is proved a navigation function ([`Proof::proved`]) when no box is
+//! open, the only minimum is the destination (a non-degenerate minimum of `φ` whenever
+//! `β(q_d) > 0`, which is checked), and every other critical point is a non-degenerate saddle
+//! (index between 1 and `D − 1`): that, with `φ = 1` on the boundary by construction, is the
+//! definition. The Morse sum is reported beside `χ(F)` as a cross-check the proof does not
+//! need.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::interval::Interval;
+use crate::nav::census::euler_characteristic;
+use crate::nav::{Nav, SphereWorld};
+use crate::scalar::{Jet1, Jet2};
+
+/// How far the proof may go.
+#[derive(Clone, Debug)]
+pub struct ProofOptions {
+    /// A box narrower than this fraction of the workspace radius is not split again: it is
+    /// reported open.
+    pub min_width: f64,
+    /// Stop after this many boxes (the unprocessed ones are reported open).
+    pub max_boxes: usize,
+    /// Stop after this many seconds (the unprocessed ones are reported open).
+    pub time_limit_s: f64,
+}
+
+impl Default for ProofOptions {
+    fn default() -> Self {
+        ProofOptions {
+            min_width: 1e-10,
+            max_boxes: 200_000_000,
+            time_limit_s: 600.0,
+        }
+    }
+}
+
+/// How many boxes each test closed.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClosedBy {
+    /// Outside free space.
+    pub outside: usize,
+    /// `φ̂` increasing along rays from the destination.
+    pub radial: usize,
+    /// The collar lemma at one boundary.
+    pub collar: usize,
+    /// A gradient component of fixed sign.
+    pub gradient: usize,
+    /// Krawczyk: no zero of `∇L`.
+    pub krawczyk_empty: usize,
+    /// Krawczyk: exactly one zero, of proved index.
+    pub krawczyk_unique: usize,
+}
+
+/// A critical point the proof located: it lies in the box `[lo, hi]`, is the only critical
+/// point there, and has the proved Morse index.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProvedPoint {
+    /// Lower corner of the enclosure.
+    pub lo: Vec<f64>,
+    /// Upper corner of the enclosure.
+    pub hi: Vec<f64>,
+    /// Morse index (number of negative Hessian eigenvalues), proved.
+    pub index: usize,
+    /// Whether this is the destination.
+    pub destination: bool,
+}
+
+/// A box the proof could not close, and why.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OpenBox {
+    /// Lower corner.
+    pub lo: Vec<f64>,
+    /// Upper corner.
+    pub hi: Vec<f64>,
+    /// Why it is open.
+    pub reason: String,
+}
+
+/// The outcome of a proof attempt, with its statistics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Proof {
+    /// What was proved about: `"sphere_world"`, or `"model_sphere_world"` for a star world
+    /// (the model world's function is proved; the star-to-sphere map `h` is checked on
+    /// samples only, see [`Proof::unproved`]).
+    pub subject: String,
+    /// What the proof does not cover, one line each (empty for a sphere world).
+    pub unproved: Vec<String>,
+    /// 2 or 3.
+    pub dim: usize,
+    /// Every critical point in free space, destination first, each proved unique in its
+    /// enclosure with its index (complete when no box is open).
+    pub critical_points: Vec<ProvedPoint>,
+    /// Boxes closed, by test.
+    pub closed_by: ClosedBy,
+    /// Boxes examined.
+    pub boxes: usize,
+    /// The deepest bisection level reached.
+    pub max_depth: usize,
+    /// Boxes left open (at most [`MAX_OPEN_LISTED`] listed; `open_count` counts all).
+    pub open: Vec<OpenBox>,
+    /// How many boxes are open.
+    pub open_count: usize,
+    /// `χ(F)`.
+    pub euler_characteristic: i64,
+    /// `Σ (−1)^index` over the proved critical points.
+    pub morse_sum: i64,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+    /// Boxes examined per second of wall time.
+    pub boxes_per_s: f64,
+    /// Whether `β(q_d) > 0` was proved.
+    pub destination_free: bool,
+    /// What the proof could not establish, one line each (empty when proved).
+    pub violations: Vec<String>,
+}
+
+/// How many open boxes a [`Proof`] lists.
+pub const MAX_OPEN_LISTED: usize = 20;
+
+impl Proof {
+    /// Whether the proof is complete and shows a navigation function (see the module docs):
+    /// every box closed, no critical point but saddles besides the destination, and nothing
+    /// left to samples.
+    pub fn proved(&self) -> bool {
+        self.violations.is_empty() && self.unproved.is_empty()
+    }
+
+    /// Whether the proof shows the function is *not* a navigation function: a critical point
+    /// of a forbidden index exists (proved to exist, with its index), or the destination is
+    /// not in free space. Open boxes alone refute nothing.
+    pub fn refuted(&self) -> bool {
+        self.critical_points
+            .iter()
+            .any(|p| (!p.destination && p.index == 0) || p.index == self.dim)
+            || !self.destination_free
+    }
+
+    /// Critical points by proved index `0..=dim`.
+    pub fn counts(&self) -> Vec<usize> {
+        let mut c = vec![0; self.dim + 1];
+        for p in &self.critical_points {
+            c[p.index.min(self.dim)] += 1;
+        }
+        c
+    }
+}
+
+type Bx<const D: usize> = [Interval; D];
+
+enum Outcome<const D: usize> {
+    Closed(Test),
+    Point(Bx<D>, usize),
+    Split,
+}
+
+#[derive(Clone, Copy)]
+enum Test {
+    Outside,
+    Radial,
+    Collar,
+    Gradient,
+    KrawczykEmpty,
+}
+
+/// Where a box is bisected: just off its middle (see the module docs).
+const SPLIT: f64 = 0.4921875 + 1.0 / 3000.0;
+
+fn dot<const D: usize>(a: &[Interval; D], b: &[Interval; D]) -> Interval {
+    let mut s = a[0] * b[0];
+    for i in 1..D {
+        s = s + a[i] * b[i];
+    }
+    s
+}
+
+/// The Morse index of every symmetric matrix in the interval matrix `h`, if the enclosure
+/// decides it (D = 2 or 3; see the module docs).
+pub fn certain_index<const D: usize>(h: &[[Interval; D]; D]) -> Option<usize> {
+    match D {
+        2 => {
+            let det = h[0][0] * h[1][1] - h[0][1].sqr();
+            let tr = h[0][0] + h[1][1];
+            if det.hi < 0.0 {
+                Some(1)
+            } else if det.lo > 0.0 && tr.lo > 0.0 {
+                Some(0)
+            } else if det.lo > 0.0 && tr.hi < 0.0 {
+                Some(2)
+            } else {
+                None
+            }
+        }
+        3 => {
+            // The characteristic polynomial λ³ − c2 λ² + c1 λ − c0 of a symmetric matrix.
+            let (a, b, c) = (h[0][0], h[1][1], h[2][2]);
+            let (x, y, z) = (h[0][1], h[0][2], h[1][2]);
+            let c2 = a + b + c;
+            let c1 = a * b - x.sqr() + a * c - y.sqr() + b * c - z.sqr();
+            let c0 = a * (b * c - z.sqr()) - x * (x * c - z * y) + y * (x * z - b * y);
+            if c0.lo > 0.0 {
+                // Zero or two negative eigenvalues: zero exactly when c2 > 0 and c1 > 0.
+                if c2.lo > 0.0 && c1.lo > 0.0 {
+                    Some(0)
+                } else if c2.hi < 0.0 || c1.hi < 0.0 {
+                    Some(2)
+                } else {
+                    None
+                }
+            } else if c0.hi < 0.0 {
+                // One or three: three exactly when −H is positive definite.
+                if c2.hi < 0.0 && c1.lo > 0.0 {
+                    Some(3)
+                } else if c2.lo > 0.0 || c1.hi < 0.0 {
+                    Some(1)
+                } else {
+                    None
+                }
+            } else {
+                None
+            }
+        }
+        _ => None,
+    }
+}
+
+/// The inverse of a plain `D × D` matrix (Gauss–Jordan with partial pivoting), `None` when it
+/// is singular or not finite.
+fn inverse<const D: usize>(a: [[f64; D]; D]) -> Option<[[f64; D]; D]> {
+    let mut cols = [[0.0; D]; D];
+    for (j, col) in cols.iter_mut().enumerate() {
+        let mut e = [0.0; D];
+        e[j] = 1.0;
+        *col = crate::linalg::solve(a, e)?;
+    }
+    let inv: [[f64; D]; D] = std::array::from_fn(|i| std::array::from_fn(|j| cols[j][i]));
+    inv.iter().flatten().all(|v| v.is_finite()).then_some(inv)
+}
+
+/// Try to close one box of a sphere world's bounding box (see the module docs).
+fn examine<const D: usize>(w: &SphereWorld<D>, x: &Bx<D>) -> Outcome<D> {
+    let q = Jet1::<D, Interval>::seeded_point(x);
+    let n = w.len();
+    let betas: Vec<Jet1<D, Interval>> = (0..=n).map(|i| w.beta(i, &q)).collect();
+    if betas.iter().any(|b| b.re.hi <= 0.0) {
+        return Outcome::Closed(Test::Outside);
+    }
+    let gamma = w.gamma(&q);
+    let touching: Vec<usize> = (0..=n).filter(|&i| betas[i].re.lo <= 0.0).collect();
+    let dq: [Interval; D] = std::array::from_fn(|i| x[i] - w.destination[i]);
+    match touching.as_slice() {
+        [] => {
+            let mut r = Interval::point(2.0 * w.k);
+            for b in &betas {
+                r = r - dot(&dq, &b.grad) / b.re;
+            }
+            if r.lo > 0.0 {
+                return Outcome::Closed(Test::Radial);
+            }
+            if !(gamma.re.lo > 0.0) {
+                return Outcome::Split;
+            }
+            let l1 = w.census_eval(&q);
+            if l1.grad.iter().any(|g| !g.contains(0.0)) {
+                return Outcome::Closed(Test::Gradient);
+            }
+            krawczyk(w, x)
+        }
+        [i] => {
+            let i = *i;
+            if !(gamma.re.lo > 0.0) {
+                return Outcome::Split;
+            }
+            let bi = &betas[i];
+            let mut a = dot(&gamma.grad, &bi.grad) * w.k / gamma.re;
+            for (j, bj) in betas.iter().enumerate() {
+                if j != i {
+                    a = a - dot(&bj.grad, &bi.grad) / bj.re;
+                }
+            }
+            let b_plus = Interval::new(bi.re.lo.max(0.0), bi.re.hi);
+            let p = b_plus * a - dot(&bi.grad, &bi.grad);
+            if p.hi < 0.0 {
+                Outcome::Closed(Test::Collar)
+            } else {
+                Outcome::Split
+            }
+        }
+        _ => Outcome::Split,
+    }
+}
+
+/// The Krawczyk test on a box where every `β_i > 0` and `γ > 0`.
+fn krawczyk<const D: usize>(w: &SphereWorld<D>, x: &Bx<D>) -> Outcome<D> {
+    let c: [f64; D] = std::array::from_fn(|i| x[i].mid());
+    let at_c = Jet1::<D, Interval>::seeded_point(&c.map(Interval::point));
+    let fc = w.census_eval(&at_c).grad;
+    let jx = w.census_eval(&Jet2::<D, Interval>::seeded_point(x)).hess;
+    let mid: [[f64; D]; D] = std::array::from_fn(|i| std::array::from_fn(|j| jx[i][j].mid()));
+    let Some(y) = inverse(mid) else {
+        return Outcome::Split;
+    };
+    let mut k = [Interval::ZERO; D];
+    for i in 0..D {
+        let mut yf = Interval::ZERO;
+        for j in 0..D {
+            yf = yf + fc[j] * y[i][j];
+        }
+        let mut acc = Interval::point(c[i]) - yf;
+        for m in 0..D {
+            let mut e = Interval::point(if i == m { 1.0 } else { 0.0 });
+            for j in 0..D {
+                e = e - jx[j][m] * y[i][j];
+            }
+            acc = acc + e * (x[m] - c[m]);
+        }
+        k[i] = acc;
+    }
+    if (0..D).any(|i| k[i].intersect(x[i]).is_none()) {
+        return Outcome::Closed(Test::KrawczykEmpty);
+    }
+    if (0..D).all(|i| x[i].interior_contains(k[i])) {
+        // One zero, in K ⊂ X: its index from the Hessian over K (tighter than over X).
+        let hk = w.census_eval(&Jet2::<D, Interval>::seeded_point(&k)).hess;
+        if let Some(index) = certain_index(&hk) {
+            return Outcome::Point(k, index);
+        }
+    }
+    Outcome::Split
+}
+
+fn bisect<const D: usize>(x: &Bx<D>) -> [Bx<D>; 2] {
+    let (dim, _) = (0..D)
+        .map(|i| (i, x[i].hi - x[i].lo))
+        .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
+    let s = x[dim].lo + (x[dim].hi - x[dim].lo) * SPLIT;
+    let mut a = *x;
+    let mut b = *x;
+    a[dim].hi = s;
+    b[dim].lo = s;
+    [a, b]
+}
+
+fn corners<const D: usize>(x: &Bx<D>) -> (Vec<f64>, Vec<f64>) {
+    (
+        x.iter().map(|v| v.lo).collect(),
+        x.iter().map(|v| v.hi).collect(),
+    )
+}
+
+/// Prove (or fail to prove) that a sphere world's function is a navigation function. The
+/// proof covers both forms (they share `φ̂`'s critical points). `progress` is called after
+/// each bisection level with the boxes examined so far and the level's size.
+pub fn prove_sphere_world<const D: usize>(
+    w: &SphereWorld<D>,
+    opts: &ProofOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Proof {
+    let t0 = Instant::now();
+    let r0 = w.workspace_radius;
+    let tiny = opts.min_width * r0;
+    let root: Bx<D> = std::array::from_fn(|i| {
+        Interval::new(w.workspace_center[i] - r0, w.workspace_center[i] + r0)
+    });
+    let mut frontier = vec![root];
+    let mut closed = ClosedBy::default();
+    let mut points = Vec::new();
+    let mut open: Vec<OpenBox> = Vec::new();
+    let mut open_count = 0usize;
+    let mut boxes = 0usize;
+    let mut depth = 0usize;
+    let mut stopped: Option<String> = None;
+    while !frontier.is_empty() {
+        if boxes >= opts.max_boxes {
+            stopped = Some(format!("the box budget ({}) ran out", opts.max_boxes));
+        } else if t0.elapsed().as_secs_f64() > opts.time_limit_s {
+            stopped = Some(format!("the time limit ({} s) ran out", opts.time_limit_s));
+        }
+        if let Some(why) = &stopped {
+            open_count += frontier.len();
+            for x in frontier
+                .iter()
+                .take(MAX_OPEN_LISTED.saturating_sub(open.len()))
+            {
+                let (lo, hi) = corners(x);
+                open.push(OpenBox {
+                    lo,
+                    hi,
+                    reason: why.clone(),
+                });
+            }
+            break;
+        }
+        boxes += frontier.len();
+        let outcomes: Vec<Outcome<D>> = frontier.par_iter().map(|x| examine(w, x)).collect();
+        let mut next = Vec::new();
+        for (x, o) in frontier.iter().zip(outcomes) {
+            match o {
+                Outcome::Closed(t) => match t {
+                    Test::Outside => closed.outside += 1,
+                    Test::Radial => closed.radial += 1,
+                    Test::Collar => closed.collar += 1,
+                    Test::Gradient => closed.gradient += 1,
+                    Test::KrawczykEmpty => closed.krawczyk_empty += 1,
+                },
+                Outcome::Point(k, index) => {
+                    closed.krawczyk_unique += 1;
+                    let (lo, hi) = corners(&k);
+                    points.push(ProvedPoint {
+                        lo,
+                        hi,
+                        index,
+                        destination: false,
+                    });
+                }
+                Outcome::Split => {
+                    if x.iter().all(|v| v.hi - v.lo < tiny) {
+                        open_count += 1;
+                        if open.len() < MAX_OPEN_LISTED {
+                            let (lo, hi) = corners(x);
+                            open.push(OpenBox {
+                                lo,
+                                hi,
+                                reason: format!(
+                                    "no test closes it at width {:.1e} (min_width {:.0e} of the \
+                                     workspace radius)",
+                                    x[0].hi - x[0].lo,
+                                    opts.min_width
+                                ),
+                            });
+                        }
+                    } else {
+                        next.extend(bisect(x));
+                    }
+                }
+            }
+        }
+        depth += 1;
+        progress(boxes, next.len());
+        frontier = next;
+    }
+    // The destination: a non-degenerate minimum of φ when β(q_d) > 0 (docs/theory.md).
+    let qd = w.destination.map(Interval::point);
+    let dest_free = (0..=w.len()).all(|i| w.beta(i, &qd).lo > 0.0);
+    let (lo, hi) = corners(&qd);
+    points.sort_by(|a, b| a.lo.partial_cmp(&b.lo).unwrap_or(std::cmp::Ordering::Equal));
+    points.insert(
+        0,
+        ProvedPoint {
+            lo,
+            hi,
+            index: 0,
+            destination: true,
+        },
+    );
+    let morse_sum = points
+        .iter()
+        .map(|p| if p.index % 2 == 0 { 1 } else { -1 })
+        .sum();
+    let mut violations = Vec::new();
+    if !dest_free {
+        violations.push("the destination is not provably in free space".to_string());
+    }
+    let extra_minima = points
+        .iter()
+        .filter(|p| !p.destination && p.index == 0)
+        .count();
+    if extra_minima > 0 {
+        violations.push(format!(
+            "{extra_minima} minimum(s) besides the destination, the first in [{}]",
+            fmt_box(points.iter().find(|p| !p.destination && p.index == 0))
+        ));
+    }
+    let maxima = points.iter().filter(|p| p.index == D).count();
+    if maxima > 0 {
+        violations.push(format!(
+            "{maxima} interior maximum(s), the first in [{}]",
+            fmt_box(points.iter().find(|p| p.index == D))
+        ));
+    }
+    if open_count > 0 {
+        violations.push(format!(
+            "{open_count} box(es) left open, the first [{}]: {}",
+            open.first()
+                .map(|b| fmt_corners(&b.lo, &b.hi))
+                .unwrap_or_default(),
+            open.first().map(|b| b.reason.as_str()).unwrap_or("")
+        ));
+    }
+    let elapsed_s = t0.elapsed().as_secs_f64();
+    Proof {
+        subject: "sphere_world".into(),
+        unproved: Vec::new(),
+        dim: D,
+        critical_points: points,
+        closed_by: closed,
+        boxes,
+        max_depth: depth,
+        open,
+        open_count,
+        euler_characteristic: euler_characteristic(D, w.len()),
+        morse_sum,
+        elapsed_s,
+        boxes_per_s: boxes as f64 / elapsed_s.max(1e-9),
+        destination_free: dest_free,
+        violations,
+    }
+}
+
+/// Prove a navigation function: a sphere world's directly; for a star world, its model
+/// sphere world's, with the star-to-sphere map named in [`Proof::unproved`] (its interval
+/// enclosure is not implemented, so `h` stays checked on samples and the certificate stays
+/// `sampled`).
+pub fn prove<const D: usize>(
+    nav: &Nav<D>,
+    opts: &ProofOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Proof {
+    match nav {
+        Nav::Sphere(w) => prove_sphere_world(w, opts, progress),
+        Nav::Star(s) => {
+            let mut p = prove_sphere_world(&s.model, opts, progress);
+            p.subject = "model_sphere_world".into();
+            p.unproved.push(
+                "the star-to-sphere map h is checked on samples only (no interval enclosure of \
+                 the star shapes' obstacle functions yet), so the critical points of φ ∘ h are \
+                 those of the model world only if the sampled diffeomorphism check is right"
+                    .into(),
+            );
+            p
+        }
+    }
+}
+
+/// How a certificate was obtained (`certificate` in `natmo check --json` and on
+/// `natmo/world/{w}`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Certificate {
+    /// The sampled census (and for star worlds the sampled check of `h`).
+    Sampled,
+    /// A complete interval proof ([`Proof::proved`]).
+    Proved,
+}
+
+fn fmt_corners(lo: &[f64], hi: &[f64]) -> String {
+    lo.iter()
+        .zip(hi)
+        .map(|(a, b)| format!("{a:.6}..{b:.6}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn fmt_box(p: Option<&ProvedPoint>) -> String {
+    p.map(|p| fmt_corners(&p.lo, &p.hi)).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav::Form;
+
+    fn two_disks(k: f64) -> SphereWorld<2> {
+        SphereWorld {
+            destination: [0.0, 0.0],
+            workspace_center: [0.0, 0.0],
+            workspace_radius: 10.0,
+            centers: vec![[4.0, 0.5], [-3.0, -4.0]],
+            radii: vec![1.0, 1.5],
+            k,
+            form: Form::KoditschekRimon,
+        }
+    }
+
+    #[test]
+    fn a_two_disk_world_is_proved_with_one_saddle_per_disk() {
+        let p = prove_sphere_world(&two_disks(4.0), &ProofOptions::default(), &|_, _| {});
+        assert!(p.proved(), "{:?}", p.violations);
+        assert_eq!(p.counts(), vec![1, 2, 0]);
+        assert_eq!(p.morse_sum, p.euler_characteristic);
+    }
+
+    #[test]
+    fn index_signs_decide_only_when_certain() {
+        let iv = Interval::point;
+        let pd = [[iv(2.0), iv(0.5)], [iv(0.5), iv(1.0)]];
+        assert_eq!(certain_index(&pd), Some(0));
+        let saddle = [[iv(2.0), iv(0.0)], [iv(0.0), iv(-1.0)]];
+        assert_eq!(certain_index(&saddle), Some(1));
+        let unsure = [[Interval::new(-1.0, 1.0), iv(0.0)], [iv(0.0), iv(1.0)]];
+        assert_eq!(certain_index(&unsure), None);
+        let d3 = |a: f64, b: f64, c: f64| {
+            [
+                [iv(a), iv(0.1), iv(0.0)],
+                [iv(0.1), iv(b), iv(0.0)],
+                [iv(0.0), iv(0.0), iv(c)],
+            ]
+        };
+        assert_eq!(certain_index(&d3(1.0, 2.0, 3.0)), Some(0));
+        assert_eq!(certain_index(&d3(1.0, -2.0, 3.0)), Some(1));
+        assert_eq!(certain_index(&d3(-1.0, -2.0, 3.0)), Some(2));
+        assert_eq!(certain_index(&d3(-1.0, -2.0, -3.0)), Some(3));
+    }
+}
