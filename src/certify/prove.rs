@@ -589,6 +589,95 @@ fn fmt_box(p: Option<&ProvedPoint>) -> String {
 mod tests {
     use super::*;
     use crate::nav::Form;
+    use proptest::prelude::*;
+
+    fn world3(k: f64) -> SphereWorld<3> {
+        SphereWorld {
+            destination: [3.0, 0.0, 1.0],
+            workspace_center: [0.0, 0.0, 0.0],
+            workspace_radius: 6.0,
+            centers: vec![[0.5, 0.5, 0.0], [-2.0, -1.0, 2.0]],
+            radii: vec![1.0, 0.7],
+            k,
+            form: Form::KoditschekRimon,
+        }
+    }
+
+    fn sound<const D: usize>(
+        w: &SphereWorld<D>,
+        x: &[Interval; D],
+        q: &[f64; D],
+    ) -> Result<(), String> {
+        for i in 0..=w.len() {
+            let b = w.beta(i, &Jet1::<D, Interval>::seeded_point(x));
+            let p = w.beta(i, &Jet1::<D>::point(q));
+            if !b.re.contains(p.re) || (0..D).any(|j| !b.grad[j].contains(p.grad[j])) {
+                return Err(format!("beta_{i}: {b:?} misses {p:?}"));
+            }
+        }
+        let g = w.gamma(&Jet1::<D, Interval>::seeded_point(x));
+        if !g.re.contains(w.gamma(q)) {
+            return Err("gamma".into());
+        }
+        if (0..=w.len()).all(|i| w.beta(i, x).lo > 0.0) {
+            let l = w.census_eval(&Jet2::<D, Interval>::seeded_point(x));
+            let p = w.census_eval(&Jet2::<D>::point(q));
+            for j in 0..D {
+                if !l.grad[j].contains(p.grad[j]) {
+                    return Err(format!("grad L {j}: {:?} misses {}", l.grad[j], p.grad[j]));
+                }
+                for m in 0..D {
+                    if !l.hess[j][m].contains(p.hess[j][m]) {
+                        return Err(format!(
+                            "hess L {j}{m}: {:?} misses {}",
+                            l.hess[j][m], p.hess[j][m]
+                        ));
+                    }
+                }
+            }
+            if !l.re.contains(p.re) {
+                return Err("L".into());
+            }
+            let phi = w.eval(x);
+            if !phi.contains(w.eval(q)) {
+                return Err(format!("phi: {phi:?} misses {}", w.eval(q)));
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        /// The interval jets enclose the point jets: at a random point of a random box, the
+        /// plain value, gradient and Hessian of β_i, γ, L and φ lie in the box's enclosures.
+        #[test]
+        fn enclosures_hold_the_point_values(
+            c in proptest::array::uniform3(-5.0f64..5.0),
+            half in proptest::array::uniform3(1e-6f64..0.8),
+            t in proptest::array::uniform3(0.0f64..=1.0),
+            k in 2.0f64..40.0,
+        ) {
+            let w3 = world3(k);
+            let x3: [Interval; 3] = std::array::from_fn(|i| Interval::new(c[i] - half[i], c[i] + half[i]));
+            let q3: [f64; 3] = std::array::from_fn(|i| x3[i].lo + (x3[i].hi - x3[i].lo) * t[i]);
+            prop_assert!(sound(&w3, &x3, &q3).is_ok(), "{:?}", sound(&w3, &x3, &q3));
+            let w2 = two_disks(k);
+            let x2 = [x3[0], x3[1]];
+            let q2 = [q3[0], q3[1]];
+            prop_assert!(sound(&w2, &x2, &q2).is_ok(), "{:?}", sound(&w2, &x2, &q2));
+        }
+    }
+
+    /// A 3-D world: the saddles behind the two balls have index 2 (read from the 3 × 3
+    /// interval Hessian), and the Morse sum is χ = 1 + 2.
+    #[test]
+    fn a_three_d_world_is_proved_with_index_two_saddles() {
+        for k in [2.0, 12.0] {
+            let p = prove_sphere_world(&world3(k), &ProofOptions::default(), &|_, _| {});
+            assert!(p.proved(), "k = {k}: {:?}", p.violations);
+            assert_eq!(p.counts(), vec![1, 0, 2, 0]);
+            assert_eq!(p.morse_sum, p.euler_characteristic);
+        }
+    }
 
     fn two_disks(k: f64) -> SphereWorld<2> {
         SphereWorld {

@@ -27,6 +27,7 @@ mod compound;
 mod limits;
 mod nav_contract;
 mod planner_contract;
+mod prove;
 mod robot_cli;
 mod robot_collision;
 mod robot_cspace;

@@ -1,0 +1,232 @@
+//! The proved certificate (`natmo check --prove`, `natmo::certify::prove`): interval
+//! branch and bound on the bundled sphere worlds, a hidden spurious minimum the sampled census
+//! misses and the proof finds, star worlds proved through their model world and left
+//! `sampled`, and a 3-D sphere world.
+
+use std::path::Path;
+
+use natmo::certify::CheckReport;
+use natmo::certify::prove::{Certificate, ProofOptions, prove};
+use natmo::nav::NavigationFunction;
+use natmo::world::{AnyWorld, World};
+use serde_json::Value;
+
+use crate::common;
+
+fn check(world: &Path, extra: &[&str]) -> (Option<i32>, Value) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
+        .arg("check")
+        .arg(world)
+        .arg("--json")
+        .args(extra)
+        .output()
+        .unwrap();
+    let v = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}: {}",
+            world.display(),
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    (out.status.code(), v)
+}
+
+fn counts(points: &Value, dim: usize) -> Vec<usize> {
+    let mut c = vec![0; dim + 1];
+    for p in points.as_array().unwrap() {
+        c[p["index"].as_u64().unwrap() as usize] += 1;
+    }
+    c
+}
+
+fn planar(path: &Path) -> World<2> {
+    match natmo::world::load(path).unwrap() {
+        AnyWorld::D2(w) => w,
+        AnyWorld::D3(_) => panic!("{}: planar expected", path.display()),
+    }
+}
+
+/// Every bundled sphere world is proved at its tuned `k`: no open box, the proof's critical
+/// points are the census's (same count per index), and the Morse sum is `χ`.
+#[test]
+fn bundled_sphere_worlds_are_proved_through_the_command_line() {
+    for name in ["me570", "ompl_circles"] {
+        let f = common::root().join(format!("worlds/{name}.toml"));
+        let (code, r) = check(&f, &["--prove"]);
+        assert_eq!(code, Some(0), "{name}: {:?}", r["violations"]);
+        assert_eq!(r["certified"], true, "{name}");
+        assert_eq!(
+            r["certificate"], "proved",
+            "{name}: {:?}",
+            r["proof"]["violations"]
+        );
+        let p = &r["proof"];
+        assert_eq!(p["subject"], "sphere_world");
+        assert_eq!(p["open_count"], 0, "{name}");
+        assert_eq!(
+            counts(&p["critical_points"], 2),
+            counts(&r["critical_points"], 2),
+            "{name}: proof and census disagree"
+        );
+        assert_eq!(p["morse_sum"], p["euler_characteristic"], "{name}");
+        eprintln!(
+            "{name}: k = {}, proof {} boxes in {:.2} s, critical points {:?}",
+            r["k"],
+            p["boxes"],
+            p["elapsed_s"].as_f64().unwrap(),
+            counts(&p["critical_points"], 2)
+        );
+    }
+}
+
+/// `tests/data/worlds/hidden_pocket.toml` at its given `k = 2`: the sampled census certifies
+/// it (one minimum, three saddles, Morse sum = χ), the proof finds a second minimum inside
+/// the pocket of three disks and a fourth saddle, and refutes it (exit code 1). The minimum is
+/// real: `φ`'s gradient vanishes in the enclosure and its Hessian there is positive definite.
+#[test]
+fn a_hidden_pocket_minimum_is_caught_by_the_proof_and_not_by_the_census() {
+    let f = common::root().join("tests/data/worlds/hidden_pocket.toml");
+    let (code, sampled) = check(&f, &[]);
+    assert_eq!(code, Some(0), "{:?}", sampled["violations"]);
+    assert_eq!(sampled["certified"], true);
+    assert_eq!(sampled["certificate"], "sampled");
+    assert_eq!(counts(&sampled["critical_points"], 2), vec![1, 3, 0]);
+    assert_eq!(sampled["morse_sum"], sampled["euler_characteristic"]);
+
+    let (code, proved) = check(&f, &["--prove"]);
+    assert_eq!(code, Some(1), "the proof must refute the census");
+    assert_eq!(proved["certified"], false);
+    assert_eq!(proved["certificate"], "sampled");
+    let p = &proved["proof"];
+    assert_eq!(p["open_count"], 0);
+    assert_eq!(counts(&p["critical_points"], 2), vec![2, 4, 0]);
+    let first = proved["violations"][0].as_str().unwrap();
+    assert!(
+        first.starts_with("proof: 1 minimum(s) besides the destination"),
+        "{first}"
+    );
+
+    let minimum = p["critical_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["index"] == 0 && c["destination"] == false)
+        .unwrap();
+    let lo: Vec<f64> = serde_json::from_value(minimum["lo"].clone()).unwrap();
+    let hi: Vec<f64> = serde_json::from_value(minimum["hi"].clone()).unwrap();
+    let w = planar(&f);
+    let centres: Vec<[f64; 2]> = w.obstacles.iter().map(|o| o.implicit.center()).collect();
+    let q = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+    // Inside the triangle of the three centres: the pocket.
+    let side =
+        |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]);
+    let s = [
+        side(centres[0], centres[1]),
+        side(centres[1], centres[2]),
+        side(centres[2], centres[0]),
+    ];
+    assert!(
+        s.iter().all(|v| *v > 0.0) || s.iter().all(|v| *v < 0.0),
+        "{q:?} not in the pocket"
+    );
+    // An independent look with plain numbers: L's gradient is tiny there and its Hessian
+    // positive definite.
+    let nav = natmo::certify::rebuild(&w, 2.0, None, natmo::nav::Form::KoditschekRimon);
+    let j = nav.census_function(&q);
+    let g = j.grad;
+    let eig = natmo::linalg::symmetric_eigenvalues(j.hess);
+    assert!(eig.iter().all(|e| *e > 0.0), "{eig:?}");
+    assert!(
+        natmo::linalg::norm(&g) < 1e-3 * eig[0].abs().max(1.0),
+        "{g:?}"
+    );
+}
+
+/// A star world: the proof covers its model sphere world (complete, the model census's
+/// counts) and names the star-to-sphere map as unproved, so the certificate stays `sampled`
+/// and the world certified.
+#[test]
+fn star_worlds_prove_their_model_world_and_stay_sampled() {
+    let w = planar(&common::root().join("worlds/star_ellipses.toml"));
+    let t = common::tuned(&w);
+    assert!(t.certified());
+    let p = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
+    assert_eq!(p.subject, "model_sphere_world");
+    assert!(p.violations.is_empty(), "{:?}", p.violations);
+    assert_eq!(p.unproved.len(), 1);
+    assert!(!p.proved() && !p.refuted());
+    assert_eq!(p.counts(), t.model_census.as_ref().unwrap().counts());
+    let r = CheckReport::new(&w, &t, 0.0).with_proof(p);
+    assert!(r.certified);
+    assert_eq!(r.certificate, Certificate::Sampled);
+}
+
+/// A 3-D sphere world (four balls in a ball) tuned by the census and proved: every critical
+/// point's index is read from the 3 × 3 interval Hessian.
+#[test]
+fn a_spatial_sphere_world_is_proved() {
+    let text = r#"
+name = "four_balls"
+dim = 3
+destination = [4.0, 0.5, -0.5]
+[workspace]
+shape = "ball"
+center = [0.0, 0.0, 0.0]
+radius = 8.0
+[[obstacles]]
+name = "a"
+shape = "ball"
+center = [1.0, 0.0, 0.0]
+radius = 1.2
+[[obstacles]]
+name = "b"
+shape = "ball"
+center = [-3.0, 2.5, 1.0]
+radius = 1.5
+[[obstacles]]
+name = "c"
+shape = "ball"
+center = [-1.0, -4.0, -2.0]
+radius = 1.0
+[[obstacles]]
+name = "d"
+shape = "ball"
+center = [2.0, 3.0, 3.5]
+radius = 0.8
+"#;
+    let AnyWorld::D3(w) = natmo::world::parse(text, Path::new("four_balls.toml")).unwrap() else {
+        panic!("3-D expected")
+    };
+    let t = common::tuned(&w);
+    assert!(t.certified(), "{}", t.first_violation());
+    let p = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
+    assert!(p.proved(), "{:?}", p.violations);
+    assert_eq!(p.counts(), t.census.counts());
+    assert_eq!(p.morse_sum, p.euler_characteristic);
+    eprintln!(
+        "four_balls: k = {}, {} boxes in {:.2} s",
+        t.nav.k(),
+        p.boxes,
+        p.elapsed_s
+    );
+}
+
+/// Below the tuned `k` the proof and the census agree on the spurious minima of me570 (the
+/// census, seeded behind every obstacle, finds them there): two at `k = 2`, one at `k = 3`.
+#[test]
+fn below_the_tuned_k_the_proof_counts_the_spurious_minima_the_census_finds() {
+    let w = planar(&common::root().join("worlds/me570.toml"));
+    let region = natmo::certify::region(&w);
+    for (k, minima) in [(2.0, 3), (3.0, 2)] {
+        let nav = natmo::certify::rebuild(&w, k, None, natmo::nav::Form::KoditschekRimon);
+        let p = prove(&nav, &ProofOptions::default(), &|_, _| {});
+        assert!(
+            p.refuted() && p.open_count == 0,
+            "k = {k}: {:?}",
+            p.violations
+        );
+        assert_eq!(p.counts()[0], minima, "k = {k}");
+        let c = natmo::certify::certify(&nav, &region, &Default::default());
+        assert_eq!(c.counts(), p.counts(), "k = {k}");
+    }
+}
