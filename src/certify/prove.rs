@@ -562,6 +562,19 @@ pub fn prove<const D: usize>(
     }
 }
 
+/// Whether a service proves the worlds it serves (`natmo serve --prove`, `--require-proof`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ProofPolicy {
+    /// No proof: certificates are `sampled`.
+    #[default]
+    Off,
+    /// Prove every world (and goal override) at load: a proof that refutes the census keeps
+    /// the world out; an incomplete one leaves it `sampled` and served.
+    Prove,
+    /// Serve only functions whose certificate is `proved`.
+    Require,
+}
+
 /// How a certificate was obtained (`certificate` in `natmo check --json` and on
 /// `natmo/world/{w}`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

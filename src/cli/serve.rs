@@ -82,6 +82,15 @@ pub struct ServeArgs {
     /// Tune every world afresh and write no cache.
     #[arg(long)]
     pub no_cache: bool,
+    /// Prove every world's function with interval arithmetic before serving it
+    /// (`certificate` on `natmo/world/{w}` says "proved" or "sampled"); a world whose proof
+    /// finds a spurious minimum is not served.
+    #[arg(long)]
+    pub prove: bool,
+    /// Serve only worlds (and goal overrides) whose certificate is "proved" (implies
+    /// --prove; star worlds stay "sampled" and are not served).
+    #[arg(long)]
+    pub require_proof: bool,
     /// Also serve a raw Zenoh echo on natmo/bench/echo (for `natmo bench bus`).
     #[arg(long, hide = true)]
     pub echo: bool,
@@ -151,7 +160,15 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         .bus()
         .resolve(&[natmo::bus::DEFAULT_ENDPOINT])
         .map_err(|e| CliError::usage(e.0))?;
-    let catalog = Arc::new(Catalog::new(catalog_options(&a.tune, cache, a.allow_load)?));
+    let mut opts = catalog_options(&a.tune, cache, a.allow_load)?;
+    opts.proof = if a.require_proof {
+        natmo::certify::prove::ProofPolicy::Require
+    } else if a.prove {
+        natmo::certify::prove::ProofPolicy::Prove
+    } else {
+        natmo::certify::prove::ProofPolicy::Off
+    };
+    let catalog = Arc::new(Catalog::new(opts));
     let t0 = std::time::Instant::now();
     let report = catalog.load_folders(&a.worlds, &a.robots, &|l| tracing::info!("{l}"));
     for s in &report.skipped {

@@ -137,6 +137,8 @@ pub struct CatalogOptions {
     pub allow_load: bool,
     /// The certificate cache.
     pub cache: CertCache,
+    /// Whether worlds are proved before they are served (`--prove`, `--require-proof`).
+    pub proof: crate::certify::prove::ProofPolicy,
 }
 
 impl Default for CatalogOptions {
@@ -149,6 +151,7 @@ impl Default for CatalogOptions {
             limits: Limits::default(),
             allow_load: false,
             cache: CertCache::default(),
+            proof: Default::default(),
         }
     }
 }
@@ -275,13 +278,15 @@ impl Catalog {
             AnyWorld::D2(w) => {
                 let o = self.tuning(2).clone();
                 let (t, src) = self.opts.cache.tune(&w, text, &o, &mut |_| {});
-                let s = WorldService::new(w, t, o, t0.elapsed().as_secs_f64());
+                let mut s = WorldService::new(w, t, o, t0.elapsed().as_secs_f64());
+                s.apply_proof(self.opts.proof);
                 (AnyService::D2(s), src)
             }
             AnyWorld::D3(w) => {
                 let o = self.tuning(3).clone();
                 let (t, src) = self.opts.cache.tune(&w, text, &o, &mut |_| {});
-                let s = WorldService::new(w, t, o, t0.elapsed().as_secs_f64());
+                let mut s = WorldService::new(w, t, o, t0.elapsed().as_secs_f64());
+                s.apply_proof(self.opts.proof);
                 (AnyService::D3(s), src)
             }
         }
@@ -314,9 +319,21 @@ impl Catalog {
                         svc.report().violations.first().cloned().unwrap_or_default()
                     ));
                 }
+                if let Some(why) = svc.refusal() {
+                    return Err(format!(
+                        "{}: world \"{}\" is not served: {why}",
+                        p.display(),
+                        svc.name()
+                    ));
+                }
                 progress(&format!(
-                    "world {}: certified{}",
+                    "world {}: certified{}{}",
                     svc.name(),
+                    if svc.report().certificate == crate::certify::prove::Certificate::Proved {
+                        " and proved"
+                    } else {
+                        ""
+                    },
                     if src == Source::Cache { " (cache)" } else { "" }
                 ));
                 Ok((svc, src))
@@ -624,6 +641,11 @@ impl Catalog {
             return Err(ServiceError::infeasible(format!(
                 "world \"{name}\": not certified, nothing changed: {}",
                 svc.report().violations.first().cloned().unwrap_or_default()
+            )));
+        }
+        if let Some(why) = svc.refusal() {
+            return Err(ServiceError::infeasible(format!(
+                "world \"{name}\": not served, nothing changed: {why}"
             )));
         }
         let svc = Arc::new(svc);

@@ -16,7 +16,30 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::{Limits, ServiceError, check_gain, check_vector};
+use crate::certify::prove::{Certificate, ProofOptions, ProofPolicy, prove};
 use crate::certify::{self, CheckReport, Tuned, TuningOptions};
+
+/// Why a report's function may not be served under `policy`: refuted by its proof, or not
+/// proved when proofs are required (`None`: it may be served).
+pub fn refusal(report: &CheckReport, policy: ProofPolicy) -> Option<String> {
+    let proof = report.proof.as_ref()?;
+    if proof.refuted() {
+        return Some(format!(
+            "the interval proof refutes the census: {}",
+            proof.violations.first().cloned().unwrap_or_default()
+        ));
+    }
+    if policy == ProofPolicy::Require && report.certificate != Certificate::Proved {
+        let why = proof
+            .violations
+            .first()
+            .or(proof.unproved.first())
+            .cloned()
+            .unwrap_or_default();
+        return Some(format!("--require-proof: not proved: {why}"));
+    }
+    None
+}
 use crate::nav::NavigationFunction;
 use crate::nav::census::fmt_point;
 use crate::sim::limited::{GradientBound, Law, Limited};
@@ -124,6 +147,8 @@ pub struct WorldService<const D: usize> {
     goal_tunings: std::sync::atomic::AtomicUsize,
     /// `G(c)` of the world's function, for the energy-scheduled law (sampled on first use).
     bound: std::sync::OnceLock<GradientBound>,
+    /// Whether functions are proved before they are served (goal overrides included).
+    policy: ProofPolicy,
 }
 
 impl<const D: usize> WorldService<D> {
@@ -138,7 +163,24 @@ impl<const D: usize> WorldService<D> {
             goals: moka::sync::Cache::new(GOAL_CACHE_CAPACITY),
             goal_tunings: Default::default(),
             bound: Default::default(),
+            policy: ProofPolicy::Off,
         }
+    }
+
+    /// Prove the world's function under `policy` (nothing for [`ProofPolicy::Off`]); the
+    /// report then carries the proof and its `certificate`. Goal overrides are proved under
+    /// the same policy when first asked for.
+    pub fn apply_proof(&mut self, policy: ProofPolicy) {
+        self.policy = policy;
+        if policy != ProofPolicy::Off {
+            let p = prove(&self.tuned.nav, &ProofOptions::default(), &|_, _| {});
+            self.report = self.report.clone().with_proof(p);
+        }
+    }
+
+    /// Why the served function may not be served under its policy (`None`: it may).
+    pub fn refusal(&self) -> Option<String> {
+        refusal(&self.report, self.policy)
     }
 
     /// Tune and serve a world (runs the census; seconds).
@@ -181,7 +223,19 @@ impl<const D: usize> WorldService<D> {
             let mut w = self.world.clone();
             w.destination = g;
             let t = certify::tune(&w, &self.opts, &mut |_| {});
-            if t.certified() {
+            let refused = if t.certified() && self.policy != ProofPolicy::Off {
+                let p = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
+                refusal(&CheckReport::new(&w, &t, 0.0).with_proof(p), self.policy)
+            } else {
+                None
+            };
+            if let Some(why) = refused {
+                Err(ServiceError::infeasible(format!(
+                    "field \"goal\": goal {} in world \"{}\": {why}",
+                    fmt_point(&g),
+                    self.world.name
+                )))
+            } else if t.certified() {
                 Ok(Arc::new(t))
             } else {
                 Err(ServiceError::infeasible(format!(
@@ -359,6 +413,22 @@ impl AnyService {
     /// Whether the world's function is certified.
     pub fn certified(&self) -> bool {
         self.report().certified
+    }
+
+    /// Prove the world's function under `policy` ([`WorldService::apply_proof`]).
+    pub fn apply_proof(&mut self, policy: ProofPolicy) {
+        match self {
+            AnyService::D2(s) => s.apply_proof(policy),
+            AnyService::D3(s) => s.apply_proof(policy),
+        }
+    }
+
+    /// Why the world may not be served under its proof policy (`None`: it may).
+    pub fn refusal(&self) -> Option<String> {
+        match self {
+            AnyService::D2(s) => s.refusal(),
+            AnyService::D3(s) => s.refusal(),
+        }
     }
 
     /// The world's name.

@@ -230,3 +230,74 @@ fn below_the_tuned_k_the_proof_counts_the_spurious_minima_the_census_finds() {
         assert_eq!(c.counts(), p.counts(), "k = {k}");
     }
 }
+
+/// `natmo serve --require-proof` (the catalog's `ProofPolicy::Require`) over a real Zenoh
+/// session: a proved sphere world is served with `certificate: "proved"` on
+/// `natmo/world/{w}`; a star world (its map checked on samples only) and the hidden pocket
+/// (refuted: not certified) are skipped with one line each; loading the pocket over the bus is
+/// refused with the proof's reason and changes nothing.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_service_that_requires_proofs_serves_only_proved_worlds() {
+    use natmo::certify::cache::CertCache;
+    use natmo::certify::prove::ProofPolicy;
+    use natmo::service::{Catalog, CatalogOptions};
+    let dir = std::env::temp_dir().join(format!("natmo-require-proof-{}", std::process::id()));
+    let worlds = dir.join("worlds");
+    std::fs::create_dir_all(&worlds).unwrap();
+    for f in [
+        "worlds/me570.toml",
+        "worlds/star_ellipses.toml",
+        "tests/data/worlds/hidden_pocket.toml",
+    ] {
+        let src = common::root().join(f);
+        std::fs::copy(&src, worlds.join(src.file_name().unwrap())).unwrap();
+    }
+    let catalog = common::blocking(300, move || {
+        let c = Catalog::new(CatalogOptions {
+            allow_load: true,
+            cache: CertCache::new(Some(common::cache_dir())),
+            proof: ProofPolicy::Require,
+            ..Default::default()
+        });
+        let r = c.load_folders(&worlds, &worlds.join("no-robots"), &|_| {});
+        (c, r)
+    })
+    .await;
+    let (catalog, report) = catalog;
+    let names: Vec<String> = report.worlds.iter().map(|w| w.0.clone()).collect();
+    assert_eq!(names, vec!["me570".to_string()], "{:?}", report.skipped);
+    let skipped = report.skipped.join("\n");
+    assert!(
+        skipped.contains("star_ellipses") && skipped.contains("--require-proof: not proved"),
+        "{skipped}"
+    );
+    assert!(
+        skipped.contains("hidden_pocket") && skipped.contains("proof: 1 minimum(s) besides"),
+        "{skipped}"
+    );
+
+    let (server, endpoint) = common::serve(std::sync::Arc::new(catalog)).await;
+    let client = common::client(&endpoint).await;
+    let pocket =
+        std::fs::read(common::root().join("tests/data/worlds/hidden_pocket.toml")).unwrap();
+    let (me570, refused, missing) = common::blocking(120, move || {
+        let w = client.world("me570").unwrap();
+        let refused = client.request("natmo/load/world/pocket", &pocket);
+        let missing = client.world("pocket");
+        (w, refused, missing)
+    })
+    .await;
+    assert_eq!(
+        me570.certificate,
+        natmo::certify::prove::Certificate::Proved
+    );
+    assert!(me570.proof.as_ref().is_some_and(|p| p.proved()));
+    let err = refused.expect_err("the pocket must be refused").to_string();
+    assert!(
+        err.contains("not certified, nothing changed: proof: 1 minimum(s)"),
+        "{err}"
+    );
+    assert!(missing.is_err(), "nothing changed");
+    common::within(30, server.close()).await.unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+}
