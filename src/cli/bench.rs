@@ -6,6 +6,8 @@
 //!   world, its certified `k`, and the median `|∇φ|` of both forms over free space.
 //! - `natmo bench bus`: the service over Zenoh beside a raw Zenoh echo ([`super::bench_bus`]).
 //! - `natmo bench rrt`: `rrt_connect` beside OMPL's RRTConnect ([`super::bench_rrt`]).
+//! - `natmo bench prove`: census tuning and interval proof side by side on the bundled worlds
+//!   and random disk worlds of 10, 20 and 40 disks ([`natmo::certify::prove`]).
 //! - `natmo bench stress`: the star-world stress suite ([`natmo::certify::stress`]), each
 //!   world certified with compact switches, the paper's analytic ones, or both side by side.
 
@@ -48,6 +50,23 @@ pub enum BenchCommand {
     /// The star-world stress suite: certify every world (and simulate random starts in the
     /// certified ones) with compact switches, the paper's analytic switches, or both.
     Stress(StressArgs),
+    /// The proved certificate: tune each world by the census, then prove it with interval
+    /// arithmetic; times of both side by side, boxes per second, and how the proof grows with
+    /// the number of disks.
+    Prove {
+        /// World files (default: the bundled sphere worlds and the model worlds of the
+        /// bundled star worlds).
+        worlds: Vec<std::path::PathBuf>,
+        /// Random disk worlds of these sizes (radius-10 disk, clearance 0.3).
+        #[arg(long, value_delimiter = ',', default_value = "10,20,40")]
+        disks: Vec<usize>,
+        /// Random worlds per size.
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        /// Census and tuning settings.
+        #[command(flatten)]
+        tune: TuneArgs,
+    },
     /// Random disk world: certified k and the gradients of both forms.
     Form {
         /// Number of disk obstacles.
@@ -342,6 +361,12 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
             json!({"bench": "eval", "worlds": rows})
         }
         BenchCommand::Stress(s) => stress(&s)?,
+        BenchCommand::Prove {
+            worlds,
+            disks,
+            seeds,
+            tune,
+        } => prove_bench(worlds, &disks, seeds, &tune)?,
         BenchCommand::Form {
             obstacles,
             seed,
@@ -352,7 +377,95 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliError> {
+/// One world of `natmo bench prove`: the census's tuning and the proof, timed.
+fn prove_row<const D: usize>(w: &World<D>, tune: &TuneArgs) -> Result<Value, CliError> {
+    let t0 = Instant::now();
+    let t = certify::tune(w, &tune.options(D)?, &mut |_| {});
+    let tune_s = t0.elapsed().as_secs_f64();
+    let p = natmo::certify::prove::prove(
+        &t.nav,
+        &natmo::certify::prove::ProofOptions::default(),
+        &|_, _| {},
+    );
+    eprintln!(
+        "{}: {} obstacles, k = {}, census tuning {:.2} s, proof {:.2} s ({} boxes, {:.0}/s): {}",
+        w.name,
+        w.obstacles.len(),
+        t.nav.k(),
+        tune_s,
+        p.elapsed_s,
+        p.boxes,
+        p.boxes_per_s,
+        if p.proved() {
+            "proved".to_string()
+        } else if p.violations.is_empty() {
+            format!("{} proved", p.subject)
+        } else {
+            p.violations.join("; ")
+        }
+    );
+    Ok(json!({
+        "world": w.name,
+        "dim": D,
+        "obstacles": w.obstacles.len(),
+        "census_certified": t.certified(),
+        "k": t.nav.k(),
+        "census_tuning_s": tune_s,
+        "subject": p.subject,
+        "proved": p.proved(),
+        "violations": p.violations,
+        "proof_s": p.elapsed_s,
+        "boxes": p.boxes,
+        "boxes_per_s": p.boxes_per_s,
+        "max_depth": p.max_depth,
+        "critical_points_by_index": p.counts(),
+        "closed_by": p.closed_by,
+    }))
+}
+
+fn prove_bench(
+    worlds: Vec<std::path::PathBuf>,
+    disks: &[usize],
+    seeds: u64,
+    tune: &TuneArgs,
+) -> Result<Value, CliError> {
+    let files = if worlds.is_empty() {
+        super::world_files(std::path::Path::new("worlds"))?
+    } else {
+        worlds
+    };
+    let mut rows = Vec::new();
+    for f in files {
+        rows.push(match load_world(&f)? {
+            AnyWorld::D2(w) => prove_row(&w, tune)?,
+            AnyWorld::D3(w) => prove_row(&w, tune)?,
+        });
+    }
+    let mut growth = Vec::new();
+    for &n in disks {
+        let mut times = Vec::new();
+        let mut boxes = Vec::new();
+        for seed in 1..=seeds {
+            let w = random_disk_world(n, seed)?;
+            let r = prove_row(&w, tune)?;
+            times.push(r["proof_s"].as_f64().unwrap_or(f64::NAN));
+            boxes.push(r["boxes"].as_f64().unwrap_or(f64::NAN));
+            rows.push(r);
+        }
+        times.sort_by(f64::total_cmp);
+        boxes.sort_by(f64::total_cmp);
+        growth.push(json!({
+            "disks": n,
+            "worlds": times.len(),
+            "median_proof_s": times.get(times.len() / 2),
+            "median_boxes": boxes.get(boxes.len() / 2),
+        }));
+    }
+    Ok(json!({"bench": "prove", "worlds": rows, "growth": growth}))
+}
+
+/// A random planar disk world (radius-10 workspace, clearance 0.3), through the loader.
+fn random_disk_world(n: usize, seed: u64) -> Result<World<2>, CliError> {
     let radius = 10.0;
     let sw =
         natmo::nav::sphere_world::random_disk_world(n, radius, 0.3, seed).ok_or_else(|| {
@@ -368,10 +481,14 @@ fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliErr
             c[0], c[1]
         );
     }
-    let w = match natmo::world::parse(&text, std::path::Path::new("random.toml"))? {
-        AnyWorld::D2(w) => w,
+    match natmo::world::parse(&text, std::path::Path::new("random.toml"))? {
+        AnyWorld::D2(w) => Ok(w),
         AnyWorld::D3(_) => unreachable!("a 2-D world"),
-    };
+    }
+}
+
+fn form_experiment(n: usize, seed: u64, tune: &TuneArgs) -> Result<Value, CliError> {
+    let w = random_disk_world(n, seed)?;
     let t = certify::tune(&w, &tune.options(2)?, &mut |_| {});
     let pts = natmo::sim::random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 4000, seed, 0.0);
     let median = |f: natmo::nav::Form| {
