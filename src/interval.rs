@@ -287,6 +287,43 @@ impl Interval {
     pub fn recip(self) -> Self {
         Self::ONE / self
     }
+
+    /// `cos x`: the ends' values, widened by [`LIBM_ULPS`], and ±1 wherever an extremum
+    /// `kπ` may lie in the interval (decided with a margin, so an extremum is never missed).
+    pub fn cos(self) -> Self {
+        self.trig(0.0, f64::cos)
+    }
+
+    /// `sin x`, as [`Interval::cos`] with the extrema at `π/2 + kπ`.
+    pub fn sin(self) -> Self {
+        self.trig(std::f64::consts::FRAC_PI_2, f64::sin)
+    }
+
+    /// A cosine-like function `f` with maxima at `shift + 2kπ` and minima at
+    /// `shift + π + 2kπ`.
+    fn trig(self, shift: f64, f: fn(f64) -> f64) -> Self {
+        use std::f64::consts::{PI, TAU};
+        if !(self.lo.is_finite() && self.hi.is_finite()) || self.hi - self.lo >= TAU {
+            return Interval::new(-1.0, 1.0);
+        }
+        let (a, b) = (f(self.lo), f(self.hi));
+        let mut lo = down(a.min(b), LIBM_ULPS);
+        let mut hi = up(a.max(b), LIBM_ULPS);
+        // Extremum positions relative to the interval, with a margin for π's rounding.
+        let margin = 1e-9;
+        let hit = |centre: f64| {
+            let k0 = ((self.lo - centre) / TAU - margin).ceil();
+            let k1 = ((self.hi - centre) / TAU + margin).floor();
+            k0 <= k1
+        };
+        if hit(shift) {
+            hi = 1.0;
+        }
+        if hit(shift + PI) {
+            lo = -1.0;
+        }
+        Interval::new(lo.max(-1.0), hi.min(1.0))
+    }
 }
 
 impl Add for Interval {
@@ -534,6 +571,8 @@ mod tests {
                 prop_assert!(a.powf(n as f64).contains(x.powf(n as f64)), "{a:?}^{n} at {x}");
             }
             prop_assert!(Base::logistic(a).contains(crate::scalar::logistic(x)));
+            prop_assert!(a.cos().contains(x.cos()), "cos {a:?} at {x}");
+            prop_assert!(a.sin().contains(x.sin()), "sin {a:?} at {x}");
             prop_assert!(Base::softplus(a).contains(crate::scalar::softplus(x)));
         }
     }

@@ -38,9 +38,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::Implicit;
 use crate::interval::Interval;
 use crate::nav::census::euler_characteristic;
-use crate::nav::{Nav, SphereWorld};
+use crate::nav::{Nav, PurgingMap, SphereWorld, Switches};
 use crate::scalar::{Jet1, Jet2};
 
 /// How far the proof may go.
@@ -141,6 +142,10 @@ pub struct Proof {
     pub boxes_per_s: f64,
     /// Whether `β(q_d) > 0` was proved.
     pub destination_free: bool,
+    /// Star worlds with compact switches: the proof that the star-to-sphere map is a
+    /// diffeomorphism (`null` otherwise).
+    #[serde(default)]
+    pub map: Option<MapProof>,
     /// What the proof could not establish, one line each (empty when proved).
     pub violations: Vec<String>,
 }
@@ -533,6 +538,7 @@ pub fn prove_sphere_world<const D: usize>(
         elapsed_s,
         boxes_per_s: boxes as f64 / elapsed_s.max(1e-9),
         destination_free: dest_free,
+        map: None,
         violations,
     }
 }
@@ -551,15 +557,264 @@ pub fn prove<const D: usize>(
         Nav::Star(s) => {
             let mut p = prove_sphere_world(&s.model, opts, progress);
             p.subject = "model_sphere_world".into();
-            p.unproved.push(
-                "the star-to-sphere map h is checked on samples only (no interval enclosure of \
-                 the star shapes' obstacle functions yet), so the critical points of φ ∘ h are \
-                 those of the model world only if the sampled diffeomorphism check is right"
-                    .into(),
-            );
+            match &s.map.switches {
+                Switches::Compact { eps } if s.map.leaves.is_empty() => {
+                    let m = prove_compact_map(&s.map, eps, opts);
+                    match m.violations.first() {
+                        None => p.subject = "star_world".into(),
+                        Some(v) => p.unproved.push(format!("the star-to-sphere map h: {v}")),
+                    }
+                    p.map = Some(m);
+                }
+                Switches::Compact { .. } => p.unproved.push(
+                    "the star-to-sphere map h: the leaf purges of compound obstacles are \
+                     checked on samples only"
+                        .into(),
+                ),
+                Switches::Analytic { .. } => p.unproved.push(format!(
+                    "the star-to-sphere map h: transform {} is checked on samples only (the \
+                     proof covers transform = \"compact\")",
+                    s.map.switches.transform().name()
+                )),
+            }
             p
         }
     }
+}
+
+/// The proof that a compact star-to-sphere map is a diffeomorphism of the closed free space
+/// onto the model's (`docs/theory.md`, "The proved certificate"): along every direction of
+/// every switched boundary the ray map is increasing with a proved slope and reaches the
+/// model sphere, the sets `{β_j ≤ ε_j}` (each obstacle with its collar, the workspace's
+/// outside with its collar) are pairwise disjoint, and the destination lies in none.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapProof {
+    /// Per boundary (workspace first): the proved lower bound of the ray map's slope
+    /// `∂g/∂t` over its collar (`null` for a boundary without a switch).
+    pub slope_bounds: Vec<Option<f64>>,
+    /// A lower bound of `det Dh` over the closed free space, from the proved bounds
+    /// (rounded to nearest: `m^{D−1} ∂g/∂t` with both factors proved).
+    pub det_bound: f64,
+    /// Direction boxes examined (every switched boundary).
+    pub direction_boxes: usize,
+    /// Boxes of the collar-disjointness check.
+    pub collar_boxes: usize,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+    /// What could not be proved, one line each (empty when proved).
+    pub violations: Vec<String>,
+}
+
+/// Along every direction of boundary `j`: the ray map's slope bound and `r̂`'s range, or why
+/// not (see [`MapProof`]). Directions are covered by boxes of `[−1, 1]^D` that meet the unit
+/// sphere, bisected until each is decided.
+fn ray_bound<const D: usize>(
+    imp: &Implicit<D>,
+    rho: f64,
+    eps: f64,
+    workspace: bool,
+    opts: &ProofOptions,
+    t0: Instant,
+) -> Result<(f64, f64, Interval, usize), String> {
+    let mut frontier = vec![[Interval::new(-1.0, 1.0); D]];
+    let mut boxes = 0usize;
+    let mut slope = f64::INFINITY;
+    let mut m_min = f64::INFINITY;
+    let mut range: Option<Interval> = None;
+    let e = Interval::point(eps);
+    while let Some(u) = frontier.pop() {
+        boxes += 1;
+        if boxes > opts.max_boxes {
+            return Err(format!(
+                "the direction box budget ({}) ran out",
+                opts.max_boxes
+            ));
+        }
+        if boxes.is_multiple_of(4096) && t0.elapsed().as_secs_f64() > opts.time_limit_s {
+            return Err(format!("the time limit ({} s) ran out", opts.time_limit_s));
+        }
+        let n2 = crate::scalar::vec::norm2(&u);
+        if n2.hi < 1.0 || n2.lo > 1.0 {
+            continue;
+        }
+        let r = imp.radius_enclosure(&u);
+        let ratio = Interval::point(rho) / r;
+        let decided = if !(r.lo > 0.0 && r.hi.is_finite()) {
+            None
+        } else if workspace {
+            // a = 1 − ρ₀/r̂ should be ≤ 0; where it is not, m ≥ ρ₀/r̂ and the last term of
+            // ∂g/∂t is ≥ −4a/ε₀ (s₀² ≤ 1, |ζ′| ≤ 2).
+            let m = ratio.lo.min(1.0);
+            let a = (Interval::ONE - ratio).hi.max(0.0);
+            let b = Interval::point(m) - Interval::point(4.0 * a) / e;
+            let onto = Interval::point(rho) - (Interval::ONE - e).sqrt() * r;
+            (b.lo > 0.0 && onto.lo > 0.0).then_some((b.lo, m))
+        } else {
+            // a = 1 − ρ/r̂ should be ≥ 0; where it is not, m ≥ 1 and the last term is
+            // ≥ −4|a|(1 + ε)/ε (s² < 1 + ε).
+            let m = ratio.lo.min(1.0);
+            let a = (ratio - 1.0).hi.max(0.0);
+            let b = Interval::point(m) - Interval::point(4.0 * a) * (e + 1.0) / e;
+            let onto = (e + 1.0).sqrt() * r - rho;
+            (b.lo > 0.0 && onto.lo > 0.0).then_some((b.lo, m))
+        };
+        match decided {
+            Some((b, m)) => {
+                slope = slope.min(b);
+                m_min = m_min.min(m);
+                range = Some(range.map_or(r, |x| x.hull(r)));
+            }
+            None => {
+                if u.iter().all(|v| v.hi - v.lo < 1e-9) {
+                    let c: Vec<String> = u.iter().map(|v| format!("{:.4}", v.mid())).collect();
+                    return Err(format!(
+                        "along direction ({}) r̂ lies in [{:.6}, {:.6}] against the model radius \
+                         {rho}: no positive slope bound (collar width {eps})",
+                        c.join(", "),
+                        r.lo,
+                        r.hi
+                    ));
+                }
+                frontier.extend(bisect(&u));
+            }
+        }
+    }
+    Ok((slope, m_min, range.unwrap_or(Interval::ENTIRE), boxes))
+}
+
+/// Prove a compact star-to-sphere map a diffeomorphism (see [`MapProof`]).
+pub fn prove_compact_map<const D: usize>(
+    map: &PurgingMap<D>,
+    eps: &[f64],
+    opts: &ProofOptions,
+) -> MapProof {
+    let t0 = Instant::now();
+    let m = map.boundaries();
+    let mut out = MapProof {
+        slope_bounds: vec![None; m],
+        det_bound: 1.0,
+        direction_boxes: 0,
+        collar_boxes: 0,
+        elapsed_s: 0.0,
+        violations: Vec::new(),
+    };
+    let name = |j: usize| {
+        if j == 0 {
+            "the workspace".to_string()
+        } else {
+            format!("obstacle {}", j - 1)
+        }
+    };
+    // r̂'s proved range per boundary, for the disjointness check's quick exclusions.
+    let mut ranges = vec![Interval::ENTIRE; m];
+    for j in 0..m {
+        let (imp, rho) = map.boundary(j);
+        if let Implicit::Ball { radius, .. } = imp {
+            ranges[j] = Interval::point(*radius);
+        }
+        if map.is_fixed(j) {
+            continue;
+        }
+        let e = eps.get(j).copied().unwrap_or(0.0);
+        if !(e > 0.0 && (j > 0 || e < 1.0)) {
+            out.violations.push(format!(
+                "{}: collar width {e} (a switched boundary needs 0 < ε{})",
+                name(j),
+                if j == 0 { " < 1" } else { "" }
+            ));
+            continue;
+        }
+        match ray_bound(imp, rho, e, j == 0, opts, t0) {
+            Ok((b, mm, r, n)) => {
+                // det Dh = m^{D−1} ∂g/∂t on the collar.
+                out.slope_bounds[j] = Some(b);
+                out.det_bound = out.det_bound.min(mm.powi(D as i32 - 1) * b);
+                out.direction_boxes += n;
+                ranges[j] = r;
+            }
+            Err(v) => out.violations.push(format!("{}: {v}", name(j))),
+        }
+    }
+    if !out.violations.is_empty() {
+        out.elapsed_s = t0.elapsed().as_secs_f64();
+        return out;
+    }
+    let width = |j: usize| if map.is_fixed(j) { 0.0 } else { eps[j] };
+    // The destination lies in no closed collar (nor obstacle).
+    let qd = map.destination.map(Interval::point);
+    for j in 0..m {
+        let b = map_beta(map, j, &qd);
+        if !(b.lo > width(j)) {
+            out.violations.push(format!(
+                "the destination is not provably outside the closed collar of {} (β = [{:.3e}, \
+                 {:.3e}], ε = {})",
+                name(j),
+                b.lo,
+                b.hi,
+                width(j)
+            ));
+        }
+    }
+    // The sets {β_j ≤ ε_j} are pairwise disjoint: no box meets two of them.
+    let c0 = map.boundary(0).0.center();
+    let big = ranges[0].hi * 1.0001;
+    let root: Bx<D> = std::array::from_fn(|i| Interval::new(c0[i] - big, c0[i] + big));
+    let mut frontier = vec![root];
+    let tiny = 1e-9 * big;
+    while let Some(x) = frontier.pop() {
+        out.collar_boxes += 1;
+        if out.collar_boxes > opts.max_boxes {
+            out.violations.push(format!(
+                "the collar check's box budget ({}) ran out",
+                opts.max_boxes
+            ));
+            break;
+        }
+        if out.collar_boxes.is_multiple_of(4096) && t0.elapsed().as_secs_f64() > opts.time_limit_s {
+            out.violations.push(format!(
+                "the collar check ran out of time ({} s)",
+                opts.time_limit_s
+            ));
+            break;
+        }
+        let mut near = Vec::new();
+        for j in 0..m {
+            let c = map.boundary(j).0.center();
+            let t2 =
+                crate::scalar::vec::norm2(&std::array::from_fn::<Interval, D, _>(|i| x[i] - c[i]));
+            let w = width(j);
+            // Quick exclusions from r̂'s range: β_j = t²/r̂² − 1 (obstacle), 1 − t²/r̂² (workspace).
+            let clear = if j == 0 {
+                (t2 / ranges[0].sqr()).hi < 1.0 - w
+            } else {
+                (t2 / ranges[j].sqr()).lo > 1.0 + w
+            };
+            if !clear && map_beta(map, j, &x).lo <= w {
+                near.push(j);
+            }
+        }
+        if near.len() <= 1 {
+            continue;
+        }
+        if x.iter().all(|v| v.hi - v.lo < tiny) {
+            out.violations.push(format!(
+                "the collars of {} and {} are not provably disjoint near [{}]",
+                name(near[0]),
+                name(near[1]),
+                fmt_corners(&corners(&x).0, &corners(&x).1)
+            ));
+            break;
+        }
+        frontier.extend(bisect(&x));
+    }
+    out.elapsed_s = t0.elapsed().as_secs_f64();
+    out
+}
+
+/// `β_j` of the map enclosed over a box (`j = 0` the workspace, positive inside).
+fn map_beta<const D: usize>(map: &PurgingMap<D>, j: usize, x: &Bx<D>) -> Interval {
+    let b = map.boundary(j).0.beta_enclosure(x);
+    if j == 0 { -b } else { b }
 }
 
 /// Whether a service proves the worlds it serves (`natmo serve --prove`, `--require-proof`).
@@ -659,7 +914,66 @@ mod tests {
         Ok(())
     }
 
+    fn shapes2() -> Vec<Implicit<2>> {
+        vec![
+            Implicit::Trig {
+                center: [0.5, -0.2],
+                cos: vec![2.0, 0.3, -0.2, 0.05, 0.02],
+                sin: vec![0.0, -0.1, 0.15, -0.04, 0.01],
+            },
+            Implicit::Quadric {
+                center: [0.1, 0.3],
+                a: [[0.5, 0.1], [0.1, 0.8]],
+            },
+            Implicit::Superquadric {
+                center: [-0.3, 0.2],
+                axes: [[0.8, 0.6], [-0.6, 0.8]],
+                semi: [1.5, 0.7],
+                p: 6,
+            },
+            Implicit::Ball {
+                center: [0.0, 1.0],
+                radius: 0.7,
+            },
+        ]
+    }
+
     proptest! {
+        /// The shapes' interval evaluations (used by the proof of the star-to-sphere map)
+        /// enclose their point values: `β` at a random point of a random box, and `r̂` along
+        /// a random direction of a random direction box.
+        #[test]
+        fn shape_enclosures_hold_the_point_values(
+            c in proptest::array::uniform2(-4.0f64..4.0),
+            half in proptest::array::uniform2(1e-6f64..0.5),
+            t in proptest::array::uniform2(0.0f64..=1.0),
+            coeffs in proptest::collection::vec(-0.1f64..0.1, 9),
+            v in proptest::array::uniform3(-1.0f64..1.0),
+        ) {
+            let x: [Interval; 2] = std::array::from_fn(|i| Interval::new(c[i] - half[i], c[i] + half[i]));
+            let q: [f64; 2] = std::array::from_fn(|i| x[i].lo + (x[i].hi - x[i].lo) * t[i]);
+            for s in shapes2() {
+                let b = s.beta_enclosure(&x);
+                prop_assert!(b.contains(s.beta(&q)), "{s:?}: {b:?} misses {}", s.beta(&q));
+                let d: [f64; 2] = std::array::from_fn(|i| q[i] - s.center()[i]);
+                let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let dx: [Interval; 2] = std::array::from_fn(|i| x[i] - s.center()[i]);
+                let r = s.radius_enclosure(&dx);
+                let rv = s.radius(&[d[0] / n, d[1] / n]);
+                prop_assert!(r.contains(rv), "{s:?}: r {r:?} misses {rv}");
+            }
+            // A fitted 3-D radial function of degree 2 along a direction box.
+            let mut cs = vec![1.5];
+            cs.extend(coeffs.iter().take(8));
+            let radial = crate::geometry::implicit::RadialFn::<3>::new(2, cs);
+            let s3 = Implicit::Radial { center: [0.0; 3], radial };
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-3);
+            let u: [f64; 3] = std::array::from_fn(|i| v[i] / n);
+            let ub: [Interval; 3] = std::array::from_fn(|i| Interval::new(u[i] - half[0], u[i] + half[1]));
+            let r = s3.radius_enclosure(&ub);
+            prop_assert!(r.contains(s3.radius(&u)), "radial: {r:?} misses {}", s3.radius(&u));
+        }
+
         /// The interval jets enclose the point jets: at a random point of a random box, the
         /// plain value, gradient and Hessian of β_i, γ, L and φ lie in the box's enclosures.
         #[test]

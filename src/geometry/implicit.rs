@@ -1,6 +1,7 @@
 //! Implicit functions of star-shaped boundaries (see the module documentation of
 //! [`crate::geometry`]).
 
+use crate::interval::Interval;
 use crate::scalar::{Scalar, vec};
 
 /// A smooth positive function on unit directions, `r̂(u) = Σ_α c_α u^α`, summed over the
@@ -346,6 +347,86 @@ impl<const D: usize> Implicit<D> {
         }
     }
 
+    /// `β` enclosed over the box `x` (values only, no derivatives): the interval evaluation
+    /// behind the proof of the star-to-sphere map ([`crate::certify::prove`]). Every variant
+    /// is of the form `‖q − c‖²/r̂(u)² − 1`; the ball's `r²` is enclosed rather than rounded.
+    /// A box holding the centre gives the whole line (the direction is undefined there).
+    pub fn beta_enclosure(&self, x: &[Interval; D]) -> Interval {
+        let d: [Interval; D] = std::array::from_fn(|i| x[i] - self.center()[i]);
+        let n2 = vec::norm2(&d);
+        match self {
+            Implicit::Ball { radius, .. } => n2 / Interval::point(*radius).sqr() - 1.0,
+            // Arithmetic only: the generic evaluation is an enclosure.
+            Implicit::Quadric { .. } => self.beta(x),
+            _ => n2 / self.radius_enclosure(&d).sqr() - 1.0,
+        }
+    }
+
+    /// `r̂` enclosed over every direction of the offsets in the box `d` (which need not be
+    /// unit vectors: each offset stands for its direction). A box holding 0 gives the whole
+    /// line, except for a ball.
+    pub fn radius_enclosure(&self, d: &[Interval; D]) -> Interval {
+        let n2 = vec::norm2(d);
+        match self {
+            Implicit::Ball { radius, .. } => Interval::point(*radius),
+            Implicit::Quadric { a, .. } => {
+                // r̂(u) = (uᵀAu)^{−1/2} = (‖d‖² / dᵀAd)^{1/2}
+                let mut s = Interval::ZERO;
+                for i in 0..D {
+                    for j in 0..D {
+                        s = s + d[i] * d[j] * a[i][j];
+                    }
+                }
+                (n2 / s).sqrt()
+            }
+            Implicit::Superquadric { axes, semi, p, .. } => {
+                // r̂(u) = (Σ (e_i·u/a_i)^p)^{−1/p}, homogeneous of degree −1 in u.
+                let mut sum = Interval::ZERO;
+                for i in 0..D {
+                    let mut x = Interval::ZERO;
+                    for k in 0..D {
+                        x = x + d[k] * (Interval::point(axes[i][k]) / semi[i]);
+                    }
+                    sum = sum + x.powf(*p as f64);
+                }
+                n2.sqrt() * sum.powf(-1.0 / *p as f64)
+            }
+            Implicit::Trig { cos, sin, .. } => {
+                // Mean-value form in the polar angle: r̂(Θ) ⊂ r̂(θ_m) + r̂′(Θ)(Θ − θ_m), with
+                // Θ the angles of the box (spanned by its corners when it misses the origin).
+                let Some(theta) = angle_range(d[0], d[1]) else {
+                    return Interval::ENTIRE;
+                };
+                let series = |t: Interval, derivative: bool| {
+                    let mut f = if derivative {
+                        Interval::ZERO
+                    } else {
+                        Interval::point(cos[0])
+                    };
+                    for n in 1..cos.len() {
+                        let nt = t * n as f64;
+                        let (c, s) = (nt.cos(), nt.sin());
+                        f = if derivative {
+                            f + (s * -cos[n] + c * sin[n]) * n as f64
+                        } else {
+                            f + c * cos[n] + s * sin[n]
+                        };
+                    }
+                    f
+                };
+                let m = Interval::point(theta.mid());
+                let direct = series(theta, false);
+                let mean_value = series(m, false) + series(theta, true) * (theta - m);
+                direct.intersect(mean_value).unwrap_or(direct)
+            }
+            Implicit::Radial { radial, .. } => {
+                let inv = n2.sqrt().recip();
+                let u: [Interval; D] = std::array::from_fn(|i| d[i] * inv);
+                radial.eval_reference(&u)
+            }
+        }
+    }
+
     /// `r̂(u)` for a unit direction `u`: the distance from the centre to the boundary along `u`.
     pub fn radius(&self, u: &[f64; D]) -> f64 {
         match self {
@@ -371,6 +452,33 @@ impl<const D: usize> Implicit<D> {
             Implicit::Radial { radial, .. } => radial.eval(u),
         }
     }
+}
+
+/// The polar angles of the offsets in the box `x × y`, as an interval (in `(−π, 3π/2]`,
+/// contiguous); `None` when the box holds the origin.
+fn angle_range(x: Interval, y: Interval) -> Option<Interval> {
+    if x.contains(0.0) && y.contains(0.0) {
+        return None;
+    }
+    let corners = [(x.lo, y.lo), (x.lo, y.hi), (x.hi, y.lo), (x.hi, y.hi)];
+    // A box crossing the negative x-axis: measure angles in [0, 2π) so the range is contiguous.
+    let wrap = x.hi < 0.0 && y.lo < 0.0 && y.hi >= 0.0;
+    let angle = |(a, b): (f64, f64)| {
+        let t = b.atan2(a);
+        if wrap && t < 0.0 {
+            t + std::f64::consts::TAU
+        } else {
+            t
+        }
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for c in corners {
+        let t = angle(c);
+        lo = lo.min(t);
+        hi = hi.max(t);
+    }
+    // atan2's error (libm) and the TAU shift: widen by a few ulps of π.
+    Some(Interval::new(lo - 4e-15, hi + 4e-15))
 }
 
 /// `r̂(θ(d))` for the planar offset `d` (only `d[0]`, `d[1]` are read), with derivatives:

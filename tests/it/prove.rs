@@ -142,23 +142,75 @@ fn a_hidden_pocket_minimum_is_caught_by_the_proof_and_not_by_the_census() {
     );
 }
 
-/// A star world: the proof covers its model sphere world (complete, the model census's
-/// counts) and names the star-to-sphere map as unproved, so the certificate stays `sampled`
-/// and the world certified.
+/// A star world with the paper's analytic switches (the bundled default): the proof covers
+/// its model sphere world (complete, the model census's counts) and names the map as
+/// unproved, so the certificate stays `sampled` and the world certified. A compound world
+/// (office) is named the same way.
 #[test]
-fn star_worlds_prove_their_model_world_and_stay_sampled() {
-    let w = planar(&common::root().join("worlds/star_ellipses.toml"));
-    let t = common::tuned(&w);
-    assert!(t.certified());
-    let p = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
-    assert_eq!(p.subject, "model_sphere_world");
-    assert!(p.violations.is_empty(), "{:?}", p.violations);
-    assert_eq!(p.unproved.len(), 1);
-    assert!(!p.proved() && !p.refuted());
-    assert_eq!(p.counts(), t.model_census.as_ref().unwrap().counts());
-    let r = CheckReport::new(&w, &t, 0.0).with_proof(p);
-    assert!(r.certified);
-    assert_eq!(r.certificate, Certificate::Sampled);
+fn analytic_star_worlds_prove_their_model_world_and_stay_sampled() {
+    for name in ["star_ellipses", "office"] {
+        let w = planar(&common::root().join(format!("worlds/{name}.toml")));
+        let t = common::tuned(&w);
+        assert!(t.certified());
+        let p = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
+        assert_eq!(p.subject, "model_sphere_world");
+        assert!(p.violations.is_empty(), "{name}: {:?}", p.violations);
+        assert_eq!(p.unproved.len(), 1);
+        assert!(
+            p.unproved[0].contains("transform analytic"),
+            "{name}: {:?}",
+            p.unproved
+        );
+        assert!(!p.proved() && !p.refuted());
+        assert_eq!(
+            p.counts(),
+            t.model_census.as_ref().unwrap().counts(),
+            "{name}"
+        );
+        let r = CheckReport::new(&w, &t, 0.0).with_proof(p);
+        assert!(r.certified);
+        assert_eq!(r.certificate, Certificate::Sampled);
+    }
+}
+
+/// With compact switches a star world is proved whole: the model world's function, and the
+/// star-to-sphere map a diffeomorphism (ray slopes along every direction of every switched
+/// boundary, disjoint collars, the destination outside them). The proved lower bound of
+/// `det Dh` lies below every sampled determinant.
+#[test]
+fn compact_star_worlds_are_proved_whole() {
+    let dir = std::env::temp_dir().join(format!("natmo-prove-compact-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["star_ellipses", "star_boxes"] {
+        let text =
+            std::fs::read_to_string(common::root().join(format!("worlds/{name}.toml"))).unwrap();
+        assert!(!text.contains("[tuning]"));
+        let f = dir.join(format!("{name}.toml"));
+        std::fs::write(&f, format!("{text}\n[tuning]\ntransform = \"compact\"\n")).unwrap();
+        let (code, r) = check(&f, &["--prove"]);
+        assert_eq!(code, Some(0), "{name}: {:?}", r["violations"]);
+        assert_eq!(
+            r["certificate"], "proved",
+            "{name}: {:?}",
+            r["proof"]["unproved"]
+        );
+        let p = &r["proof"];
+        assert_eq!(p["subject"], "star_world");
+        assert_eq!(p["map"]["violations"].as_array().unwrap().len(), 0);
+        let bound = p["map"]["det_bound"].as_f64().unwrap();
+        let sampled = r["diffeomorphism"]["min_det"].as_f64().unwrap();
+        assert!(
+            bound > 0.0 && bound <= sampled,
+            "{name}: proved {bound}, sampled {sampled}"
+        );
+        eprintln!(
+            "{name} (compact): map proof {:.2} s ({} direction boxes, {} collar boxes), det Dh >= {bound:.3e}",
+            p["map"]["elapsed_s"].as_f64().unwrap(),
+            p["map"]["direction_boxes"],
+            p["map"]["collar_boxes"]
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A 3-D sphere world (four balls in a ball) tuned by the census and proved: every critical
