@@ -346,18 +346,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
         BenchCommand::Bus(b) => return super::bench_bus::run(b),
         BenchCommand::Rrt(b) => return super::bench_rrt::run(b),
         BenchCommand::Eval { worlds, tune } => {
-            let files = if worlds.is_empty() {
-                super::world_files(std::path::Path::new("worlds"))?
-            } else {
-                worlds
-            };
-            let mut rows = Vec::new();
-            for f in files {
-                rows.push(match load_world(&f)? {
-                    AnyWorld::D2(w) => eval_world(&w, &tune)?,
-                    AnyWorld::D3(w) => eval_world(&w, &tune)?,
-                });
-            }
+            let rows = world_rows(worlds, |w| eval_world(w, &tune), |w| eval_world(w, &tune))?;
             json!({"bench": "eval", "worlds": rows})
         }
         BenchCommand::Stress(s) => stress(&s)?,
@@ -375,6 +364,28 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
     };
     println!("{}", serde_json::to_string_pretty(&out).expect("json"));
     Ok(ExitCode::SUCCESS)
+}
+
+/// One row per world file (the given ones, else every world in `worlds/`), planar worlds
+/// through `row2`, spatial ones through `row3`.
+fn world_rows(
+    worlds: Vec<std::path::PathBuf>,
+    row2: impl Fn(&World<2>) -> Result<Value, CliError>,
+    row3: impl Fn(&World<3>) -> Result<Value, CliError>,
+) -> Result<Vec<Value>, CliError> {
+    let files = if worlds.is_empty() {
+        super::world_files(std::path::Path::new("worlds"))?
+    } else {
+        worlds
+    };
+    let mut rows = Vec::new();
+    for f in files {
+        rows.push(match load_world(&f)? {
+            AnyWorld::D2(w) => row2(&w)?,
+            AnyWorld::D3(w) => row3(&w)?,
+        });
+    }
+    Ok(rows)
 }
 
 /// One world of `natmo bench prove`: the census's tuning and the proof, timed.
@@ -429,18 +440,7 @@ fn prove_bench(
     seeds: u64,
     tune: &TuneArgs,
 ) -> Result<Value, CliError> {
-    let files = if worlds.is_empty() {
-        super::world_files(std::path::Path::new("worlds"))?
-    } else {
-        worlds
-    };
-    let mut rows = Vec::new();
-    for f in files {
-        rows.push(match load_world(&f)? {
-            AnyWorld::D2(w) => prove_row(&w, tune)?,
-            AnyWorld::D3(w) => prove_row(&w, tune)?,
-        });
-    }
+    let mut rows = world_rows(worlds, |w| prove_row(w, tune), |w| prove_row(w, tune))?;
     let mut growth = Vec::new();
     for &n in disks {
         let mut times = Vec::new();
