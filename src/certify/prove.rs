@@ -622,22 +622,14 @@ fn ray_bound<const D: usize>(
     let mut m_min = f64::INFINITY;
     let mut range: Option<Interval> = None;
     let e = Interval::point(eps);
-    while let Some(u) = frontier.pop() {
-        boxes += 1;
-        if boxes > opts.max_boxes {
-            return Err(format!(
-                "the direction box budget ({}) ran out",
-                opts.max_boxes
-            ));
-        }
-        if boxes.is_multiple_of(4096) && t0.elapsed().as_secs_f64() > opts.time_limit_s {
-            return Err(format!("the time limit ({} s) ran out", opts.time_limit_s));
-        }
-        let n2 = crate::scalar::vec::norm2(&u);
+    // `None`: the box misses the unit sphere; `Some((r, Some((b, m))))`: decided, with its
+    // slope bound b and m's lower bound; `Some((r, None))`: to split.
+    let classify = |u: &Bx<D>| -> Option<(Interval, Option<(f64, f64)>)> {
+        let n2 = crate::scalar::vec::norm2(u);
         if n2.hi < 1.0 || n2.lo > 1.0 {
-            continue;
+            return None;
         }
-        let r = imp.radius_enclosure(&u);
+        let r = imp.radius_enclosure(u);
         let ratio = Interval::point(rho) / r;
         let decided = if !(r.lo > 0.0 && r.hi.is_finite()) {
             None
@@ -658,26 +650,46 @@ fn ray_bound<const D: usize>(
             let onto = (e + 1.0).sqrt() * r - rho;
             (b.lo > 0.0 && onto.lo > 0.0).then_some((b.lo, m))
         };
-        match decided {
-            Some((b, m)) => {
-                slope = slope.min(b);
-                m_min = m_min.min(m);
-                range = Some(range.map_or(r, |x| x.hull(r)));
-            }
-            None => {
-                if u.iter().all(|v| v.hi - v.lo < 1e-9) {
-                    let c: Vec<String> = u.iter().map(|v| format!("{:.4}", v.mid())).collect();
-                    return Err(format!(
-                        "along direction ({}) r̂ lies in [{:.6}, {:.6}] against the model radius \
-                         {rho}: no positive slope bound (collar width {eps})",
-                        c.join(", "),
-                        r.lo,
-                        r.hi
-                    ));
+        Some((r, decided))
+    };
+    // Level by level, each level's boxes in parallel.
+    while !frontier.is_empty() {
+        boxes += frontier.len();
+        if boxes > opts.max_boxes {
+            return Err(format!(
+                "the direction box budget ({}) ran out",
+                opts.max_boxes
+            ));
+        }
+        if t0.elapsed().as_secs_f64() > opts.time_limit_s {
+            return Err(format!("the time limit ({} s) ran out", opts.time_limit_s));
+        }
+        let outcomes: Vec<_> = frontier.par_iter().map(classify).collect();
+        let mut next = Vec::new();
+        for (u, o) in frontier.iter().zip(outcomes) {
+            match o {
+                None => {}
+                Some((r, Some((b, m)))) => {
+                    slope = slope.min(b);
+                    m_min = m_min.min(m);
+                    range = Some(range.map_or(r, |x| x.hull(r)));
                 }
-                frontier.extend(bisect(&u));
+                Some((r, None)) => {
+                    if u.iter().all(|v| v.hi - v.lo < 1e-9) {
+                        let c: Vec<String> = u.iter().map(|v| format!("{:.4}", v.mid())).collect();
+                        return Err(format!(
+                            "along direction ({}) r̂ lies in [{:.6}, {:.6}] against the model \
+                             radius {rho}: no positive slope bound (collar width {eps})",
+                            c.join(", "),
+                            r.lo,
+                            r.hi
+                        ));
+                    }
+                    next.extend(bisect(u));
+                }
             }
         }
+        frontier = next;
     }
     Ok((slope, m_min, range.unwrap_or(Interval::ENTIRE), boxes))
 }
@@ -761,22 +773,8 @@ pub fn prove_compact_map<const D: usize>(
     let root: Bx<D> = std::array::from_fn(|i| Interval::new(c0[i] - big, c0[i] + big));
     let mut frontier = vec![root];
     let tiny = 1e-9 * big;
-    while let Some(x) = frontier.pop() {
-        out.collar_boxes += 1;
-        if out.collar_boxes > opts.max_boxes {
-            out.violations.push(format!(
-                "the collar check's box budget ({}) ran out",
-                opts.max_boxes
-            ));
-            break;
-        }
-        if out.collar_boxes.is_multiple_of(4096) && t0.elapsed().as_secs_f64() > opts.time_limit_s {
-            out.violations.push(format!(
-                "the collar check ran out of time ({} s)",
-                opts.time_limit_s
-            ));
-            break;
-        }
+    // The boundaries whose set {β_j ≤ ε_j} the box may meet.
+    let near = |x: &Bx<D>| -> Vec<usize> {
         let mut near = Vec::new();
         for j in 0..m {
             let c = map.boundary(j).0.center();
@@ -789,23 +787,46 @@ pub fn prove_compact_map<const D: usize>(
             } else {
                 (t2 / ranges[j].sqr()).lo > 1.0 + w
             };
-            if !clear && map_beta(map, j, &x).lo <= w {
+            if !clear && map_beta(map, j, x).lo <= w {
                 near.push(j);
             }
         }
-        if near.len() <= 1 {
-            continue;
-        }
-        if x.iter().all(|v| v.hi - v.lo < tiny) {
+        near
+    };
+    'levels: while !frontier.is_empty() {
+        out.collar_boxes += frontier.len();
+        if out.collar_boxes > opts.max_boxes {
             out.violations.push(format!(
-                "the collars of {} and {} are not provably disjoint near [{}]",
-                name(near[0]),
-                name(near[1]),
-                fmt_corners(&corners(&x).0, &corners(&x).1)
+                "the collar check's box budget ({}) ran out",
+                opts.max_boxes
             ));
             break;
         }
-        frontier.extend(bisect(&x));
+        if t0.elapsed().as_secs_f64() > opts.time_limit_s {
+            out.violations.push(format!(
+                "the collar check ran out of time ({} s)",
+                opts.time_limit_s
+            ));
+            break;
+        }
+        let outcomes: Vec<Vec<usize>> = frontier.par_iter().map(near).collect();
+        let mut next = Vec::new();
+        for (x, n) in frontier.iter().zip(outcomes) {
+            if n.len() <= 1 {
+                continue;
+            }
+            if x.iter().all(|v| v.hi - v.lo < tiny) {
+                out.violations.push(format!(
+                    "the collars of {} and {} are not provably disjoint near [{}]",
+                    name(n[0]),
+                    name(n[1]),
+                    fmt_corners(&corners(x).0, &corners(x).1)
+                ));
+                break 'levels;
+            }
+            next.extend(bisect(x));
+        }
+        frontier = next;
     }
     out.elapsed_s = t0.elapsed().as_secs_f64();
     out
