@@ -288,8 +288,9 @@ impl CheckReport {
         }
     }
 
-    /// The report with an interval proof's outcome: `certificate` becomes `"proved"` when
-    /// the proof is complete and the census agreed; a proof that *refutes* the function
+    /// The report with an interval proof's outcome: `certificate` becomes `"proved"` (and
+    /// `certified` true, the census's lines marked as overruled) when the proof is complete;
+    /// a proof that *refutes* the function
     /// (a proved spurious minimum or maximum) makes it uncertified, with its reasons first
     /// among the violations. An incomplete proof changes neither.
     pub fn with_proof(mut self, proof: super::prove::Proof) -> Self {
