@@ -9,6 +9,7 @@ pub mod attitude;
 pub mod bus;
 pub mod certify;
 pub mod control;
+pub mod fuzz;
 pub mod geometry;
 pub mod interval;
 pub mod linalg;

@@ -84,6 +84,8 @@ struct Inner {
     queryables: Mutex<Vec<Queryable<()>>>,
     served: AtomicU64,
     failed: AtomicU64,
+    limited: AtomicU64,
+    limiter: crate::service::limit::RateLimiter,
     observer: Option<Arc<dyn QueryObserver>>,
 }
 
@@ -100,6 +102,8 @@ pub struct ServerStats {
     pub served: u64,
     /// Of which errors.
     pub failed: u64,
+    /// Of which refusals by the rate limit.
+    pub limited: u64,
 }
 
 /// Replies carry the instance that answered as their attachment.
@@ -144,6 +148,16 @@ impl Inner {
         {
             return;
         }
+        let client = query
+            .attachment()
+            .and_then(|a| a.try_to_string().ok().map(|s| s.into_owned()));
+        if let Err(e) = self.limiter.admit(client.as_deref(), &key, t0) {
+            self.served.fetch_add(1, Ordering::Relaxed);
+            self.failed.fetch_add(1, Ordering::Relaxed);
+            self.limited.fetch_add(1, Ordering::Relaxed);
+            reply(&query, &Err(e), &self.instance);
+            return;
+        }
         let payload = query
             .payload()
             .map(|p| p.to_bytes().into_owned())
@@ -170,9 +184,7 @@ impl Inner {
             }
             if let Some(o) = &me.observer {
                 o.observe(QueryEvent {
-                    client: query
-                        .attachment()
-                        .and_then(|a| a.try_to_string().ok().map(|s| s.into_owned())),
+                    client,
                     key,
                     payload,
                     failed: h.reply.is_err(),
@@ -254,6 +266,7 @@ impl Inner {
         match a {
             Added::World(n) => self.declare_world(n),
             Added::Robot(n) => self.declare_robot(n),
+            Added::Satellite(n) => self.declare_satellite(n),
         }
     }
 }
@@ -298,6 +311,8 @@ impl Server {
             queryables: Mutex::new(Vec::new()),
             served: AtomicU64::new(0),
             failed: AtomicU64::new(0),
+            limited: AtomicU64::new(0),
+            limiter: crate::service::limit::RateLimiter::new(catalog.options().rate_limit),
             observer,
         });
         let (worlds, robots, satellites) = catalog.names();
@@ -359,6 +374,20 @@ impl Server {
         })
     }
 
+    /// A function that declares the keys of something added to the catalog after start
+    /// (a file of the watched folders, see [`crate::service::watch`]); it does nothing once
+    /// the server is closed.
+    pub fn declarer(&self) -> impl Fn(&Added) + Send + Sync + 'static {
+        let me = Arc::downgrade(&self.inner);
+        move |a: &Added| {
+            if let Some(me) = me.upgrade()
+                && let Err(e) = me.declare_added(a)
+            {
+                tracing::warn!("{e}");
+            }
+        }
+    }
+
     /// This instance's id (the Zenoh session id).
     pub fn instance(&self) -> &str {
         &self.inner.instance
@@ -379,6 +408,7 @@ impl Server {
         ServerStats {
             served: self.inner.served.load(Ordering::Relaxed),
             failed: self.inner.failed.load(Ordering::Relaxed),
+            limited: self.inner.limited.load(Ordering::Relaxed),
         }
     }
 

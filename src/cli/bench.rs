@@ -44,6 +44,9 @@ pub enum BenchCommand {
     /// The service over Zenoh, side by side with a raw Zenoh echo: round trip, throughput,
     /// a 1000-request batch, memory and start-up.
     Bus(super::bench_bus::BusBenchArgs),
+    /// A soak: 16 clients of mixed keys against a `natmo serve` for 10 minutes; every reply
+    /// checked (no lost or mismatched reply), p99 latency and resident memory every 10 s.
+    Soak(super::bench_soak::SoakArgs),
     /// rrt_connect on OMPL's 70-circle world and queries, side by side with OMPL's RRTConnect
     /// (the program scripts/build-ompl-bench.sh builds): solve times, successes, path lengths.
     Rrt(super::bench_rrt::RrtBenchArgs),
@@ -344,6 +347,7 @@ fn eval_world<const D: usize>(w: &World<D>, tune: &TuneArgs) -> Result<Value, Cl
 pub fn run(a: BenchArgs) -> Result<ExitCode, CliError> {
     let out = match a.what {
         BenchCommand::Bus(b) => return super::bench_bus::run(b),
+        BenchCommand::Soak(b) => return super::bench_soak::run(b),
         BenchCommand::Rrt(b) => return super::bench_rrt::run(b),
         BenchCommand::Eval { worlds, tune } => {
             let rows = world_rows(worlds, |w| eval_world(w, &tune), |w| eval_world(w, &tune))?;

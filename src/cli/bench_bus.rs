@@ -43,10 +43,10 @@ pub struct BusBenchArgs {
 }
 
 /// A `natmo serve` child, killed on drop.
-struct Serve {
-    child: Child,
-    endpoint: String,
-    startup_s: f64,
+pub(super) struct Serve {
+    pub(super) child: Child,
+    pub(super) endpoint: String,
+    pub(super) startup_s: f64,
 }
 
 impl Drop for Serve {
@@ -64,7 +64,7 @@ fn free_port() -> Result<u16, CliError> {
 }
 
 /// Stop a serve with SIGTERM (it flushes its Rerun recording), killing it after 30 s.
-fn stop(mut s: Serve) {
+pub(super) fn stop(mut s: Serve) {
     let _ = Command::new("kill")
         .args(["-TERM", &s.child.id().to_string()])
         .status();
@@ -74,7 +74,7 @@ fn stop(mut s: Serve) {
     }
 }
 
-fn spawn_serve(
+pub(super) fn spawn_serve(
     worlds: &Path,
     robots: &Path,
     cache: &Path,
@@ -84,7 +84,7 @@ fn spawn_serve(
     let exe = std::env::current_exe().map_err(|e| CliError::usage(e.to_string()))?;
     let t0 = Instant::now();
     let mut child = Command::new(exe)
-        .args(["serve", "--echo", "--listen", &endpoint, "--cache"])
+        .args(["serve", "--echo", "--rate-limit", "0", "--listen", &endpoint, "--cache"])
         .arg(cache)
         .arg("--worlds")
         .arg(worlds)
@@ -115,7 +115,7 @@ fn spawn_serve(
     Ok(serve)
 }
 
-fn rss_mb(pid: u32) -> Option<f64> {
+pub(super) fn rss_mb(pid: u32) -> Option<f64> {
     let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     let kb: f64 = s
         .lines()

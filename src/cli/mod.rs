@@ -5,6 +5,7 @@ mod attitude;
 mod bench;
 mod bench_bus;
 mod bench_rrt;
+mod bench_soak;
 mod check;
 mod cspace;
 mod dashboards;

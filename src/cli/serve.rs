@@ -91,6 +91,16 @@ pub struct ServeArgs {
     /// --prove; star worlds stay "sampled" and are not served).
     #[arg(long)]
     pub require_proof: bool,
+    /// Requests per second each client may send (a client is the name it gives, see
+    /// `Client::with_name`; unnamed clients share one budget per key); over it, requests are
+    /// answered with a bad_request naming the limit. 0: no limit.
+    #[arg(long, value_name = "N", default_value_t = natmo::service::limit::DEFAULT_RATE)]
+    pub rate_limit: f64,
+    /// Seconds between two looks at the --worlds and --robots folders: an edited or new
+    /// file is re-validated and re-certified in the background and served once it
+    /// passes; a broken edit keeps the previous version served (0: do not watch).
+    #[arg(long, value_name = "SECONDS", default_value_t = 1.0)]
+    pub watch_interval: f64,
     /// Also serve a raw Zenoh echo on natmo/bench/echo (for `natmo bench bus`).
     #[arg(long, hide = true)]
     pub echo: bool,
@@ -150,6 +160,18 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
             )));
         }
     }
+    if !(a.watch_interval.is_finite() && a.watch_interval >= 0.0) {
+        return Err(CliError::usage(format!(
+            "--watch-interval {}: must be a number of seconds >= 0",
+            a.watch_interval
+        )));
+    }
+    if !(a.rate_limit.is_finite() && a.rate_limit >= 0.0) {
+        return Err(CliError::usage(format!(
+            "--rate-limit {}: must be a number of requests per second >= 0 (0: no limit)",
+            a.rate_limit
+        )));
+    }
     let cache = if a.no_cache {
         CertCache::new(None)
     } else {
@@ -161,6 +183,7 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         .resolve(&[natmo::bus::DEFAULT_ENDPOINT])
         .map_err(|e| CliError::usage(e.0))?;
     let mut opts = catalog_options(&a.tune, cache, a.allow_load)?;
+    opts.rate_limit = a.rate_limit;
     opts.proof = if a.require_proof {
         natmo::certify::prove::ProofPolicy::Require
     } else if a.prove {
@@ -170,6 +193,8 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
     };
     let catalog = Arc::new(Catalog::new(opts));
     let t0 = std::time::Instant::now();
+    // Before loading, so that an edit made while the folders load is seen.
+    let snapshot = natmo::service::watch::Snapshot::take(&a.worlds, &a.robots);
     let report = catalog.load_folders(&a.worlds, &a.robots, &|l| tracing::info!("{l}"));
     for s in &report.skipped {
         eprintln!("natmo: skipped: {s}");
@@ -201,14 +226,37 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
     let rt = runtime()?;
     rt.block_on(async move {
-        let server = Server::start_observed(catalog, config, a.echo, observer)
+        let server = Server::start_observed(catalog.clone(), config, a.echo, observer)
             .await
             .map_err(|e| CliError::usage(e.0))?;
+        let watcher = if a.watch_interval > 0.0 {
+            let declare = server.declarer();
+            let w = natmo::service::watch::Watcher::start(
+                catalog,
+                a.worlds.clone(),
+                a.robots.clone(),
+                std::time::Duration::from_secs_f64(a.watch_interval),
+                snapshot,
+                move |r| {
+                    eprintln!("natmo: {r}");
+                    if let natmo::service::watch::Reload::Served { added, .. } = r {
+                        declare(added);
+                    }
+                },
+            )
+            .map_err(|e| CliError::usage(format!("cannot watch the folders: {e}")))?;
+            Some(w)
+        } else {
+            None
+        };
         eprintln!(
             "natmo: serving on {endpoints} (instance {})",
             server.instance()
         );
         shutdown_signal().await;
+        if let Some(w) = watcher {
+            w.stop();
+        }
         eprintln!(
             "natmo: shutting down ({} replies sent)",
             server.stats().served

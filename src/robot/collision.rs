@@ -57,26 +57,25 @@ pub fn to_pose(iso: &Isometry3<f64>) -> Pose {
 fn load_mesh(path: &Path, scale: [f64; 3], mode: MeshMode) -> Result<SharedShape, String> {
     let bytes =
         std::fs::read(path).map_err(|e| format!("cannot read mesh {}: {e}", path.display()))?;
-    let loaded =
-        std::panic::catch_unwind(|| mesh_loader::Loader::default().load_from_slice(&bytes, path));
-    let scene = match loaded {
-        Ok(Ok(s)) => s,
-        _ => return Err(format!("cannot parse mesh {}", path.display())),
-    };
-    let mut v: Vec<Vector> = Vec::new();
-    let mut tri: Vec<[u32; 3]> = Vec::new();
-    for m in &scene.meshes {
-        let base = v.len() as u32;
-        v.extend(m.vertices.iter().map(|p| {
-            Vector::new(
-                p[0] as f64 * scale[0],
-                p[1] as f64 * scale[1],
-                p[2] as f64 * scale[2],
-            )
-        }));
-        tri.extend(m.faces.iter().map(|f| f.map(|i| i.saturating_add(base))));
-    }
-    if tri.is_empty() || v.iter().any(|p| !p.is_finite()) {
+    mesh_shape(&bytes, path, scale, mode)
+}
+
+/// A link's collision shape from a mesh file's bytes (`path` names it and gives the format
+/// by its extension): its convex hull or its triangles, scaled.
+pub fn mesh_shape(
+    bytes: &[u8],
+    path: &Path,
+    scale: [f64; 3],
+    mode: MeshMode,
+) -> Result<SharedShape, String> {
+    let (vertices, tri) = crate::world::build::mesh_triangles(bytes, path, &|p: &Path| {
+        std::fs::read(p)
+    })?;
+    let v: Vec<Vector> = vertices
+        .iter()
+        .map(|p| Vector::new(p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]))
+        .collect();
+    if v.iter().any(|p| !p.is_finite()) {
         return Err(format!("mesh {} has no usable triangles", path.display()));
     }
     match mode {

@@ -122,6 +122,10 @@ pub struct InfoReply {
     /// Files found at start-up that are not served, one line each.
     #[serde(default)]
     pub skipped: Vec<String>,
+    /// Edits of the watched folders that are not served (the previous version of the file,
+    /// if any, still is), one line each, until the file loads again.
+    #[serde(default)]
+    pub reload_errors: Vec<String>,
 }
 
 /// How a catalog tunes, caches and limits.
@@ -139,6 +143,9 @@ pub struct CatalogOptions {
     pub cache: CertCache,
     /// Whether worlds are proved before they are served (`--prove`, `--require-proof`).
     pub proof: crate::certify::prove::ProofPolicy,
+    /// Requests per second per client the transport admits (`--rate-limit`; 0: no limit;
+    /// see [`super::limit`]).
+    pub rate_limit: f64,
 }
 
 impl Default for CatalogOptions {
@@ -152,6 +159,7 @@ impl Default for CatalogOptions {
             allow_load: false,
             cache: CertCache::default(),
             proof: Default::default(),
+            rate_limit: super::limit::DEFAULT_RATE,
         }
     }
 }
@@ -176,6 +184,18 @@ pub enum Added {
     World(String),
     /// An arm.
     Robot(String),
+    /// A satellite.
+    Satellite(String),
+}
+
+impl std::fmt::Display for Added {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Added::World(n) => write!(f, "world \"{n}\""),
+            Added::Robot(n) => write!(f, "robot \"{n}\""),
+            Added::Satellite(n) => write!(f, "satellite \"{n}\""),
+        }
+    }
 }
 
 /// The answer to one request.
@@ -194,6 +214,7 @@ pub struct Catalog {
     arms: RwLock<BTreeMap<String, Arc<ArmEntry>>>,
     satellites: RwLock<BTreeMap<String, Arc<crate::attitude::Satellite>>>,
     skipped: RwLock<Vec<String>>,
+    reload_errors: RwLock<BTreeMap<PathBuf, String>>,
     /// One load at a time: two loads of the same name never race.
     loading: Mutex<()>,
 }
@@ -254,6 +275,7 @@ impl Catalog {
             arms: RwLock::default(),
             satellites: RwLock::default(),
             skipped: RwLock::default(),
+            reload_errors: RwLock::default(),
             loading: Mutex::new(()),
         }
     }
@@ -389,6 +411,75 @@ impl Catalog {
         report
     }
 
+    /// Load one file of the watched folders again (`world`: a world file, else a robot
+    /// folder's `.urdf`, `.arm.toml` or `.satellite.toml`) and serve it in place of its
+    /// previous version, only if it loads (see [`super::watch`]).
+    pub fn reload_file(&self, file: &Path, world: bool) -> super::watch::Reload {
+        use super::watch::Reload;
+        let t0 = std::time::Instant::now();
+        let result: Result<Added, String> = (|| {
+            let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            if world {
+                let text = std::fs::read_to_string(file)
+                    .map_err(|e| format!("{}: cannot read: {e}", file.display()))?;
+                let w = crate::world::parse(&text, file).map_err(|e| e.to_string())?;
+                let svc = self
+                    .certify_and_serve(w, &text)
+                    .map_err(|e| format!("{}: {}", file.display(), e.error))?;
+                Ok(Added::World(svc.name().to_string()))
+            } else if name.ends_with(".satellite.toml") {
+                let s = crate::attitude::load(file).map_err(|e| e.to_string())?;
+                let n = s.name.clone();
+                self.insert_satellite(s);
+                Ok(Added::Satellite(n))
+            } else {
+                let urdf = if let Some(stem) = name.strip_suffix(".arm.toml") {
+                    file.with_file_name(format!("{stem}.urdf"))
+                } else {
+                    file.to_path_buf()
+                };
+                if !urdf.is_file() {
+                    return Err(format!(
+                        "{}: no {} beside it to load",
+                        file.display(),
+                        urdf.display()
+                    ));
+                }
+                let e = load_arm(&urdf)?;
+                let n = stem(&urdf, ".urdf");
+                self.insert_arm(&n, e);
+                Ok(Added::Robot(n))
+            }
+        })();
+        match result {
+            Ok(added) => {
+                if let Ok(mut m) = self.reload_errors.write() {
+                    m.remove(file);
+                }
+                let shown = file.display().to_string();
+                if let Ok(mut s) = self.skipped.write() {
+                    s.retain(|l| !l.starts_with(&shown));
+                }
+                Reload::Served {
+                    file: file.to_path_buf(),
+                    added,
+                    seconds: t0.elapsed().as_secs_f64(),
+                }
+            }
+            Err(why) => {
+                let why = ServiceError::bad(why).error;
+                let reason = format!("{why} (the previous version, if any, stays served)");
+                if let Ok(mut m) = self.reload_errors.write() {
+                    m.insert(file.to_path_buf(), reason.clone());
+                }
+                Reload::Rejected {
+                    file: file.to_path_buf(),
+                    reason,
+                }
+            }
+        }
+    }
+
     /// Serve a world (replacing one of the same name).
     pub fn insert_world(&self, svc: AnyService) {
         if let Ok(mut m) = self.worlds.write() {
@@ -454,6 +545,11 @@ impl Catalog {
                 .collect(),
             instance: instance.map(str::to_string),
             skipped: self.skipped.read().map(|s| s.clone()).unwrap_or_default(),
+            reload_errors: self
+                .reload_errors
+                .read()
+                .map(|m| m.values().cloned().collect())
+                .unwrap_or_default(),
         }
     }
 
@@ -635,6 +731,19 @@ impl Catalog {
             AnyWorld::D2(w) => w.name = name.to_string(),
             AnyWorld::D3(w) => w.name = name.to_string(),
         }
+        self.certify_and_serve(world, text)
+    }
+
+    /// Certify a world (or read its certificate from the cache) and serve it under its name,
+    /// replacing the one served under that name in a single step, only once it is certified
+    /// (and proved, under `--require-proof`). An uncertified world is `infeasible` and
+    /// nothing changes. `text` is the world file's text, the cache's key.
+    pub fn certify_and_serve(
+        &self,
+        world: AnyWorld,
+        text: &str,
+    ) -> Result<Arc<AnyService>, ServiceError> {
+        let name = world.name().to_string();
         let _one = self.loading.lock().map_err(poisoned)?;
         let (svc, _) = self.certify_world(world, text);
         if !svc.certified() {
@@ -652,7 +761,7 @@ impl Catalog {
         self.worlds
             .write()
             .map_err(poisoned)?
-            .insert(name.to_string(), svc.clone());
+            .insert(name, svc.clone());
         Ok(svc)
     }
 

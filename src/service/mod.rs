@@ -14,7 +14,9 @@ pub mod arm;
 pub mod attitude;
 pub mod catalog;
 pub mod nav;
+pub mod limit;
 pub mod plan;
+pub mod watch;
 
 pub use catalog::{Added, Catalog, CatalogOptions, Handled, InfoReply, Key, LoadReport};
 

@@ -370,10 +370,37 @@ fn mesh(m: &MeshSpec, dir: &Path) -> Result<Built<3, Solid3>, String> {
             format!("cannot read mesh file {}: {e}", file.display())
         }
     })?;
-    let loaded = std::panic::catch_unwind(|| {
-        mesh_loader::Loader::default().load_from_slice_with_reader(&bytes, &file, |p: &Path| {
-            Ok(std::fs::read(p).unwrap_or_default())
+    let (vertices, triangles) = mesh_triangles(&bytes, &file, &|p: &Path| {
+        Ok(std::fs::read(p).unwrap_or_default())
+    })?;
+    let vertices: Vec<[f64; 3]> = vertices
+        .iter()
+        .map(|v| {
+            let local = [0, 1, 2].map(|k| v[k] * scale[k]);
+            la::add(&la::mat_vec(&rot, &local), &translation)
         })
+        .collect();
+    let solid = Solid3::mesh(&vertices, &triangles)
+        .map_err(|e| format!("mesh file {}: {e}", file.display()))?;
+    Ok(Built {
+        solid,
+        center,
+        exact: None,
+        cuboid: None,
+    })
+}
+
+/// The vertices and triangles of a mesh file's bytes (OBJ or STL, by `file`'s extension;
+/// `read` fetches the files an OBJ refers to, e.g. its `.mtl`). Every part of the file, in
+/// its own coordinates. A malformed file is an error naming `file`, never a panic (the
+/// parser is run under `catch_unwind`: mesh-loader is not ours).
+pub fn mesh_triangles(
+    bytes: &[u8],
+    file: &Path,
+    read: &(dyn Fn(&Path) -> std::io::Result<Vec<u8>> + std::panic::RefUnwindSafe),
+) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), String> {
+    let loaded = std::panic::catch_unwind(|| {
+        mesh_loader::Loader::default().load_from_slice_with_reader(bytes, file, read)
     });
     let scene = match loaded {
         Ok(Ok(scene)) => scene,
@@ -384,21 +411,26 @@ fn mesh(m: &MeshSpec, dir: &Path) -> Result<Built<3, Solid3>, String> {
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     for part in &scene.meshes {
         let base = vertices.len() as u32;
-        for v in &part.vertices {
-            let local = [0, 1, 2].map(|k| v[k] as f64 * scale[k]);
-            vertices.push(la::add(&la::mat_vec(&rot, &local), &translation));
-        }
+        vertices.extend(part.vertices.iter().map(|v| v.map(f64::from)));
         triangles.extend(part.faces.iter().map(|f| f.map(|i| i.saturating_add(base))));
+    }
+    if let Some(i) = vertices.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
+        return Err(format!(
+            "mesh file {}: vertex {i} is not finite",
+            file.display()
+        ));
+    }
+    if let Some(t) = triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= vertices.len()))
+    {
+        return Err(format!(
+            "mesh file {}: triangle {t} refers to a vertex that does not exist",
+            file.display()
+        ));
     }
     if triangles.is_empty() {
         return Err(format!("mesh file {} has no triangles", file.display()));
     }
-    let solid = Solid3::mesh(&vertices, &triangles)
-        .map_err(|e| format!("mesh file {}: {e}", file.display()))?;
-    Ok(Built {
-        solid,
-        center,
-        exact: None,
-        cuboid: None,
-    })
+    Ok((vertices, triangles))
 }

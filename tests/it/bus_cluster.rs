@@ -6,21 +6,16 @@
 //! Every child runs under a guard that kills it when dropped (also when a test panics), and
 //! every wait is bounded.
 
-use std::io::{BufReader, Read};
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
-use crate::common::cluster::{Scratch, Serve, bounded, tcp};
+use crate::common::cluster::{Scratch, Serve, bounded, query, tcp};
 use crate::common::{free_port, root};
 use natmo::bus::{Client, ClientError};
 
-/// How long a `natmo query` may run before the test kills it.
-const QUERY_TIMEOUT: Duration = Duration::from_secs(20);
 /// The per-query timeout of the clients of these tests.
 const CALL_TIMEOUT: Duration = Duration::from_secs(2);
 /// A nav request valid in me570 and in star_boxes.
@@ -361,57 +356,59 @@ fn replicas_fail_over_when_one_is_killed() {
         .filter(|s| s.start >= resumed && s.result.is_err())
         .count();
     assert_eq!(late_failures, 0, "failures after the answers resumed");
+
+    // The killed replica, restarted, rejoins: its token shows, and once the survivor is
+    // killed too, it answers alone.
+    servers[k] = Serve::peer(if k == 0 { "A again" } else { "B again" }, p0, &worlds, &empty);
+    let rejoined = servers[k].instance.clone();
+    let want = sorted(vec![
+        router.instance.clone(),
+        survivor.clone(),
+        rejoined.clone(),
+    ]);
+    wait_until("the restarted replica alive", Duration::from_secs(10), || {
+        let v = alive(&c);
+        (v == want, v)
+    });
+    servers[1 - k].kill();
+    wait_until(
+        "answers from the restarted replica",
+        Duration::from_secs(10),
+        || match call(&c, "natmo/nav/me570", NAV) {
+            Ok((_, from)) => (from == rejoined, from),
+            Err(e) => (false, e.to_string()),
+        },
+    );
 }
 
-/// What a `natmo query` did.
-#[derive(Debug)]
-struct Run {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-/// `natmo query ARGS` in `cwd`, killed after [`QUERY_TIMEOUT`].
-fn query(cwd: &Path, args: &[&str]) -> Run {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .arg("query")
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn natmo query");
-    let drain = |r: Box<dyn Read + Send>| {
-        let (tx, rx) = mpsc::channel();
-        thread::spawn(move || {
-            let mut s = String::new();
-            let _ = BufReader::new(r).read_to_string(&mut s);
-            let _ = tx.send(s);
-        });
-        rx
-    };
-    let out = drain(Box::new(child.stdout.take().unwrap()));
-    let err = drain(Box::new(child.stderr.take().unwrap()));
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait for natmo query") {
-            break Some(s);
-        }
-        if t0.elapsed() > QUERY_TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        thread::sleep(Duration::from_millis(20));
-    };
-    let run = Run {
-        code: status.and_then(|s| s.code()),
-        stdout: out.recv_timeout(Duration::from_secs(5)).unwrap_or_default(),
-        stderr: err.recv_timeout(Duration::from_secs(5)).unwrap_or_default(),
-    };
-    assert!(status.is_some(), "natmo query {args:?} hung: {run:?}");
-    run
+#[test]
+fn clients_and_services_reconnect_when_the_router_restarts() {
+    let empty = Scratch::new("empty");
+    let worlds = Scratch::worlds(&["me570"]);
+    let p0 = free_port();
+    let mut router = Serve::router(p0, &empty);
+    let server = Serve::peer("S", p0, &worlds, &empty);
+    let c = client(p0);
+    assert_eq!(answered_by(&c, "natmo/nav/me570"), server.instance);
+    router.kill();
+    let down = call(&c, "natmo/nav/me570", NAV);
+    assert!(down.is_err(), "answered with no router: {down:?}");
+    let t_restart = Instant::now();
+    let _router = Serve::router(p0, &empty);
+    // Neither the client nor the service is touched: both reconnect on their own.
+    let from = wait_until(
+        "answers after the router restarted",
+        Duration::from_secs(30),
+        || match call(&c, "natmo/nav/me570", NAV) {
+            Ok((_, from)) => (true, from),
+            Err(e) => (false, e.to_string()),
+        },
+    );
+    assert_eq!(from, server.instance);
+    eprintln!(
+        "router restart: answers again {:.0} ms after the new router started",
+        t_restart.elapsed().as_secs_f64() * 1e3
+    );
 }
 
 /// The checks of the authentication tests: the right credentials get natmo/info, none and a

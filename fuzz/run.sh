@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Fuzz one target with libFuzzer (nightly; `cargo install cargo-fuzz` once):
+#   fuzz/run.sh TARGET [SECONDS]        e.g. fuzz/run.sh payload 600
+# The corpus (fuzz/corpus/TARGET, not committed) starts from the seeds fuzz/seeds.tsv lists;
+# crashes land in fuzz/artifacts/TARGET. Targets: world_toml satellite_toml arm_toml urdf
+# mesh payload (src/fuzz.rs says what each checks).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target=${1:?usage: fuzz/run.sh TARGET [SECONDS]}
+seconds=${2:-600}
+corpus=fuzz/corpus/$target
+mkdir -p "$corpus"
+while IFS=$'\t' read -r t dir suffix; do
+  [[ "$t" == "$target" ]] || continue
+  while IFS= read -r -d '' f; do
+    cp -n "$f" "$corpus/${f//\//_}"
+  done < <(find "$dir" -type f -name "*$suffix" -print0)
+done < <(grep -v '^#' fuzz/seeds.tsv)
+cd fuzz
+exec cargo +nightly fuzz run "$target" "corpus/$target" -- \
+  -max_total_time="$seconds" -max_len=65536 -timeout=30 -rss_limit_mb=4096 -print_final_stats=1
