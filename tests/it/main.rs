@@ -27,6 +27,7 @@ mod compound;
 mod faults;
 mod fuzz;
 mod limits;
+mod load_property;
 mod nav_contract;
 mod planner_contract;
 mod prove;
