@@ -77,7 +77,10 @@ pub fn satellite_toml(data: &[u8]) {
         }
         Ok(s) => {
             let j = s.to_json();
-            assert!(no_null(&j), "a satellite parsed with a non-finite field: {j}");
+            assert!(
+                no_null(&j),
+                "a satellite parsed with a non-finite field: {j}"
+            );
             assert!(s.fastest_rate().is_finite() && s.slowest_rate().is_finite());
         }
     }
@@ -114,7 +117,13 @@ pub fn urdf(data: &[u8]) {
             let e = crate::service::arm::ArmEntry::new(arm, Default::default());
             let q = e.arm.home();
             let reply = crate::service::arm::robot_at(&e.arm, &q);
-            let j = serde_json::to_value(&reply).unwrap_or(Value::Null);
+            let mut j = serde_json::to_value(&reply).unwrap_or(Value::Null);
+            // A joint without limits has null ones by design: the rest must be numbers.
+            if let Some(joints) = j.get_mut("joints").and_then(Value::as_array_mut) {
+                for joint in joints.iter_mut().filter_map(Value::as_object_mut) {
+                    joint.retain(|k, v| !(matches!(k.as_str(), "lower" | "upper") && v.is_null()));
+                }
+            }
             assert!(no_null(&j), "a URDF loaded with non-finite kinematics: {j}");
             assert!(
                 e.gains.kp.is_finite() && e.gains.kd.is_finite(),

@@ -283,7 +283,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<Satellite, SatelliteE
     };
     let body =
         RigidBody::new(&inertia).ok_or_else(|| err(n, "inertia", "must be invertible".into()))?;
-    Ok(Satellite {
+    let sat = Satellite {
         name,
         file: None,
         inertia,
@@ -294,7 +294,21 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<Satellite, SatelliteE
         potential,
         family,
         body,
-    })
+    };
+    // Finite inputs can still overflow together (a stiffness of 1e308 over a small inertia):
+    // the closed loop's rates must be numbers.
+    let (fast, slow) = (sat.fastest_rate(), sat.slowest_rate());
+    if !(fast.is_finite() && slow.is_finite()) {
+        return Err(err(
+            Some(sat.name.as_str()),
+            "stiffness",
+            format!(
+                "with this inertia, damping and stiffness the closed loop's rates are not finite \
+                 (fastest {fast}, slowest {slow}): bring the values closer to each other"
+            ),
+        ));
+    }
+    Ok(sat)
 }
 
 /// Load a satellite file.

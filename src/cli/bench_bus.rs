@@ -84,7 +84,15 @@ pub(super) fn spawn_serve(
     let exe = std::env::current_exe().map_err(|e| CliError::usage(e.to_string()))?;
     let t0 = Instant::now();
     let mut child = Command::new(exe)
-        .args(["serve", "--echo", "--rate-limit", "0", "--listen", &endpoint, "--cache"])
+        .args([
+            "serve",
+            "--echo",
+            "--rate-limit",
+            "0",
+            "--listen",
+            &endpoint,
+            "--cache",
+        ])
         .arg(cache)
         .arg("--worlds")
         .arg(worlds)

@@ -4,7 +4,7 @@
 //!
 //! Every request of the mix is asked once before the load starts; that first reply is its
 //! reference, and every later reply to the same request must be the same bytes (the
-//! service is deterministic), so a reply that answers another request, or a corrupted one,
+//! service is deterministic; a plan's `time_s`, its wall time, is set to 0 on both sides), so a reply that answers another request, or a corrupted one,
 //! counts as mismatched. A request with no reply within the client's timeout counts as
 //! lost.
 
@@ -48,6 +48,22 @@ pub struct SoakArgs {
     /// Print JSON only.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A reply as compared: byte for byte, but for a plan's wall time (`time_s`), which varies.
+fn canonical(key: &str, bytes: Vec<u8>) -> Vec<u8> {
+    if !key.starts_with("natmo/plan/") {
+        return bytes;
+    }
+    match serde_json::from_slice::<Value>(&bytes) {
+        Ok(mut v) => {
+            if let Some(t) = v.get_mut("time_s") {
+                *t = json!(0.0);
+            }
+            serde_json::to_vec(&v).unwrap_or(bytes)
+        }
+        Err(_) => bytes,
+    }
 }
 
 /// One request of the mix.
@@ -95,10 +111,9 @@ fn mix(c: &Client) -> Result<Vec<Ask>, CliError> {
     };
     let mut cands: Vec<(String, String)> = Vec::new();
     for w in names("worlds").iter().take(3) {
-        let rep: Value = serde_json::from_slice(
-            &c.request(&format!("natmo/world/{w}"), b"{}").map_err(err)?,
-        )
-        .map_err(err)?;
+        let rep: Value =
+            serde_json::from_slice(&c.request(&format!("natmo/world/{w}"), b"{}").map_err(err)?)
+                .map_err(err)?;
         let d: Vec<f64> = serde_json::from_value(rep["destination"].clone()).unwrap_or_default();
         let points: Vec<Vec<f64>> = (0..8)
             .map(|k| {
@@ -129,13 +144,13 @@ fn mix(c: &Client) -> Result<Vec<Ask>, CliError> {
         ));
     }
     if let Some(r) = names("robots").first() {
-        let rob: Value = serde_json::from_slice(
-            &c.request(&format!("natmo/robot/{r}"), b"{}").map_err(err)?,
-        )
-        .map_err(err)?;
+        let rob: Value =
+            serde_json::from_slice(&c.request(&format!("natmo/robot/{r}"), b"{}").map_err(err)?)
+                .map_err(err)?;
         let n = rob["joints"].as_array().map_or(0, Vec::len);
-        let ee: Vec<f64> = serde_json::from_value(rob["links"][rob["ee"].as_str().unwrap_or("")]["xyz"].clone())
-            .unwrap_or_else(|_| vec![0.5, 0.0, 0.5]);
+        let ee: Vec<f64> =
+            serde_json::from_value(rob["links"][rob["ee"].as_str().unwrap_or("")]["xyz"].clone())
+                .unwrap_or_else(|_| vec![0.5, 0.0, 0.5]);
         let target: Vec<f64> = ee.iter().map(|x| x * 0.9).collect();
         for k in 0..4 {
             let q: Vec<f64> = (0..n).map(|i| 0.1 * (k + i) as f64).collect();
@@ -151,8 +166,7 @@ fn mix(c: &Client) -> Result<Vec<Ask>, CliError> {
             let w = 0.1 * k as f64;
             cands.push((
                 format!("natmo/attitude/{s}"),
-                json!({"R": [[1,0,0],[0,0,-1],[0,1,0]], "omega": [w, 0.2, -w], "t": w})
-                    .to_string(),
+                json!({"R": [[1,0,0],[0,0,-1],[0,1,0]], "omega": [w, 0.2, -w], "t": w}).to_string(),
             ));
         }
         cands.push((format!("natmo/satellite/{s}"), "{}".into()));
@@ -160,6 +174,7 @@ fn mix(c: &Client) -> Result<Vec<Ask>, CliError> {
     let mut out = Vec::new();
     for (key, body) in cands {
         if let Ok(reference) = c.request(&key, body.as_bytes()) {
+            let reference = canonical(&key, reference);
             out.push(Ask {
                 key,
                 body: body.into_bytes(),
@@ -185,8 +200,7 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
 /// Run `natmo bench soak`.
 pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
     let ok = |x: f64| x.is_finite() && x > 0.0;
-    if a.clients == 0 || !ok(a.seconds) || !ok(a.window) || !ok(a.timeout) || a.window > a.seconds
-    {
+    if a.clients == 0 || !ok(a.seconds) || !ok(a.window) || !ok(a.timeout) || a.window > a.seconds {
         return Err(CliError::usage(
             "--clients: at least 1; --seconds, --window, --timeout: numbers > 0, --window at most --seconds",
         ));
@@ -266,11 +280,17 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
                         if let Ok(mut e) = examples.lock()
                             && e.len() < 10
                         {
-                            e.push(format!("{what}: {} {}", ask.key, String::from_utf8_lossy(&ask.body)));
+                            e.push(format!(
+                                "{what}: {} {}",
+                                ask.key,
+                                String::from_utf8_lossy(&ask.body)
+                            ));
                         }
                     };
                     match r {
-                        Ok(b) if b == ask.reference => local.push((us, k)),
+                        Ok(b) if canonical(&ask.key, b.clone()) == ask.reference => {
+                            local.push((us, k))
+                        }
                         Ok(_) => {
                             tally.mismatched.fetch_add(1, Ordering::Relaxed);
                             note("mismatched");
@@ -293,7 +313,7 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
         }
         // The recorder: one row per window.
         let mut next = a.window;
-        while t0.elapsed().as_secs_f64() < a.seconds {
+        while next <= a.seconds + 1e-9 {
             let wait = next - t0.elapsed().as_secs_f64();
             if wait > 0.0 {
                 std::thread::sleep(Duration::from_secs_f64(wait.min(0.25)));

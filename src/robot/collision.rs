@@ -68,9 +68,8 @@ pub fn mesh_shape(
     scale: [f64; 3],
     mode: MeshMode,
 ) -> Result<SharedShape, String> {
-    let (vertices, tri) = crate::world::build::mesh_triangles(bytes, path, &|p: &Path| {
-        std::fs::read(p)
-    })?;
+    let (vertices, tri) =
+        crate::world::build::mesh_triangles(bytes, path, &|p: &Path| std::fs::read(p))?;
     let v: Vec<Vector> = vertices
         .iter()
         .map(|p| Vector::new(p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]))

@@ -116,14 +116,22 @@ mod tests {
             l.admit(Some("a"), "k", t0).unwrap();
         }
         let e = l.admit(Some("a"), "k", t0).unwrap_err();
-        assert!(e.error.contains("100 requests per second") && e.error.contains("\"a\""), "{e:?}");
+        assert!(
+            e.error.contains("100 requests per second") && e.error.contains("\"a\""),
+            "{e:?}"
+        );
         assert_eq!(e.kind, super::super::ErrorKind::BadRequest);
         // Another client has its own budget; unnamed ones share one per key.
         l.admit(Some("b"), "k", t0).unwrap();
         for _ in 0..100 {
             l.admit(None, "k1", t0).unwrap();
         }
-        assert!(l.admit(None, "k1", t0).unwrap_err().error.contains("name the client"));
+        assert!(
+            l.admit(None, "k1", t0)
+                .unwrap_err()
+                .error
+                .contains("name the client")
+        );
         l.admit(None, "k2", t0).unwrap();
         // 50 ms later, five more.
         let t1 = t0 + Duration::from_millis(50);

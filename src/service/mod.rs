@@ -13,8 +13,8 @@ pub mod arena;
 pub mod arm;
 pub mod attitude;
 pub mod catalog;
-pub mod nav;
 pub mod limit;
+pub mod nav;
 pub mod plan;
 pub mod watch;
 

@@ -390,6 +390,9 @@ fn mesh(m: &MeshSpec, dir: &Path) -> Result<Built<3, Solid3>, String> {
     })
 }
 
+/// A triangle mesh: vertices, and triangles as indices into them.
+pub type Triangles = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
 /// The vertices and triangles of a mesh file's bytes (OBJ or STL, by `file`'s extension;
 /// `read` fetches the files an OBJ refers to, e.g. its `.mtl`). Every part of the file, in
 /// its own coordinates. A malformed file is an error naming `file`, never a panic (the
@@ -398,7 +401,7 @@ pub fn mesh_triangles(
     bytes: &[u8],
     file: &Path,
     read: &(dyn Fn(&Path) -> std::io::Result<Vec<u8>> + std::panic::RefUnwindSafe),
-) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), String> {
+) -> Result<Triangles, String> {
     let loaded = std::panic::catch_unwind(|| {
         mesh_loader::Loader::default().load_from_slice_with_reader(bytes, file, read)
     });
@@ -414,7 +417,10 @@ pub fn mesh_triangles(
         vertices.extend(part.vertices.iter().map(|v| v.map(f64::from)));
         triangles.extend(part.faces.iter().map(|f| f.map(|i| i.saturating_add(base))));
     }
-    if let Some(i) = vertices.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
+    if let Some(i) = vertices
+        .iter()
+        .position(|v| v.iter().any(|x| !x.is_finite()))
+    {
         return Err(format!(
             "mesh file {}: vertex {i} is not finite",
             file.display()

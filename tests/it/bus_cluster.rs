@@ -359,17 +359,30 @@ fn replicas_fail_over_when_one_is_killed() {
 
     // The killed replica, restarted, rejoins: its token shows, and once the survivor is
     // killed too, it answers alone.
-    servers[k] = Serve::peer(if k == 0 { "A again" } else { "B again" }, p0, &worlds, &empty);
+    let t_restart = Instant::now();
+    servers[k] = Serve::peer(
+        if k == 0 { "A again" } else { "B again" },
+        p0,
+        &worlds,
+        &empty,
+    );
+    let ready = t_restart.elapsed();
     let rejoined = servers[k].instance.clone();
     let want = sorted(vec![
         router.instance.clone(),
         survivor.clone(),
         rejoined.clone(),
     ]);
-    wait_until("the restarted replica alive", Duration::from_secs(10), || {
-        let v = alive(&c);
-        (v == want, v)
-    });
+    wait_until(
+        "the restarted replica alive",
+        Duration::from_secs(10),
+        || {
+            let v = alive(&c);
+            (v == want, v)
+        },
+    );
+    let seen = t_restart.elapsed();
+    let t_second_kill = Instant::now();
     servers[1 - k].kill();
     wait_until(
         "answers from the restarted replica",
@@ -378,6 +391,13 @@ fn replicas_fail_over_when_one_is_killed() {
             Ok((_, from)) => (from == rejoined, from),
             Err(e) => (false, e.to_string()),
         },
+    );
+    eprintln!(
+        "replica restart: serving {:.0} ms after its start, its token seen by the client at {:.0} ms; \
+         answering alone {:.0} ms after the survivor was killed in turn",
+        ready.as_secs_f64() * 1e3,
+        seen.as_secs_f64() * 1e3,
+        t_second_kill.elapsed().as_secs_f64() * 1e3
     );
 }
 

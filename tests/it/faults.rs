@@ -32,22 +32,53 @@ const NAV: &[u8] = br#"{"q":[-7.5,1.5],"dq":[0.1,0.0]}"#;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn a_flooding_client_is_refused_by_name_while_another_is_served() {
-    const RATE: f64 = 500.0;
+    const RATE: f64 = 200.0;
     let (server, endpoint) = serve(me570(RATE)).await;
+    // The steady client's latency alone, for the record (no timing is asserted).
+    let e0 = endpoint.clone();
+    let mut alone = blocking(60, move || {
+        let c = Client::connect(&e0).unwrap().with_name("alone");
+        let mut lat = Vec::new();
+        for _ in 0..50 {
+            let t = Instant::now();
+            c.request("natmo/nav/me570", NAV).unwrap();
+            lat.push(t.elapsed().as_secs_f64() * 1e6);
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = c.close();
+        lat
+    })
+    .await;
+    alone.sort_by(f64::total_cmp);
     let (e1, e2) = (endpoint.clone(), endpoint.clone());
+    // Two threads flooding under one name: one budget between them.
     let flood = tokio::task::spawn_blocking(move || {
         let c = Client::connect(&e1).unwrap().with_name("flood");
         let t0 = Instant::now();
-        let (mut ok, mut refused, mut other) = (0u64, Vec::new(), Vec::new());
-        while t0.elapsed() < Duration::from_millis(1500) {
-            match c.request("natmo/nav/me570", NAV) {
-                Ok(_) => ok += 1,
-                Err(ClientError::Service(e)) if e.error.contains("rate limit") => refused.push(e),
-                Err(e) => other.push(e.to_string()),
+        let run = |c: &Client| {
+            let (mut ok, mut refused, mut other) = (0u64, Vec::new(), Vec::new());
+            while t0.elapsed() < Duration::from_millis(1500) {
+                match c.request("natmo/nav/me570", NAV) {
+                    Ok(_) => ok += 1,
+                    Err(ClientError::Service(e)) if e.error.contains("rate limit") => {
+                        refused.push(e)
+                    }
+                    Err(e) => other.push(e.to_string()),
+                }
             }
-        }
+            (ok, refused, other)
+        };
+        let (a, b) = std::thread::scope(|s| {
+            let h = s.spawn(|| run(&c));
+            let b = run(&c);
+            (h.join().unwrap(), b)
+        });
         let _ = c.close();
-        (ok, refused, other, t0.elapsed().as_secs_f64())
+        let mut refused = a.1;
+        refused.extend(b.1);
+        let mut other = a.2;
+        other.extend(b.2);
+        (a.0 + b.0, refused, other, t0.elapsed().as_secs_f64())
     });
     let steady = tokio::task::spawn_blocking(move || {
         let c = Client::connect(&e2).unwrap().with_name("steady");
@@ -68,24 +99,32 @@ async fn a_flooding_client_is_refused_by_name_while_another_is_served() {
     let (mut lat, failures) = within(60, steady).await.unwrap();
     lat.sort_by(f64::total_cmp);
     eprintln!(
-        "flood: {ok} answered, {} refused in {secs:.2} s; steady client: {} answered, p50 {:.0} µs, max {:.0} µs",
+        "flood: {ok} answered, {} refused in {secs:.2} s; steady client: {} answered, p50 {:.0} µs, max {:.0} µs (alone: p50 {:.0} µs, max {:.0} µs)",
         refused.len(),
         lat.len(),
         lat[lat.len() / 2],
-        lat[lat.len() - 1]
+        lat[lat.len() - 1],
+        alone[alone.len() / 2],
+        alone[alone.len() - 1]
     );
     assert!(other.is_empty(), "flood: other failures: {other:?}");
-    assert!(!refused.is_empty(), "the flood was never refused ({ok} answered)");
+    assert!(
+        !refused.is_empty(),
+        "the flood was never refused ({ok} answered)"
+    );
     let e = &refused[0];
     assert_eq!(e.kind, natmo::service::ErrorKind::BadRequest);
     assert!(
-        e.error.contains("\"flood\"") && e.error.contains("500 requests per second"),
+        e.error.contains("\"flood\"") && e.error.contains("200 requests per second"),
         "{e:?}"
     );
     // At most the burst (one second's worth) plus the refill over the run.
     let budget = RATE * (1.0 + secs) + 50.0;
     assert!((ok as f64) <= budget, "{ok} answered, budget {budget}");
-    assert!(failures.is_empty(), "the steady client failed: {failures:?}");
+    assert!(
+        failures.is_empty(),
+        "the steady client failed: {failures:?}"
+    );
     assert_eq!(lat.len(), 100);
     assert!(server.stats().limited > 0);
     within(30, server.close()).await.unwrap();

@@ -18,7 +18,10 @@ fn root() -> PathBuf {
 fn seeds(target: &str) -> Vec<Vec<u8>> {
     let table = std::fs::read_to_string(root().join("fuzz/seeds.tsv")).unwrap();
     let mut out = Vec::new();
-    for line in table.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+    for line in table
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+    {
         let cols: Vec<&str> = line.split('\t').collect();
         if cols[0] != target {
             continue;
@@ -60,8 +63,21 @@ fn regressions(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
 }
 
 const SWAPS: &[&str] = &[
-    "nan", "inf", "-inf", "1e308", "-1e308", "-0", "0", "1e-320", "-1", "1e999",
-    "18446744073709551616", "\"x\"", "[]", "{}", "true",
+    "nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "-0",
+    "0",
+    "1e-320",
+    "-1",
+    "1e999",
+    "18446744073709551616",
+    "\"x\"",
+    "[]",
+    "{}",
+    "true",
 ];
 
 /// One edit, decoded from three random numbers.
@@ -94,7 +110,11 @@ fn mutate(data: &mut Vec<u8>, kind: u8, a: u32, b: u32) {
                 if text[i].is_ascii_digit()
                     && (i == 0 || !(text[i - 1].is_ascii_alphanumeric() || text[i - 1] == b'_'))
                 {
-                    let s = if i > 0 && text[i - 1] == b'-' { i - 1 } else { i };
+                    let s = if i > 0 && text[i - 1] == b'-' {
+                        i - 1
+                    } else {
+                        i
+                    };
                     let mut e = i;
                     while e < text.len()
                         && (text[e].is_ascii_digit() || matches!(text[e], b'.' | b'e' | b'E'))
@@ -118,7 +138,11 @@ fn mutate(data: &mut Vec<u8>, kind: u8, a: u32, b: u32) {
 fn drive(target: &str, run: fn(&[u8])) {
     for (p, bytes) in regressions(target) {
         let r = std::panic::catch_unwind(|| run(&bytes));
-        assert!(r.is_ok(), "{target}: regression input {} fails", p.display());
+        assert!(
+            r.is_ok(),
+            "{target}: regression input {} fails",
+            p.display()
+        );
     }
     let seeds = seeds(target);
     for s in &seeds {
@@ -190,7 +214,9 @@ fn payload() {
 /// the checks are run on inputs that must pass them, and `no_null` on one that must not.
 #[test]
 fn the_checks_see_what_they_look_for() {
-    assert!(natmo::fuzz::no_null(&serde_json::json!({"a": [1, 2, {"b": 3}]})));
+    assert!(natmo::fuzz::no_null(
+        &serde_json::json!({"a": [1, 2, {"b": 3}]})
+    ));
     assert!(!natmo::fuzz::no_null(&serde_json::json!({"a": [1, null]})));
     let me570 = std::fs::read(Path::new(&root()).join("worlds/me570.toml")).unwrap();
     natmo::fuzz::world_toml(&me570);
@@ -200,5 +226,8 @@ fn the_checks_see_what_they_look_for() {
     natmo::fuzz::payload(&req);
     let h = natmo::fuzz::catalog().handle("natmo/nav/me570", br#"{"q":[3.75,0]}"#, None);
     let e = h.reply.unwrap_err();
-    assert!(!e.error.contains('\n') && e.error.contains("east_rock"), "{e:?}");
+    assert!(
+        !e.error.contains('\n') && e.error.contains("east_rock"),
+        "{e:?}"
+    );
 }

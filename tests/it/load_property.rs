@@ -11,8 +11,8 @@
 //! line, naming the file (or the loaded name), and what was served before is unchanged.
 
 use natmo::certify::cache::CertCache;
-use natmo::service::{Catalog, CatalogOptions, ErrorKind};
 use natmo::service::watch::Reload;
+use natmo::service::{Catalog, CatalogOptions, ErrorKind};
 use serde_json::Value;
 
 use crate::common::cluster::Scratch;
@@ -81,11 +81,12 @@ fn edits() -> Vec<(String, String)> {
     let mut out = Vec::new();
     let mut rng = Lcg(20261217);
     for base in ["me570", "star_boxes"] {
-        let text = std::fs::read_to_string(root().join("worlds").join(format!("{base}.toml")))
-            .unwrap();
+        let text =
+            std::fs::read_to_string(root().join("worlds").join(format!("{base}.toml"))).unwrap();
         for i in 0..14 {
             let name = format!("{base}_edit{i}");
-            let renamed = text.replace(&format!("name = \"{base}\""), &format!("name = \"{name}\""));
+            let renamed =
+                text.replace(&format!("name = \"{base}\""), &format!("name = \"{name}\""));
             let edited = match i % 7 {
                 // A number scaled: radii and sizes grow into their neighbours, centres move.
                 0 | 1 => {
@@ -115,7 +116,9 @@ fn edits() -> Vec<(String, String)> {
                 // A non-finite or overflowing number.
                 _ => {
                     let n = rng.next() as usize;
-                    let bad = rng.pick(&["nan", "inf", "-inf", "1e308", "1e999"]).to_string();
+                    let bad = rng
+                        .pick(&["nan", "inf", "-inf", "1e308", "1e999"])
+                        .to_string();
                     replace_number(&renamed, n, |_| bad)
                 }
             };
@@ -136,13 +139,18 @@ fn catalog() -> Catalog {
 /// A served world's function on a grid over `[-12, 12]^d`: every reply finite, φ in [0, 1],
 /// every refusal a one-line `bad_request`.
 fn check_served(c: &Catalog, name: &str) {
-    let w = c.world(name).unwrap_or_else(|| panic!("{name}: reported served, not found"));
+    let w = c
+        .world(name)
+        .unwrap_or_else(|| panic!("{name}: reported served, not found"));
     assert!(w.certified(), "{name}: served uncertified");
-    let desc: Value =
-        serde_json::from_slice(&c.handle(&format!("natmo/world/{name}"), b"{}", None).reply.unwrap())
-            .unwrap();
+    let desc: Value = serde_json::from_slice(
+        &c.handle(&format!("natmo/world/{name}"), b"{}", None)
+            .reply
+            .unwrap(),
+    )
+    .unwrap();
     let dim = desc["dim"].as_u64().unwrap() as usize;
-    let steps = if dim == 2 { 9 } else { 5 };
+    let steps: usize = if dim == 2 { 9 } else { 5 };
     let mut free = 0;
     let total = steps.pow(dim as u32);
     for idx in 0..total {
@@ -153,7 +161,10 @@ fn check_served(c: &Catalog, name: &str) {
             r /= steps;
         }
         let body = serde_json::json!({ "q": q }).to_string();
-        match c.handle(&format!("natmo/nav/{name}"), body.as_bytes(), None).reply {
+        match c
+            .handle(&format!("natmo/nav/{name}"), body.as_bytes(), None)
+            .reply
+        {
             Ok(bytes) => {
                 let v: Value = serde_json::from_slice(&bytes).unwrap();
                 assert!(natmo::fuzz::no_null(&v), "{name} at {q:?}: {v}");
@@ -186,7 +197,10 @@ fn every_world_file_is_served_certified_or_skipped_with_one_line() {
         std::fs::copy(root().join("worlds").join(format!("{n}.toml")), &f).unwrap();
         files.push(f);
     }
-    for e in std::fs::read_dir(root().join("tests/data/worlds")).unwrap().flatten() {
+    for e in std::fs::read_dir(root().join("tests/data/worlds"))
+        .unwrap()
+        .flatten()
+    {
         let f = dir.path().join(e.file_name());
         std::fs::copy(e.path(), &f).unwrap();
         files.push(f);
@@ -226,7 +240,10 @@ fn every_world_file_is_served_certified_or_skipped_with_one_line() {
     eprintln!("load property at start-up: {served} served certified, {refused} refused");
     assert_eq!(served + refused, files.len());
     // The edits reach both outcomes (else they test nothing).
-    assert!(served > 3 && refused > 3, "{served} served, {refused} refused");
+    assert!(
+        served > 3 && refused > 3,
+        "{served} served, {refused} refused"
+    );
 }
 
 /// Over the bus and by live reload: a load that succeeds serves a certified world, one that
@@ -253,11 +270,8 @@ fn loads_and_reloads_serve_certified_or_change_nothing() {
         // Over the bus, under the fixed name bus_slot.
         let h = c.handle("natmo/load/world/bus_slot", text.as_bytes(), None);
         // By reload of slot.toml, with its name kept "slot".
-        let renamed: String = text
-            .lines()
-            .map(|l| if l.starts_with("name = ") { "name = \"slot\"" } else { l })
-            .collect::<Vec<_>>()
-            .join("\n");
+        let first = text.lines().find(|l| l.starts_with("name = ")).unwrap();
+        let renamed = text.replacen(first, "name = \"slot\"", 1);
         std::fs::write(&file, &renamed).unwrap();
         let r = c.reload_file(&file, true);
         match (&h.reply, &r) {
@@ -292,7 +306,13 @@ fn loads_and_reloads_serve_certified_or_change_nothing() {
                 );
                 refused += 1;
             }
-            (a, b) => panic!("{label}: the bus said {a:?}, the reload {b}: the same text must get the same answer"),
+            (a, b) => panic!(
+                "{label}: the bus said {}, the reload {b}: the same text must get the same answer",
+                match a {
+                    Ok(_) => "served".to_string(),
+                    Err(e) => format!("{e:?}"),
+                }
+            ),
         }
     }
     eprintln!("load property over the bus and by reload: {ok} served certified, {refused} refused");

@@ -101,17 +101,27 @@ fn edits_are_served_once_certified_and_broken_edits_keep_the_previous_version() 
     });
     let info = json(&c, "natmo/info", "{}").unwrap();
     let line = info["reload_errors"][0].as_str().unwrap();
-    assert!(!line.contains('\n') && line.contains("stays served"), "{line}");
-    assert!(s.log().lines().any(|l| l.starts_with("natmo: ") && l.contains("me570.toml") && l.contains("TOML")), "{}", s.log());
+    assert!(
+        !line.contains('\n') && line.contains("stays served"),
+        "{line}"
+    );
+    assert!(
+        s.log()
+            .lines()
+            .any(|l| l.starts_with("natmo: ") && l.contains("me570.toml") && l.contains("TOML")),
+        "{}",
+        s.log()
+    );
     assert_eq!(destination(&c, "me570"), vec![8.25, 0.0]);
 
     // 3. A valid file that does not certify (k fixed far too low): also kept out.
     std::fs::write(&file, format!("{original}\n[tuning]\nk = 1\n")).unwrap();
     eventually("the uncertified edit reported", 60, &s, || {
         let info = json(&c, "natmo/info", "{}").unwrap();
-        info["reload_errors"]
-            .as_array()
-            .is_some_and(|a| a.iter().any(|l| l.as_str().unwrap().contains("not certified")))
+        info["reload_errors"].as_array().is_some_and(|a| {
+            a.iter()
+                .any(|l| l.as_str().unwrap().contains("not certified"))
+        })
     });
     assert_eq!(destination(&c, "me570"), vec![8.25, 0.0]);
 

@@ -15,7 +15,16 @@ fn a_short_soak_loses_and_mismatches_nothing() {
         std::fs::copy(root().join("robots").join(f), robots.path().join(f)).unwrap();
     }
     let out = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args(["bench", "soak", "--clients", "4", "--seconds", "6", "--window", "2"])
+        .args([
+            "bench",
+            "soak",
+            "--clients",
+            "4",
+            "--seconds",
+            "6",
+            "--window",
+            "2",
+        ])
         .args(["--json", "--worlds"])
         .arg(worlds.path())
         .arg("--robots")
@@ -54,7 +63,10 @@ fn a_short_soak_loses_and_mismatches_nothing() {
     assert_eq!(windows.len(), 3, "{v}");
     for w in windows {
         assert!(w["replies"].as_u64().unwrap() > 0, "{w}");
-        assert!(w["p99_us"].as_f64().unwrap() >= w["p50_us"].as_f64().unwrap(), "{w}");
+        assert!(
+            w["p99_us"].as_f64().unwrap() >= w["p50_us"].as_f64().unwrap(),
+            "{w}"
+        );
         assert!(w["rss_mb"].as_f64().unwrap() > 1.0, "{w}");
     }
 }
