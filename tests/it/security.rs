@@ -34,7 +34,10 @@ fn ask(cwd: &Path, key: &str, payload: &str, endpoint: &str, config: &str) -> Ru
 #[test]
 fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
     let worlds = Scratch::worlds(&["me570"]);
-    let empty = Scratch::new("empty");
+    let robots = Scratch::new("robots");
+    for f in ["rr.urdf", "rr.arm.toml", "mst2011.satellite.toml"] {
+        std::fs::copy(root().join("robots").join(f), robots.path().join(f)).unwrap();
+    }
     let endpoint = tcp(free_port());
     let _server = Serve::start(
         "acl",
@@ -48,7 +51,7 @@ fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
             "--worlds".into(),
             worlds.arg(),
             "--robots".into(),
-            empty.arg(),
+            robots.arg(),
         ],
     );
     let reader = "examples/zenoh/client-reader.json5";
@@ -61,6 +64,29 @@ fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
     assert!(r.stdout.contains("\"phi\""), "{r:?}");
     let r = ask(root(), "natmo/info", "{}", &endpoint, reader);
     assert_eq!(r.code, Some(0), "reader info: {r:?}");
+    let r = ask(
+        root(),
+        "natmo/arm/rr",
+        r#"{"q":[0.3,-0.5],"dq":[0,0],"target":[0.9,0.7,0]}"#,
+        &endpoint,
+        reader,
+    );
+    assert_eq!(r.code, Some(0), "reader arm: {r:?}");
+    assert!(r.stdout.contains("\"tau\""), "{r:?}");
+    let r = ask(
+        root(),
+        "natmo/attitude/mst2011",
+        r#"{"quat":[1,0,0,0],"omega":[0,0,0.1]}"#,
+        &endpoint,
+        reader,
+    );
+    assert_eq!(r.code, Some(0), "reader attitude: {r:?}");
+    assert!(r.stdout.contains("\"torque\""), "{r:?}");
+    let urdf = std::fs::read_to_string(root().join("robots/rr.urdf")).unwrap();
+    let robot_load = serde_json::json!({ "urdf": urdf }).to_string();
+    let r = ask(root(), "natmo/load/robot/copy", &robot_load, &endpoint, reader);
+    assert_eq!(r.code, Some(2), "reader robot load: {r:?}");
+    assert!(r.stdout.trim().is_empty(), "reader robot load got a reply: {r:?}");
 
     // Its load is dropped by the server: no reply, exit 2, nothing served.
     let r = ask(root(), "natmo/load/world/copy", &world, &endpoint, reader);
@@ -76,6 +102,8 @@ fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
     assert!(r.stdout.contains("\"certified\":true"), "{r:?}");
     let r = ask(root(), "natmo/nav/copy", NAV, &endpoint, reader);
     assert_eq!(r.code, Some(0), "reader nav on the loaded world: {r:?}");
+    let r = ask(root(), "natmo/load/robot/copy", &robot_load, &endpoint, operator);
+    assert_eq!(r.code, Some(0), "operator robot load: {r:?}");
 
     // Neither name nor password from the dictionary: no session at all.
     let r = query(
