@@ -16,6 +16,11 @@ while IFS=$'\t' read -r t dir suffix; do
     cp -n "$f" "$corpus/${f//\//_}"
   done < <(find "$dir" -type f -name "*$suffix" -print0)
 done < <(grep -v '^#' fuzz/seeds.tsv)
+# A unit running longer than this is reported as a hang. payload's world loads tune and
+# certify (seconds in a release build, several times that under the fuzzer's
+# instrumentation): it gets longer.
+timeout=30
+[[ "$target" == payload ]] && timeout=120
 cd fuzz
 exec cargo +nightly fuzz run "$target" "corpus/$target" -- \
-  -max_total_time="$seconds" -max_len=65536 -timeout=30 -rss_limit_mb=4096 -print_final_stats=1
+  -max_total_time="$seconds" -max_len=65536 -timeout="$timeout" -rss_limit_mb=4096 -print_final_stats=1

@@ -174,12 +174,23 @@ pub fn attitude_feedback(sat: &Satellite, request: &Value) -> Result<Value, Feed
         potential: sat.potential.clone(),
     };
     let fb = law.feedback(&r, &omega, &reference.sample(t));
+    let energy = law.energy(&fb.e_mat, &fb.e);
+    // Finite inputs can overflow together (a rate of 1e308): refuse, naming them.
+    if !(fb.torque.iter().all(|x| x.is_finite()) && fb.phi.is_finite() && energy.is_finite()) {
+        return Err(bad((
+            "omega".into(),
+            format!(
+                "the torque or the energy overflows at omega = [{}, {}, {}], t = {t} (a rate, or the reference's, too large)",
+                omega.x, omega.y, omega.z
+            ),
+        )));
+    }
     Ok(json!({
         "torque": [fb.torque.x, fb.torque.y, fb.torque.z],
         "phi": fb.phi,
         "E": rows(&fb.e_mat),
         "e": [fb.e.x, fb.e.y, fb.e.z],
-        "energy": law.energy(&fb.e_mat, &fb.e),
+        "energy": energy,
     }))
 }
 

@@ -250,10 +250,17 @@ pub fn arm(
     }
     let (phi, grad, ee) = nav.gradient(&r.q);
     let tau = natural_motion_torque(arm, &grad, &r.q, &dq, gains, r.gravity.unwrap_or(false));
-    if !phi.is_finite() || tau.iter().any(|t| !t.is_finite()) {
+    if !phi.is_finite() {
         return Err(ServiceError::internal(format!(
-            "robot \"{}\": torque not finite at q = {:?}",
+            "robot \"{}\": navigation function not finite at q = {:?}",
             arm.name, r.q
+        )));
+    }
+    if tau.iter().any(|t| !t.is_finite()) {
+        // Finite inputs overflowing together (a velocity or gain of 1e308).
+        return Err(ServiceError::bad(format!(
+            "field \"dq\": the torque overflows at q = {:?}, dq = {:?} for robot \"{}\" (a velocity or gain too large)",
+            r.q, dq, arm.name
         )));
     }
     Ok(ArmReply {

@@ -367,11 +367,20 @@ impl<const D: usize> WorldService<D> {
             }
         };
         let v2: f64 = dq.iter().map(|v| v * v).sum();
+        let energy = 0.5 * v2 + kp * phi;
+        // Finite inputs can overflow together (a velocity of 1e308): refuse, naming them.
+        if u.iter().any(|x| !x.is_finite()) || !energy.is_finite() {
+            return Err(ServiceError::bad(format!(
+                "field \"dq\": the control or the energy overflows at dq = {} with kp = {kp}, kd = {kd} in world \"{}\" (a velocity or gain too large)",
+                fmt_point(&dq),
+                self.world.name
+            )));
+        }
         Ok(NavReply {
             phi,
             grad: grad.to_vec(),
             u: u.to_vec(),
-            energy: 0.5 * v2 + kp * phi,
+            energy,
             free: true,
         })
     }

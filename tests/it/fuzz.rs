@@ -231,3 +231,53 @@ fn the_checks_see_what_they_look_for() {
         "{e:?}"
     );
 }
+
+/// Found by the fuzz targets: finite numbers that overflow together (a velocity of 1e308)
+/// once made a `null` in a nav reply; every evaluation now refuses them as a `bad_request`
+/// naming the field (inputs in `fuzz/regressions/payload/`).
+#[test]
+fn overflowing_states_are_bad_requests_naming_the_field() {
+    let c = natmo::fuzz::catalog();
+    for (key, body, field) in [
+        (
+            "natmo/nav/me570",
+            r#"{"q":[6,-5.5],"dq":[1e308,0]}"#,
+            "\"dq\"",
+        ),
+        (
+            "natmo/nav/me570",
+            r#"{"q":[6,-5.5],"kd":1e308,"dq":[10,0]}"#,
+            "\"dq\"",
+        ),
+        (
+            "natmo/arm/rr",
+            r#"{"q":[0.3,-0.5],"dq":[1e308,0],"target":[0.9,0.7,0]}"#,
+            "\"dq\"",
+        ),
+        (
+            "natmo/attitude/mst2011",
+            r#"{"quat":[1,0,0,0],"omega":[1e308,0,0]}"#,
+            "omega",
+        ),
+    ] {
+        let e = c.handle(key, body.as_bytes(), None).reply.unwrap_err();
+        assert_eq!(
+            e.kind,
+            natmo::service::ErrorKind::BadRequest,
+            "{key} {body}: {e:?}"
+        );
+        assert!(
+            e.error.contains(field) && !e.error.contains('\n'),
+            "{key} {body}: {e:?}"
+        );
+    }
+    // In a batch, the overflowing item fails in its place and the others answer.
+    let h = c.handle(
+        "natmo/nav/me570",
+        br#"{"batch":[{"q":[-7.5,1.5]},{"q":[6,-5.5],"dq":[1e308,0]}]}"#,
+        None,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&h.reply.unwrap()).unwrap();
+    assert!(v["batch"][0]["phi"].is_number(), "{v}");
+    assert_eq!(v["batch"][1]["kind"], "bad_request", "{v}");
+}

@@ -84,9 +84,18 @@ fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
     assert!(r.stdout.contains("\"torque\""), "{r:?}");
     let urdf = std::fs::read_to_string(root().join("robots/rr.urdf")).unwrap();
     let robot_load = serde_json::json!({ "urdf": urdf }).to_string();
-    let r = ask(root(), "natmo/load/robot/copy", &robot_load, &endpoint, reader);
+    let r = ask(
+        root(),
+        "natmo/load/robot/copy",
+        &robot_load,
+        &endpoint,
+        reader,
+    );
     assert_eq!(r.code, Some(2), "reader robot load: {r:?}");
-    assert!(r.stdout.trim().is_empty(), "reader robot load got a reply: {r:?}");
+    assert!(
+        r.stdout.trim().is_empty(),
+        "reader robot load got a reply: {r:?}"
+    );
 
     // Its load is dropped by the server: no reply, exit 2, nothing served.
     let r = ask(root(), "natmo/load/world/copy", &world, &endpoint, reader);
@@ -102,7 +111,13 @@ fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
     assert!(r.stdout.contains("\"certified\":true"), "{r:?}");
     let r = ask(root(), "natmo/nav/copy", NAV, &endpoint, reader);
     assert_eq!(r.code, Some(0), "reader nav on the loaded world: {r:?}");
-    let r = ask(root(), "natmo/load/robot/copy", &robot_load, &endpoint, operator);
+    let r = ask(
+        root(),
+        "natmo/load/robot/copy",
+        &robot_load,
+        &endpoint,
+        operator,
+    );
     assert_eq!(r.code, Some(0), "operator robot load: {r:?}");
 
     // Neither name nor password from the dictionary: no session at all.
