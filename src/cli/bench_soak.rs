@@ -18,7 +18,7 @@ use clap::Args;
 use serde_json::{Value, json};
 
 use super::CliError;
-use super::bench_bus::{rss_mb, spawn_serve};
+use super::bench_bus::{quantile, rss_mb, spawn_serve};
 use natmo::bus::{Client, ClientError};
 
 /// Arguments of `natmo bench soak`.
@@ -190,13 +190,6 @@ fn mix(c: &Client) -> Result<Vec<Ask>, CliError> {
     Ok(out)
 }
 
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
-}
-
 /// Run `natmo bench soak`.
 pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
     let ok = |x: f64| x.is_finite() && x > 0.0;
@@ -287,10 +280,8 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
                             ));
                         }
                     };
-                    match r {
-                        Ok(b) if canonical(&ask.key, b.clone()) == ask.reference => {
-                            local.push((us, k))
-                        }
+                    match r.map(|b| canonical(&ask.key, b)) {
+                        Ok(b) if b == ask.reference => local.push((us, k)),
                         Ok(_) => {
                             tally.mismatched.fetch_add(1, Ordering::Relaxed);
                             note("mismatched");
