@@ -346,7 +346,11 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     } else {
         CertCache::new(CertCache::default_dir())
     };
-    let catalog = Arc::new(Catalog::new(catalog_options(&a.tune, cache, false)?));
+    // The demo's service serves only the demo's own clients, which integrate their starts in
+    // parallel (one client name per world): no rate limit, whatever the number of cores.
+    let mut opts = catalog_options(&a.tune, cache, false)?;
+    opts.rate_limit = 0.0;
+    let catalog = Arc::new(Catalog::new(opts));
     let files = super::world_files(&a.worlds)?;
     if files.is_empty() {
         return Err(CliError::usage(format!(
