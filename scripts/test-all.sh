@@ -5,7 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*" >&2; }
+# Each step prints the seconds since the script started, so a slow CI log
+# shows where its time went.
+step() { printf '\n==> [%4ds] %s\n' "$SECONDS" "$*" >&2; }
 
 step "Python venv for the client tests (.venv, pinned: examples/python/requirements.txt)"
 if [ ! -x .venv/bin/python ]; then
