@@ -1,13 +1,18 @@
 //! A disk cache of certification results, so that a restarted service with unchanged worlds
 //! serves within a second.
 //!
-//! An entry is keyed by natmo's version, the world file's text and the tuning options; it
+//! An entry is keyed by natmo's version, the world file's content and the tuning options; it
 //! holds what tuning found (`k`, `λ`, the form, the gains, the census and the
 //! diffeomorphism check), not the function itself, which is rebuilt from the world. Before an
 //! entry is trusted, `φ` is evaluated again at every cached critical point and must equal the
 //! cached value to `1e-12`: a world fitted differently (another natmo build, a changed mesh
 //! file) does not reuse a stale certificate. Anything unreadable is ignored and the world is
 //! tuned again.
+//!
+//! The content is the file's TOML with its top-level `name` taken out, in a canonical form:
+//! the certificate does not depend on what a world is called, its comments or its layout, so
+//! a world loaded under another name (`natmo/load/world/{name}`, a renamed file) or with an
+//! edited comment is not tuned again. Text that is not TOML is keyed as it is.
 
 use std::path::{Path, PathBuf};
 
@@ -37,6 +42,8 @@ pub struct CertCache {
 struct Record<const D: usize> {
     natmo: String,
     key: String,
+    /// The name the world had when it was stored (for a person reading the folder).
+    world: String,
     k: f64,
     lambda: Option<f64>,
     form: Form,
@@ -94,6 +101,22 @@ impl CertCache {
         self.dir.as_deref()
     }
 
+    /// What the certificate depends on of a world file's text: the TOML without its top-level
+    /// `name`, written out again (keys sorted, comments and layout gone); the text itself when
+    /// it does not parse.
+    fn content(text: &str) -> std::borrow::Cow<'_, str> {
+        match text.parse::<toml::Table>() {
+            Ok(mut t) => {
+                t.remove("name");
+                match toml::to_string(&t) {
+                    Ok(s) => s.into(),
+                    Err(_) => text.into(),
+                }
+            }
+            Err(_) => text.into(),
+        }
+    }
+
     fn key<const D: usize>(text: &str, opts: &TuningOptions) -> String {
         let o = format!(
             "{D}|{:?}|{}|{}|{}|{:?}|{}|{:?}",
@@ -110,27 +133,15 @@ impl CertCache {
             fnv1a(&[
                 env!("CARGO_PKG_VERSION").as_bytes(),
                 // The record's schema and the census's rules.
-                b"cert-v2",
-                text.as_bytes(),
+                b"cert-v3",
+                Self::content(text).as_bytes(),
                 o.as_bytes()
             ])
         )
     }
 
-    fn path(&self, name: &str, key: &str) -> Option<PathBuf> {
-        let safe: String = name
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        self.dir
-            .as_ref()
-            .map(|d| d.join(format!("{safe}-{key}.json")))
+    fn path(&self, key: &str) -> Option<PathBuf> {
+        self.dir.as_ref().map(|d| d.join(format!("{key}.json")))
     }
 
     /// Tune `world` (whose file text is `text`), or rebuild it from the cache.
@@ -142,14 +153,14 @@ impl CertCache {
         progress: &mut dyn FnMut(&str),
     ) -> (Tuned<D>, Source) {
         let key = Self::key::<D>(text, opts);
-        let path = self.path(&world.name, &key);
+        let path = self.path(&key);
         if let Some(t) = path.as_ref().and_then(|p| self.load(world, p, &key)) {
             progress("certificate read from the cache");
             return (t, Source::Cache);
         }
         let t = tune(world, opts, progress);
         if let Some(p) = &path
-            && let Err(e) = self.store(&t, p, &key)
+            && let Err(e) = self.store(&world.name, &t, p, &key)
         {
             tracing::warn!("{}: cannot write the certificate cache: {e}", p.display());
         }
@@ -191,10 +202,17 @@ impl CertCache {
         })
     }
 
-    fn store<const D: usize>(&self, t: &Tuned<D>, path: &Path, key: &str) -> std::io::Result<()> {
+    fn store<const D: usize>(
+        &self,
+        name: &str,
+        t: &Tuned<D>,
+        path: &Path,
+        key: &str,
+    ) -> std::io::Result<()> {
         let r = Record::<D> {
             natmo: env!("CARGO_PKG_VERSION").to_string(),
             key: key.to_string(),
+            world: name.to_string(),
             k: t.nav.k(),
             lambda: t.nav.lambda(),
             form: t.nav.form(),
@@ -221,7 +239,30 @@ impl CertCache {
 
 #[cfg(test)]
 mod tests {
-    use super::fnv1a;
+    use super::{CertCache, fnv1a};
+    use crate::certify::TuningOptions;
+
+    const WORLD: &str = "name = \"a\"\ndim = 2\ndestination = [1.0, 0.0]\n\n[workspace]\nshape = \"ball\"\ncenter = [0.0, 0.0]\nradius = 10.0\n";
+
+    fn key(text: &str) -> String {
+        CertCache::key::<2>(text, &TuningOptions::default())
+    }
+
+    #[test]
+    fn the_key_ignores_the_name_comments_and_layout_but_not_the_content() {
+        let renamed = WORLD.replace("name = \"a\"", "name = \"b\"");
+        let commented = format!("# a comment\n{}", WORLD.replace(" = ", "="));
+        assert_eq!(key(WORLD), key(&renamed));
+        assert_eq!(key(WORLD), key(&commented));
+        // A number or the tuning options change the key.
+        let moved = WORLD.replace("[1.0, 0.0]", "[1.5, 0.0]");
+        assert_ne!(key(WORLD), key(&moved));
+        let mut o = TuningOptions::default();
+        o.k_max += 1.0;
+        assert_ne!(key(WORLD), CertCache::key::<2>(WORLD, &o));
+        // Not TOML: keyed as it is.
+        assert_ne!(key("not toml ["), key("not toml [ "));
+    }
 
     #[test]
     fn fnv1a_separates_parts_and_is_stable() {

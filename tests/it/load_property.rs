@@ -128,6 +128,13 @@ fn edits() -> Vec<(String, String)> {
     out
 }
 
+/// Held while the start-up test certifies the edits (in parallel, as `load_folders` does),
+/// and taken by the reload test before it starts: the certificate cache ignores a world's
+/// name, so the reload test then reads the edits' certificates instead of tuning each one
+/// again one after another (it still tunes any the start-up test did not reach, and checks
+/// every served function on its grid either way).
+static CERTIFYING_EDITS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn catalog() -> Catalog {
     Catalog::new(CatalogOptions {
         allow_load: true,
@@ -212,7 +219,9 @@ fn every_world_file_is_served_certified_or_skipped_with_one_line() {
     }
     let empty = Scratch::new("load-property-robots");
     let c = catalog();
+    let certifying = CERTIFYING_EDITS.lock().unwrap_or_else(|e| e.into_inner());
     let r = c.load_folders(dir.path(), empty.path(), &|_| {});
+    drop(certifying);
     for line in &r.skipped {
         assert!(!line.contains('\n'), "{line:?}");
     }
@@ -250,6 +259,7 @@ fn every_world_file_is_served_certified_or_skipped_with_one_line() {
 /// fails is one line and leaves the previous world answering exactly as before.
 #[test]
 fn loads_and_reloads_serve_certified_or_change_nothing() {
+    drop(CERTIFYING_EDITS.lock().unwrap_or_else(|e| e.into_inner()));
     let c = catalog();
     let me570 = std::fs::read_to_string(root().join("worlds/me570.toml")).unwrap();
     let dir = Scratch::new("reload-property");

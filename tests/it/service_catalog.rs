@@ -137,21 +137,19 @@ fn certificates_come_back_from_the_cache_unchanged_and_stale_ones_are_refused() 
     eprintln!("warm load of two worlds: {warm:?}");
 
     // Tamper with an entry: the rebuilt function no longer matches it, so it is tuned again.
+    let mut tampered = 0;
     for e in std::fs::read_dir(&cache).unwrap().flatten() {
         let p = e.path();
-        if p.file_name()
-            .unwrap()
-            .to_string_lossy()
-            .starts_with("me570-")
-        {
-            let text = std::fs::read_to_string(&p).unwrap();
-            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-            let mut v = v;
+        let text = std::fs::read_to_string(&p).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        if v["world"] == "me570" {
             let k = v["k"].as_f64().unwrap();
             v["k"] = serde_json::json!(k + 1.0);
             std::fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+            tampered += 1;
         }
     }
+    assert_eq!(tampered, 1, "one entry records the world me570");
     let third = catalog(&cache);
     let r3 = third.load_folders(&worlds, &robots, &|_| {});
     let src = |n: &str| r3.worlds.iter().find(|(w, _)| w == n).unwrap().1;
