@@ -3,7 +3,8 @@
 #   fuzz/run.sh TARGET [SECONDS]        e.g. fuzz/run.sh payload 600
 # The corpus (fuzz/corpus/TARGET, not committed) starts from the seeds fuzz/seeds.tsv lists;
 # crashes land in fuzz/artifacts/TARGET. Targets: world_toml satellite_toml arm_toml urdf
-# mesh payload (src/fuzz.rs says what each checks).
+# mesh payload (src/fuzz.rs says what each checks). fuzz/dict.txt gives libFuzzer the
+# numbers that pass a parser and trouble the checks behind it (1e308, nan, 1e-320, ...).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 target=${1:?usage: fuzz/run.sh TARGET [SECONDS]}
@@ -23,4 +24,4 @@ timeout=30
 [[ "$target" == payload ]] && timeout=120
 cd fuzz
 exec cargo +nightly fuzz run "$target" "corpus/$target" -- \
-  -max_total_time="$seconds" -max_len=65536 -timeout="$timeout" -rss_limit_mb=4096 -print_final_stats=1
+  -dict=dict.txt -max_total_time="$seconds" -max_len=65536 -timeout="$timeout" -rss_limit_mb=4096 -print_final_stats=1

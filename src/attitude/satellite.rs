@@ -152,8 +152,8 @@ impl Satellite {
     /// the spectral radius of its matrix. Sets the integration step.
     pub fn fastest_rate(&self) -> f64 {
         let a = self.linearised();
-        let radius = a
-            .complex_eigenvalues()
+        let radius = eigenvalues(&a)
+            .unwrap_or_default()
             .iter()
             .map(|z| z.norm())
             .fold(0.0, f64::max);
@@ -169,12 +169,10 @@ impl Satellite {
     /// `−Re s` over its eigenvalues `s` (all in the open left half-plane, since `M`, `K₂`
     /// and `H(I)` are positive definite). Its reciprocal is the loop's time constant.
     pub fn slowest_rate(&self) -> f64 {
-        let r = self
-            .linearised()
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| -z.re)
-            .fold(f64::INFINITY, f64::min);
+        let Some(ev) = eigenvalues(&self.linearised()) else {
+            return f64::NAN;
+        };
+        let r = ev.iter().map(|z| -z.re).fold(f64::INFINITY, f64::min);
         if r.is_finite() && r > 0.0 {
             r
         } else {
@@ -195,6 +193,21 @@ impl Satellite {
         (HORIZON_TIME_CONSTANTS / r).ceil().max(MIN_HORIZON_S)
     }
 }
+
+/// The eigenvalues of the linearised loop, or `None` if the QR iteration has not converged
+/// within [`EIGEN_MAX_ITERATIONS`]. nalgebra's `complex_eigenvalues` iterates without a
+/// bound, and a fuzzed satellite file (finite numbers of very different sizes) kept it
+/// spinning for minutes.
+fn eigenvalues(a: &nalgebra::Matrix6<f64>) -> Option<Vec<nalgebra::Complex<f64>>> {
+    if !a.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    nalgebra::linalg::Schur::try_new(*a, f64::EPSILON, EIGEN_MAX_ITERATIONS)
+        .map(|s| s.complex_eigenvalues().iter().copied().collect())
+}
+
+/// The bound on the QR iterations of [`eigenvalues`]: a well-scaled 6×6 needs a few dozen.
+pub const EIGEN_MAX_ITERATIONS: usize = 10_000;
 
 /// Time constants of the slowest mode in the default census horizon.
 pub const HORIZON_TIME_CONSTANTS: f64 = 20.0;
@@ -357,4 +370,24 @@ pub fn resolve(name_or_path: &str, robots_dir: &Path) -> Result<Satellite, Satel
             BUNDLED.map(|b| b.0).join(", ")
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigenvalues_are_bounded_work_and_refuse_infinities() {
+        let mut a = nalgebra::Matrix6::<f64>::zeros();
+        for i in 0..6 {
+            a[(i, i)] = -(i as f64) - 1.0;
+        }
+        let mut re: Vec<f64> = eigenvalues(&a).unwrap().iter().map(|z| z.re).collect();
+        re.sort_by(f64::total_cmp);
+        assert_eq!(re, vec![-6.0, -5.0, -4.0, -3.0, -2.0, -1.0]);
+        a[(3, 0)] = f64::INFINITY;
+        assert!(eigenvalues(&a).is_none());
+        a[(3, 0)] = f64::NAN;
+        assert!(eigenvalues(&a).is_none());
+    }
 }

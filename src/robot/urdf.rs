@@ -4,7 +4,9 @@
 //! Conventions and decisions:
 //! - The tree needs exactly one root. A parent named `world` that the file never defines
 //!   (Drake's convention) becomes that root.
-//! - Floating, planar and spherical joints are rejected: an arm has a fixed base.
+//! - Floating, planar and spherical joints are rejected: an arm has a fixed base. A file
+//!   without a movable joint (a single rigid body) is rejected too: there is nothing to
+//!   control.
 //! - Limits follow URDF 1.2: an omitted bound is unbounded (urdf-rs reads it as ±∞). A
 //!   revolute or prismatic joint with `lower = upper` (older files omit `<limit>`, which
 //!   reads as `0 0`) is taken as unbounded, not welded, and a note says so.
@@ -12,6 +14,9 @@
 //!   mass must be finite and positive and the inertia a finite symmetric positive
 //!   semidefinite matrix satisfying the triangle inequalities; a zero inertia with a positive
 //!   mass is a point mass.
+//! - Every number (origins, masses, inertias, sizes, scales, finite limits, mimic factors)
+//!   is at most 1e9 in magnitude, the world files' bound: beyond it gravity torques and
+//!   mass matrices overflow.
 //! - Only collision geometry is read; visual elements are ignored. A collision mesh must
 //!   exist: `package://NAME/…` is looked up in the `--package-path NAME=DIR` entries, then in
 //!   `ROS_PACKAGE_PATH`, then among the URDF folder's ancestors; relative paths are relative
@@ -23,6 +28,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::{Arm, CollisionGeom, Dof, Drive, Geometry, Inertial, JointKind, Link};
+use crate::world::build::MAX_MAGNITUDE;
 
 /// A URDF that cannot be used as an arm. `Display` is one line: `<file>: <reason>`.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -226,6 +232,13 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
         }
     }
 
+    if dofs.is_empty() {
+        return Err(err(
+            "no movable joint (revolute, continuous or prismatic, not a mimic): an arm needs at least one to control"
+                .into(),
+        ));
+    }
+
     // Links in the new order.
     let mut links = Vec::with_capacity(names.len());
     let mut visuals_skipped = 0;
@@ -280,12 +293,17 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
                     if !(multiplier.is_finite() && offset.is_finite()) {
                         return Err(jctx("mimic multiplier and offset must be finite".into()));
                     }
-                    // A mimic of a mimic composes.
+                    bounded(multiplier, "mimic multiplier").map_err(jctx)?;
+                    bounded(offset, "mimic offset").map_err(jctx)?;
+                    // A mimic of a mimic composes; so does the bound.
                     let (dof, m0, o0) = lead;
+                    let (multiplier, offset) = (multiplier * m0, multiplier * o0 + offset);
+                    bounded(multiplier, "composed mimic multiplier").map_err(jctx)?;
+                    bounded(offset, "composed mimic offset").map_err(jctx)?;
                     Drive::Mimic {
                         dof,
-                        multiplier: multiplier * m0,
-                        offset: multiplier * o0 + offset,
+                        multiplier,
+                        offset,
                     }
                 } else {
                     Drive::Dof(dof_of_joint[j.name.as_str()])
@@ -409,6 +427,12 @@ fn limits(
     if lo > hi {
         return Err(format!("limit lower {lo} > upper {hi}"));
     }
+    // An omitted bound is infinite (unbounded); a finite one must be of a usable size.
+    for (v, what) in [(lo, "limit lower"), (hi, "limit upper")] {
+        if v.is_finite() {
+            bounded(v, what).map_err(|e| format!("{e}; omit the bound for an unbounded joint"))?;
+        }
+    }
     if lo == hi {
         notes.push(format!(
             "joint \"{}\": limit lower = upper = {lo}: taken as unbounded",
@@ -419,11 +443,29 @@ fn limits(
     Ok((lo, hi))
 }
 
-fn finite3(v: &[f64; 3], what: &str) -> Result<(), String> {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(())
+/// A finite number of magnitude at most [`MAX_MAGNITUDE`] (the world files' bound): a
+/// mass of 1e308 passes `is_finite` but makes the gravity torque infinite.
+fn bounded(v: f64, what: &str) -> Result<f64, String> {
+    if !v.is_finite() {
+        Err(format!("{what} {v} is not finite"))
+    } else if v.abs() > MAX_MAGNITUDE {
+        Err(format!(
+            "{what} {v:e} is too large (|{what}| > {MAX_MAGNITUDE:e})"
+        ))
     } else {
+        Ok(v)
+    }
+}
+
+fn finite3(v: &[f64; 3], what: &str) -> Result<(), String> {
+    if !v.iter().all(|x| x.is_finite()) {
         Err(format!("{what} {v:?} is not finite"))
+    } else if v.iter().any(|x| x.abs() > MAX_MAGNITUDE) {
+        Err(format!(
+            "{what} {v:?} is too large (a value beyond {MAX_MAGNITUDE:e})"
+        ))
+    } else {
+        Ok(())
     }
 }
 
@@ -443,6 +485,10 @@ fn inertial(i: &urdf_rs::Inertial) -> Result<Option<Inertial>, String> {
     let vals = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
     if !m.is_finite() || vals.iter().any(|v| !v.is_finite()) {
         return Err("inertial: mass and inertia must be finite".into());
+    }
+    bounded(m, "mass").map_err(|e| format!("inertial: {e}"))?;
+    for (v, name) in vals.iter().zip(["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]) {
+        bounded(*v, name).map_err(|e| format!("inertial: inertia {e}"))?;
     }
     if m == 0.0 && vals.iter().all(|&v| v == 0.0) {
         return Ok(None);
@@ -544,7 +590,7 @@ fn geometries<'g>(
             if !v.is_finite() || v < 0.0 {
                 Err(ctx(format!("{what} {v} must be finite and >= 0")))
             } else {
-                Ok(v)
+                bounded(v, what).map_err(ctx)
             }
         };
         let geometry = match geometry {

@@ -4,11 +4,14 @@
 //! lists. A mutation is a few byte edits (flips, deletions, insertions, duplications) and
 //! number swaps (a number in the text replaced by `nan`, `inf`, `1e308`, `-0`, a string, an
 //! empty array, ...), which reach past the parsers' syntax checks into the validation.
+//! The mutations come from a fixed seed unless `NATMO_FUZZ_SEED` names another (a number,
+//! or `random`): run `NATMO_FUZZ_SEED=random NATMO_FUZZ_CASES=5000 cargo test --release
+//! --test it fuzz::` to search further than the suite does.
 
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, RngSeed, TestRunner};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -152,9 +155,17 @@ fn drive(target: &str, run: fn(&[u8])) {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(200);
+    // A fixed seed by default, so a run is reproducible and the suite gates on the same
+    // inputs every time; `NATMO_FUZZ_SEED=N` picks other inputs, `random` new ones per run.
+    let seed = match std::env::var("NATMO_FUZZ_SEED").ok().as_deref() {
+        None | Some("") => RngSeed::Fixed(0x6e61_746d_6f00),
+        Some("random") => RngSeed::Random,
+        Some(v) => RngSeed::Fixed(v.parse().expect("NATMO_FUZZ_SEED: a u64 or `random`")),
+    };
     let mut runner = TestRunner::new(Config {
         cases,
         failure_persistence: None,
+        rng_seed: seed,
         ..Config::default()
     });
     let strategy = (
@@ -168,12 +179,21 @@ fn drive(target: &str, run: fn(&[u8])) {
                 mutate(&mut data, k, a, b);
             }
             let r = std::panic::catch_unwind(|| run(&data));
-            prop_assert!(
-                r.is_ok(),
-                "{target}: input of {} bytes fails: {:?}",
-                data.len(),
-                String::from_utf8_lossy(&data[..data.len().min(2000)])
-            );
+            if r.is_err() {
+                // Keep the input, to commit under fuzz/regressions/ once fixed.
+                let dir = root().join("target/fuzz-failures").join(target);
+                let file = dir.join(format!("{}-bytes", data.len()));
+                let saved =
+                    std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(&file, &data));
+                prop_assert!(
+                    false,
+                    "{target}: input of {} bytes fails (saved in {}: {:?}): {:?}",
+                    data.len(),
+                    file.display(),
+                    saved,
+                    String::from_utf8_lossy(&data[..data.len().min(2000)])
+                );
+            }
             Ok(())
         })
         .unwrap();

@@ -145,12 +145,24 @@ const BAD: &[(&str, &str)] = &[
         "link \"b\": inertial: mass -1 must be > 0",
     ),
     (
+        r#"<robot name="x"><link name="a"/><link name="b"><inertial><mass value="1e308"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        "link \"b\": inertial: mass 1e308 is too large",
+    ),
+    (
+        r#"<robot name="x"><link name="a"/><link name="b"/><joint name="j" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1e300" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        "joint \"j\": limit lower -1e300 is too large",
+    ),
+    (
         r#"<robot name="x"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
         "negative principal moment",
     ),
     (
         r#"<robot name="x"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="NaN 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
         "joint \"j\": origin xyz",
+    ),
+    (
+        r#"<robot name="x"><link name="a"><collision><geometry><box size="1 1 1"/></geometry></collision></link></robot>"#,
+        "no movable joint",
     ),
     (
         r#"<robot name="x"><link name="a"/><link name="b"/><joint name="j" type="floating"><parent link="a"/><child link="b"/></joint></robot>"#,
