@@ -207,7 +207,7 @@ fn eigenvalues(a: &nalgebra::Matrix6<f64>) -> Option<Vec<nalgebra::Complex<f64>>
 }
 
 /// The bound on the QR iterations of [`eigenvalues`]: a well-scaled 6×6 needs a few dozen.
-pub const EIGEN_MAX_ITERATIONS: usize = 10_000;
+const EIGEN_MAX_ITERATIONS: usize = 10_000;
 
 /// Time constants of the slowest mode in the default census horizon.
 pub const HORIZON_TIME_CONSTANTS: f64 = 20.0;

@@ -571,7 +571,7 @@ async fn loads_serve_only_certified_worlds_and_read_no_files() {
             })
             .unwrap();
         assert_eq!(a.tau.len(), 2);
-        let mesh = r#"<robot name="m"><link name="a"><collision><geometry><mesh filename="/etc/passwd"/></geometry></collision></link></robot>"#;
+        let mesh = r#"<robot name="m"><link name="a"><collision><geometry><mesh filename="/etc/passwd"/></geometry></collision></link><link name="b"/><joint name="j" type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"#;
         match c.request(
             "natmo/load/robot/m",
             &serde_json::to_vec(&json!({"urdf": mesh})).unwrap(),

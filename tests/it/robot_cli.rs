@@ -169,7 +169,7 @@ const BAD: &[(&str, &str)] = &[
         "type floating is not supported",
     ),
     (
-        r#"<robot name="x"><link name="a"><collision><geometry><mesh filename="package://nowhere/m.stl"/></geometry></collision></link></robot>"#,
+        r#"<robot name="x"><link name="a"><collision><geometry><mesh filename="package://nowhere/m.stl"/></geometry></collision></link><link name="b"/><joint name="j" type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"#,
         "mesh \"package://nowhere/m.stl\" not found",
     ),
 ];

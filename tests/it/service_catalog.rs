@@ -46,6 +46,12 @@ fn broken_and_uncertifiable_files_are_skipped_with_one_line_and_the_rest_serve()
     .unwrap();
     std::fs::copy(root().join("robots/rr.urdf"), robots.join("rr.urdf")).unwrap();
     std::fs::write(robots.join("broken.urdf"), "<robot name=\"x\"><link").unwrap();
+    // A rigid body without a joint once made the service panic at start-up.
+    std::fs::copy(
+        root().join("fuzz/regressions/urdf/no-movable-joint.urdf"),
+        robots.join("body.urdf"),
+    )
+    .unwrap();
     std::fs::write(robots.join("bad.satellite.toml"), "inertia = 3").unwrap();
     std::fs::copy(
         root().join("robots/mst2011.satellite.toml"),
@@ -59,7 +65,7 @@ fn broken_and_uncertifiable_files_are_skipped_with_one_line_and_the_rest_serve()
     assert_eq!(served, ["me570"]);
     assert_eq!(r.robots, ["rr"]);
     assert_eq!(r.satellites, ["mst2011"]);
-    assert_eq!(r.skipped.len(), 5, "{:#?}", r.skipped);
+    assert_eq!(r.skipped.len(), 6, "{:#?}", r.skipped);
     for s in &r.skipped {
         assert!(!s.contains('\n'), "{s}");
     }
@@ -68,11 +74,12 @@ fn broken_and_uncertifiable_files_are_skipped_with_one_line_and_the_rest_serve()
     assert!(has("negative.toml") && has("radius"));
     assert!(has("k1.toml") && has("not certified"));
     assert!(has("broken.urdf"));
+    assert!(has("body.urdf") && has("no movable joint"));
     assert!(has("bad.satellite.toml"));
     // natmo/info lists what is served and what was skipped.
     let info = c.info(None);
     assert_eq!(info.worlds, ["me570"]);
-    assert_eq!(info.skipped.len(), 5);
+    assert_eq!(info.skipped.len(), 6);
     // Skipped names are not served.
     let h = c.handle("natmo/nav/k1", br#"{"q": [-7, 1]}"#, None);
     assert_eq!(h.reply.unwrap_err().kind, ErrorKind::NotFound);
