@@ -20,6 +20,7 @@ pub mod scalar;
 pub mod service;
 pub mod sim;
 pub mod so3;
+pub mod text;
 pub mod viz;
 pub mod world;
 

@@ -53,15 +53,16 @@ pub struct SatelliteError {
 
 impl fmt::Display for SatelliteError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: ", self.file)?;
+        use crate::text::escape_controls as esc;
+        write!(f, "{}: ", esc(&self.file))?;
         if let Some(n) = &self.name {
-            write!(f, "satellite \"{n}\": ")?;
+            write!(f, "satellite \"{}\": ", esc(n))?;
         }
         if !self.field.is_empty() {
-            write!(f, "{}: ", self.field)?;
+            write!(f, "{}: ", esc(&self.field))?;
         }
         let one_line: Vec<&str> = self.reason.lines().map(str::trim).collect();
-        write!(f, "{}", one_line.join(" "))
+        write!(f, "{}", esc(&one_line.join(" ")))
     }
 }
 
@@ -196,8 +197,9 @@ impl Satellite {
 
 /// The eigenvalues of the linearised loop, or `None` if the QR iteration has not converged
 /// within [`EIGEN_MAX_ITERATIONS`]. nalgebra's `complex_eigenvalues` iterates without a
-/// bound, and a fuzzed satellite file (finite numbers of very different sizes) kept it
-/// spinning for minutes.
+/// bound: on one fuzzed satellite file it spun for over a minute before the run was
+/// stopped. The input was not kept; a loop matrix with an infinity in it (a stiffness that
+/// overflows over a small inertia) is the likely case, and is refused before the iteration.
 fn eigenvalues(a: &nalgebra::Matrix6<f64>) -> Option<Vec<nalgebra::Complex<f64>>> {
     if !a.iter().all(|x| x.is_finite()) {
         return None;

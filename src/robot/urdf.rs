@@ -28,11 +28,12 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::{Arm, CollisionGeom, Dof, Drive, Geometry, Inertial, JointKind, Link};
+use crate::text::escape_controls;
 use crate::world::build::MAX_MAGNITUDE;
 
 /// A URDF that cannot be used as an arm. `Display` is one line: `<file>: <reason>`.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{}: {reason}", path.display())]
+#[error("{}: {}", escape_controls(&path.display().to_string()), escape_controls(reason))]
 pub struct RobotError {
     /// The URDF file (or `<string>`).
     pub path: PathBuf,

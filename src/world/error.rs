@@ -4,6 +4,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use crate::text::escape_controls;
+
 /// Which part of a world file an error is about.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Object {
@@ -25,10 +27,10 @@ impl fmt::Display for Object {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Object::File => Ok(()),
-            Object::Key(k) => write!(f, "{k}: "),
+            Object::Key(k) => write!(f, "{}: ", escape_controls(k)),
             Object::Workspace => write!(f, "workspace: "),
             Object::Destination => write!(f, "destination: "),
-            Object::Obstacle(n) => write!(f, "obstacle \"{n}\": "),
+            Object::Obstacle(n) => write!(f, "obstacle \"{}\": ", escape_controls(n)),
             Object::Tuning => write!(f, "tuning: "),
         }
     }
@@ -37,7 +39,7 @@ impl fmt::Display for Object {
 /// A world file that cannot be used. Its `Display` is a single line:
 /// `<path>: <object>: <reason>` (the object part is left out for file-level errors).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{}: {object}{reason}", path.display())]
+#[error("{}: {object}{}", escape_controls(&path.display().to_string()), escape_controls(reason))]
 pub struct WorldError {
     /// The world file.
     pub path: PathBuf,
