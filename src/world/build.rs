@@ -75,7 +75,9 @@ pub fn num(field: &str, v: f64) -> Result<f64, String> {
     if !v.is_finite() {
         Err(format!("{field} must be a finite number (got {v})"))
     } else if v.abs() > MAX_MAGNITUDE {
-        Err(format!("{field} is too large (|{v}| > {MAX_MAGNITUDE:e})"))
+        Err(format!(
+            "{field} is too large (|{v:e}| > {MAX_MAGNITUDE:e})"
+        ))
     } else {
         Ok(v)
     }
