@@ -29,7 +29,7 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::{Arm, CollisionGeom, Dof, Drive, Geometry, Inertial, JointKind, Link};
 use crate::text::escape_controls;
-use crate::world::build::MAX_MAGNITUDE;
+use crate::world::build::{num, vecn};
 
 /// A URDF that cannot be used as an arm. `Display` is one line: `<file>: <reason>`.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -294,13 +294,13 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
                     if !(multiplier.is_finite() && offset.is_finite()) {
                         return Err(jctx("mimic multiplier and offset must be finite".into()));
                     }
-                    bounded(multiplier, "mimic multiplier").map_err(jctx)?;
-                    bounded(offset, "mimic offset").map_err(jctx)?;
+                    num("mimic multiplier", multiplier).map_err(jctx)?;
+                    num("mimic offset", offset).map_err(jctx)?;
                     // A mimic of a mimic composes; so does the bound.
                     let (dof, m0, o0) = lead;
                     let (multiplier, offset) = (multiplier * m0, multiplier * o0 + offset);
-                    bounded(multiplier, "composed mimic multiplier").map_err(jctx)?;
-                    bounded(offset, "composed mimic offset").map_err(jctx)?;
+                    num("composed mimic multiplier", multiplier).map_err(jctx)?;
+                    num("composed mimic offset", offset).map_err(jctx)?;
                     Drive::Mimic {
                         dof,
                         multiplier,
@@ -431,7 +431,7 @@ fn limits(
     // An omitted bound is infinite (unbounded); a finite one must be of a usable size.
     for (v, what) in [(lo, "limit lower"), (hi, "limit upper")] {
         if v.is_finite() {
-            bounded(v, what).map_err(|e| format!("{e}; omit the bound for an unbounded joint"))?;
+            num(what, v).map_err(|e| format!("{e}; omit the bound for an unbounded joint"))?;
         }
     }
     if lo == hi {
@@ -444,30 +444,11 @@ fn limits(
     Ok((lo, hi))
 }
 
-/// A finite number of magnitude at most [`MAX_MAGNITUDE`] (the world files' bound): a
-/// mass of 1e308 passes `is_finite` but makes the gravity torque infinite.
-fn bounded(v: f64, what: &str) -> Result<f64, String> {
-    if !v.is_finite() {
-        Err(format!("{what} {v} is not finite"))
-    } else if v.abs() > MAX_MAGNITUDE {
-        Err(format!(
-            "{what} {v:e} is too large (|{what}| > {MAX_MAGNITUDE:e})"
-        ))
-    } else {
-        Ok(v)
-    }
-}
-
+/// Three numbers, each finite and of magnitude at most the world files' bound
+/// ([`crate::world::build::MAX_MAGNITUDE`]): a finite 1e308 would make the gravity torque
+/// infinite.
 fn finite3(v: &[f64; 3], what: &str) -> Result<(), String> {
-    if !v.iter().all(|x| x.is_finite()) {
-        Err(format!("{what} {v:?} is not finite"))
-    } else if v.iter().any(|x| x.abs() > MAX_MAGNITUDE) {
-        Err(format!(
-            "{what} {v:?} is too large (a value beyond {MAX_MAGNITUDE:e})"
-        ))
-    } else {
-        Ok(())
-    }
+    vecn::<3>(what, v).map(|_| ())
 }
 
 fn pose(p: &urdf_rs::Pose) -> Result<Isometry3<f64>, String> {
@@ -487,9 +468,9 @@ fn inertial(i: &urdf_rs::Inertial) -> Result<Option<Inertial>, String> {
     if !m.is_finite() || vals.iter().any(|v| !v.is_finite()) {
         return Err("inertial: mass and inertia must be finite".into());
     }
-    bounded(m, "mass").map_err(|e| format!("inertial: {e}"))?;
+    num("mass", m).map_err(|e| format!("inertial: {e}"))?;
     for (v, name) in vals.iter().zip(["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]) {
-        bounded(*v, name).map_err(|e| format!("inertial: inertia {e}"))?;
+        num(name, *v).map_err(|e| format!("inertial: inertia {e}"))?;
     }
     if m == 0.0 && vals.iter().all(|&v| v == 0.0) {
         return Ok(None);
@@ -591,7 +572,7 @@ fn geometries<'g>(
             if !v.is_finite() || v < 0.0 {
                 Err(ctx(format!("{what} {v} must be finite and >= 0")))
             } else {
-                bounded(v, what).map_err(ctx)
+                num(what, v).map_err(ctx)
             }
         };
         let geometry = match geometry {

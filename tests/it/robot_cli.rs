@@ -146,11 +146,11 @@ const BAD: &[(&str, &str)] = &[
     ),
     (
         r#"<robot name="x"><link name="a"/><link name="b"><inertial><mass value="1e308"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
-        "link \"b\": inertial: mass 1e308 is too large",
+        "link \"b\": inertial: mass is too large (|1e308| > 1e9)",
     ),
     (
         r#"<robot name="x"><link name="a"/><link name="b"/><joint name="j" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1e300" upper="1" effort="1" velocity="1"/></joint></robot>"#,
-        "joint \"j\": limit lower -1e300 is too large",
+        "joint \"j\": limit lower is too large (|-1e300| > 1e9); omit the bound",
     ),
     (
         r#"<robot name="x"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
