@@ -81,6 +81,9 @@ struct Inner {
     /// Tuning and loading (which run their own parallel loops on rayon's global pool).
     slow: SlowPool,
     declared: Mutex<HashSet<String>>,
+    /// Keys whose own queryable is declared and routing (a subset of `declared`, filled once
+    /// the declaration returns): the wildcards leave these keys to it.
+    live: Mutex<HashSet<String>>,
     queryables: Mutex<Vec<Queryable<()>>>,
     served: AtomicU64,
     failed: AtomicU64,
@@ -139,13 +142,7 @@ impl Inner {
     fn handle(self: &Arc<Self>, query: Query, fallback: bool) {
         let t0 = std::time::Instant::now();
         let key = query.key_expr().as_str().to_string();
-        if fallback
-            && self
-                .declared
-                .lock()
-                .map(|d| d.contains(&key))
-                .unwrap_or(false)
-        {
+        if fallback && self.live.lock().map(|d| d.contains(&key)).unwrap_or(false) {
             return;
         }
         let client = query
@@ -169,6 +166,13 @@ impl Inner {
         let me = self.clone();
         let job = move || {
             let h = me.catalog.handle(&key, &payload, Some(&me.instance));
+            // A load's keys are declared before its reply goes out, so a client that reads
+            // the reply finds them served (a query sent earlier is answered by a wildcard).
+            if let Some(a) = &h.added
+                && let Err(e) = me.declare_added(a)
+            {
+                tracing::warn!("{e}");
+            }
             if h.reply.is_err() {
                 me.failed.fetch_add(1, Ordering::Relaxed);
             }
@@ -192,11 +196,6 @@ impl Inner {
                 });
             }
             drop(query);
-            if let Some(a) = h.added
-                && let Err(e) = me.declare_added(&a)
-            {
-                tracing::warn!("{e}");
-            }
         };
         if quick {
             // A single evaluation costs about a microsecond; handing it to another thread
@@ -241,6 +240,12 @@ impl Inner {
             .lock()
             .map_err(|_| BusError("poisoned".into()))?
             .push(q);
+        // Only now may the wildcards step aside: until here a query for `key` reaches them
+        // alone, and they answer it.
+        self.live
+            .lock()
+            .map_err(|_| BusError("poisoned".into()))?
+            .insert(key.to_string());
         Ok(())
     }
 
@@ -308,6 +313,7 @@ impl Server {
             fast,
             slow: SlowPool::new(threads)?,
             declared: Mutex::new(HashSet::new()),
+            live: Mutex::new(HashSet::new()),
             queryables: Mutex::new(Vec::new()),
             served: AtomicU64::new(0),
             failed: AtomicU64::new(0),

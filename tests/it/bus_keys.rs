@@ -571,6 +571,23 @@ async fn loads_serve_only_certified_worlds_and_read_no_files() {
             })
             .unwrap();
         assert_eq!(a.tau.len(), 2);
+        // A loaded name answers as soon as its load has: the reply waits for its keys.
+        for k in 0..12 {
+            let name = format!("rr_again_{k}");
+            c.request(
+                &format!("natmo/load/robot/{name}"),
+                &serde_json::to_vec(&body).unwrap(),
+            )
+            .unwrap();
+            let a = c
+                .arm(&name, &ArmRequest {
+                    q: vec![0.3, 0.5],
+                    target: Some([0.9, 0.7, 0.0]),
+                    ..Default::default()
+                })
+                .unwrap_or_else(|e| panic!("{name}, right after its load: {e}"));
+            assert_eq!(a.tau.len(), 2);
+        }
         let mesh = r#"<robot name="m"><link name="a"><collision><geometry><mesh filename="/etc/passwd"/></geometry></collision></link><link name="b"/><joint name="j" type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"#;
         match c.request(
             "natmo/load/robot/m",
