@@ -230,8 +230,11 @@ impl CertCache {
         if let Some(d) = path.parent() {
             std::fs::create_dir_all(d)?;
         }
-        // Write then rename, so that a concurrent reader never sees half a file.
-        let tmp = path.with_extension(format!("json.{}.tmp", std::process::id()));
+        // Write then rename, so that a concurrent reader never sees half a file; the
+        // temporary name is this write's own (threads of one process may store one key).
+        static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = path.with_extension(format!("json.{}.{n}.tmp", std::process::id()));
         std::fs::write(&tmp, text)?;
         std::fs::rename(&tmp, path)
     }

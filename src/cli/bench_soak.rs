@@ -261,6 +261,7 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
                         }
                     }
                 };
+                let mut flushed = Instant::now();
                 while !stop.load(Ordering::Relaxed) {
                     let k = j % asks.len();
                     j += 1;
@@ -295,8 +296,11 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
                             note(&format!("lost ({e})"));
                         }
                     }
-                    if local.len() >= 256 {
+                    // In batches, but at least ten times a second, so that a slow reply
+                    // lands in (about) its own window.
+                    if local.len() >= 256 || flushed.elapsed() >= Duration::from_millis(100) {
                         flush(&mut local);
+                        flushed = Instant::now();
                     }
                 }
                 flush(&mut local);

@@ -135,19 +135,18 @@ pub fn runtime() -> Result<tokio::runtime::Runtime, CliError> {
         .map_err(|e| CliError::usage(format!("cannot start the async runtime: {e}")))
 }
 
-async fn shutdown_signal() {
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(_) => std::future::pending::<()>().await,
+fn shutdown_signal() -> std::io::Result<impl std::future::Future<Output = ()>> {
+    use tokio::signal::unix::{SignalKind, signal};
+    // Registered now, not when first awaited: a signal sent as soon as the service says it
+    // serves is then caught, not the default action that kills the process.
+    let mut term = signal(SignalKind::terminate())?;
+    let mut int = signal(SignalKind::interrupt())?;
+    Ok(async move {
+        tokio::select! {
+            _ = term.recv() => {}
+            _ = int.recv() => {}
         }
-    };
-    tokio::select! {
-        _ = tokio::signal::ctrl_c() => {}
-        _ = term => {}
-    }
+    })
 }
 
 /// Run `natmo serve`.
@@ -226,6 +225,8 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
     let rt = runtime()?;
     rt.block_on(async move {
+        let stop = shutdown_signal()
+            .map_err(|e| CliError::usage(format!("cannot handle SIGTERM and SIGINT: {e}")))?;
         let server = Server::start_observed(catalog.clone(), config, a.echo, observer)
             .await
             .map_err(|e| CliError::usage(e.0))?;
@@ -238,10 +239,11 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
                 std::time::Duration::from_secs_f64(a.watch_interval),
                 snapshot,
                 move |r| {
-                    eprintln!("natmo: {r}");
+                    // Declared first, so that whoever reads the line finds the keys served.
                     if let natmo::service::watch::Reload::Served { added, .. } = r {
                         declare(added);
                     }
+                    eprintln!("natmo: {r}");
                 },
             )
             .map_err(|e| CliError::usage(format!("cannot watch the folders: {e}")))?;
@@ -253,7 +255,7 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
             "natmo: serving on {endpoints} (instance {})",
             server.instance()
         );
-        shutdown_signal().await;
+        stop.await;
         if let Some(w) = watcher {
             w.stop();
         }
@@ -296,11 +298,13 @@ pub fn run_router(a: RouterArgs) -> Result<ExitCode, CliError> {
     .map_err(|e| CliError::usage(e.0))?;
     let rt = runtime()?;
     rt.block_on(async move {
+        let stop = shutdown_signal()
+            .map_err(|e| CliError::usage(format!("cannot handle SIGTERM and SIGINT: {e}")))?;
         let session = zenoh::open(config)
             .await
             .map_err(|e| CliError::usage(format!("cannot open the Zenoh router: {e}")))?;
         eprintln!("natmo: routing on {}", listen.join(", "));
-        shutdown_signal().await;
+        stop.await;
         let _ = session.close().await;
         Ok(ExitCode::SUCCESS)
     })

@@ -56,6 +56,8 @@ fn natmo_arena_writes_its_report_and_rows() {
             .args([
                 "--trials", "12", "--seed", "3", "--a-max", "0.8", "--v-max", "0.9",
             ])
+            // Rows are compared between runs: no trial may stop on a loaded machine's clock.
+            .args(["--time-limit", "60"])
             .arg("--out")
             .arg(dir)
             .current_dir(root)

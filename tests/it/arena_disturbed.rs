@@ -170,6 +170,9 @@ fn arena(dir: &Path, extra: &[&str]) -> std::process::Output {
             "tests/data/worlds/gap.toml",
             "--seed",
             "5",
+            // Rows are compared between runs: no trial may stop on a loaded machine's clock.
+            "--time-limit",
+            "60",
         ])
         .args(extra)
         .arg("--out")

@@ -87,6 +87,9 @@ fn args(
         &trials.to_string(),
         "--seed",
         "11",
+        // Rows are compared between runs: no trial may stop on a loaded machine's clock.
+        "--time-limit",
+        "60",
         "--out",
         &out.display().to_string(),
     ]

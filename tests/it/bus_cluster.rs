@@ -443,7 +443,7 @@ fn check_auth(cwd: &Path, endpoint: &str, good: &str, wrong: &str, server: &Serv
             "--config",
             good,
             "--timeout",
-            "3",
+            "60",
         ],
     );
     assert_eq!(ok.code, Some(0), "with the credentials: {ok:?}");

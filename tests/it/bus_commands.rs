@@ -22,7 +22,8 @@ impl Drop for Proc {
 
 /// Start `exe args...` and wait (at most 120 s) for a stderr line starting with `ready`.
 fn start(exe: &std::path::Path, args: &[&str], ready: &str) -> (Proc, String) {
-    if args.first() == Some(&"serve") {
+    // `natmo serve` and the natmo_serve example both load the bundled folders.
+    if args.first() == Some(&"serve") || exe.ends_with("natmo_serve") {
         crate::common::warm_bundled_cache();
     }
     let mut child = Command::new(exe)

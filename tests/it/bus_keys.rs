@@ -10,6 +10,9 @@ use natmo::service::nav::NavRequest;
 use natmo::service::{Catalog, ErrorKind, Limits};
 use serde_json::{Value, json};
 
+/// The timeout of a request that tunes or certifies (a load, a new goal).
+const LOAD_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(120);
+
 fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
 }
@@ -506,7 +509,8 @@ angle = 0.4
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn loads_serve_only_certified_worlds_and_read_no_files() {
     let (server, endpoint) = serve(bundled_catalog(true)).await;
-    let c = client(&endpoint).await;
+    // Loads certify, and the other tests share the cores: the README's load timeout.
+    let c = client(&endpoint).await.with_timeout(LOAD_TIMEOUT);
     blocking(240, move || {
         // A new world: validated, certified, then served under the key's name.
         let r: Value = serde_json::from_slice(
@@ -611,7 +615,7 @@ async fn a_goal_override_is_tuned_once_and_cached() {
     let mut handles = Vec::new();
     // Eight clients ask for the same new goal at once (and -0.0 is 0.0).
     for k in 0..8 {
-        let c = client(&endpoint).await;
+        let c = client(&endpoint).await.with_timeout(LOAD_TIMEOUT);
         handles.push(tokio::task::spawn_blocking(move || {
             let g = if k % 2 == 0 { 0.0 } else { -0.0 };
             let t0 = std::time::Instant::now();
@@ -678,6 +682,8 @@ async fn plans_answer_like_the_planners_in_process() {
         let req = natmo::service::plan::PlanRequest {
             start: vec![-7.5, 1.5],
             seed: Some(3),
+            // Compared with the in-process plan: neither may stop on the clock.
+            time_limit_s: Some(60.0),
             ..Default::default()
         };
         let body = serde_json::to_vec(&req).unwrap();

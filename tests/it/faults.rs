@@ -55,12 +55,20 @@ async fn a_flooding_client_is_refused_by_name_while_another_is_served() {
     let flood = tokio::task::spawn_blocking(move || {
         let c = Client::connect(&e1).unwrap().with_name("flood");
         let t0 = Instant::now();
+        // 1.5 s at least, and on a slow machine on until the first refusal (30 s at most).
+        let seen = std::sync::atomic::AtomicBool::new(false);
+        let go_on = || {
+            let t = t0.elapsed();
+            t < Duration::from_millis(1500)
+                || (!seen.load(std::sync::atomic::Ordering::Relaxed) && t < Duration::from_secs(30))
+        };
         let run = |c: &Client| {
             let (mut ok, mut refused, mut other) = (0u64, Vec::new(), Vec::new());
-            while t0.elapsed() < Duration::from_millis(1500) {
+            while go_on() {
                 match c.request("natmo/nav/me570", NAV) {
                     Ok(_) => ok += 1,
                     Err(ClientError::Service(e)) if e.error.contains("rate limit") => {
+                        seen.store(true, std::sync::atomic::Ordering::Relaxed);
                         refused.push(e)
                     }
                     Err(e) => other.push(e.to_string()),

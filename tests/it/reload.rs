@@ -89,7 +89,10 @@ fn edits_are_served_once_certified_and_broken_edits_keep_the_previous_version() 
     eventually("the edited destination served", 60, &s, || {
         destination(&c, "me570") == vec![8.25, 0.0]
     });
-    assert!(s.log().contains("natmo: reloaded"), "{}", s.log());
+    // The line follows the swap (and a reader thread carries it): wait for it too.
+    eventually("the reload said on stderr", 30, &s, || {
+        s.log().contains("natmo: reloaded")
+    });
 
     // 2. Garbage in place of the file: the previous version stays, one line says why.
     std::fs::write(&file, "]]] this is not a world file {{{\n").unwrap();
@@ -105,13 +108,11 @@ fn edits_are_served_once_certified_and_broken_edits_keep_the_previous_version() 
         !line.contains('\n') && line.contains("stays served"),
         "{line}"
     );
-    assert!(
+    eventually("the broken edit said on stderr", 30, &s, || {
         s.log()
             .lines()
-            .any(|l| l.starts_with("natmo: ") && l.contains("me570.toml") && l.contains("TOML")),
-        "{}",
-        s.log()
-    );
+            .any(|l| l.starts_with("natmo: ") && l.contains("me570.toml") && l.contains("TOML"))
+    });
     assert_eq!(destination(&c, "me570"), vec![8.25, 0.0]);
 
     // 3. A valid file that does not certify (k fixed far too low): also kept out.
@@ -130,8 +131,10 @@ fn edits_are_served_once_certified_and_broken_edits_keep_the_previous_version() 
     eventually("the fixed file served", 60, &s, || {
         destination(&c, "me570") == vec![7.25, 0.0]
     });
-    let info = json(&c, "natmo/info", "{}").unwrap();
-    assert_eq!(info["reload_errors"], serde_json::json!([]), "{info}");
+    // The error is cleared just after the swap.
+    eventually("the error cleared from natmo/info", 30, &s, || {
+        json(&c, "natmo/info", "{}").unwrap()["reload_errors"] == serde_json::json!([])
+    });
 
     // 5. New files: a world and a satellite, served under their names.
     std::fs::write(

@@ -15,7 +15,25 @@ use crate::common::{free_port, root};
 
 const NAV: &str = r#"{"q":[-7.5,1.5]}"#;
 
+/// A query expected to be answered: a generous timeout, since a load certifies a world on a
+/// machine the other tests share.
 fn ask(cwd: &Path, key: &str, payload: &str, endpoint: &str, config: &str) -> Run {
+    ask_within(cwd, key, payload, endpoint, config, "60")
+}
+
+/// A query expected to go unanswered: it waits out its whole timeout, so a short one.
+fn ask_refused(cwd: &Path, key: &str, payload: &str, endpoint: &str, config: &str) -> Run {
+    ask_within(cwd, key, payload, endpoint, config, "3")
+}
+
+fn ask_within(
+    cwd: &Path,
+    key: &str,
+    payload: &str,
+    endpoint: &str,
+    config: &str,
+    secs: &str,
+) -> Run {
     query(
         cwd,
         &[
@@ -26,7 +44,7 @@ fn ask(cwd: &Path, key: &str, payload: &str, endpoint: &str, config: &str) -> Ru
             "--config",
             config,
             "--timeout",
-            "3",
+            secs,
         ],
     )
 }
@@ -84,7 +102,7 @@ fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
     assert!(r.stdout.contains("\"torque\""), "{r:?}");
     let urdf = std::fs::read_to_string(root().join("robots/rr.urdf")).unwrap();
     let robot_load = serde_json::json!({ "urdf": urdf }).to_string();
-    let r = ask(
+    let r = ask_refused(
         root(),
         "natmo/load/robot/copy",
         &robot_load,
@@ -98,7 +116,7 @@ fn acl_example_a_reader_evaluates_but_cannot_load_an_operator_can() {
     );
 
     // Its load is dropped by the server: no reply, exit 2, nothing served.
-    let r = ask(root(), "natmo/load/world/copy", &world, &endpoint, reader);
+    let r = ask_refused(root(), "natmo/load/world/copy", &world, &endpoint, reader);
     assert_eq!(r.code, Some(2), "reader load: {r:?}");
     assert!(r.stdout.trim().is_empty(), "reader load got a reply: {r:?}");
     let r = ask(root(), "natmo/nav/copy", NAV, &endpoint, reader);
@@ -212,7 +230,7 @@ fn tls_with_generated_certificates() {
 
     // A client that trusts another CA, and one that speaks plain TCP to the TLS port: no
     // session.
-    let r = ask(d, "natmo/nav/me570", NAV, &endpoint, "wrong-ca.json5");
+    let r = ask_refused(d, "natmo/nav/me570", NAV, &endpoint, "wrong-ca.json5");
     assert_eq!(r.code, Some(2), "wrong CA: {r:?}");
     assert!(r.stdout.trim().is_empty(), "{r:?}");
     let r = query(
