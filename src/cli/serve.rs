@@ -135,12 +135,15 @@ pub fn runtime() -> Result<tokio::runtime::Runtime, CliError> {
         .map_err(|e| CliError::usage(format!("cannot start the async runtime: {e}")))
 }
 
-fn shutdown_signal() -> std::io::Result<impl std::future::Future<Output = ()>> {
+fn shutdown_signal() -> Result<impl std::future::Future<Output = ()>, CliError> {
     use tokio::signal::unix::{SignalKind, signal};
     // Registered now, not when first awaited: a signal sent as soon as the service says it
     // serves is then caught, not the default action that kills the process.
-    let mut term = signal(SignalKind::terminate())?;
-    let mut int = signal(SignalKind::interrupt())?;
+    let register = |kind| {
+        signal(kind).map_err(|e| CliError::usage(format!("cannot handle SIGTERM and SIGINT: {e}")))
+    };
+    let mut term = register(SignalKind::terminate())?;
+    let mut int = register(SignalKind::interrupt())?;
     Ok(async move {
         tokio::select! {
             _ = term.recv() => {}
@@ -225,8 +228,7 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
     let rt = runtime()?;
     rt.block_on(async move {
-        let stop = shutdown_signal()
-            .map_err(|e| CliError::usage(format!("cannot handle SIGTERM and SIGINT: {e}")))?;
+        let stop = shutdown_signal()?;
         let server = Server::start_observed(catalog.clone(), config, a.echo, observer)
             .await
             .map_err(|e| CliError::usage(e.0))?;
@@ -298,8 +300,7 @@ pub fn run_router(a: RouterArgs) -> Result<ExitCode, CliError> {
     .map_err(|e| CliError::usage(e.0))?;
     let rt = runtime()?;
     rt.block_on(async move {
-        let stop = shutdown_signal()
-            .map_err(|e| CliError::usage(format!("cannot handle SIGTERM and SIGINT: {e}")))?;
+        let stop = shutdown_signal()?;
         let session = zenoh::open(config)
             .await
             .map_err(|e| CliError::usage(format!("cannot open the Zenoh router: {e}")))?;

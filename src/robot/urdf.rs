@@ -444,16 +444,11 @@ fn limits(
     Ok((lo, hi))
 }
 
-/// Three numbers, each finite and of magnitude at most the world files' bound
-/// ([`crate::world::build::MAX_MAGNITUDE`]): a finite 1e308 would make the gravity torque
-/// infinite.
-fn finite3(v: &[f64; 3], what: &str) -> Result<(), String> {
-    vecn::<3>(what, v).map(|_| ())
-}
-
+/// A pose whose numbers are finite and of magnitude at most the world files' bound
+/// ([`crate::world::build::MAX_MAGNITUDE`], through [`vecn`]).
 fn pose(p: &urdf_rs::Pose) -> Result<Isometry3<f64>, String> {
-    finite3(&p.xyz.0, "origin xyz")?;
-    finite3(&p.rpy.0, "origin rpy")?;
+    vecn::<3>("origin xyz", &p.xyz.0)?;
+    vecn::<3>("origin rpy", &p.rpy.0)?;
     let [r, pi, y] = p.rpy.0;
     Ok(Isometry3::from_parts(
         Translation3::from(Vector3::from(p.xyz.0)),
@@ -632,7 +627,7 @@ fn geometries<'g>(
                     )));
                 }
                 let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-                finite3(&scale, "mesh scale").map_err(ctx)?;
+                vecn::<3>("mesh scale", &scale).map_err(ctx)?;
                 let p = resolve(filename, path, dir, opts).map_err(ctx)?;
                 Geometry::Mesh {
                     path: p,

@@ -561,28 +561,20 @@ async fn loads_serve_only_certified_worlds_and_read_no_files() {
         // A robot from URDF text, primitives only.
         let urdf = std::fs::read_to_string(crate::common::root().join("robots/rr.urdf")).unwrap();
         let body = json!({"urdf": urdf, "arm": "ee = \"gripper\"\nkp = 20.0\nkd = 6.0\n"});
-        let r: Value = serde_json::from_slice(
-            &c.request("natmo/load/robot/rr2", &serde_json::to_vec(&body).unwrap())
+        // Under thirteen names, each asked at once: a loaded name answers as soon as its
+        // load has (the reply waits for its keys).
+        let again = (0..12).map(|k| format!("rr_again_{k}"));
+        let names = std::iter::once("rr2".to_string()).chain(again);
+        for name in names {
+            let r: Value = serde_json::from_slice(
+                &c.request(
+                    &format!("natmo/load/robot/{name}"),
+                    &serde_json::to_vec(&body).unwrap(),
+                )
                 .unwrap(),
-        )
-        .unwrap();
-        assert_eq!(r["ee"], "gripper");
-        let a = c
-            .arm("rr2", &ArmRequest {
-                q: vec![0.3, 0.5],
-                target: Some([0.9, 0.7, 0.0]),
-                ..Default::default()
-            })
-            .unwrap();
-        assert_eq!(a.tau.len(), 2);
-        // A loaded name answers as soon as its load has: the reply waits for its keys.
-        for k in 0..12 {
-            let name = format!("rr_again_{k}");
-            c.request(
-                &format!("natmo/load/robot/{name}"),
-                &serde_json::to_vec(&body).unwrap(),
             )
             .unwrap();
+            assert_eq!(r["ee"], "gripper", "{name}");
             let a = c
                 .arm(&name, &ArmRequest {
                     q: vec![0.3, 0.5],
