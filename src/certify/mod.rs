@@ -237,18 +237,45 @@ impl<const D: usize> Tuned<D> {
     }
 }
 
-/// The census region of a world: its workspace's bounding box and seeds just behind every
-/// obstacle as seen from the destination.
+/// The census region of a world: its workspace's bounding box and seeds where critical
+/// points live ([`seeds`]).
 pub fn region<const D: usize>(world: &World<D>) -> Region<D> {
     let c0 = world.workspace.implicit.center();
     let r0 = world.workspace.rho;
     let lo = c0.map(|c| c - r0);
     let hi = c0.map(|c| c + r0);
+    Region {
+        lo,
+        hi,
+        scale: r0,
+        seeds: seeds(world),
+        euler_characteristic: census::euler_characteristic(D, world.compounds()),
+    }
+}
+
+/// How many nearest neighbours of each obstacle [`seeds`] looks at across a gap.
+pub const GAP_NEIGHBOURS: usize = 3;
+
+/// The census's seeds: where the critical points of a navigation function sit, so that no
+/// random draw needs to land there (`docs/theory.md`, "The critical-point census").
+///
+/// - **Behind** every obstacle as seen from the destination (the saddle every hole has):
+///   `c + r̂(u)u(1 + s)`, `u = (c − q_d)/‖c − q_d‖`, `s ∈ {1e-4, …, 0.6}`.
+/// - **Across gaps**: for each obstacle and its [`GAP_NEIGHBOURS`] nearest neighbours (by the
+///   gap along the line of centres; parts of one compound obstacle excepted), and the
+///   workspace wall beside it, points at a quarter, a half and three quarters of the way
+///   across the gap and two beside its middle: where two boundaries nearly meet, a saddle
+///   sits in the gap.
+/// - **Pockets**: for every three obstacles that are pairwise such neighbours, the centroid of
+///   their three gap middles and the points half way from it to each: three boundaries
+///   round a small region make a pocket, where a spurious minimum and its saddle are born.
+pub fn seeds<const D: usize>(world: &World<D>) -> Vec<[f64; D]> {
     let dest = world.destination;
     let mut seeds = Vec::new();
+    let sub = |a: &[f64; D], b: &[f64; D]| -> [f64; D] { std::array::from_fn(|i| a[i] - b[i]) };
     for o in &world.obstacles {
         let c = o.implicit.center();
-        let d: [f64; D] = std::array::from_fn(|i| c[i] - dest[i]);
+        let d = sub(&c, &dest);
         let n = norm(&d);
         if n == 0.0 {
             continue;
@@ -259,13 +286,106 @@ pub fn region<const D: usize>(world: &World<D>) -> Region<D> {
             seeds.push(std::array::from_fn(|i| c[i] + u[i] * r * (1.0 + s)));
         }
     }
-    Region {
-        lo,
-        hi,
-        scale: r0,
-        seeds,
-        euler_characteristic: census::euler_characteristic(D, world.compounds()),
+    // The gap between obstacles i and j along the line of centres: its two ends.
+    let m = world.obstacles.len();
+    let gap = |i: usize, j: usize| -> Option<(f64, [f64; D], [f64; D])> {
+        let (a, b) = (&world.obstacles[i].implicit, &world.obstacles[j].implicit);
+        let (ca, cb) = (a.center(), b.center());
+        let d = sub(&cb, &ca);
+        let n = norm(&d);
+        if !(n > 0.0) {
+            return None;
+        }
+        let u = d.map(|v| v / n);
+        let ra = a.radius(&u);
+        let rb = b.radius(&u.map(|v| -v));
+        let g = n - ra - rb;
+        (g > 0.0 && g.is_finite()).then(|| {
+            (
+                g,
+                std::array::from_fn(|k| ca[k] + u[k] * ra),
+                std::array::from_fn(|k| cb[k] - u[k] * rb),
+            )
+        })
+    };
+    let across = |p: &[f64; D], q: &[f64; D], seeds: &mut Vec<[f64; D]>| {
+        let d = sub(q, p);
+        let g = norm(&d);
+        for t in [0.25, 0.5, 0.75] {
+            seeds.push(std::array::from_fn(|k| p[k] + t * d[k]));
+        }
+        // Beside the middle: along a direction perpendicular to the gap.
+        if g > 0.0 {
+            let u = d.map(|v| v / g);
+            let axis = (0..D)
+                .min_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs()))
+                .unwrap_or(0);
+            let mut w = [0.0; D];
+            w[axis] = 1.0;
+            let dot: f64 = (0..D).map(|k| w[k] * u[k]).sum();
+            let w: [f64; D] = std::array::from_fn(|k| w[k] - dot * u[k]);
+            let wn = norm(&w);
+            if wn > 0.0 {
+                for s in [-0.5, 0.5] {
+                    seeds.push(std::array::from_fn(|k| {
+                        p[k] + 0.5 * d[k] + s * g * w[k] / wn
+                    }));
+                }
+            }
+        }
+    };
+    let mut neighbours: Vec<Vec<(usize, [f64; D])>> = vec![Vec::new(); m];
+    for i in 0..m {
+        let mut near: Vec<(f64, usize, [f64; D])> = (0..m)
+            .filter(|&j| j != i && world.root_of(i) != world.root_of(j))
+            .filter_map(|j| gap(i, j).map(|(g, p, q)| (g, j, std::array::from_fn(|k| 0.5 * (p[k] + q[k])))))
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        near.truncate(GAP_NEIGHBOURS);
+        for &(_, j, _) in &near {
+            if i < j || !neighbours[j].iter().any(|(n, _)| *n == i) {
+                if let Some((_, p, q)) = gap(i, j) {
+                    across(&p, &q, &mut seeds);
+                }
+            }
+        }
+        neighbours[i] = near.into_iter().map(|(_, j, mid)| (j, mid)).collect();
+        // The workspace wall beside obstacle i, along the ray from the workspace's centre.
+        let ws = &world.workspace.implicit;
+        let c0 = ws.center();
+        let c = world.obstacles[i].implicit.center();
+        let d = sub(&c, &c0);
+        let n = norm(&d);
+        if n > 0.0 {
+            let u = d.map(|v| v / n);
+            let p: [f64; D] = std::array::from_fn(|k| c[k] + u[k] * world.obstacles[i].implicit.radius(&u));
+            let q: [f64; D] = std::array::from_fn(|k| c0[k] + u[k] * ws.radius(&u));
+            if norm(&sub(&q, &c0)) > norm(&sub(&p, &c0)) {
+                across(&p, &q, &mut seeds);
+            }
+        }
     }
+    // Pockets: three pairwise neighbouring obstacles.
+    let mid = |i: usize, j: usize| neighbours[i].iter().find(|(n, _)| *n == j).or_else(|| neighbours[j].iter().find(|(n, _)| *n == i)).map(|(_, m)| *m);
+    for i in 0..m {
+        for a in 0..neighbours[i].len() {
+            for b in a + 1..neighbours[i].len() {
+                let (j, k) = (neighbours[i][a].0, neighbours[i][b].0);
+                if !(i < j && i < k) {
+                    continue;
+                }
+                let (Some(mij), Some(mik), Some(mjk)) = (mid(i, j), mid(i, k), mid(j, k)) else {
+                    continue;
+                };
+                let centre: [f64; D] = std::array::from_fn(|x| (mij[x] + mik[x] + mjk[x]) / 3.0);
+                seeds.push(centre);
+                for mm in [mij, mik, mjk] {
+                    seeds.push(std::array::from_fn(|x| 0.5 * (centre[x] + mm[x])));
+                }
+            }
+        }
+    }
+    seeds
 }
 
 /// The untuned function of a world (`k = 2`; a star world's map with its fitted collars, or

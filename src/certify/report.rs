@@ -92,8 +92,21 @@ pub struct CensusSize {
     pub starts: usize,
     /// Of which seeds.
     pub seeds: usize,
-    /// Starts that converged.
+    /// Starts that converged to an accepted critical point (the residual and Kantorovich
+    /// tests passed).
     pub converged: usize,
+    /// The same number under the name the census's rules use.
+    #[serde(default)]
+    pub accepted: usize,
+    /// Starts that stopped at a point failing the residual test (not critical).
+    #[serde(default)]
+    pub rejected: usize,
+    /// Starts that stopped with a small residual but failed the Kantorovich test.
+    #[serde(default)]
+    pub unresolved: usize,
+    /// Clusters of those not near an accepted point: each blocks certification.
+    #[serde(default)]
+    pub unresolved_candidates: usize,
 }
 
 /// The model sphere world's census behind a star world's.
@@ -268,6 +281,10 @@ impl CheckReport {
                 starts: t.census.starts,
                 seeds: t.census.seeds,
                 converged: t.census.converged,
+                accepted: t.census.converged,
+                rejected: t.census.rejected,
+                unresolved: t.census.unresolved,
+                unresolved_candidates: t.census.unresolved_points.len(),
             },
             model_census: t.model_census.as_ref().map(|m| ModelCensusReport {
                 starts: m.starts,

@@ -10,16 +10,28 @@
 //! Hessian's eigenvalues. The destination is added after checking that `φ`'s Hessian is
 //! positive definite there.
 //!
-//! A converged point counts only if its residual `‖∇L‖` is small and a Kantorovich-style test
-//! at it passes (a zero of `∇L` provably lies within a small ball of it, given the sampled
-//! Lipschitz constant of `∇²L`). Degeneracy is judged on the Hessian in the model world's
-//! coordinates ([`NavigationFunction::census_model_hessian`]), which a diffeomorphism
-//! `h` does not distort. Critical points near the destination are kept and classified.
+//! Where the Newton step becomes short, the endpoint is judged. It is *rejected* when its
+//! residual `‖∇L‖` is not small (the iteration stalled at a point that is not critical). It
+//! is *accepted* when the residual is small and a Kantorovich-style test passes (a zero of
+//! `∇L` lies within a small ball of it, given the sampled Lipschitz constant of `∇²L`). An
+//! endpoint with a small residual that fails the Kantorovich test is *unresolved*: it is kept,
+//! because that is what a critical point near a fold looks like (a spurious minimum and a
+//! saddle about to merge, where `h = βKη` tends to ½ from above and the Hessian is nearly
+//! singular). Unresolved endpoints are clustered like accepted ones; a cluster not within the
+//! de-duplication distance of an accepted point is a [`Violation::Unresolved`] candidate, which
+//! blocks certification: a fold can never pass silently as "nothing there".
+//!
+//! Degeneracy is judged on the Hessian in the model world's coordinates
+//! ([`NavigationFunction::census_model_hessian`]), which a diffeomorphism `h` does not distort;
+//! an implementation returns NaN there where that Hessian says nothing (for a star world: where
+//! `det Dh ≤ 0`), which makes the point degenerate. Critical points near the destination are
+//! kept and classified.
 //!
 //! A navigation function is certified ([`Census::certified`]) when the census finds exactly
-//! one minimum, at the destination; no degenerate critical point; no interior maximum; and the
-//! Morse relation `Σ (−1)^index = χ(F)` holds, with `χ = 1 + (−1)^{D−1} M` for a ball with `M`
-//! star-shaped holes. What fails is a list of [`Violation`]s derived from the points found.
+//! one minimum, at the destination; no degenerate critical point; no unresolved candidate; no
+//! interior maximum; and the Morse relation `Σ (−1)^index = χ(F)` holds, with
+//! `χ = 1 + (−1)^{D−1} M` for a ball with `M` star-shaped holes. What fails is a list of
+//! [`Violation`]s derived from the points found.
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -109,6 +121,18 @@ pub enum Violation {
         /// The Hessian's eigenvalues (model coordinates), ascending.
         eigenvalues: Vec<f64>,
     },
+    /// Newton endpoints with a small residual that the Kantorovich test could not resolve
+    /// into a critical point, none near an accepted one: a critical point may sit there,
+    /// degenerate or about to merge with a partner (a fold).
+    Unresolved {
+        /// Where (the first endpoint of the cluster).
+        q: Vec<f64>,
+        /// The Kantorovich quantity `h = βKη` there (∞ where it could not be evaluated);
+        /// acceptance needs `h ≤ ½`.
+        kantorovich: f64,
+        /// How many starts ended in the cluster.
+        hits: usize,
+    },
     /// A minimum other than the destination.
     SpuriousMinimum {
         /// Where.
@@ -150,6 +174,21 @@ impl std::fmt::Display for Violation {
                 "degenerate critical point at {} (eigenvalues {eigenvalues:?})",
                 at(q)
             ),
+            Violation::Unresolved {
+                q,
+                kantorovich,
+                hits,
+            } => write!(
+                f,
+                "unresolved critical-point candidate at {} ({hits} start(s) ended there with a \
+                 small gradient, but {}: a degenerate point or a fold)",
+                at(q),
+                if kantorovich.is_finite() {
+                    format!("the Kantorovich test fails (h = {kantorovich:.6} > 0.5)")
+                } else {
+                    "the Kantorovich test cannot be evaluated (singular Hessian)".to_string()
+                }
+            ),
             Violation::SpuriousMinimum { q, phi } => {
                 write!(f, "spurious minimum at {} (phi = {phi:.6})", at(q))
             }
@@ -184,12 +223,51 @@ pub struct Census<const D: usize> {
     /// critical points) rather than random draws.
     pub seeds: usize,
     /// Starts whose Newton iteration converged (to a point that passed the residual and
-    /// Kantorovich tests).
+    /// Kantorovich tests): the accepted endpoints.
     pub converged: usize,
-    /// Starts whose iteration stopped on a short step at a point that failed the residual or
-    /// Kantorovich test (not counted as critical points).
+    /// Starts whose iteration stopped on a short step at a point that failed the residual
+    /// test (not a critical point).
     #[serde(default)]
     pub rejected: usize,
+    /// Starts whose iteration stopped at a point with a small residual that failed the
+    /// Kantorovich test (clustered; see [`Census::unresolved_points`]).
+    #[serde(default)]
+    pub unresolved: usize,
+    /// The clusters of unresolved endpoints not within the de-duplication distance of an
+    /// accepted critical point: each is a [`Violation::Unresolved`].
+    #[serde(default)]
+    pub unresolved_points: Vec<Unresolved<D>>,
+}
+
+/// A cluster of unresolved Newton endpoints (see the module documentation).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Unresolved<const D: usize> {
+    /// The cluster's first endpoint.
+    #[serde(with = "crate::nav::census::arr")]
+    pub q: [f64; D],
+    /// The largest Kantorovich quantity `h` among its endpoints (∞ where it could not be
+    /// evaluated; `null` in JSON).
+    #[serde(with = "crate::nav::census::inf_as_null")]
+    pub kantorovich: f64,
+    /// How many starts ended in it.
+    pub hits: usize,
+}
+
+/// serde for a number that may be infinite: `null` in JSON, read back as `+∞`.
+pub mod inf_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+    /// Serialize a finite number as itself, anything else as `null`.
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+    /// Deserialize a number, `null` as `+∞`.
+    pub fn deserialize<'de, De: Deserializer<'de>>(d: De) -> Result<f64, De::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
 }
 
 impl<const D: usize> Census<D> {
@@ -217,6 +295,13 @@ impl<const D: usize> Census<D> {
             } else if p.index == D {
                 out.push(Violation::InteriorMaximum { q, phi: p.phi });
             }
+        }
+        for u in &self.unresolved_points {
+            out.push(Violation::Unresolved {
+                q: u.q.to_vec(),
+                kantorovich: u.kantorovich,
+                hits: u.hits,
+            });
         }
         if self.morse_sum != self.euler_characteristic {
             out.push(Violation::MorseRelation {
@@ -306,18 +391,19 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         .par_iter()
         .map(|q0| newton(nav, q0, region.scale, opts.max_iter))
         .collect();
-    let rejected = outcomes
-        .iter()
-        .filter(|o| matches!(o, Newton::Rejected))
-        .count();
-    let found: Vec<[f64; D]> = outcomes
-        .into_iter()
-        .filter_map(|o| match o {
-            Newton::Converged(q) => Some(q),
-            _ => None,
-        })
-        .collect();
+    let mut rejected = 0usize;
+    let mut found: Vec<[f64; D]> = Vec::new();
+    let mut unresolved_ends: Vec<([f64; D], f64)> = Vec::new();
+    for o in outcomes {
+        match o {
+            Newton::Converged(q) => found.push(q),
+            Newton::Unresolved(q, h) => unresolved_ends.push((q, h)),
+            Newton::Rejected => rejected += 1,
+            Newton::Lost => {}
+        }
+    }
     let converged = found.len();
+    let unresolved = unresolved_ends.len();
 
     // Deduplicate. Points near the destination are kept: L has no critical point there
     // (its gradient grows like 2k/‖q − q_d‖), so one that converged is a real one.
@@ -327,6 +413,30 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         match clusters.iter_mut().find(|(c, _)| norm(&sub(c, &q)) < tol) {
             Some((_, n)) => *n += 1,
             None => clusters.push((q, 1)),
+        }
+    }
+    // Unresolved endpoints: those within the de-duplication distance of an accepted point
+    // are that point (its Kantorovich test failed only for that start's stopping point);
+    // the others are clustered the same way and kept as candidates.
+    let mut unresolved_points: Vec<Unresolved<D>> = Vec::new();
+    for (q, h) in unresolved_ends {
+        if let Some((_, n)) = clusters.iter_mut().find(|(c, _)| norm(&sub(c, &q)) < tol) {
+            *n += 1;
+            continue;
+        }
+        match unresolved_points
+            .iter_mut()
+            .find(|u| norm(&sub(&u.q, &q)) < tol)
+        {
+            Some(u) => {
+                u.hits += 1;
+                u.kantorovich = nan_max(u.kantorovich, h);
+            }
+            None => unresolved_points.push(Unresolved {
+                q,
+                kantorovich: h,
+                hits: 1,
+            }),
         }
     }
 
@@ -380,6 +490,17 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         seeds,
         converged,
         rejected,
+        unresolved,
+        unresolved_points,
+    }
+}
+
+/// The larger of two numbers, NaN if either is (a NaN Kantorovich quantity stays visible).
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
     }
 }
 
@@ -397,37 +518,43 @@ pub fn fmt_point<const D: usize>(q: &[f64; D]) -> String {
 enum Newton<const D: usize> {
     /// At a critical point that passed the residual and Kantorovich tests.
     Converged([f64; D]),
-    /// On a short step at a point that failed them.
+    /// At a point with a small residual that failed the Kantorovich test, with its `h`
+    /// (∞ where the test could not be evaluated).
+    Unresolved([f64; D], f64),
+    /// On a short step at a point that failed the residual test.
     Rejected,
     /// Diverged, left free space, or ran out of iterations.
     Lost,
 }
 
-/// Whether a point where Newton's step became short is a critical point: the residual is
-/// small against the curvature (`‖∇L‖ ≤ 1e-7 ρ₀ ‖∇²L‖`), and a Kantorovich-style test
-/// holds: with `β = ‖(∇²L)⁻¹‖`, `η` the Newton step's length and `K` the largest
-/// `‖∇²L(x) − ∇²L(q)‖_F / ‖x − q‖` sampled at `2D` points at distance `r = max(4η, 1e-9 ρ₀)`,
-/// `h = βKη ≤ ½` — then (were `K` a true Lipschitz bound on that ball) a zero of `∇L` lies
-/// within `2η` of `q`, and it is the only one within `1/(βK)`.
-fn accept<const D: usize, N: NavigationFunction<D> + ?Sized>(
+/// Judge a point where Newton's step became short (see the module documentation). The
+/// residual test: `‖∇L‖ ≤ 1e-7 ρ₀ ‖∇²L‖` (`‖∇²L‖` the largest |eigenvalue|); failing it, the
+/// point is [`Newton::Rejected`]. The Kantorovich-style test: with `β = ‖(∇²L)⁻¹‖`, `η` the
+/// Newton step's length and `K` the largest `‖∇²L(x) − ∇²L(q)‖_F / ‖x − q‖` sampled at `2D`
+/// points at distance `r = max(4η, 1e-9 ρ₀)`, `h = βKη ≤ ½` — then (were `K` a true Lipschitz
+/// bound on that ball) a zero of `∇L` lies within `2η` of `q`, and it is the only one within
+/// `1/(βK)`. Failing it (or where it cannot be evaluated: a singular Hessian, a sample point
+/// outside free space) the point is [`Newton::Unresolved`].
+fn judge<const D: usize, N: NavigationFunction<D> + ?Sized>(
     nav: &N,
     q: &[f64; D],
     scale: f64,
-) -> bool {
+) -> Newton<D> {
     let j = nav.census_function(q);
     let g = j.grad;
     let gn = norm(&g);
     let ev = symmetric_eigenvalues(j.hess);
-    let big = ev.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let big = ev.iter().fold(0.0f64, |m, e| nan_max(m, e.abs()));
     let small = ev.iter().fold(f64::INFINITY, |m, e| m.min(e.abs()));
     if !(gn.is_finite() && big.is_finite() && gn <= 1e-7 * scale * big) {
-        return false;
+        return Newton::Rejected;
     }
+    let unresolved = Newton::Unresolved(*q, f64::INFINITY);
     if !(small > 0.0) {
-        return false;
+        return unresolved;
     }
     let Some(step) = solve(j.hess, g) else {
-        return false;
+        return unresolved;
     };
     let eta = norm(&step);
     let beta = 1.0 / small;
@@ -438,7 +565,7 @@ fn accept<const D: usize, N: NavigationFunction<D> + ?Sized>(
             let mut x = *q;
             x[i] += sign * r;
             if !nav.is_free(&x) {
-                return false;
+                return unresolved;
             }
             let hx = nav.census_function(&x).hess;
             let mut d2 = 0.0;
@@ -447,27 +574,28 @@ fn accept<const D: usize, N: NavigationFunction<D> + ?Sized>(
                     d2 += (hx[a][b] - j.hess[a][b]).powi(2);
                 }
             }
-            k_lip = k_lip.max(d2.sqrt() / r);
+            k_lip = nan_max(k_lip, d2.sqrt() / r);
         }
     }
-    k_lip.is_finite() && beta * k_lip * eta <= 0.5
+    let h = beta * k_lip * eta;
+    if h <= 0.5 {
+        Newton::Converged(*q)
+    } else if h.is_finite() {
+        Newton::Unresolved(*q, h)
+    } else {
+        unresolved
+    }
 }
 
 /// Newton's method on `∇L = 0` with a backtracking line search on `‖∇L‖²`, staying in
-/// free space; a point where the step becomes short is judged by [`accept`].
+/// free space; a point where the step becomes short is judged by [`judge`].
 fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
     nav: &N,
     q0: &[f64; D],
     scale: f64,
     max_iter: usize,
 ) -> Newton<D> {
-    let judge = |q: [f64; D]| {
-        if accept(nav, &q, scale) {
-            Newton::Converged(q)
-        } else {
-            Newton::Rejected
-        }
-    };
+    let end = |q: [f64; D]| judge(nav, &q, scale);
     let mut q = *q0;
     let mut j = nav.census_function(&q);
     if !j.re.is_finite() {
@@ -499,7 +627,7 @@ fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
             sn = max_step;
         }
         if sn < 1e-12 * scale {
-            return judge(q);
+            return end(q);
         }
         let mut alpha = 1.0;
         let mut accepted = false;
@@ -518,14 +646,149 @@ fn newton<const D: usize, N: NavigationFunction<D> + ?Sized>(
             alpha *= 0.5;
         }
         if !accepted {
-            // No decrease possible: converged only if the full Newton step is already tiny
-            // (round-off stops the decrease), otherwise stuck.
-            return if sn < 1e-9 * scale {
-                judge(q)
-            } else {
-                Newton::Lost
-            };
+            // No decrease possible: round-off stops it at a critical point, and near a
+            // degenerate one (where Newton converges only linearly and the step stays long)
+            // the iteration stalls with a small residual. Either way the judgement decides:
+            // a small residual is kept (accepted or unresolved), never dropped.
+            return end(q);
         }
     }
-    Newton::Lost
+    // Out of iterations: a slow (linear) approach to a degenerate point ends here too.
+    end(q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav::Form;
+    use crate::scalar::Jet2;
+
+    /// The fold toy: `L = x³/3 + s·x⁴ + y²/2` on the disk of radius 0.2 about the origin,
+    /// whose only critical point there is the degenerate one at the origin (a fold: a minimum
+    /// and a saddle merged), where Newton converges linearly and the Kantorovich quantity
+    /// tends to ½ from above. `φ` is a plain bowl about the destination (0.15, 0): the census
+    /// only asks it for the destination's Hessian.
+    struct Fold {
+        s: f64,
+    }
+
+    impl NavigationFunction<2> for Fold {
+        fn destination(&self) -> [f64; 2] {
+            [0.15, 0.0]
+        }
+        fn form(&self) -> Form {
+            Form::Conditioned
+        }
+        fn k(&self) -> f64 {
+            2.0
+        }
+        fn value(&self, q: &[f64; 2]) -> f64 {
+            self.hessian(q).re
+        }
+        fn gradient(&self, q: &[f64; 2]) -> (f64, [f64; 2]) {
+            let j = self.hessian(q);
+            (j.re, j.grad)
+        }
+        fn hessian(&self, q: &[f64; 2]) -> Jet2<2> {
+            let (x, y) = (q[0] - 0.15, q[1]);
+            Jet2 {
+                re: x * x + y * y,
+                grad: [2.0 * x, 2.0 * y],
+                hess: [[2.0, 0.0], [0.0, 2.0]],
+            }
+        }
+        fn census_function(&self, q: &[f64; 2]) -> Jet2<2> {
+            let (x, y, s) = (q[0], q[1], self.s);
+            Jet2 {
+                re: x * x * x / 3.0 + s * x.powi(4) + y * y / 2.0,
+                grad: [x * x + 4.0 * s * x * x * x, y],
+                hess: [[2.0 * x + 12.0 * s * x * x, 0.0], [0.0, 1.0]],
+            }
+        }
+        fn blocking(&self, q: &[f64; 2]) -> Option<Option<usize>> {
+            (q[0] * q[0] + q[1] * q[1] >= 0.04).then_some(None)
+        }
+    }
+
+    fn region() -> Region<2> {
+        Region {
+            lo: [-0.2, -0.2],
+            hi: [0.2, 0.2],
+            scale: 0.2,
+            seeds: Vec::new(),
+            euler_characteristic: 1,
+        }
+    }
+
+    /// Every start ends at the fold, none passes the Kantorovich test, and the census keeps
+    /// them: an unresolved candidate that blocks certification (the Morse relation alone,
+    /// destination only, would hold).
+    #[test]
+    fn a_fold_is_never_certified() {
+        for s in [1.0, -1.0] {
+            let c = run(
+                &Fold { s },
+                &region(),
+                &CensusOptions {
+                    starts: 200,
+                    ..Default::default()
+                },
+            );
+            assert!(!c.certified(), "s = {s}: {c:?}");
+            assert_eq!(c.morse_sum, c.euler_characteristic, "s = {s}");
+            assert!(c.unresolved > 0, "s = {s}: {c:?}");
+            let v = c.violations();
+            assert!(
+                v.iter().any(|v| matches!(v, Violation::Unresolved { q, .. }
+                    if q[0].abs() < 1e-3 && q[1].abs() < 1e-6)),
+                "s = {s}: {v:?}"
+            );
+            assert_eq!(c.converged, 0, "s = {s}: no endpoint is a resolved critical point");
+        }
+    }
+
+    /// A non-degenerate saddle of `L = (x + 0.05)²/2 − y²/2` on the same disk is accepted and
+    /// classified: the judgement is not "never accept".
+    #[test]
+    fn a_plain_minimum_is_accepted() {
+        struct Bowl;
+        impl NavigationFunction<2> for Bowl {
+            fn destination(&self) -> [f64; 2] {
+                [0.15, 0.0]
+            }
+            fn form(&self) -> Form {
+                Form::Conditioned
+            }
+            fn k(&self) -> f64 {
+                2.0
+            }
+            fn value(&self, q: &[f64; 2]) -> f64 {
+                Fold { s: 1.0 }.value(q)
+            }
+            fn gradient(&self, q: &[f64; 2]) -> (f64, [f64; 2]) {
+                Fold { s: 1.0 }.gradient(q)
+            }
+            fn hessian(&self, q: &[f64; 2]) -> Jet2<2> {
+                Fold { s: 1.0 }.hessian(q)
+            }
+            fn census_function(&self, q: &[f64; 2]) -> Jet2<2> {
+                let (x, y) = (q[0] + 0.05, q[1]);
+                Jet2 {
+                    re: x * x / 2.0 - y * y / 2.0,
+                    grad: [x, -y],
+                    hess: [[1.0, 0.0], [0.0, -1.0]],
+                }
+            }
+            fn blocking(&self, q: &[f64; 2]) -> Option<Option<usize>> {
+                Fold { s: 1.0 }.blocking(q)
+            }
+        }
+        let c = run(&Bowl, &region(), &CensusOptions::default());
+        assert_eq!(c.unresolved, 0, "{c:?}");
+        assert!(c.converged > 0);
+        // The saddle at (−0.05, 0), found and classified: index 1, not degenerate.
+        let p = &c.critical_points[1];
+        assert_eq!((p.index, p.degenerate), (1, false), "{p:?}");
+        assert!((p.q[0] + 0.05).abs() < 1e-9 && p.q[1].abs() < 1e-9);
+    }
 }

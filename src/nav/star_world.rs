@@ -79,10 +79,15 @@ impl<const D: usize> NavigationFunction<D> for StarWorld<D> {
         }
     }
 
+    /// The model's Hessian at `h(q)`, which is congruent to the composite's only where `Dh`
+    /// is invertible and orientation-preserving: NaN (so degenerate) where `det Dh ≤ 0`, is
+    /// not finite, or `q` is not in free space.
     fn census_model_hessian(&self, q: &[f64; D]) -> [[f64; D]; D] {
-        match self.map.map(q) {
-            Some(p) => self.model.census_eval(&Jet2::point(&p)).hess,
-            None => [[f64::NAN; D]; D],
+        match self.map.jacobian(q) {
+            Some((p, dh)) if super::purging::determinant(dh) > 0.0 => {
+                self.model.census_eval(&Jet2::point(&p)).hess
+            }
+            _ => [[f64::NAN; D]; D],
         }
     }
 
