@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{DiffeoCheck, TuneStep, Tuned, TuningOptions, rebuild, region, tune};
+use super::{DiffeoCheck, TuneStep, Tuned, TuningOptions, rebuild, rebuild_with, region, tune};
 use crate::nav::{Census, Form, NavigationFunction};
 use crate::world::World;
 
@@ -56,6 +56,10 @@ struct Record<const D: usize> {
     median_gradient: [(Form, Option<f64>); 2],
     trial_time_s: [(Form, Option<f64>); 2],
     steps: Vec<TuneStep>,
+    /// The star-to-sphere map served (`None` for a sphere world).
+    transform: Option<crate::nav::Transform>,
+    /// The interval proof of the function served.
+    proof: Option<super::prove::Proof>,
 }
 
 /// FNV-1a, 64 bits: a stable hash (the standard library's is not stable across releases).
@@ -119,21 +123,22 @@ impl CertCache {
 
     fn key<const D: usize>(text: &str, opts: &TuningOptions) -> String {
         let o = format!(
-            "{D}|{:?}|{}|{}|{}|{:?}|{}|{:?}",
+            "{D}|{:?}|{}|{}|{}|{:?}|{}|{:?}|{:?}",
             opts.census,
             opts.k_max,
             opts.log10_lambda_max,
             opts.diffeo_samples,
             opts.omega,
             opts.target_time_s,
-            opts.form
+            opts.form,
+            opts.proof
         );
         format!(
             "{:016x}",
             fnv1a(&[
                 env!("CARGO_PKG_VERSION").as_bytes(),
                 // The record's schema and the census's rules.
-                b"cert-v3",
+                b"cert-v4",
                 Self::content(text).as_bytes(),
                 o.as_bytes()
             ])
@@ -173,7 +178,10 @@ impl CertCache {
         if r.natmo != env!("CARGO_PKG_VERSION") || r.key != key {
             return None;
         }
-        let nav = rebuild(world, r.k, r.lambda, r.form);
+        let nav = match r.transform {
+            Some(t) => rebuild_with(world, t, r.k, r.lambda, r.form),
+            None => rebuild(world, r.k, r.lambda, r.form),
+        };
         // The function must be the one certified: φ at every critical point as cached.
         let same = r.census.critical_points.iter().all(|p| {
             let v = nav.value(&p.q);
@@ -199,6 +207,7 @@ impl CertCache {
             model_census: r.model_census,
             steps: r.steps,
             region: region(world),
+            proof: r.proof,
         })
     }
 
@@ -225,6 +234,8 @@ impl CertCache {
             median_gradient: t.median_gradient.map(|(f, v)| (f, finite(v))),
             trial_time_s: t.trial_time_s.map(|(f, v)| (f, finite(v))),
             steps: t.steps.clone(),
+            transform: t.nav.transform(),
+            proof: t.proof.clone(),
         };
         let text = serde_json::to_string(&r).map_err(std::io::Error::other)?;
         if let Some(d) = path.parent() {

@@ -45,12 +45,13 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::linalg::{norm, symmetric_eigenvalues};
-use crate::nav::census::{self, Census, CensusOptions, Region};
+use crate::nav::census::{self, Census, CensusOptions, Region, Violation};
 use crate::nav::purging::determinant;
 use crate::nav::{
     Form, Nav, NavigationFunction, PurgingMap, SphereWorld, StarWorld, Switches, Transform,
 };
 use crate::world::World;
+use prove::{Certificate, Proof, ProofOptions};
 
 /// Run the census of a navigation function. For a star world the model sphere world's
 /// critical points are found first (full multi-start census) and pulled back through `h_λ`
@@ -114,7 +115,15 @@ pub struct TuningOptions {
     pub target_time_s: f64,
     /// Force a form instead of choosing.
     pub form: Option<Form>,
+    /// The interval proof ([`prove`]): `None` certifies by the census alone (`--sampled`).
+    /// Its `time_limit_s` is the budget of every proof of one tuning together (the search
+    /// over `k` and the final map); what runs out falls back to the census.
+    pub proof: Option<ProofOptions>,
 }
+
+/// The default budget of the proofs of one tuning, s (`--proof-time-limit` sets it; with
+/// `--prove` it is [`ProofOptions::default`]'s 600 s).
+pub const DEFAULT_PROOF_BUDGET_S: f64 = 20.0;
 
 impl Default for TuningOptions {
     fn default() -> Self {
@@ -126,7 +135,60 @@ impl Default for TuningOptions {
             omega: None,
             target_time_s: 30.0,
             form: None,
+            proof: Some(ProofOptions {
+                time_limit_s: DEFAULT_PROOF_BUDGET_S,
+                ..Default::default()
+            }),
         }
+    }
+}
+
+impl TuningOptions {
+    /// These options without the proof: the census alone certifies (`--sampled`).
+    pub fn sampled(mut self) -> Self {
+        self.proof = None;
+        self
+    }
+}
+
+/// The proofs' budget through one tuning: the wall time spent in proofs (not in the
+/// censuses between them); each proof gets what is left.
+struct Budget {
+    opts: Option<ProofOptions>,
+    spent_s: std::cell::Cell<f64>,
+}
+
+impl Budget {
+    fn new(opts: &Option<ProofOptions>) -> Self {
+        Budget {
+            opts: opts.clone(),
+            spent_s: std::cell::Cell::new(0.0),
+        }
+    }
+
+    /// The options of the next proof, `None` when proofs are off or the budget is spent.
+    fn next(&self, stop_at_refutation: bool) -> Option<ProofOptions> {
+        let o = self.opts.as_ref()?;
+        let left = o.time_limit_s - self.spent_s.get();
+        (left > 0.0).then(|| ProofOptions {
+            time_limit_s: left,
+            stop_at_refutation,
+            ..o.clone()
+        })
+    }
+
+    /// Run a proof with the budget's options (`None` when there is none), and book its time.
+    fn prove(
+        &self,
+        stop_at_refutation: bool,
+        f: impl FnOnce(&ProofOptions) -> Proof,
+    ) -> Option<Proof> {
+        let o = self.next(stop_at_refutation)?;
+        let t0 = std::time::Instant::now();
+        let p = f(&o);
+        self.spent_s
+            .set(self.spent_s.get() + t0.elapsed().as_secs_f64());
+        Some(p)
     }
 }
 
@@ -219,19 +281,50 @@ pub struct Tuned<const D: usize> {
     pub steps: Vec<TuneStep>,
     /// The sampling region used by the census.
     pub region: Region<D>,
+    /// The interval proof of the function served (`None` under `--sampled`, or when the
+    /// budget was spent before it could start).
+    pub proof: Option<Proof>,
 }
 
 impl<const D: usize> Tuned<D> {
-    /// Whether the census (and, for a star world, the check of `h`) certify the function:
-    /// derived from the evidence, never stored beside it.
+    /// Whether the function is certified, derived from the evidence, never stored beside it:
+    /// a complete proof certifies and a proof that refutes does not, whatever the census
+    /// says; otherwise (no proof, or an incomplete one) the census and, for a star world,
+    /// the sample check of `h` decide.
     pub fn certified(&self) -> bool {
+        match &self.proof {
+            Some(p) if p.proved() => true,
+            Some(p) if p.refuted() => false,
+            _ => self.sampled_certified(),
+        }
+    }
+
+    /// What the sampled evidence alone says (census and check of `h`).
+    pub fn sampled_certified(&self) -> bool {
         self.census.certified() && self.diffeo.as_ref().is_none_or(|d| d.passed())
+    }
+
+    /// How the certificate was obtained.
+    pub fn certificate(&self) -> Certificate {
+        match &self.proof {
+            Some(p) if p.proved() => Certificate::Proved,
+            _ => Certificate::Sampled,
+        }
     }
 
     /// The first reason it is not certified (empty when it is).
     pub fn first_violation(&self) -> String {
-        match &self.diffeo {
-            Some(d) if !d.passed() => d.reason(),
+        if self.certified() {
+            return String::new();
+        }
+        match (&self.proof, &self.diffeo) {
+            (Some(p), _) if p.refuted() => {
+                format!(
+                    "proof: {}",
+                    p.violations.first().cloned().unwrap_or_default()
+                )
+            }
+            (_, Some(d)) if !d.passed() => d.reason(),
             _ => self.census.first_violation(),
         }
     }
@@ -338,7 +431,9 @@ pub fn seeds<const D: usize>(world: &World<D>) -> Vec<[f64; D]> {
     for i in 0..m {
         let mut near: Vec<(f64, usize, [f64; D])> = (0..m)
             .filter(|&j| j != i && world.root_of(i) != world.root_of(j))
-            .filter_map(|j| gap(i, j).map(|(g, p, q)| (g, j, std::array::from_fn(|k| 0.5 * (p[k] + q[k])))))
+            .filter_map(|j| {
+                gap(i, j).map(|(g, p, q)| (g, j, std::array::from_fn(|k| 0.5 * (p[k] + q[k]))))
+            })
             .collect();
         near.sort_by(|a, b| a.0.total_cmp(&b.0));
         near.truncate(GAP_NEIGHBOURS);
@@ -358,7 +453,8 @@ pub fn seeds<const D: usize>(world: &World<D>) -> Vec<[f64; D]> {
         let n = norm(&d);
         if n > 0.0 {
             let u = d.map(|v| v / n);
-            let p: [f64; D] = std::array::from_fn(|k| c[k] + u[k] * world.obstacles[i].implicit.radius(&u));
+            let p: [f64; D] =
+                std::array::from_fn(|k| c[k] + u[k] * world.obstacles[i].implicit.radius(&u));
             let q: [f64; D] = std::array::from_fn(|k| c0[k] + u[k] * ws.radius(&u));
             if norm(&sub(&q, &c0)) > norm(&sub(&p, &c0)) {
                 across(&p, &q, &mut seeds);
@@ -366,7 +462,13 @@ pub fn seeds<const D: usize>(world: &World<D>) -> Vec<[f64; D]> {
         }
     }
     // Pockets: three pairwise neighbouring obstacles.
-    let mid = |i: usize, j: usize| neighbours[i].iter().find(|(n, _)| *n == j).or_else(|| neighbours[j].iter().find(|(n, _)| *n == i)).map(|(_, m)| *m);
+    let mid = |i: usize, j: usize| {
+        neighbours[i]
+            .iter()
+            .find(|(n, _)| *n == j)
+            .or_else(|| neighbours[j].iter().find(|(n, _)| *n == i))
+            .map(|(_, m)| *m)
+    };
     for i in 0..m {
         for a in 0..neighbours[i].len() {
             for b in a + 1..neighbours[i].len() {
@@ -388,9 +490,14 @@ pub fn seeds<const D: usize>(world: &World<D>) -> Vec<[f64; D]> {
     seeds
 }
 
-/// The untuned function of a world (`k = 2`; a star world's map with its fitted collars, or
-/// analytic switches at the file's `λ` or 1).
+/// The untuned function of a world (`k = 2`; a star world's map with the world's transform:
+/// its fitted collars, or analytic switches at the file's `λ` or 1).
 pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
+    base_with(world, world.tuning.transform())
+}
+
+/// [`base`] with a given transform for a star world (ignored for a sphere world).
+pub fn base_with<const D: usize>(world: &World<D>, transform: Transform) -> Nav<D> {
     if world.is_sphere_world() {
         let ball = |b: &crate::geometry::Implicit<D>| match b {
             crate::geometry::Implicit::Ball { center, radius } => (*center, *radius),
@@ -437,7 +544,7 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
             destination: world.destination,
             switches: Switches::Analytic {
                 lambda: world.tuning.lambda.unwrap_or(1.0),
-                normalized: world.tuning.transform() == Transform::Normalized,
+                normalized: transform == Transform::Normalized,
             },
             workspace: world.workspace.implicit.fast(),
             workspace_rho: world.workspace.rho,
@@ -450,7 +557,7 @@ pub fn base<const D: usize>(world: &World<D>) -> Nav<D> {
             leaves,
         };
         map.fit_leaf_collars();
-        let map = match world.tuning.transform() {
+        let map = match transform {
             Transform::Analytic | Transform::Normalized => map,
             Transform::Compact => {
                 let eps = map.fit_collars();
@@ -470,7 +577,23 @@ pub fn rebuild<const D: usize>(
     lambda: Option<f64>,
     form: Form,
 ) -> Nav<D> {
-    match base(world) {
+    let t = match lambda {
+        Some(_) if world.tuning.transform() == Transform::Compact => Transform::Analytic,
+        _ => world.tuning.transform(),
+    };
+    rebuild_with(world, t, k, lambda, form)
+}
+
+/// [`rebuild`] with the star world's transform given (the one the tuner served, which need
+/// not be the world's default); `lambda` is that of analytic or normalised switches.
+pub fn rebuild_with<const D: usize>(
+    world: &World<D>,
+    transform: Transform,
+    k: f64,
+    lambda: Option<f64>,
+    form: Form,
+) -> Nav<D> {
+    match base_with(world, transform) {
         Nav::Sphere(s) => Nav::Sphere(s.with_tuning(k, form)),
         Nav::Star(s) => {
             let map = match lambda {
@@ -733,7 +856,29 @@ pub fn search_k<const D: usize>(
         Nav::Sphere(s) => s,
         Nav::Star(s) => s.model,
     };
-    search_k_on(&model, world.tuning.k, &region, opts, progress)
+    let budget = Budget::new(&opts.proof);
+    let s = search_k_on(&model, world.tuning.k, &region, opts, &budget, progress);
+    (s.k, s.steps, s.tracked)
+}
+
+/// What the search over `k` found.
+struct KSearch<const D: usize> {
+    k: f64,
+    steps: Vec<TuneStep>,
+    tracked: Vec<[f64; D]>,
+    /// The model sphere world's proof at `k`, when one ran.
+    proof: Option<Proof>,
+}
+
+/// A census violation that is a located critical point of a forbidden index (accepted by the
+/// Kantorovich test, non-degenerate): what a proof at the same `k` would confirm.
+fn located_violation(v: &Violation) -> bool {
+    matches!(
+        v,
+        Violation::SpuriousMinimum { .. }
+            | Violation::InteriorMaximum { .. }
+            | Violation::DestinationNotMinimum { .. }
+    )
 }
 
 fn search_k_on<const D: usize>(
@@ -741,8 +886,9 @@ fn search_k_on<const D: usize>(
     given: Option<f64>,
     region: &Region<D>,
     opts: &TuningOptions,
+    budget: &Budget,
     progress: &mut dyn FnMut(&str),
-) -> (f64, Vec<TuneStep>, Vec<[f64; D]>) {
+) -> KSearch<D> {
     let mut steps = Vec::new();
     let quick = CensusOptions {
         starts: (opts.census.starts / 10).max(200),
@@ -752,23 +898,80 @@ fn search_k_on<const D: usize>(
     // point found at the ks tried before (a point moves continuously with k until it meets
     // its partner; seeded from a neighbouring k, it is found again without luck).
     let mut tracked: Vec<[f64; D]> = Vec::new();
+    let mut proofs: Vec<(f64, Proof)> = Vec::new();
+    let track = |tracked: &mut Vec<[f64; D]>, q: [f64; D]| {
+        let near = |t: &[f64; D]| {
+            norm(&std::array::from_fn::<f64, D, _>(|i| t[i] - q[i])) < 1e-9 * region.scale
+        };
+        if tracked.len() < 20_000 && !tracked.iter().any(near) {
+            tracked.push(q);
+        }
+    };
+    // One k: the quick census first. A located critical point of a forbidden index fails k
+    // (a proof would only confirm it). Otherwise the proof decides where it completes, and
+    // the census where it does not (or is off): with proofs the k chosen does not depend on
+    // how many starts the census has, as long as its located points are real.
     let mut try_k = |kc: f64, steps: &mut Vec<TuneStep>| -> bool {
         let m = model.with_tuning(kc, Form::Conditioned);
         let mut model_region = region.clone();
         model_region.seeds.extend(tracked.iter().copied());
         let c = census::run(&m, &model_region, &quick);
         for p in c.critical_points.iter().filter(|p| !p.destination) {
-            let near = |t: &[f64; D]| {
-                norm(&std::array::from_fn::<f64, D, _>(|i| t[i] - p.q[i])) < 1e-9 * region.scale
-            };
-            if tracked.len() < 20_000 && !tracked.iter().any(near) {
-                tracked.push(p.q);
-            }
+            track(&mut tracked, p.q);
         }
-        let outcome = if c.certified() {
-            "model sphere world certified".to_string()
+        let violations = c.violations();
+        let (pass, outcome) = if let Some(v) = violations.iter().find(|v| located_violation(v)) {
+            (false, format!("census: {v}"))
+        } else if let Some(p) =
+            budget.prove(true, |po| prove::prove_sphere_world(&m, po, &|_, _| {}))
+        {
+            for cp in p.critical_points.iter().filter(|cp| !cp.destination) {
+                track(
+                    &mut tracked,
+                    std::array::from_fn(|i| 0.5 * (cp.lo[i] + cp.hi[i])),
+                );
+            }
+            let r = if p.proved() {
+                (
+                    true,
+                    format!(
+                        "model sphere world proved ({} boxes, {:.2} s)",
+                        p.boxes, p.elapsed_s
+                    ),
+                )
+            } else if p.refuted() {
+                (
+                    false,
+                    format!(
+                        "proof: {}",
+                        p.violations.first().cloned().unwrap_or_default()
+                    ),
+                )
+            } else {
+                let why = p.violations.first().cloned().unwrap_or_default();
+                if c.certified() {
+                    (
+                        true,
+                        format!(
+                            "proof incomplete ({why}); model sphere world certified by the census"
+                        ),
+                    )
+                } else {
+                    (
+                        false,
+                        format!("proof incomplete ({why}); census: {}", c.first_violation()),
+                    )
+                }
+            };
+            proofs.push((kc, p));
+            r
+        } else if c.certified() {
+            (
+                true,
+                "model sphere world certified by the census".to_string(),
+            )
         } else {
-            c.first_violation()
+            (false, format!("census: {}", c.first_violation()))
         };
         progress(&format!("k = {kc}: {outcome}"));
         steps.push(TuneStep {
@@ -776,7 +979,7 @@ fn search_k_on<const D: usize>(
             lambda: None,
             outcome,
         });
-        c.certified()
+        pass
     };
     let k = match given {
         Some(k) => {
@@ -801,7 +1004,10 @@ fn search_k_on<const D: usize>(
             }
             match (lo, hi) {
                 (Some(mut lo), Some(mut hi)) => {
-                    while hi - lo > 1.0 {
+                    // To the integer below 16, to a sixteenth of k above: each passing k
+                    // costs a whole proof, and k = 129 or 136 makes no difference that
+                    // matters.
+                    while hi - lo > (hi / 16.0).floor().max(1.0) {
                         let mid = ((lo + hi) / 2.0).round();
                         if try_k(mid, &mut steps) {
                             hi = mid;
@@ -816,7 +1022,38 @@ fn search_k_on<const D: usize>(
             }
         }
     };
-    (k, steps, tracked)
+    // The proof at the chosen k, complete (a proof stopped at its first refutation is not
+    // the whole story of the function served: run it again without stopping, if budget
+    // remains).
+    let proof = match proofs.into_iter().rev().find(|(kc, _)| *kc == k) {
+        Some((_, p)) if p.proved() || !p.refuted() => Some(p),
+        _ => budget.prove(false, |po| {
+            prove::prove_sphere_world(&model.with_tuning(k, Form::Conditioned), po, &|_, _| {})
+        }),
+    };
+    KSearch {
+        k,
+        steps,
+        tracked,
+        proof,
+    }
+}
+
+/// A star world's proof when the budget is spent before its map's: the model's, with the map
+/// named unproved.
+fn out_of_budget<const D: usize>(model: &Proof, map: &PurgingMap<D>) -> Proof {
+    match &map.switches {
+        Switches::Compact { .. } if map.leaves.is_empty() => {
+            let mut p = model.clone();
+            p.subject = "model_sphere_world".into();
+            p.unproved.push(
+                "the star-to-sphere map h: the proof budget was spent before its proof".into(),
+            );
+            p
+        }
+        // Nothing to run: the map is named unproved at once.
+        _ => prove::prove_map(model.clone(), map, &ProofOptions::default()),
+    }
 }
 
 /// Tune and certify a world's navigation function. `progress` receives one line per step.
@@ -827,13 +1064,19 @@ pub fn tune<const D: usize>(
 ) -> Tuned<D> {
     let region = region(world);
     let base = base(world);
+    let budget = Budget::new(&opts.proof);
 
     // 1. k on the model sphere world.
     let model = match &base {
         Nav::Sphere(s) => s.clone(),
         Nav::Star(s) => s.model.clone(),
     };
-    let (k, mut steps, tracked) = search_k_on(&model, world.tuning.k, &region, opts, progress);
+    let KSearch {
+        k,
+        mut steps,
+        tracked,
+        proof: model_proof,
+    } = search_k_on(&model, world.tuning.k, &region, opts, &budget, progress);
 
     let mut final_region = region.clone();
     final_region.seeds.extend(tracked.iter().copied());
@@ -842,94 +1085,142 @@ pub fn tune<const D: usize>(
     //    is also seeded with the model's critical points tracked through the k search.
     let form0 = Form::Conditioned;
     let mut model_census = None;
-    let (nav, diffeo, census) = match &base {
+    let (nav, diffeo, census, proof) = match &base {
         Nav::Sphere(s) => {
             let nav = Nav::Sphere(s.with_tuning(k, form0));
             let c = census::run(&nav, &final_region, &opts.census);
-            (nav, None, c)
+            (nav, None, c, model_proof)
         }
-        Nav::Star(s) => {
+        Nav::Star(_) => {
             let dsamples = free_samples(
                 &base,
                 &region,
                 opts.diffeo_samples,
                 opts.census.seed ^ 0xd1ff,
             );
-            let bsamples = boundary_samples(&s.map, 64, opts.census.seed ^ 0xb0);
-            let maps: Vec<PurgingMap<D>> = match (&s.map.switches, world.tuning.lambda) {
-                (Switches::Compact { .. }, _) => vec![s.map.clone()],
-                (Switches::Analytic { .. }, Some(l)) => vec![s.map.with_lambda(l)],
-                (Switches::Analytic { .. }, None) => (0..=opts.log10_lambda_max)
-                    .map(|e| s.map.with_lambda(10f64.powi(e)))
-                    .collect(),
+            // The transforms to try: the file's, else compact switches (provable), then the
+            // paper's analytic and the normalised switches.
+            let transforms = if world.tuning.transform_given() {
+                vec![world.tuning.transform()]
+            } else {
+                vec![
+                    Transform::Compact,
+                    Transform::Analytic,
+                    Transform::Normalized,
+                ]
             };
-            let given = maps.len() == 1;
             // Without a certifying map: the last one whose check of h passed, with its census
             // (else the last one tried).
             let mut last = None;
-            let mut last_passed: Option<(Nav<D>, DiffeoCheck, Census<D>, Option<Census<D>>)> = None;
+            type Passed<const D: usize> = (
+                Nav<D>,
+                DiffeoCheck,
+                Census<D>,
+                Option<Census<D>>,
+                Option<Proof>,
+            );
+            let mut last_passed: Option<Passed<D>> = None;
             let mut found = None;
-            for map in maps {
-                let label = match map.lambda() {
-                    Some(l) => format!("lambda = {l:.0e}"),
-                    None => {
-                        let Switches::Compact { eps } = &map.switches else {
-                            unreachable!()
-                        };
-                        let active: Vec<f64> = eps.iter().copied().filter(|e| *e > 0.0).collect();
-                        format!(
-                            "compact switches (collars {:.2e}..{:.2e})",
-                            active.iter().copied().fold(f64::INFINITY, f64::min),
-                            active.iter().copied().fold(0.0, f64::max)
-                        )
-                    }
+            let single = transforms.len() == 1;
+            'transforms: for t in &transforms {
+                let Nav::Star(s) = base_with(world, *t) else {
+                    unreachable!("a star world's base is a star world")
                 };
-                let lam = map.lambda();
-                let dc = check_diffeo(&map, &dsamples, &bsamples);
-                if !dc.passed() {
-                    let outcome = dc.reason();
-                    progress(&format!("{label}: {outcome}"));
+                let bsamples = boundary_samples(&s.map, 64, opts.census.seed ^ 0xb0);
+                let maps: Vec<PurgingMap<D>> = match (&s.map.switches, world.tuning.lambda) {
+                    (Switches::Compact { .. }, _) => vec![s.map.clone()],
+                    (Switches::Analytic { .. }, Some(l)) => vec![s.map.with_lambda(l)],
+                    (Switches::Analytic { .. }, None) => (0..=opts.log10_lambda_max)
+                        .map(|e| s.map.with_lambda(10f64.powi(e)))
+                        .collect(),
+                };
+                let given = single && maps.len() == 1;
+                for map in maps {
+                    let label = match map.lambda() {
+                        Some(l) => format!("{} lambda = {l:.0e}", t.name()),
+                        None => {
+                            let Switches::Compact { eps } = &map.switches else {
+                                unreachable!()
+                            };
+                            let active: Vec<f64> =
+                                eps.iter().copied().filter(|e| *e > 0.0).collect();
+                            format!(
+                                "compact switches (collars {:.2e}..{:.2e})",
+                                active.iter().copied().fold(f64::INFINITY, f64::min),
+                                active.iter().copied().fold(0.0, f64::max)
+                            )
+                        }
+                    };
+                    let lam = map.lambda();
+                    let dc = check_diffeo(&map, &dsamples, &bsamples);
+                    if !dc.passed() {
+                        let outcome = dc.reason();
+                        progress(&format!("{label}: {outcome}"));
+                        steps.push(TuneStep {
+                            k,
+                            lambda: lam,
+                            outcome,
+                        });
+                        last = Some((Nav::Star(StarWorld::new(map, k, form0)), dc));
+                        continue;
+                    }
+                    let star = StarWorld::new(map, k, form0);
+                    let proof = model_proof.as_ref().map(|mp| {
+                        budget
+                            .prove(false, |po| prove::prove_map(mp.clone(), &star.map, po))
+                            .unwrap_or_else(|| out_of_budget(mp, &star.map))
+                    });
+                    let nav = Nav::Star(star);
+                    let (c, mc) = certify_with_model(&nav, &final_region, &opts.census);
+                    model_census = mc;
+                    let ok = match &proof {
+                        Some(p) if p.proved() => true,
+                        Some(p) if p.refuted() => false,
+                        _ => c.certified(),
+                    };
+                    let outcome = match &proof {
+                        Some(p) if p.proved() => "proved".to_string(),
+                        _ if c.certified() => "certified by the census".to_string(),
+                        _ => c.first_violation(),
+                    };
+                    progress(&format!("{label}: diffeomorphism on samples; {outcome}"));
                     steps.push(TuneStep {
                         k,
                         lambda: lam,
                         outcome,
                     });
-                    last = Some((Nav::Star(StarWorld::new(map, k, form0)), dc));
-                    continue;
+                    if ok || given {
+                        found = Some((nav, Some(dc), c, proof));
+                        break 'transforms;
+                    }
+                    last_passed = Some((nav, dc, c, model_census.take(), proof));
                 }
-                let nav = Nav::Star(StarWorld::new(map, k, form0));
-                let (c, mc) = certify_with_model(&nav, &final_region, &opts.census);
-                model_census = mc;
-                let outcome = if c.certified() {
-                    "certified".to_string()
-                } else {
-                    c.first_violation()
-                };
-                progress(&format!(
-                    "{label}: diffeomorphism on samples; census: {outcome}"
-                ));
-                steps.push(TuneStep {
-                    k,
-                    lambda: lam,
-                    outcome,
-                });
-                if c.certified() || given {
-                    found = Some((nav, Some(dc), c));
-                    break;
+                if transforms.len() > 1 {
+                    progress(&format!(
+                        "transform {} did not certify; trying the next",
+                        t.name()
+                    ));
                 }
-                last_passed = Some((nav, dc, c, model_census.take()));
             }
             match (found, last_passed) {
                 (Some(f), _) => f,
-                (None, Some((nav, dc, c, mc))) => {
+                (None, Some((nav, dc, c, mc, p))) => {
                     model_census = mc;
-                    (nav, Some(dc), c)
+                    (nav, Some(dc), c, p)
                 }
                 (None, None) => {
                     let (nav, dc) = last.expect("at least one map is tried");
                     let (c, mc) = certify_with_model(&nav, &final_region, &opts.census);
                     model_census = mc;
-                    (nav, Some(dc), c)
+                    let p = match (&nav, &model_proof) {
+                        (Nav::Star(s), Some(mp)) => Some(
+                            budget
+                                .prove(false, |po| prove::prove_map(mp.clone(), &s.map, po))
+                                .unwrap_or_else(|| out_of_budget(mp, &s.map)),
+                        ),
+                        _ => None,
+                    };
+                    (nav, Some(dc), c, p)
                 }
             }
         }
@@ -1015,6 +1306,7 @@ pub fn tune<const D: usize>(
         model_census,
         steps,
         region,
+        proof,
     }
 }
 

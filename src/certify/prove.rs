@@ -54,6 +54,10 @@ pub struct ProofOptions {
     pub max_boxes: usize,
     /// Stop after this many seconds (the unprocessed ones are reported open).
     pub time_limit_s: f64,
+    /// Stop as soon as a level of the bisection has proved a critical point of a forbidden
+    /// index (a minimum besides the destination, or a maximum): the function is refuted and
+    /// the rest is reported open. The tuner's search over `k` needs no more.
+    pub stop_at_refutation: bool,
 }
 
 impl Default for ProofOptions {
@@ -62,6 +66,7 @@ impl Default for ProofOptions {
             min_width: 1e-10,
             max_boxes: 200_000_000,
             time_limit_s: 600.0,
+            stop_at_refutation: false,
         }
     }
 }
@@ -410,6 +415,12 @@ pub fn prove_sphere_world<const D: usize>(
             stopped = Some(format!("the box budget ({}) ran out", opts.max_boxes));
         } else if t0.elapsed().as_secs_f64() > opts.time_limit_s {
             stopped = Some(format!("the time limit ({} s) ran out", opts.time_limit_s));
+        } else if opts.stop_at_refutation
+            && points
+                .iter()
+                .any(|p: &ProvedPoint| p.index == 0 || p.index == D)
+        {
+            stopped = Some("stopped at the first proved minimum or maximum (refuted)".into());
         }
         if let Some(why) = &stopped {
             open_count += frontier.len();
@@ -544,9 +555,9 @@ pub fn prove_sphere_world<const D: usize>(
 }
 
 /// Prove a navigation function: a sphere world's directly; for a star world, its model
-/// sphere world's, with the star-to-sphere map named in [`Proof::unproved`] (its interval
-/// enclosure is not implemented, so `h` stays checked on samples and the certificate stays
-/// `sampled`).
+/// sphere world's and, for compact switches without leaf purges, the star-to-sphere map's
+/// ([`prove_map`]); what stays checked on samples is named in [`Proof::unproved`], and the
+/// certificate stays `sampled`.
 pub fn prove<const D: usize>(
     nav: &Nav<D>,
     opts: &ProofOptions,
@@ -554,32 +565,37 @@ pub fn prove<const D: usize>(
 ) -> Proof {
     match nav {
         Nav::Sphere(w) => prove_sphere_world(w, opts, progress),
-        Nav::Star(s) => {
-            let mut p = prove_sphere_world(&s.model, opts, progress);
-            p.subject = "model_sphere_world".into();
-            match &s.map.switches {
-                Switches::Compact { eps } if s.map.leaves.is_empty() => {
-                    let m = prove_compact_map(&s.map, eps, opts);
-                    match m.violations.first() {
-                        None => p.subject = "star_world".into(),
-                        Some(v) => p.unproved.push(format!("the star-to-sphere map h: {v}")),
-                    }
-                    p.map = Some(m);
-                }
-                Switches::Compact { .. } => p.unproved.push(
-                    "the star-to-sphere map h: the leaf purges of compound obstacles are \
-                     checked on samples only"
-                        .into(),
-                ),
-                Switches::Analytic { .. } => p.unproved.push(format!(
-                    "the star-to-sphere map h: transform {} is checked on samples only (the \
-                     proof covers transform = \"compact\")",
-                    s.map.switches.transform().name()
-                )),
-            }
-            p
-        }
+        Nav::Star(s) => prove_map(prove_sphere_world(&s.model, opts, progress), &s.map, opts),
     }
+}
+
+/// A star world's proof from its model sphere world's (`model`, as
+/// [`prove_sphere_world`] gives it for the same `k`) and its map `h`: the compact map's
+/// proof ([`prove_compact_map`]) where the switches are compact and there are no leaf
+/// purges, else `h` named in [`Proof::unproved`].
+pub fn prove_map<const D: usize>(mut p: Proof, map: &PurgingMap<D>, opts: &ProofOptions) -> Proof {
+    p.subject = "model_sphere_world".into();
+    match &map.switches {
+        Switches::Compact { eps } if map.leaves.is_empty() => {
+            let m = prove_compact_map(map, eps, opts);
+            match m.violations.first() {
+                None => p.subject = "star_world".into(),
+                Some(v) => p.unproved.push(format!("the star-to-sphere map h: {v}")),
+            }
+            p.map = Some(m);
+        }
+        Switches::Compact { .. } => p.unproved.push(
+            "the star-to-sphere map h: the leaf purges of compound obstacles are \
+             checked on samples only"
+                .into(),
+        ),
+        Switches::Analytic { .. } => p.unproved.push(format!(
+            "the star-to-sphere map h: transform {} is checked on samples only (the \
+             proof covers transform = \"compact\")",
+            map.switches.transform().name()
+        )),
+    }
+    p
 }
 
 /// The proof that a compact star-to-sphere map is a diffeomorphism of the closed free space
@@ -838,14 +854,16 @@ fn map_beta<const D: usize>(map: &PurgingMap<D>, j: usize, x: &Bx<D>) -> Interva
     if j == 0 { -b } else { b }
 }
 
-/// Whether a service proves the worlds it serves (`natmo serve --prove`, `--require-proof`).
+/// Whether a service proves the worlds it serves (by default; `natmo serve --sampled`,
+/// `--require-proof`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ProofPolicy {
-    /// No proof: certificates are `sampled`.
-    #[default]
+    /// No proof (`--sampled`): certificates are `sampled`.
     Off,
-    /// Prove every world (and goal override) at load: a proof that refutes the census keeps
-    /// the world out; an incomplete one leaves it `sampled` and served.
+    /// Prove every world (and goal override) at load, within the tuning's budget: a proof
+    /// that refutes the function keeps it out; an incomplete one leaves it `sampled` and
+    /// served.
+    #[default]
     Prove,
     /// Serve only functions whose certificate is `proved`.
     Require,

@@ -230,6 +230,8 @@ pub struct CheckReport {
 
 impl CheckReport {
     /// The report of a tuned world.
+    /// With the tuning's proof applied ([`CheckReport::with_proof`]): `certified` and
+    /// `certificate` agree with [`Tuned::certified`] and [`Tuned::certificate`].
     pub fn new<const D: usize>(w: &World<D>, t: &Tuned<D>, elapsed_s: f64) -> Self {
         let cps = t
             .census
@@ -244,12 +246,12 @@ impl CheckReport {
                 destination: p.destination,
             })
             .collect();
-        CheckReport {
+        let r = CheckReport {
             world: w.name.clone(),
             name: w.name.clone(),
             path: w.path.display().to_string(),
             dim: D,
-            certified: t.certified(),
+            certified: t.sampled_certified(),
             certificate: super::prove::Certificate::Sampled,
             proof: None,
             form: t.nav.form(),
@@ -302,6 +304,10 @@ impl CheckReport {
                 .collect(),
             tuning_steps: t.steps.clone(),
             elapsed_s,
+        };
+        match &t.proof {
+            Some(p) => r.with_proof(p.clone()),
+            None => r,
         }
     }
 

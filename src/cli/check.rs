@@ -18,16 +18,11 @@ pub struct CheckArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Also prove the tuned function a navigation function with interval arithmetic (branch
-    /// and bound over the whole workspace; docs/theory.md, "The proved certificate"): the
-    /// report's `certificate` becomes "proved" when the proof is complete, and a proved
-    /// spurious minimum makes the world uncertified.
-    #[arg(long)]
-    pub prove: bool,
-    /// Give the proof up after this many seconds (what is left is reported open).
-    #[arg(long, default_value_t = 600.0, value_name = "S")]
-    pub proof_time_limit: f64,
-    /// Census and tuning settings.
+    /// Census, proof and tuning settings. The tuned function is proved a navigation
+    /// function with interval arithmetic by default (docs/theory.md, "The proved
+    /// certificate"): `certificate` is "proved" when the proof is complete, a proved spurious
+    /// minimum makes the world uncertified, and where the proof does not reach (or runs out
+    /// of its budget) the sampled census certifies.
     #[command(flatten)]
     pub tune: TuneArgs,
     /// Rerun output: the world, φ and the critical points.
@@ -56,12 +51,6 @@ pub fn run(a: CheckArgs) -> Result<ExitCode, CliError> {
 
 fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bool), CliError> {
     let opts = a.tune.options(D)?;
-    if !(a.proof_time_limit.is_finite() && a.proof_time_limit > 0.0) {
-        return Err(CliError::usage(format!(
-            "--proof-time-limit {}: must be a finite number of seconds > 0",
-            a.proof_time_limit
-        )));
-    }
     let t0 = Instant::now();
     let pb = spinner(&format!("tuning {}", w.name));
     let tuned = certify::tune(w, &opts, &mut |line| {
@@ -78,22 +67,7 @@ fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bo
         natmo::viz::rr::world::log_world(&rec, "", w, &tuned, &Default::default());
         super::close_recording(Some(rec));
     }
-    let mut report = natmo::certify::CheckReport::new(w, &tuned, t0.elapsed().as_secs_f64());
-    if a.prove {
-        let pb = spinner(&format!("proving {}", w.name));
-        let opts = natmo::certify::prove::ProofOptions {
-            time_limit_s: a.proof_time_limit,
-            ..Default::default()
-        };
-        let proof = natmo::certify::prove::prove(&tuned.nav, &opts, &|boxes, next| {
-            pb.set_message(format!(
-                "proving {}: {boxes} boxes examined, {next} to split",
-                w.name
-            ));
-        });
-        pb.finish_and_clear();
-        report = report.with_proof(proof);
-    }
+    let report = natmo::certify::CheckReport::new(w, &tuned, t0.elapsed().as_secs_f64());
     let certified = report.certified;
     let report = serde_json::to_value(report)
         .map_err(|e| CliError::usage(format!("cannot encode the report: {e}")))?;

@@ -79,6 +79,20 @@ pub struct TuneArgs {
     /// that the slowest of 16 trial runs from random starts reaches the goal in about 30 s).
     #[arg(long)]
     pub omega: Option<f64>,
+    /// Certify by the sampled critical-point census alone, without the interval proof (by
+    /// default natmo proves wherever the proof reaches within its budget and falls back to
+    /// the census where it does not).
+    #[arg(long, conflicts_with = "prove")]
+    pub sampled: bool,
+    /// Give the interval proof the long budget (--proof-time-limit, 600 s by default,
+    /// instead of 20 s): for worlds whose proof takes minutes. Proofs run by default; this
+    /// flag only lengthens them.
+    #[arg(long)]
+    pub prove: bool,
+    /// The budget of the interval proofs of one world's tuning, s (default: 20, or 600 with
+    /// --prove); a proof that runs out leaves the certificate "sampled".
+    #[arg(long, value_name = "S")]
+    pub proof_time_limit: Option<f64>,
 }
 
 impl TuneArgs {
@@ -98,7 +112,38 @@ impl TuneArgs {
         }
         o.census.seed = self.census_seed;
         o.omega = self.omega;
+        if let Some(t) = self
+            .proof_time_limit
+            .filter(|t| !(t.is_finite() && *t > 0.0))
+        {
+            return Err(CliError::usage(format!(
+                "--proof-time-limit {t}: must be a finite number of seconds > 0"
+            )));
+        }
+        o.proof = if self.sampled {
+            None
+        } else {
+            let long = natmo::certify::prove::ProofOptions::default().time_limit_s;
+            Some(natmo::certify::prove::ProofOptions {
+                time_limit_s: self.proof_time_limit.unwrap_or(if self.prove {
+                    long
+                } else {
+                    natmo::certify::DEFAULT_PROOF_BUDGET_S
+                }),
+                ..Default::default()
+            })
+        };
         Ok(o)
+    }
+
+    /// The proof policy these flags ask a service for: `Off` under `--sampled`, else
+    /// `Prove` (refuse what a proof refutes).
+    pub fn proof_policy(&self) -> natmo::certify::prove::ProofPolicy {
+        if self.sampled {
+            natmo::certify::prove::ProofPolicy::Off
+        } else {
+            natmo::certify::prove::ProofPolicy::Prove
+        }
     }
 }
 

@@ -82,14 +82,11 @@ pub struct ServeArgs {
     /// Tune every world afresh and write no cache.
     #[arg(long)]
     pub no_cache: bool,
-    /// Prove every world's function with interval arithmetic before serving it
-    /// (`certificate` on `natmo/world/{w}` says "proved" or "sampled"); a world whose proof
-    /// finds a spurious minimum is not served.
-    #[arg(long)]
-    pub prove: bool,
-    /// Serve only worlds (and goal overrides) whose certificate is "proved" (implies
-    /// --prove; star worlds stay "sampled" and are not served).
-    #[arg(long)]
+    /// Serve only worlds (and goal overrides) whose certificate is "proved" (a world whose
+    /// proof does not reach, or runs out of its budget, is not served). By default every
+    /// world is proved where the proof reaches and served with a "sampled" certificate
+    /// where it does not; a world whose proof finds a spurious minimum is never served.
+    #[arg(long, conflicts_with = "sampled")]
     pub require_proof: bool,
     /// Requests per second each client may send (a client is the name it gives, see
     /// `Client::with_name`; unnamed clients share one budget per key); over it, requests are
@@ -123,6 +120,7 @@ pub fn catalog_options(
         tuning3: tune.options(3)?,
         allow_load,
         cache,
+        proof: tune.proof_policy(),
         ..Default::default()
     })
 }
@@ -188,10 +186,8 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
     opts.rate_limit = a.rate_limit;
     opts.proof = if a.require_proof {
         natmo::certify::prove::ProofPolicy::Require
-    } else if a.prove {
-        natmo::certify::prove::ProofPolicy::Prove
     } else {
-        natmo::certify::prove::ProofPolicy::Off
+        a.tune.proof_policy()
     };
     let catalog = Arc::new(Catalog::new(opts));
     let t0 = std::time::Instant::now();

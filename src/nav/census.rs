@@ -743,7 +743,10 @@ mod tests {
                     if q[0].abs() < 1e-3 && q[1].abs() < 1e-6)),
                 "s = {s}: {v:?}"
             );
-            assert_eq!(c.converged, 0, "s = {s}: no endpoint is a resolved critical point");
+            assert_eq!(
+                c.converged, 0,
+                "s = {s}: no endpoint is a resolved critical point"
+            );
         }
     }
 

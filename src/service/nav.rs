@@ -16,26 +16,30 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::{Limits, ServiceError, check_gain, check_vector};
-use crate::certify::prove::{Certificate, ProofOptions, ProofPolicy, prove};
+use crate::certify::prove::{Certificate, ProofPolicy};
 use crate::certify::{self, CheckReport, Tuned, TuningOptions};
 
 /// Why a report's function may not be served under `policy`: refuted by its proof, or not
 /// proved when proofs are required (`None`: it may be served).
 pub fn refusal(report: &CheckReport, policy: ProofPolicy) -> Option<String> {
-    let proof = report.proof.as_ref()?;
-    if proof.refuted() {
+    if let Some(proof) = &report.proof
+        && proof.refuted()
+    {
         return Some(format!(
-            "the interval proof refutes the census: {}",
+            "the interval proof refutes it: {}",
             proof.violations.first().cloned().unwrap_or_default()
         ));
     }
     if policy == ProofPolicy::Require && report.certificate != Certificate::Proved {
-        let why = proof
-            .violations
-            .first()
-            .or(proof.unproved.first())
-            .cloned()
-            .unwrap_or_default();
+        let why = match &report.proof {
+            Some(p) => p
+                .violations
+                .first()
+                .or(p.unproved.first())
+                .cloned()
+                .unwrap_or_default(),
+            None => "no proof ran".to_string(),
+        };
         return Some(format!("--require-proof: not proved: {why}"));
     }
     None
@@ -163,19 +167,15 @@ impl<const D: usize> WorldService<D> {
             goals: moka::sync::Cache::new(GOAL_CACHE_CAPACITY),
             goal_tunings: Default::default(),
             bound: Default::default(),
-            policy: ProofPolicy::Off,
+            policy: ProofPolicy::default(),
         }
     }
 
-    /// Prove the world's function under `policy` (nothing for [`ProofPolicy::Off`]); the
-    /// report then carries the proof and its `certificate`. Goal overrides are proved under
-    /// the same policy when first asked for.
+    /// Serve under `policy`: what [`WorldService::refusal`] refuses, here and for goal
+    /// overrides. The proof itself is part of the tuning (`TuningOptions::proof`), so the
+    /// report already carries it and its `certificate`.
     pub fn apply_proof(&mut self, policy: ProofPolicy) {
         self.policy = policy;
-        if policy != ProofPolicy::Off {
-            let p = prove(&self.tuned.nav, &ProofOptions::default(), &|_, _| {});
-            self.report = self.report.clone().with_proof(p);
-        }
     }
 
     /// Why the served function may not be served under its policy (`None`: it may).
@@ -223,9 +223,8 @@ impl<const D: usize> WorldService<D> {
             let mut w = self.world.clone();
             w.destination = g;
             let t = certify::tune(&w, &self.opts, &mut |_| {});
-            let refused = if t.certified() && self.policy != ProofPolicy::Off {
-                let p = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
-                refusal(&CheckReport::new(&w, &t, 0.0).with_proof(p), self.policy)
+            let refused = if t.certified() {
+                refusal(&CheckReport::new(&w, &t, 0.0), self.policy)
             } else {
                 None
             };

@@ -211,7 +211,8 @@ impl<const D: usize> WorldBuilder<D> {
         self
     }
 
-    /// `[tuning] transform`: the star-to-sphere map (`analytic` when not given).
+    /// `[tuning] transform`: the star-to-sphere map (compact switches when not given, or the
+    /// analytic ones when a `λ` is).
     pub fn transform(mut self, transform: crate::nav::Transform) -> Self {
         self.tuning.transform = Some(transform.name().to_string());
         self

@@ -71,17 +71,27 @@ pub struct TuningSpec {
     /// The purging map's `λ` (> 0, at most [`crate::certify::LAMBDA_MAX`]; star worlds
     /// only; implies the analytic transform).
     pub lambda: Option<f64>,
-    /// The star-to-sphere map (star worlds only): the paper's analytic switches when `None`.
+    /// The star-to-sphere map (star worlds only). `None`: compact switches, unless a `λ` is
+    /// given (the paper's analytic switches); the tuner falls back to the others when the
+    /// default does not certify ([`TuningSpec::transform_given`] is then false).
     pub transform: Option<crate::nav::Transform>,
 }
 
 impl TuningSpec {
-    /// The transform a star world with this tuning uses.
+    /// The transform a star world with this tuning uses first: the file's, else analytic
+    /// switches when the file gives `λ`, else compact switches.
     pub fn transform(&self) -> crate::nav::Transform {
         match (self.transform, self.lambda) {
             (Some(t), _) => t,
-            (None, _) => crate::nav::Transform::Analytic,
+            (None, Some(_)) => crate::nav::Transform::Analytic,
+            (None, None) => crate::nav::Transform::Compact,
         }
+    }
+
+    /// Whether the file fixes the transform (by `transform` or `lambda`): then the tuner
+    /// tries that one only.
+    pub fn transform_given(&self) -> bool {
+        self.transform.is_some() || self.lambda.is_some()
     }
 }
 
