@@ -1,7 +1,7 @@
-//! The proved certificate (`natmo check --prove`, `natmo::certify::prove`): interval
-//! branch and bound on the bundled sphere worlds, a hidden spurious minimum the sampled census
-//! misses and the proof finds, star worlds proved through their model world and left
-//! `sampled`, and a 3-D sphere world.
+//! The proved certificate (by default in `natmo check`, `natmo::certify::prove`): interval
+//! branch and bound on the bundled sphere worlds, a hidden spurious minimum and a fold,
+//! compact star worlds proved whole, star worlds whose map the proof does not cover proved
+//! through their model world and left `sampled`, and a 3-D sphere world.
 
 use std::path::Path;
 
@@ -79,22 +79,31 @@ fn bundled_sphere_worlds_are_proved_through_the_command_line() {
     }
 }
 
-/// `tests/data/worlds/hidden_pocket.toml` at its given `k = 2`: the sampled census certifies
-/// it (one minimum, three saddles, Morse sum = χ), the proof finds a second minimum inside
-/// the pocket of three disks and a fourth saddle, and refutes it (exit code 1). The minimum is
-/// real: `φ`'s gradient vanishes in the enclosure and its Hessian there is positive definite.
+/// `tests/data/worlds/hidden_pocket.toml` at its given `k = 2`: a second minimum inside the
+/// pocket of three disks and a fourth saddle. By default the proof finds both and refutes the
+/// function (exit code 1, `certified: false`); the census alone (`--sampled`) finds them too,
+/// from its seeds in the pocket of three neighbouring obstacles. The minimum is real: `φ`'s
+/// gradient vanishes in the enclosure and its Hessian there is positive definite.
 #[test]
-fn a_hidden_pocket_minimum_is_caught_by_the_proof_and_not_by_the_census() {
+fn a_hidden_pocket_minimum_is_caught_by_the_proof_and_by_the_census() {
     let f = common::root().join("tests/data/worlds/hidden_pocket.toml");
-    let (code, sampled) = check(&f, &[]);
-    assert_eq!(code, Some(0), "{:?}", sampled["violations"]);
-    assert_eq!(sampled["certified"], true);
+    let (code, sampled) = check(&f, &["--sampled"]);
+    assert_eq!(code, Some(1), "{:?}", sampled["violations"]);
+    assert_eq!(sampled["certified"], false);
     assert_eq!(sampled["certificate"], "sampled");
-    assert_eq!(counts(&sampled["critical_points"], 2), vec![1, 3, 0]);
-    assert_eq!(sampled["morse_sum"], sampled["euler_characteristic"]);
+    assert!(sampled["proof"].is_null());
+    assert_eq!(counts(&sampled["critical_points"], 2), vec![2, 4, 0]);
+    assert!(
+        sampled["violations"][0]
+            .as_str()
+            .unwrap()
+            .starts_with("spurious minimum at"),
+        "{:?}",
+        sampled["violations"]
+    );
 
-    let (code, proved) = check(&f, &["--prove"]);
-    assert_eq!(code, Some(1), "the proof must refute the census");
+    let (code, proved) = check(&f, &[]);
+    assert_eq!(code, Some(1), "the proof must refute the function");
     assert_eq!(proved["certified"], false);
     assert_eq!(proved["certificate"], "sampled");
     let p = &proved["proof"];
@@ -142,53 +151,88 @@ fn a_hidden_pocket_minimum_is_caught_by_the_proof_and_not_by_the_census() {
     );
 }
 
-/// A star world with the paper's analytic switches (the bundled default): the proof covers
+/// The same world just below the fold where the pocket's minimum and its saddle merge
+/// (`k ≈ 9.2039`): neither the census alone nor the proof certifies it (the census once lost
+/// the pair and certified it). Just above the fold both certify, or the census at worst leaves
+/// an unresolved candidate where the pair vanished (it errs on the side of refusing).
+#[test]
+fn hidden_pocket_just_below_its_fold_is_not_certified() {
+    let dir = std::env::temp_dir().join(format!("natmo-fold-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text =
+        std::fs::read_to_string(common::root().join("tests/data/worlds/hidden_pocket.toml"))
+            .unwrap();
+    assert!(text.contains("\nk = 2\n"));
+    for k in ["9.1", "9.2", "9.2038"] {
+        let f = dir.join(format!("pocket_{k}.toml"));
+        std::fs::write(&f, text.replace("\nk = 2\n", &format!("\nk = {k}\n"))).unwrap();
+        for extra in [&["--sampled"][..], &[][..]] {
+            let (code, r) = check(&f, extra);
+            assert_eq!(code, Some(1), "k = {k} {extra:?}: {:?}", r["violations"]);
+            assert_eq!(r["certified"], false, "k = {k} {extra:?}");
+        }
+    }
+    let f = dir.join("pocket_9.3.toml");
+    std::fs::write(&f, text.replace("\nk = 2\n", "\nk = 9.3\n")).unwrap();
+    let (code, r) = check(&f, &[]);
+    assert_eq!(code, Some(0), "k = 9.3: {:?}", r["violations"]);
+    assert_eq!(r["certificate"], "proved");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A star world with the paper's analytic switches (asked for in the file): the proof covers
 /// its model sphere world (complete, the model census's counts) and names the map as
 /// unproved, so the certificate stays `sampled` and the world certified. A compound world
-/// (office) is named the same way.
+/// (office, compact switches by default) names the leaf purges the same way.
 #[test]
-fn analytic_star_worlds_prove_their_model_world_and_stay_sampled() {
-    for name in ["star_ellipses", "office"] {
-        let w = planar(&common::root().join(format!("worlds/{name}.toml")));
+fn star_worlds_whose_map_is_not_provable_prove_their_model_world_and_stay_sampled() {
+    let analytic = {
+        let f = common::root().join("worlds/star_ellipses.toml");
+        let text = std::fs::read_to_string(&f).unwrap();
+        let text = format!("{text}\n[tuning]\ntransform = \"analytic\"\n");
+        let AnyWorld::D2(w) = natmo::world::parse(&text, &f).unwrap() else {
+            panic!("planar")
+        };
+        w
+    };
+    let office = planar(&common::root().join("worlds/office.toml"));
+    for (w, unproved) in [(analytic, "transform analytic"), (office, "leaf purges")] {
+        let name = w.name.clone();
         let t = common::tuned(&w);
-        assert!(t.certified());
-        let p = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
+        assert!(t.certified(), "{name}: {}", t.first_violation());
+        let p = t.proof.clone().expect("proved by default");
         assert_eq!(p.subject, "model_sphere_world");
         assert!(p.violations.is_empty(), "{name}: {:?}", p.violations);
         assert_eq!(p.unproved.len(), 1);
-        assert!(
-            p.unproved[0].contains("transform analytic"),
-            "{name}: {:?}",
-            p.unproved
-        );
+        assert!(p.unproved[0].contains(unproved), "{name}: {:?}", p.unproved);
         assert!(!p.proved() && !p.refuted());
         assert_eq!(
             p.counts(),
             t.model_census.as_ref().unwrap().counts(),
             "{name}"
         );
-        let r = CheckReport::new(&w, &t, 0.0).with_proof(p);
+        let r = CheckReport::new(&w, &t, 0.0);
         assert!(r.certified);
         assert_eq!(r.certificate, Certificate::Sampled);
+        // Proving again from scratch says the same.
+        let again = prove(&t.nav, &ProofOptions::default(), &|_, _| {});
+        assert_eq!((again.proved(), again.refuted()), (false, false), "{name}");
+        assert_eq!(again.unproved, p.unproved, "{name}");
     }
 }
 
-/// With compact switches a star world is proved whole: the model world's function, and the
-/// star-to-sphere map a diffeomorphism (ray slopes along every direction of every switched
-/// boundary, disjoint collars, the destination outside them). The proved lower bound of
-/// `det Dh` lies below every sampled determinant.
+/// With compact switches (the default) a star world is proved whole: the model world's
+/// function, and the star-to-sphere map a diffeomorphism (ray slopes along every direction of
+/// every switched boundary, disjoint collars, the destination outside them). The proved lower
+/// bound of `det Dh` lies below every sampled determinant.
 #[test]
 fn compact_star_worlds_are_proved_whole() {
-    let dir = std::env::temp_dir().join(format!("natmo-prove-compact-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     for name in ["star_ellipses", "star_boxes"] {
-        let text =
-            std::fs::read_to_string(common::root().join(format!("worlds/{name}.toml"))).unwrap();
-        assert!(!text.contains("[tuning]"));
-        let f = dir.join(format!("{name}.toml"));
-        std::fs::write(&f, format!("{text}\n[tuning]\ntransform = \"compact\"\n")).unwrap();
-        let (code, r) = check(&f, &["--prove"]);
+        let f = common::root().join(format!("worlds/{name}.toml"));
+        assert!(!std::fs::read_to_string(&f).unwrap().contains("[tuning]"));
+        let (code, r) = check(&f, &[]);
         assert_eq!(code, Some(0), "{name}: {:?}", r["violations"]);
+        assert_eq!(r["transform"], "compact", "{name}");
         assert_eq!(
             r["certificate"], "proved",
             "{name}: {:?}",
@@ -210,7 +254,6 @@ fn compact_star_worlds_are_proved_whole() {
             p["map"]["collar_boxes"]
         );
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A 3-D sphere world (four balls in a ball) tuned by the census and proved: every critical
@@ -284,9 +327,9 @@ fn below_the_tuned_k_the_proof_counts_the_spurious_minima_the_census_finds() {
 }
 
 /// `natmo serve --require-proof` (the catalog's `ProofPolicy::Require`) over a real Zenoh
-/// session: a proved sphere world is served with `certificate: "proved"` on
-/// `natmo/world/{w}`; a star world (its map checked on samples only) and the hidden pocket
-/// (refuted: not certified) are skipped with one line each; loading the pocket over the bus is
+/// session: a proved sphere world and a compact star world are served with
+/// `certificate: "proved"` on `natmo/world/{w}`; a compound world (its leaf purges checked on
+/// samples only) and the hidden pocket (refuted: not certified) are skipped with one line each; loading the pocket over the bus is
 /// refused with the proof's reason and changes nothing.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_service_that_requires_proofs_serves_only_proved_worlds() {
@@ -299,6 +342,7 @@ async fn a_service_that_requires_proofs_serves_only_proved_worlds() {
     for f in [
         "worlds/me570.toml",
         "worlds/star_ellipses.toml",
+        "worlds/office.toml",
         "tests/data/worlds/hidden_pocket.toml",
     ] {
         let src = common::root().join(f);
@@ -317,10 +361,17 @@ async fn a_service_that_requires_proofs_serves_only_proved_worlds() {
     .await;
     let (catalog, report) = catalog;
     let names: Vec<String> = report.worlds.iter().map(|w| w.0.clone()).collect();
-    assert_eq!(names, vec!["me570".to_string()], "{:?}", report.skipped);
+    let mut names = names;
+    names.sort();
+    assert_eq!(
+        names,
+        vec!["me570".to_string(), "star_ellipses".to_string()],
+        "{:?}",
+        report.skipped
+    );
     let skipped = report.skipped.join("\n");
     assert!(
-        skipped.contains("star_ellipses") && skipped.contains("--require-proof: not proved"),
+        skipped.contains("office") && skipped.contains("--require-proof: not proved"),
         "{skipped}"
     );
     assert!(

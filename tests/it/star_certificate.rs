@@ -128,6 +128,10 @@ fn compact_collars_are_disjoint_and_avoid_the_destination() {
     }
 }
 
+/// The `k` the tuner picks does not hang on the census's size: 3 000, 30 000 and 100 000
+/// starts give the same `k` on every bundled world and on the hidden pocket without its given
+/// `k` (which once tuned to 33, 2 or 10 by the size). The proof decides every `k` the census
+/// does not refute with a located point, so the census's size only changes how fast.
 #[test]
 fn the_tuned_k_does_not_depend_on_the_census_size() {
     fn k_for<const D: usize>(w: &natmo::world::World<D>, starts: usize) -> f64 {
@@ -135,24 +139,35 @@ fn the_tuned_k_does_not_depend_on_the_census_size() {
         o.census.starts = starts;
         certify::search_k(w, &o, &mut |_| {}).0
     }
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<_> = std::fs::read_dir(root.join("worlds"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
     assert_eq!(files.len(), 7);
-    for f in files {
-        let (a, b) = match natmo::world::load(&f).unwrap() {
-            AnyWorld::D2(w) => (k_for(&w, 3000), k_for(&w, 30_000)),
-            AnyWorld::D3(w) => (k_for(&w, 3000), k_for(&w, 30_000)),
-        };
-        assert_eq!(
-            a,
-            b,
-            "{}: k = {a} with 3000 census starts, {b} with 30 000",
-            f.display()
+    let pocket = root.join("tests/data/worlds/hidden_pocket.toml");
+    let text = std::fs::read_to_string(&pocket).unwrap();
+    assert!(text.contains("\nk = 2\n"));
+    let untuned = natmo::world::parse(&text.replace("\nk = 2\n", "\n"), &pocket).unwrap();
+    let worlds: Vec<(String, AnyWorld)> = files
+        .iter()
+        .map(|f| (f.display().to_string(), natmo::world::load(f).unwrap()))
+        .chain(std::iter::once(("hidden_pocket (tuned)".to_string(), untuned)))
+        .collect();
+    for (name, w) in worlds {
+        let ks: Vec<f64> = [3000, 30_000, 100_000]
+            .into_iter()
+            .map(|n| match &w {
+                AnyWorld::D2(w) => k_for(w, n),
+                AnyWorld::D3(w) => k_for(w, n),
+            })
+            .collect();
+        eprintln!("{name}: k = {ks:?} for 3 000, 30 000, 100 000 starts");
+        assert!(
+            ks.iter().all(|k| *k == ks[0]),
+            "{name}: k = {ks:?} for 3 000, 30 000 and 100 000 census starts"
         );
     }
 }
@@ -242,7 +257,10 @@ fn normalized_switches_certify_at_a_small_lambda_and_are_named() {
         serde_json::from_slice(&out.stdout).unwrap()
     };
     let normalized = check("normalized", "[tuning]\ntransform = \"normalized\"\n");
-    let paper = check("paper", "");
+    let paper = check("paper", "[tuning]\ntransform = \"analytic\"\n");
+    let default = check("default", "");
+    assert_eq!(default["transform"], "compact");
+    assert!(default["lambda"].is_null());
     assert_eq!(normalized["transform"], "normalized");
     assert_eq!(paper["transform"], "analytic");
     let (ln, lp) = (
