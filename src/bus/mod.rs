@@ -29,6 +29,12 @@ pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
 /// The key of the liveliness tokens: `natmo/@alive/{instance}`.
 pub const ALIVE: &str = "natmo/@alive";
 
+/// The prefix of the liveliness tokens that say what each instance serves:
+/// `natmo/@serves/{kind}/{name}/{instance}`, `kind` one of `world`, `robot`, `satellite`.
+/// A wildcard (fallback) queryable reads them and leaves a name that another instance serves
+/// to that instance, instead of answering `not_found` beside it.
+pub const SERVES: &str = "natmo/@serves";
+
 /// Zenoh's session mode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {

@@ -11,19 +11,29 @@
 //! client gets one reply. Non-complete wildcard queryables (`natmo/nav/*`, ...) answer names
 //! nobody serves with `not_found`, and take the loads, which therefore reach every instance:
 //! replicas load the same world. The liveliness token `natmo/@alive/{instance}` says the
-//! instance is up.
+//! instance is up, and one token `natmo/@serves/{kind}/{name}/{instance}` per name says what
+//! it serves.
+//!
+//! Zenoh routes a query region by region: a router's own session is a region of its own, so
+//! a `natmo serve --mode router` gets every query for `natmo/nav/me570` in its wildcard even
+//! while a peer behind it serves the name with a complete queryable. A wildcard therefore
+//! answers `not_found` only for a name that no other instance's `natmo/@serves` token
+//! names (it reads them with a liveliness subscriber); otherwise it stays silent, and the
+//! instance that serves the name gives the one reply.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use zenoh::Wait;
 use zenoh::bytes::Encoding;
 use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::Subscriber;
 use zenoh::query::{Query, Queryable};
+use zenoh::sample::{Sample, SampleKind};
 use zenoh::session::Session;
 
-use super::{ALIVE, BusError, err};
+use super::{ALIVE, BusError, SERVES, err};
 use crate::service::{Added, Catalog, Key, QueryEvent, QueryObserver};
 
 /// The key of the raw echo queryable declared for benchmarks (`natmo serve --echo`).
@@ -85,6 +95,12 @@ struct Inner {
     /// the declaration returns): the wildcards leave these keys to it.
     live: Mutex<HashSet<String>>,
     queryables: Mutex<Vec<Queryable<()>>>,
+    /// The names this instance serves (`world/me570`, `robot/rr`, ...), each with its
+    /// `natmo/@serves` token.
+    mine: Mutex<HashSet<String>>,
+    tokens: Mutex<Vec<LivelinessToken>>,
+    /// The names other instances serve, from their `natmo/@serves` tokens: name → instances.
+    elsewhere: Mutex<HashMap<String, HashSet<String>>>,
     served: AtomicU64,
     failed: AtomicU64,
     limited: AtomicU64,
@@ -96,6 +112,19 @@ struct Inner {
 pub struct Server {
     inner: Arc<Inner>,
     token: Option<LivelinessToken>,
+    watch: Option<Subscriber<()>>,
+}
+
+/// The name a serving key is about, as its `natmo/@serves` token spells it: `world/{w}` for
+/// the world, nav and plan keys, `robot/{r}` for robot and arm, `satellite/{s}` for satellite
+/// and attitude; `None` for the keys every instance answers (info, arena, loads).
+fn served_name(key: &Key) -> Option<String> {
+    match *key {
+        Key::World(w) | Key::Nav(w) | Key::Plan(_, w) => Some(format!("world/{w}")),
+        Key::Robot(r) | Key::Arm(r) => Some(format!("robot/{r}")),
+        Key::Satellite(s) | Key::Attitude(s) => Some(format!("satellite/{s}")),
+        _ => None,
+    }
 }
 
 /// Counters of a running service.
@@ -142,8 +171,18 @@ impl Inner {
     fn handle(self: &Arc<Self>, query: Query, fallback: bool) {
         let t0 = std::time::Instant::now();
         let key = query.key_expr().as_str().to_string();
-        if fallback && self.live.lock().map(|d| d.contains(&key)).unwrap_or(false) {
-            return;
+        let parsed = Key::parse(&key);
+        if fallback {
+            if self.live.lock().map(|d| d.contains(&key)).unwrap_or(false) {
+                return;
+            }
+            // Dropping the query unanswered tells Zenoh this queryable is done with it; the
+            // instance that serves the name answers.
+            if let Some(name) = parsed.as_ref().and_then(served_name)
+                && self.served_elsewhere(&name)
+            {
+                return;
+            }
         }
         let client = query
             .attachment()
@@ -159,7 +198,6 @@ impl Inner {
             .payload()
             .map(|p| p.to_bytes().into_owned())
             .unwrap_or_default();
-        let parsed = Key::parse(&key);
         let slow = parsed.is_some_and(|k| k.is_slow(&payload));
         let quick = parsed.is_some_and(|k| k.is_quick(&payload));
         let arena = matches!(parsed, Some(Key::Arena(_)));
@@ -249,22 +287,96 @@ impl Inner {
         Ok(())
     }
 
+    /// Whether another instance's `natmo/@serves` token names `name` (`world/me570`) while
+    /// this instance does not serve it.
+    fn served_elsewhere(&self, name: &str) -> bool {
+        if self.mine.lock().map(|m| m.contains(name)).unwrap_or(false) {
+            return false;
+        }
+        self.elsewhere
+            .lock()
+            .map(|e| e.get(name).is_some_and(|i| !i.is_empty()))
+            .unwrap_or(false)
+    }
+
+    /// A `natmo/@serves/{kind}/{name}/{instance}` token appeared or went.
+    fn note_token(&self, sample: &Sample) {
+        let Some((name, instance)) = sample
+            .key_expr()
+            .as_str()
+            .strip_prefix(SERVES)
+            .and_then(|r| r.strip_prefix('/'))
+            .and_then(|r| r.rsplit_once('/'))
+        else {
+            return;
+        };
+        if instance == self.instance {
+            return;
+        }
+        if let Ok(mut e) = self.elsewhere.lock() {
+            match sample.kind() {
+                SampleKind::Put => {
+                    e.entry(name.to_string())
+                        .or_default()
+                        .insert(instance.to_string());
+                }
+                SampleKind::Delete => {
+                    if let Some(i) = e.get_mut(name) {
+                        i.remove(instance);
+                        if i.is_empty() {
+                            e.remove(name);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Say on the bus that this instance serves `name` (`world/me570`): declared once its
+    /// queryables are live, so that another instance's wildcard steps aside only for a name
+    /// that is answered.
+    fn declare_serves(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
+        if !self
+            .mine
+            .lock()
+            .map_err(|_| BusError("poisoned".into()))?
+            .insert(name.to_string())
+        {
+            return Ok(());
+        }
+        let key = format!("{SERVES}/{name}/{}", self.instance);
+        let t = self
+            .session
+            .liveliness()
+            .declare_token(key.clone())
+            .wait()
+            .map_err(|e| err(&format!("cannot declare the liveliness token {key}"), e))?;
+        self.tokens
+            .lock()
+            .map_err(|_| BusError("poisoned".into()))?
+            .push(t);
+        Ok(())
+    }
+
     fn declare_world(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
         self.declare(&format!("natmo/world/{name}"), true, false)?;
         for p in crate::planner::NAMES {
             self.declare(&format!("natmo/plan/{p}/{name}"), true, false)?;
         }
-        self.declare(&format!("natmo/nav/{name}"), true, false)
+        self.declare(&format!("natmo/nav/{name}"), true, false)?;
+        self.declare_serves(&format!("world/{name}"))
     }
 
     fn declare_robot(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
         self.declare(&format!("natmo/robot/{name}"), true, false)?;
-        self.declare(&format!("natmo/arm/{name}"), true, false)
+        self.declare(&format!("natmo/arm/{name}"), true, false)?;
+        self.declare_serves(&format!("robot/{name}"))
     }
 
     fn declare_satellite(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
         self.declare(&format!("natmo/satellite/{name}"), true, false)?;
-        self.declare(&format!("natmo/attitude/{name}"), true, false)
+        self.declare(&format!("natmo/attitude/{name}"), true, false)?;
+        self.declare_serves(&format!("satellite/{name}"))
     }
 
     fn declare_added(self: &Arc<Self>, a: &Added) -> Result<(), BusError> {
@@ -294,9 +406,28 @@ impl Server {
         echo: bool,
         observer: Option<Arc<dyn QueryObserver>>,
     ) -> Result<Server, BusError> {
-        let session = zenoh::open(config)
+        let session = Self::open(config).await?;
+        Self::start_on(catalog, session, echo, observer).await
+    }
+
+    /// Open the Zenoh session of a service: binds the `listen` endpoints and starts the
+    /// `connect` ones, so a bad endpoint (an unknown protocol, a port in use) is refused
+    /// here, before anything is certified. The session declares nothing until
+    /// [`Server::start_on`].
+    pub async fn open(config: zenoh::Config) -> Result<Session, BusError> {
+        zenoh::open(config)
             .await
-            .map_err(|e| err("cannot open the Zenoh session", e))?;
+            .map_err(|e| err("cannot open the Zenoh session", e))
+    }
+
+    /// [`Server::start_observed`] on a session opened by [`Server::open`]: declare every
+    /// key of the catalog, the `natmo/@serves` tokens and the liveliness token.
+    pub async fn start_on(
+        catalog: Arc<Catalog>,
+        session: Session,
+        echo: bool,
+        observer: Option<Arc<dyn QueryObserver>>,
+    ) -> Result<Server, BusError> {
         let instance = session.zid().to_string();
         let threads = std::thread::available_parallelism()
             .map_or(2, |n| n.get())
@@ -315,12 +446,29 @@ impl Server {
             declared: Mutex::new(HashSet::new()),
             live: Mutex::new(HashSet::new()),
             queryables: Mutex::new(Vec::new()),
+            mine: Mutex::new(HashSet::new()),
+            tokens: Mutex::new(Vec::new()),
+            elsewhere: Mutex::new(HashMap::new()),
             served: AtomicU64::new(0),
             failed: AtomicU64::new(0),
             limited: AtomicU64::new(0),
             limiter: crate::service::limit::RateLimiter::new(catalog.options().rate_limit),
             observer,
         });
+        // What the others serve, before the wildcards answer anything (with the tokens alive
+        // now, then every change).
+        let me = Arc::downgrade(&inner);
+        let watch = session
+            .liveliness()
+            .declare_subscriber(format!("{SERVES}/**"))
+            .history(true)
+            .callback(move |s: Sample| {
+                if let Some(me) = me.upgrade() {
+                    me.note_token(&s);
+                }
+            })
+            .await
+            .map_err(|e| err("cannot watch the natmo/@serves tokens", e))?;
         let (worlds, robots, satellites) = catalog.names();
         for w in &worlds {
             inner.declare_world(w)?;
@@ -377,6 +525,7 @@ impl Server {
         Ok(Server {
             inner,
             token: Some(token),
+            watch: Some(watch),
         })
     }
 
@@ -418,12 +567,24 @@ impl Server {
         }
     }
 
-    /// Undeclare the token and every queryable, then close the session.
+    /// Undeclare the tokens and every queryable, then close the session.
     pub async fn close(mut self) -> Result<(), BusError> {
         if let Some(t) = self.token.take() {
             t.undeclare()
                 .await
                 .map_err(|e| err("cannot undeclare the liveliness token", e))?;
+        }
+        let tokens: Vec<LivelinessToken> = self
+            .inner
+            .tokens
+            .lock()
+            .map(|mut v| std::mem::take(&mut *v))
+            .unwrap_or_default();
+        for t in tokens {
+            let _ = t.undeclare().await;
+        }
+        if let Some(w) = self.watch.take() {
+            let _ = w.undeclare().await;
         }
         let qs: Vec<Queryable<()>> = self
             .inner
@@ -439,5 +600,32 @@ impl Server {
             .close()
             .await
             .map_err(|e| err("cannot close the Zenoh session", e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serving_keys_name_what_they_serve_and_the_others_name_nothing() {
+        for (key, want) in [
+            ("natmo/world/me570", Some("world/me570")),
+            ("natmo/nav/me570", Some("world/me570")),
+            ("natmo/plan/astar/me570", Some("world/me570")),
+            ("natmo/plan/bogus/me570", Some("world/me570")),
+            ("natmo/robot/rr", Some("robot/rr")),
+            ("natmo/arm/rr", Some("robot/rr")),
+            ("natmo/satellite/lee2010", Some("satellite/lee2010")),
+            ("natmo/attitude/lee2010", Some("satellite/lee2010")),
+            // Every instance answers these: a load reaches every replica.
+            ("natmo/load/world/me570", None),
+            ("natmo/load/robot/rr", None),
+            ("natmo/info", None),
+            ("natmo/arena", None),
+        ] {
+            let k = Key::parse(key).unwrap();
+            assert_eq!(served_name(&k).as_deref(), want, "{key}");
+        }
     }
 }

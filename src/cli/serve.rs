@@ -194,6 +194,20 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         natmo::certify::prove::ProofPolicy::Off
     };
     let catalog = Arc::new(Catalog::new(opts));
+    // Everything that can be refused is tried before a world is certified (which may take
+    // minutes on a cold cache): the Rerun sink, then the Zenoh session, which binds the
+    // --listen endpoints (an unknown protocol, a port in use) and declares nothing yet.
+    let log = a
+        .rerun
+        .open("service")?
+        .map(|r| Arc::new(natmo::viz::rr::service::ServiceLog::start(r)));
+    let observer = log
+        .clone()
+        .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
+    let rt = runtime()?;
+    let session = rt
+        .block_on(Server::open(config))
+        .map_err(|e| CliError::usage(e.0))?;
     let t0 = std::time::Instant::now();
     // Before loading, so that an edit made while the folders load is seen.
     let snapshot = natmo::service::watch::Snapshot::take(&a.worlds, &a.robots);
@@ -219,17 +233,9 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
     } else {
         listen.join(", ")
     };
-    let log = a
-        .rerun
-        .open("service")?
-        .map(|r| Arc::new(natmo::viz::rr::service::ServiceLog::start(r)));
-    let observer = log
-        .clone()
-        .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
-    let rt = runtime()?;
     rt.block_on(async move {
         let stop = shutdown_signal()?;
-        let server = Server::start_observed(catalog.clone(), config, a.echo, observer)
+        let server = Server::start_on(catalog.clone(), session, a.echo, observer)
             .await
             .map_err(|e| CliError::usage(e.0))?;
         let watcher = if a.watch_interval > 0.0 {

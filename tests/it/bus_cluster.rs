@@ -149,6 +149,153 @@ fn instances_with_different_worlds_behind_a_router() {
     );
 }
 
+/// Every reply to one query sent with Zenoh's defaults (target `BestMatching`), consolidation
+/// off, in arrival order: what a client that takes the first reply sees. `Ok(instance)` or
+/// `Err(kind)` (the service's error kind, else Zenoh's text); bounded.
+fn replies(c: &Client, key: &str, payload: &'static [u8]) -> Vec<Result<String, String>> {
+    use zenoh::Wait;
+    let (session, k) = (c.session().clone(), key.to_string());
+    bounded(key, CALL_TIMEOUT + Duration::from_secs(5), move || {
+        let rx = session
+            .get(&k)
+            .payload(payload.to_vec())
+            .consolidation(zenoh::query::ConsolidationMode::None)
+            .timeout(CALL_TIMEOUT)
+            .wait()
+            .unwrap_or_else(|e| panic!("get {k}: {e}"));
+        let mut out = Vec::new();
+        while let Ok(r) = rx.recv() {
+            out.push(match r.result() {
+                Ok(sample) => Ok(sample
+                    .attachment()
+                    .and_then(|a| a.try_to_string().ok().map(|s| s.into_owned()))
+                    .unwrap_or_default()),
+                Err(e) => {
+                    let bytes = e.payload().to_bytes();
+                    Err(serde_json::from_slice::<serde_json::Value>(&bytes)
+                        .ok()
+                        .and_then(|v| v["kind"].as_str().map(str::to_string))
+                        .unwrap_or_else(|| String::from_utf8_lossy(&bytes).into_owned()))
+                }
+            });
+        }
+        out
+    })
+}
+
+#[test]
+fn a_serve_router_leaves_its_replicas_names_to_them() {
+    // `natmo serve --mode router` with empty folders in front of two replicas: its own
+    // wildcards get every query (Zenoh routes its session as a region of its own), and must
+    // not answer not_found for a name the replicas serve.
+    let empty = Scratch::new("empty");
+    let worlds = Scratch::worlds(&["me570"]);
+    let p0 = free_port();
+    let router = Serve::router(p0, &empty);
+    let mut servers = [
+        Serve::peer("A", p0, &worlds, &empty),
+        Serve::peer("B", p0, &worlds, &empty),
+    ];
+    let c = client(p0);
+    let ids: Vec<String> = servers.iter().map(|s| s.instance.clone()).collect();
+    let want = sorted(vec![
+        router.instance.clone(),
+        ids[0].clone(),
+        ids[1].clone(),
+    ]);
+    wait_until("both replicas alive", Duration::from_secs(10), || {
+        let v = alive(&c);
+        (v == want, v)
+    });
+    // Until both replicas' tokens have reached the router its wildcard may still answer
+    // beside them: wait for one clean reply, then every query must be clean.
+    wait_until(
+        "natmo/nav/me570 answered by a replica alone",
+        Duration::from_secs(15),
+        || {
+            let r = replies(&c, "natmo/nav/me570", NAV);
+            (
+                r.len() == 1 && r[0].as_ref().is_ok_and(|i| ids.contains(i)),
+                r,
+            )
+        },
+    );
+    let mut seen: Vec<Vec<Result<String, String>>> = Vec::new();
+    for _ in 0..40 {
+        let r = replies(&c, "natmo/nav/me570", NAV);
+        assert!(
+            !r.is_empty() && r.iter().all(|x| x.as_ref().is_ok_and(|i| ids.contains(i))),
+            "through the router, before any kill: {r:?}"
+        );
+        seen.push(r);
+    }
+    for key in ["natmo/world/me570", "natmo/plan/astar/me570"] {
+        let payload: &'static [u8] = if key.contains("plan") {
+            br#"{"start":[-7.0,1.0]}"#
+        } else {
+            b"{}"
+        };
+        let r = replies(&c, key, payload);
+        assert!(
+            !r.is_empty() && r.iter().all(|x| x.is_ok()),
+            "{key} through the router: {r:?}"
+        );
+    }
+    let answering = seen.last().unwrap()[0].clone().unwrap();
+    let k = ids.iter().position(|i| *i == answering).unwrap();
+    let survivor = ids[1 - k].clone();
+    let t_kill = Instant::now();
+    servers[k].kill();
+
+    // After the SIGKILL: a few queries may find no route while the router notices, but none
+    // is answered not_found, and the survivor takes over.
+    let mut after: Vec<Vec<Result<String, String>>> = Vec::new();
+    let resumed = wait_until("the survivor answers", Duration::from_secs(10), || {
+        let r = replies(&c, "natmo/nav/me570", NAV);
+        after.push(r.clone());
+        (r.iter().any(|x| x.as_deref() == Ok(survivor.as_str())), r)
+    });
+    let t_resumed = t_kill.elapsed();
+    for _ in 0..40 {
+        let r = replies(&c, "natmo/nav/me570", NAV);
+        assert!(
+            !r.is_empty() && r.iter().all(|x| x.as_deref() == Ok(survivor.as_str())),
+            "once the survivor answers: {r:?}"
+        );
+        after.push(r);
+    }
+    let not_found = after
+        .iter()
+        .flatten()
+        .filter(|x| x.as_ref().is_err_and(|k| k == "not_found"))
+        .count();
+    assert_eq!(not_found, 0, "not_found after the kill: {after:?}");
+    let empty_replies = after.iter().filter(|r| r.is_empty()).count();
+    assert!(
+        empty_replies <= 5,
+        "{empty_replies} queries got no reply after the kill: {after:?}"
+    );
+
+    // A name nobody serves: still not_found, first.
+    let r = replies(&c, "natmo/nav/nowhere", NAV);
+    assert!(
+        r.first()
+            .is_some_and(|x| x.as_ref().is_err_and(|k| k == "not_found")),
+        "natmo/nav/nowhere: {r:?}"
+    );
+    assert!(r.iter().all(|x| x.is_err()), "natmo/nav/nowhere: {r:?}");
+    eprintln!(
+        "serve --mode router: {} queries before the kill, {} after ({} with no reply, 0 \
+         not_found); the survivor answered {:.0} ms after the kill ({resumed:?}); an unserved \
+         name got {} not_found replies",
+        seen.len(),
+        after.len(),
+        empty_replies,
+        t_resumed.as_secs_f64() * 1e3,
+        r.len()
+    );
+}
+
 /// `t - t0` in milliseconds, negative when `t` is earlier.
 fn ms(t: Instant, t0: Instant) -> f64 {
     if t >= t0 {

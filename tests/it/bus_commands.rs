@@ -172,6 +172,53 @@ fn serve_refuses_bad_flags_with_one_line() {
 }
 
 #[test]
+fn serve_checks_endpoints_and_flags_before_loading_any_world() {
+    // A world to load and a cold certificate cache: had natmo serve loaded the world before
+    // refusing, it would have printed "natmo: 1 worlds ... ready" (and, at NATMO_LOG=info,
+    // "world me570: certified") and written the certificate into the cache.
+    let worlds = crate::common::cluster::Scratch::worlds(&["me570"]);
+    let robots = crate::common::cluster::Scratch::new("robots");
+    let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let busy_port = busy.local_addr().unwrap().port().to_string();
+    let busy_ep = format!("tcp/127.0.0.1:{busy_port}");
+    for (args, needle) in [
+        (vec!["--listen", "bogus://x"], "bogus"),
+        (vec!["--listen", busy_ep.as_str()], busy_port.as_str()),
+        (vec!["--connect", "bogus://x"], "bogus"),
+        (vec!["--config", "no/such.json5"], "no/such.json5"),
+        (vec!["--rate-limit", "-1"], "--rate-limit"),
+        (vec!["--watch-interval", "nan"], "--watch-interval"),
+        (vec!["--census-starts", "0"], "--census-starts"),
+    ] {
+        let cache = crate::common::cluster::Scratch::new("cold-cache");
+        let o = Command::new(natmo())
+            .arg("serve")
+            .args(&args)
+            .arg("--worlds")
+            .arg(worlds.path())
+            .arg("--robots")
+            .arg(robots.path())
+            .arg("--cache")
+            .arg(cache.path())
+            .env("NATMO_LOG", "natmo=info")
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(needle),
+            "{args:?}: {err}"
+        );
+        let written = std::fs::read_dir(cache.path()).map_or(0, |d| d.count());
+        assert_eq!(written, 0, "{args:?}: a certificate was written: {err}");
+    }
+    drop(busy);
+}
+
+#[test]
 fn the_rust_examples_run_as_documented() {
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let serve = example("natmo_serve");
