@@ -19,7 +19,7 @@ mod sim;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Navigation functions from natural motion control: certified, served, compared.
 #[derive(Parser, Debug)]
@@ -70,7 +70,7 @@ pub enum Command {
 #[derive(Args, Debug, Clone)]
 pub struct TuneArgs {
     /// Random starts of the critical-point census (default: 3000 in 2-D, 6000 in 3-D).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one, allow_negative_numbers = true)]
     pub census_starts: Option<usize>,
     /// Seed of the census sampler.
     #[arg(long, default_value_t = 1)]
@@ -157,9 +157,97 @@ pub fn spinner(msg: &str) -> indicatif::ProgressBar {
     pb
 }
 
+/// The command line as parsed: [`Cli`] with every numeric flag read by [`number_arg`]'s
+/// parsers.
+pub fn command() -> clap::Command {
+    numbers(Cli::command())
+}
+
+fn numbers(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(number_arg).mut_subcommands(numbers)
+}
+
+/// A numeric flag takes a negative number as its value (by default clap reads
+/// `--census-starts -5` as an unknown flag `-5`), and the parser says the range: unsigned
+/// integers are whole numbers ≥ 0, floating-point flags numbers ≥ 0 (not NaN); a flag whose
+/// range is narrower says so when it is checked. An argument that sets
+/// `allow_negative_numbers` or `allow_hyphen_values` itself keeps its own parser.
+fn number_arg(a: clap::Arg) -> clap::Arg {
+    use std::any::TypeId;
+    if !a.get_action().takes_values()
+        || a.is_allow_negative_numbers_set()
+        || a.is_allow_hyphen_values_set()
+    {
+        return a;
+    }
+    let t = a.get_value_parser().type_id();
+    let a = if t == TypeId::of::<usize>() {
+        a.value_parser(whole::<usize>)
+    } else if t == TypeId::of::<u64>() {
+        a.value_parser(whole::<u64>)
+    } else if t == TypeId::of::<u32>() {
+        a.value_parser(whole::<u32>)
+    } else if t == TypeId::of::<u16>() {
+        a.value_parser(whole::<u16>)
+    } else if t == TypeId::of::<u8>() {
+        a.value_parser(whole::<u8>)
+    } else if t == TypeId::of::<f64>() {
+        a.value_parser(non_negative)
+    } else if [
+        TypeId::of::<i64>(),
+        TypeId::of::<i32>(),
+        TypeId::of::<isize>(),
+    ]
+    .iter()
+    .any(|i| t == *i)
+    {
+        a
+    } else {
+        return a;
+    };
+    a.allow_negative_numbers(true)
+}
+
+/// A whole number ≥ 0 that fits `T`.
+fn whole<T: TryFrom<u64>>(s: &str) -> Result<T, String> {
+    let t = s.trim();
+    match t.parse::<u64>() {
+        Ok(v) => T::try_from(v).map_err(|_| "too large for this flag".to_string()),
+        Err(_)
+            if t.parse::<f64>()
+                .is_ok_and(|v| v.is_finite() && v.fract() == 0.0 && v > 0.0) =>
+        {
+            Err("too large for this flag".to_string())
+        }
+        Err(_) => Err("must be a whole number ≥ 0".to_string()),
+    }
+}
+
+/// A whole number ≥ 1 (a count that must not be zero: `--starts`, `--census-starts`).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    const WANT: &str = "must be a whole number > 0";
+    match whole::<usize>(s) {
+        Ok(0) => Err(WANT.to_string()),
+        Ok(v) => Ok(v),
+        Err(e) if e.starts_with("too large") => Err(e),
+        Err(_) => Err(WANT.to_string()),
+    }
+}
+
+/// A number ≥ 0 (infinity included; NaN is not).
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v >= 0.0 => Ok(v),
+        _ => Err("must be a number ≥ 0".to_string()),
+    }
+}
+
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let parsed = command()
+        .try_get_matches()
+        .and_then(|mut m| Cli::from_arg_matches_mut(&mut m));
+    let cli = match parsed {
         Ok(c) => c,
         Err(e) => return parse_error(e),
     };
@@ -206,10 +294,25 @@ fn parse_error(e: clap::Error) -> ExitCode {
     ExitCode::from(2)
 }
 
-/// The first line of clap's rendering without its `error: ` prefix, plus the subcommand's
-/// help pointer taken from the usage line.
+/// The first line of clap's rendering without its `error: ` prefix, clap's tips (a similar
+/// flag or subcommand as "did you mean '--json'?"), and the subcommand's help pointer taken
+/// from the usage line.
 fn one_line(e: &clap::Error) -> String {
     let text = e.render().to_string();
+    let tips: Vec<String> = text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("tip:"))
+        .map(|t| {
+            let t = t.trim();
+            match t
+                .split_once(" exists: ")
+                .or_else(|| t.split_once(" exist: "))
+            {
+                Some((_, names)) => format!("did you mean {}?", names.replace(", ", " or ")),
+                None => t.to_string(),
+            }
+        })
+        .collect();
     let mut lines = text
         .lines()
         .map(str::trim)
@@ -237,6 +340,9 @@ fn one_line(e: &clap::Error) -> String {
                 .collect()
         })
         .unwrap_or_default();
+    for t in tips {
+        first = format!("{first} ({t})");
+    }
     if cmd.is_empty() {
         first
     } else {
@@ -320,4 +426,122 @@ pub fn close_recording(rec: Option<natmo::viz::rr::RecordingStream>) {
 pub struct WorldArg {
     /// The world file (TOML, see the README).
     pub world: PathBuf,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::error::ErrorKind;
+    use std::any::TypeId;
+
+    /// Every `--flag` of an unsigned or floating-point type, with the subcommand path to it
+    /// and whether it reads negative numbers itself (`allow_negative_numbers` in its own
+    /// attribute: its command checks the range).
+    fn numeric_flags(
+        cmd: &clap::Command,
+        path: &[String],
+        out: &mut Vec<(Vec<String>, String, bool)>,
+    ) {
+        for a in cmd.get_arguments() {
+            let t = a.get_value_parser().type_id();
+            let numeric = [
+                TypeId::of::<usize>(),
+                TypeId::of::<u64>(),
+                TypeId::of::<u32>(),
+                TypeId::of::<u16>(),
+                TypeId::of::<u8>(),
+                TypeId::of::<f64>(),
+            ]
+            .iter()
+            .any(|i| t == *i);
+            if numeric
+                && a.get_action().takes_values()
+                && let Some(long) = a.get_long()
+            {
+                out.push((
+                    path.to_vec(),
+                    long.to_string(),
+                    a.is_allow_negative_numbers_set(),
+                ));
+            }
+        }
+        for s in cmd.get_subcommands() {
+            let mut p = path.to_vec();
+            p.push(s.get_name().to_string());
+            numeric_flags(s, &p, out);
+        }
+    }
+
+    fn error_of(argv: &[&str]) -> clap::Error {
+        command()
+            .try_get_matches_from(argv)
+            .expect_err(&format!("{argv:?} parsed"))
+    }
+
+    #[test]
+    fn every_numeric_flag_refuses_a_negative_number_by_its_range() {
+        // The flags as declared, before `number_arg`.
+        let mut flags = Vec::new();
+        numeric_flags(&Cli::command(), &[], &mut flags);
+        // Not a vacuous loop: natmo has dozens of numeric flags.
+        assert!(flags.len() > 40, "{flags:?}");
+        let mut own = Vec::new();
+        for (path, long, reads_negatives) in &flags {
+            let flag = format!("--{long}");
+            let mut argv: Vec<&str> = vec!["natmo"];
+            argv.extend(path.iter().map(String::as_str));
+            argv.extend([flag.as_str(), "-5"]);
+            let e = match command().try_get_matches_from(&argv) {
+                Err(e) => e,
+                Ok(_) => {
+                    // Only a flag that reads negative numbers itself gets one through: its
+                    // command checks the range (tests/it/cli.rs runs them).
+                    assert!(*reads_negatives, "{argv:?} parsed");
+                    own.push(argv.join(" "));
+                    continue;
+                }
+            };
+            assert_eq!(e.kind(), ErrorKind::ValueValidation, "{argv:?}: {e}");
+            let line = one_line(&e);
+            assert!(
+                line.contains(&flag) && (line.contains("≥ 0") || line.contains("> 0")),
+                "{argv:?}: {line}"
+            );
+            assert!(!line.contains('\n'), "{argv:?}: {line}");
+        }
+        eprintln!("checked by their commands: {own:?}");
+    }
+
+    #[test]
+    fn numbers_in_range_parse_and_zero_counts_do_not() {
+        let m = command()
+            .try_get_matches_from(["natmo", "sim", "w.toml", "--starts", "3", "--kp", "0.5"])
+            .unwrap();
+        let Command::Sim(a) = Cli::from_arg_matches(&m).unwrap().command else {
+            panic!("not sim")
+        };
+        assert_eq!((a.starts, a.kp), (3, Some(0.5)));
+        for argv in [
+            ["natmo", "sim", "w.toml", "--starts", "0"],
+            ["natmo", "check", "w.toml", "--census-starts", "0"],
+        ] {
+            let line = one_line(&error_of(&argv));
+            assert!(line.contains("must be a whole number > 0"), "{line}");
+        }
+        let line = one_line(&error_of(&["natmo", "sim", "w.toml", "--kp", "nan"]));
+        assert!(line.contains("--kp") && line.contains("≥ 0"), "{line}");
+        let line = one_line(&error_of(&["natmo", "sim", "w.toml", "--seed", "1.5"]));
+        assert!(line.contains("whole number"), "{line}");
+    }
+
+    #[test]
+    fn the_one_line_keeps_clap_s_suggestion() {
+        let line = one_line(&error_of(&["natmo", "check", "w.toml", "--jsn"]));
+        assert_eq!(
+            line,
+            "unexpected argument '--jsn' found (did you mean '--json'?) (see `natmo check --help`)"
+        );
+        let line = one_line(&error_of(&["natmo", "chek"]));
+        assert!(line.contains("(did you mean 'check'?)"), "{line}");
+    }
 }

@@ -17,8 +17,8 @@ use natmo::world::{AnyWorld, World};
 pub struct SimArgs {
     /// The world file.
     pub world: std::path::PathBuf,
-    /// Number of random free starts (ignored with --start).
-    #[arg(long, default_value_t = 20)]
+    /// Number of random free starts, at least 1 (ignored with --start).
+    #[arg(long, default_value_t = 20, value_parser = super::at_least_one, allow_negative_numbers = true)]
     pub starts: usize,
     /// Seed of the random starts.
     #[arg(long, default_value_t = 0)]
@@ -446,6 +446,14 @@ fn sim_world<const D: usize>(
         )
     };
     super::close_recording(rec);
+    if runs.is_empty() {
+        // A summary of no run would print a minimum clearance of nothing.
+        return Err(CliError::usage(format!(
+            "--starts {}: no random start in the free space of {} was found",
+            a.starts,
+            w.path.display()
+        )));
+    }
     let reached = runs.iter().filter(|r| r.reached).count();
     let collided = runs.iter().filter(|r| r.collided).count();
     let mut times: Vec<f64> = runs
@@ -458,7 +466,7 @@ fn sim_world<const D: usize>(
     let min_clear = runs
         .iter()
         .map(|r| r.min_clearance)
-        .fold(f64::INFINITY, f64::min);
+        .fold(f64::INFINITY, natmo::linalg::nan_min);
     let ok = reached == runs.len() && collided == 0;
     Ok((
         json!({
@@ -479,7 +487,7 @@ fn sim_world<const D: usize>(
                 "median_time_s": median_time,
                 "max_time_s": times.last(),
                 "min_clearance": min_clear,
-                "max_u": runs.iter().map(|r| r.max_u).fold(0.0, f64::max),
+                "max_u": runs.iter().map(|r| r.max_u).fold(0.0, natmo::linalg::nan_max),
                 "saturated_runs": runs.iter().filter(|r| r.saturated_s > 0.0).count(),
             },
             "runs": runs,

@@ -316,6 +316,50 @@ fn command_line_errors_are_one_line_naming_the_flag_and_exit_2() {
         (vec!["attitude", "census", "--samples"], "--samples"),
         (vec!["frobnicate"], "frobnicate"),
         (vec!["cspace", "robots/rr.urdf"], "--obstacles"),
+        // A negative number is a value out of range, not an unknown flag.
+        (
+            vec!["check", "worlds/me570.toml", "--census-starts", "-5"],
+            "'--census-starts <CENSUS_STARTS>': must be a whole number > 0",
+        ),
+        (
+            vec!["sim", "worlds/me570.toml", "--kp", "-1"],
+            "'--kp <KP>': must be a number ≥ 0",
+        ),
+        (
+            vec!["arena", "--trials", "-2"],
+            "'--trials <TRIALS>': must be a whole number ≥ 0",
+        ),
+        (
+            vec!["attitude", "census", "--noise", "-5"],
+            "--noise: must be a number in [0, 1)",
+        ),
+        (
+            vec!["attitude", "census", "--omega-max", "-5"],
+            "--omega-max: must be a finite number ≥ 0",
+        ),
+        (
+            vec!["attitude", "census", "--tolerance", "-5"],
+            "--tolerance: must be a number of degrees in (0, 180)",
+        ),
+        (
+            vec!["attitude", "census", "--duration", "-5"],
+            "--duration: must be a number in (0, 1e5]",
+        ),
+        (
+            vec!["attitude", "census", "--dt", "-5"],
+            "--dt: must be in [1e-6",
+        ),
+        // `--starts 0` would print a summary of no run.
+        (
+            vec!["sim", "worlds/me570.toml", "--starts", "0"],
+            "'--starts <STARTS>': must be a whole number > 0",
+        ),
+        // clap's suggestion stays in the one line.
+        (
+            vec!["check", "worlds/me570.toml", "--jsn"],
+            "unexpected argument '--jsn' found (did you mean '--json'?) (see `natmo check --help`)",
+        ),
+        (vec!["chek"], "(did you mean 'check'?)"),
     ] {
         let out = natmo().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
