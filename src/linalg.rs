@@ -7,7 +7,7 @@ pub fn solve<const D: usize>(mut a: [[f64; D]; D], mut b: [f64; D]) -> Option<[f
     let scale = a
         .iter()
         .flat_map(|r| r.iter())
-        .fold(0.0f64, |m, x| m.max(x.abs()));
+        .fold(0.0f64, |m, x| nan_max(m, x.abs()));
     if !(scale.is_finite() && scale > 0.0) {
         return None;
     }
@@ -102,9 +102,47 @@ pub fn norm<const D: usize>(x: &[f64; D]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
+/// The larger of `a` and `b`, and NaN if either is NaN. [`f64::max`] returns the other
+/// argument when one is NaN, so a fold of errors or distances with it hides a NaN (a NaN
+/// error folds to 0 and passes any tolerance); every check that decides something (a test,
+/// a certificate, a tolerance) folds with this instead, so that a NaN makes it fail.
+pub fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// The smaller of `a` and `b`, and NaN if either is NaN (see [`nan_max`]).
+pub fn nan_min(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.min(b)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nan_max_and_nan_min_propagate_nan() {
+        let nan = f64::NAN;
+        for (a, b) in [(nan, 1.0), (1.0, nan), (nan, nan), (nan, f64::INFINITY)] {
+            assert!(nan_max(a, b).is_nan(), "nan_max({a}, {b})");
+            assert!(nan_min(a, b).is_nan(), "nan_min({a}, {b})");
+        }
+        assert_eq!(nan_max(-2.0, 3.0), 3.0);
+        assert_eq!(nan_min(-2.0, 3.0), -2.0);
+        assert_eq!(nan_max(f64::NEG_INFINITY, -1.0), -1.0);
+        // A fold of errors: f64::max hides the NaN, nan_max keeps it.
+        let errors = [1e-14, nan, 2e-14];
+        assert_eq!(errors.iter().copied().fold(0.0, f64::max), 2e-14);
+        assert!(errors.iter().copied().fold(0.0, nan_max).is_nan());
+        assert!(errors.iter().copied().fold(f64::INFINITY, nan_min).is_nan());
+    }
 
     #[test]
     fn solves_and_diagonalises() {

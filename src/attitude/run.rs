@@ -282,7 +282,7 @@ pub fn run(
             since_lift = 0.0;
         }
         let un = u0.norm();
-        peak = peak.max(un);
+        peak = crate::linalg::nan_max(peak, un);
         impulse += un * opts.dt;
         let tr = e_mat.trace();
         if tr < tr_1deg {

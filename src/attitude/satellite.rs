@@ -157,7 +157,7 @@ impl Satellite {
             .unwrap_or_default()
             .iter()
             .map(|z| z.norm())
-            .fold(0.0, f64::max);
+            .fold(0.0, crate::linalg::nan_max);
         if radius.is_finite() && radius > 0.0 {
             radius
         } else {
@@ -173,7 +173,10 @@ impl Satellite {
         let Some(ev) = eigenvalues(&self.linearised()) else {
             return f64::NAN;
         };
-        let r = ev.iter().map(|z| -z.re).fold(f64::INFINITY, f64::min);
+        let r = ev
+            .iter()
+            .map(|z| -z.re)
+            .fold(f64::INFINITY, crate::linalg::nan_min);
         if r.is_finite() && r > 0.0 {
             r
         } else {

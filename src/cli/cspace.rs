@@ -242,8 +242,11 @@ fn finish<const D: usize>(
     let min_clear = runs
         .iter()
         .map(|r| r.min_clearance)
-        .fold(f64::INFINITY, f64::min);
-    let slowest = runs.iter().map(|r| r.time_s).fold(0.0, f64::max);
+        .fold(f64::INFINITY, natmo::linalg::nan_min);
+    let slowest = runs
+        .iter()
+        .map(|r| r.time_s)
+        .fold(0.0, natmo::linalg::nan_max);
     let gains = cspace::arm_gains(&cs.scene.arm, &tuned);
     let ok = tuned.certified() && collided == 0 && reached == runs.len();
     if a.json {

@@ -16,6 +16,7 @@ use super::{CliError, TuneArgs};
 use natmo::attitude::track::track;
 use natmo::bus::{BusConfig, Mode, RemoteArm, RemoteAttitude, RemoteNav, Server};
 use natmo::certify::cache::{CertCache, Source};
+use natmo::linalg::{nan_max, nan_min};
 use natmo::nav::kinematic::{KinematicNav, Task};
 use natmo::service::Catalog;
 use natmo::service::nav::{AnyService, WorldService};
@@ -179,8 +180,8 @@ fn point_robot<const D: usize>(
                 .map(|r| r.time_s)
                 .collect(),
         ),
-        clearance: runs.iter().map(|r| r.min_clearance).reduce(f64::min),
-        error: runs.iter().map(|r| r.final_distance).fold(0.0, f64::max),
+        clearance: runs.iter().map(|r| r.min_clearance).reduce(nan_min),
+        error: runs.iter().map(|r| r.final_distance).fold(0.0, nan_max),
         error_unit: "m",
         queries: stats.calls,
         p50_us: stats.quantile_us(0.5),
@@ -313,7 +314,7 @@ fn satellite(
         error: tracks
             .iter()
             .filter_map(|t| t.samples.last().map(|s| s.error_angle.to_degrees()))
-            .fold(0.0, f64::max),
+            .fold(0.0, nan_max),
         error_unit: "°",
         queries: stats.calls,
         p50_us: stats.quantile_us(0.5),

@@ -201,8 +201,11 @@ impl SynergisticFamily {
         for q in 0..self.len() {
             for r in self.critical_points(q) {
                 let v = self.values(&r);
-                let vmin = v.iter().copied().fold(f64::INFINITY, f64::min);
-                gap = gap.min(v[q] - vmin);
+                let vmin = v
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, crate::linalg::nan_min);
+                gap = crate::linalg::nan_min(gap, v[q] - vmin);
             }
         }
         gap

@@ -31,6 +31,7 @@ use super::la;
 use super::lsq::Design;
 use super::shapes::{Solid, size};
 use super::{Implicit, RadialFn};
+use crate::linalg::{nan_max, nan_min};
 
 /// Whether a boundary is an obstacle (the fit must contain the shape) or the workspace (the
 /// fit must stay inside it).
@@ -355,7 +356,7 @@ pub fn fit_radial<const D: usize, S: Solid<D>>(
         .iter()
         .zip(&r_all)
         .map(|(v, r)| (v - r).abs())
-        .fold(0.0, f64::max);
+        .fold(0.0, nan_max);
 
     let safety = opts.safety_rel * mean;
     let sign = match role {
@@ -366,10 +367,10 @@ pub fn fit_radial<const D: usize, S: Solid<D>>(
     let excess = |vals: &[f64], range: std::ops::Range<usize>| {
         range
             .map(|i| sign * (r_all[i] - vals[i]))
-            .fold(f64::NEG_INFINITY, f64::max)
+            .fold(f64::NEG_INFINITY, nan_max)
     };
     // inflate from the fitting directions, then verify on all (re-inflating if needed)
-    let mut margin = excess(&values, 0..n_fit).max(0.0) + safety;
+    let mut margin = nan_max(excess(&values, 0..n_fit), 0.0) + safety;
     add_constant(&mut radial, sign * margin);
     let mut contained = false;
     for _ in 0..4 {
@@ -392,8 +393,8 @@ pub fn fit_radial<const D: usize, S: Solid<D>>(
             }
         ));
     }
-    let rmin = values.iter().cloned().fold(f64::INFINITY, f64::min);
-    let rmax = values.iter().cloned().fold(0.0, f64::max);
+    let rmin = values.iter().cloned().fold(f64::INFINITY, nan_min);
+    let rmax = values.iter().cloned().fold(0.0, nan_max);
     if !(rmin > 0.05 * mean) {
         return Err(format!(
             "the fitted boundary degenerates (smallest fitted radius {rmin:.3e}); the shape is too \

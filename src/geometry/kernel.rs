@@ -19,7 +19,7 @@ pub fn kernel_margin<const D: usize>(planes: &[Plane<D>], x: &[f64; D]) -> f64 {
     planes
         .iter()
         .map(|p| p.inner_margin(x))
-        .fold(f64::INFINITY, f64::min)
+        .fold(f64::INFINITY, crate::linalg::nan_min)
 }
 
 /// The index of the plane with the smallest inner margin at `x`.

@@ -15,6 +15,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::RadialFn;
+use crate::linalg::{nan_max, nan_min};
 
 /// A design for one degree `L`, in the basis that suits the dimension.
 pub(crate) enum Design {
@@ -68,10 +69,10 @@ impl Design {
         for _ in 0..=iters {
             let x = self.solve(r, &w)?;
             let e = self.residual(&x, r);
-            let lo = e.iter().cloned().fold(f64::INFINITY, f64::min);
-            let hi = e.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let lo = e.iter().cloned().fold(f64::INFINITY, nan_min);
+            let hi = e.iter().cloned().fold(f64::NEG_INFINITY, nan_max);
             if best.as_ref().is_none_or(|b| hi - lo < b.1) {
-                best = Some((x, hi - lo, hi.max(-lo)));
+                best = Some((x, hi - lo, nan_max(hi, -lo)));
             }
             let mut total = 0.0;
             for (wi, ei) in w.iter_mut().zip(&e) {

@@ -145,7 +145,7 @@ mod tests {
             let brute = pts
                 .iter()
                 .map(|p| la::dist(p, &q))
-                .fold(f64::INFINITY, f64::min);
+                .fold(f64::INFINITY, crate::linalg::nan_min);
             let d = e.signed_distance(&q);
             assert!((d.abs() - brute).abs() < 1e-6, "{q:?}: {d} vs {brute}");
         }

@@ -388,11 +388,15 @@ impl<const D: usize> PurgingMap<D> {
             .collect();
         let r_max: Vec<f64> = radii
             .iter()
-            .map(|r| r.iter().copied().fold(0.0, f64::max))
+            .map(|r| r.iter().copied().fold(0.0, crate::linalg::nan_max))
             .collect();
         let r_min: Vec<f64> = radii
             .iter()
-            .map(|r| r.iter().copied().fold(f64::INFINITY, f64::min))
+            .map(|r| {
+                r.iter()
+                    .copied()
+                    .fold(f64::INFINITY, crate::linalg::nan_min)
+            })
             .collect();
         let centers: Vec<[f64; D]> = (0..m).map(|j| self.boundary(j).0.center()).collect();
         let mut eps: Vec<f64> = (0..m)

@@ -203,7 +203,10 @@ impl<const D: usize> Leaf<D> {
         let mut bounds = [0.0f64; 2];
         for (k, imp) in [&part, &parent].into_iter().enumerate() {
             let c0 = imp.center();
-            let rmax = dirs.iter().map(|u| imp.radius(u)).fold(0.0, f64::max);
+            let rmax = dirs
+                .iter()
+                .map(|u| imp.radius(u))
+                .fold(0.0, crate::linalg::nan_max);
             bounds[k] = 1.1 * (vec::dist(&c0, &center) + rmax);
         }
         let mut leaf = Leaf {
@@ -237,8 +240,8 @@ impl<const D: usize> Leaf<D> {
         }
         let rmin = radii
             .iter()
-            .map(|r| r[0].min(r[1]))
-            .fold(f64::INFINITY, f64::min);
+            .map(|r| crate::linalg::nan_min(r[0], r[1]))
+            .fold(f64::INFINITY, crate::linalg::nan_min);
         leaf.delta = DELTA_REL * rmin;
         // The part must leave its own envelope once along every ray; the parent only where
         // the part sticks out or the junction is blended (elsewhere the purge is the
@@ -268,7 +271,7 @@ impl<const D: usize> Leaf<D> {
         }
         // Where the purge acts, r_L > r_P − δ, so r̃ ≤ max(r_L, r_P) + δ < r_L + 2δ: the
         // collars lie within √(1 + ε) (max r_L + 2δ) of the centre.
-        let rmax = radii.iter().map(|r| r[0]).fold(0.0, f64::max);
+        let rmax = radii.iter().map(|r| r[0]).fold(0.0, crate::linalg::nan_max);
         leaf.reach = 1.05 * (1.0 + EPS_MAX_LEAF).sqrt() * (rmax + 2.0 * leaf.delta);
         Ok(leaf)
     }

@@ -155,7 +155,7 @@ impl ArmCollision {
                     .map(|d| d.distance)
                     .unwrap_or(f64::NAN)
             })
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, crate::linalg::nan_min)
     }
 
     /// Smallest distance between non-adjacent links, m (`+∞` without pairs).
@@ -172,6 +172,6 @@ impl ArmCollision {
                 .map(|d| d.distance)
                 .unwrap_or(f64::NAN)
             })
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, crate::linalg::nan_min)
     }
 }

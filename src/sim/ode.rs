@@ -324,9 +324,9 @@ pub fn integrate_from<S: System + ?Sized>(
             for (c, kj) in E.iter().zip(&k) {
                 e += c * kj[i];
             }
-            let sc = o.atol + o.rtol * y[i].abs().max(y5[i].abs());
+            let sc = o.atol + o.rtol * crate::linalg::nan_max(y[i].abs(), y5[i].abs());
             let r = (h * e / sc).abs();
-            emax = emax.max(r);
+            emax = crate::linalg::nan_max(emax, r);
             esum += r * r;
         }
         let err = match o.norm {
@@ -416,9 +416,10 @@ mod tests {
             for th in [0.25, 0.5, 0.75] {
                 s.interpolate(th, &mut buf);
                 let t = s.t0 + th * s.h;
-                worst = worst
-                    .max((buf[0] - t.cos()).abs())
-                    .max((buf[1] + t.sin()).abs());
+                worst = crate::linalg::nan_max(
+                    crate::linalg::nan_max(worst, (buf[0] - t.cos()).abs()),
+                    (buf[1] + t.sin()).abs(),
+                );
             }
             Flow::Continue
         });

@@ -371,7 +371,7 @@ impl<'a, const D: usize> Motion<'a, D> {
                 return Err(Box::new(Run {
                     start: start.to_vec(),
                     reached: false,
-                    collided: min_clearance < 0.0,
+                    collided: min_clearance.is_nan() || min_clearance < 0.0,
                     steps: 0,
                     time_s: 0.0,
                     min_clearance,
@@ -482,15 +482,16 @@ impl<'a, const D: usize> Motion<'a, D> {
                     c = c.min(clearance(&mid));
                 }
             }
-            self.min_clearance = self.min_clearance.min(c);
+            self.min_clearance = crate::linalg::nan_min(self.min_clearance, c);
             let t = s.t1();
             if !(c > 0.0) {
                 self.last_contact_s = t;
             }
             let a = s.aux;
-            self.max_energy = self
-                .max_energy
-                .max((0.5 * norm(&dq1).powi(2) + o.kp * a.phi) / o.kp);
+            self.max_energy = crate::linalg::nan_max(
+                self.max_energy,
+                (0.5 * norm(&dq1).powi(2) + o.kp * a.phi) / o.kp,
+            );
             self.stats.step(&a.u, a.clipped, s.h, norm(&dq1));
             let sample = Sample {
                 t,
@@ -580,7 +581,7 @@ impl<'a, const D: usize> Motion<'a, D> {
         Run {
             start: self.start.to_vec(),
             reached: self.reached,
-            collided: self.min_clearance < 0.0,
+            collided: self.min_clearance.is_nan() || self.min_clearance < 0.0,
             steps: self.steps,
             time_s: self.t,
             min_clearance: self.min_clearance,
@@ -626,7 +627,7 @@ impl Effort {
     /// next step's difference, so the jump itself is not counted as jerk.
     pub fn restart(&mut self, u: &[f64], clipped: bool) {
         let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
-        self.max_u = self.max_u.max(n);
+        self.max_u = crate::linalg::nan_max(self.max_u, n);
         self.last_u.clear();
         self.last_u.extend_from_slice(u);
         self.last_clipped = clipped;
@@ -641,7 +642,7 @@ impl Effort {
             .zip(&self.last_u)
             .map(|(a, b)| (a - b).powi(2))
             .sum();
-        self.max_u = self.max_u.max(n1);
+        self.max_u = crate::linalg::nan_max(self.max_u, n1);
         self.effort += 0.5 * (n0 + n1) * h;
         if h > 0.0 {
             self.jerk += du2 / h;
@@ -649,7 +650,7 @@ impl Effort {
         if clipped || self.last_clipped {
             self.saturated_s += h;
         }
-        self.max_speed = self.max_speed.max(speed);
+        self.max_speed = crate::linalg::nan_max(self.max_speed, speed);
         self.last_u.clear();
         self.last_u.extend_from_slice(u);
         self.last_clipped = clipped;

@@ -464,7 +464,9 @@ fn check_fitted<const D: usize>(
         .zip(&samples)
         .map(|(o, s)| {
             let c = o.implicit.center();
-            s.iter().map(|p| la::dist(p, &c)).fold(0.0, f64::max)
+            s.iter()
+                .map(|p| la::dist(p, &c))
+                .fold(0.0, crate::linalg::nan_max)
         })
         .collect();
     for (i, o) in obs.iter().enumerate() {
@@ -733,7 +735,7 @@ fn room_envelope<const D: usize>(center: [f64; D], axes: [[f64; D]; D], half: [f
     let rmax = fit::directions::<D>(if D == 2 { 2880 } else { 12000 }, 0.0)
         .iter()
         .map(|u| implicit.radius(u))
-        .fold(0.0, f64::max);
+        .fold(0.0, crate::linalg::nan_max);
     Fit {
         implicit,
         exact: false,

@@ -84,7 +84,7 @@ fn the_plant_under_the_law_obeys_the_closed_loop_2_exactly() {
             - vee(&(p * e_mat - e_mat.transpose() * p)) * (law.stiffness / c);
         let lhs = law.inertia * edot;
         let scale = 1.0 + rhs.norm() + fb.torque.norm();
-        worst = worst.max((lhs - rhs).norm() / scale);
+        worst = natmo::linalg::nan_max(worst, (lhs - rhs).norm() / scale);
         assert!(
             (lhs - rhs).norm() <= 1e-12 * scale,
             "case {k}: {lhs:?} vs {rhs:?}"
@@ -233,7 +233,11 @@ fn warped_potentials_have_the_right_differentials_and_critical_points() {
                 d.norm()
             );
             assert!((v - cps[l + 1].value).abs() < 1e-12);
-            let vmin = fam.values(r).iter().copied().fold(f64::INFINITY, f64::min);
+            let vmin = fam
+                .values(r)
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, natmo::linalg::nan_min);
             assert!(v - vmin >= fam.gap() - 1e-15);
         }
     }

@@ -31,10 +31,10 @@ fn rkmk4_drift_stays_below_1e_12_over_a_million_steps() {
     for i in 0..1_000_000 {
         s = rkmk4_step(&b, &s, i as f64 * 1e-3, 1e-3, free);
         if i % 1000 == 0 {
-            worst = worst.max(orthogonality_error(&s.attitude));
+            worst = natmo::linalg::nan_max(worst, orthogonality_error(&s.attitude));
         }
     }
-    worst = worst.max(orthogonality_error(&s.attitude));
+    worst = natmo::linalg::nan_max(worst, orthogonality_error(&s.attitude));
     eprintln!("RKMK4, 10^6 torque-free steps: max ‖RᵀR − I‖ = {worst:.3e}");
     assert!(worst <= 1e-12, "drift {worst:e}");
     assert!((s.attitude.determinant() - 1.0).abs() < 1e-12);
@@ -62,7 +62,7 @@ fn closed_loop_drift_stays_below_1e_12_over_a_million_steps() {
                 .torque
         });
         if i % 1000 == 0 {
-            worst = worst.max(orthogonality_error(&s.attitude));
+            worst = natmo::linalg::nan_max(worst, orthogonality_error(&s.attitude));
         }
     }
     eprintln!("RKMK4, 10^6 closed-loop steps: max ‖RᵀR − I‖ = {worst:.3e}");

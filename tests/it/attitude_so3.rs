@@ -142,7 +142,7 @@ fn haar_sampling_has_the_right_angle_law_and_mean() {
         .iter()
         .enumerate()
         .map(|(i, &x)| ((x - x.sin()) / PI - (i as f64 + 0.5) / n as f64).abs())
-        .fold(0.0, f64::max);
+        .fold(0.0, natmo::linalg::nan_max);
     assert!(ks < 0.01, "Kolmogorov–Smirnov distance {ks}");
     assert!(mean.amax() < 0.02, "mean of Haar rotations {mean}");
 }

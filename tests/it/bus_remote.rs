@@ -8,17 +8,39 @@ use crate::common::{blocking, bundled_catalog, client, root, serve, within};
 use natmo::attitude::Start;
 use natmo::attitude::track::{LocalAttitude, track};
 use natmo::bus::{RemoteArm, RemoteAttitude, RemoteNav};
+use natmo::linalg::nan_max;
 use natmo::nav::kinematic::{KinematicNav, Task};
 use natmo::service::nav::AnyService;
 use natmo::sim::arm::{self as armsim, ArmSimOptions};
 use natmo::sim::{NaturalMotion, SimOptions, simulate_with};
 
+/// The largest coordinate difference of two trajectories; NaN if any sample of either is
+/// NaN, so that `max_diff(..) <= tol` fails on a NaN trajectory.
 fn max_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
     assert_eq!(a.len(), b.len(), "trajectory lengths");
     a.iter()
         .zip(b)
-        .flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).abs()))
-        .fold(0.0, f64::max)
+        .flat_map(|(p, q)| {
+            assert_eq!(p.len(), q.len(), "sample sizes");
+            p.iter().zip(q).map(|(x, y)| (x - y).abs())
+        })
+        .fold(0.0, nan_max)
+}
+
+#[test]
+fn the_trajectory_comparison_fails_on_a_nan_trajectory() {
+    let good = vec![vec![0.0, 1.0], vec![0.5, 0.25]];
+    let mut bad = good.clone();
+    bad[1][0] = f64::NAN;
+    assert_eq!(max_diff(&good, &good), 0.0);
+    assert!((max_diff(&good, &[vec![0.0, 1.0], vec![0.5, 0.5]]) - 0.25).abs() < 1e-15);
+    for (a, b) in [(&good, &bad), (&bad, &good), (&bad, &bad)] {
+        let d = max_diff(a, b);
+        assert!(d.is_nan(), "{d}");
+        // The check the tests make: it must fail.
+        let passes = d <= 1e-12;
+        assert!(!passes);
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -131,9 +153,9 @@ async fn an_arm_and_a_satellite_follow_the_same_trajectory() {
         let mut d: f64 = 0.0;
         for (x, y) in a.samples.iter().zip(&b.samples) {
             for i in 0..3 {
-                d = d.max((x.omega[i] - y.omega[i]).abs());
+                d = nan_max(d, (x.omega[i] - y.omega[i]).abs());
                 for j in 0..3 {
-                    d = d.max((x.r[i][j] - y.r[i][j]).abs());
+                    d = nan_max(d, (x.r[i][j] - y.r[i][j]).abs());
                 }
             }
         }

@@ -93,8 +93,11 @@ fn rr_arm_reaches_goal_from_100_starts_without_contact() {
     let min_clear = runs
         .iter()
         .map(|r| r.min_clearance)
-        .fold(f64::INFINITY, f64::min);
-    let max_time = runs.iter().map(|r| r.time_s).fold(0.0, f64::max);
+        .fold(f64::INFINITY, natmo::linalg::nan_min);
+    let max_time = runs
+        .iter()
+        .map(|r| r.time_s)
+        .fold(0.0, natmo::linalg::nan_max);
     eprintln!(
         "fit {t_fit:?} ({} queries, h {:.4}, L {:.3}, margin {:.4}); tune {t_tune:?}: k {} \
          lambda {:?} kp {:.3} kd {:.3}; sims {t_sim:?}: reached {reached}/100, collided \
@@ -331,7 +334,7 @@ fn planar3_arm_reaches_goal_from_random_starts_without_contact() {
     let min_clear = runs
         .iter()
         .map(|r| r.min_clearance)
-        .fold(f64::INFINITY, f64::min);
+        .fold(f64::INFINITY, natmo::linalg::nan_min);
     eprintln!(
         "planar3: fit {t_fit:?} ({} queries, h {:.4}, L {:.3}, margin {:.4}; {colliding} \
          colliding of {} fine nodes); tune {t_tune:?}: k {} lambda {:?} kp {:.3} kd {:.3}; \

@@ -23,6 +23,7 @@ use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
 use super::{KinematicNav, position_rank};
+use crate::linalg::{nan_max, nan_min};
 use crate::robot::Arm;
 
 /// Options of the joint-space census.
@@ -304,16 +305,16 @@ pub fn census<const D: usize>(nav: &KinematicNav, opts: &KinCensusOptions) -> Ki
             let j = nav.jet(q);
             // On a face, −∇φ̂ must point out through every pinned limit: ∂φ̂/∂q_i > 0 at a
             // lower limit, < 0 at an upper one. Zero is a degenerate boundary point.
-            let gscale = j
-                .grad
-                .iter()
-                .fold(0.0f64, |a, b| a.max(b.abs()))
-                .max(1e-300);
+            let gscale = nan_max(
+                j.grad.iter().fold(0.0f64, |a, b| nan_max(a, b.abs())),
+                1e-300,
+            );
             let mut boundary_degenerate = false;
             for i in 0..D {
                 if let Some(up) = face[i] {
                     let gi = if up { -j.grad[i] } else { j.grad[i] };
-                    if gi.abs() <= 1e-9 * gscale.max(1e-9) {
+                    // A NaN derivative is degenerate too, never a pass.
+                    if gi.is_nan() || gscale.is_nan() || gi.abs() <= 1e-9 * gscale.max(1e-9) {
                         boundary_degenerate = true;
                     } else if gi < 0.0 {
                         return None;
@@ -327,12 +328,13 @@ pub fn census<const D: usize>(nav: &KinematicNav, opts: &KinCensusOptions) -> Ki
                 h.symmetric_eigen().eigenvalues.iter().copied().collect()
             };
             eig.sort_by(f64::total_cmp);
-            let big = eig.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            let small = eig.iter().fold(f64::INFINITY, |a, b| a.min(b.abs()));
+            let big = eig.iter().fold(0.0f64, |a, b| nan_max(a, b.abs()));
+            let small = eig.iter().fold(f64::INFINITY, |a, b| nan_min(a, b.abs()));
             let index = eig.iter().filter(|&&e| e < 0.0).count();
             let ee = arm.ee_position(q);
-            let degenerate =
-                boundary_degenerate || (!eig.is_empty() && small <= 1e-9 * big.max(1e-300));
+            // Written so that a NaN eigenvalue makes the point degenerate.
+            let regular = small > 1e-9 * nan_max(big, 1e-300);
+            let degenerate = boundary_degenerate || (!eig.is_empty() && !regular);
             let limits = (0..D)
                 .filter_map(|i| {
                     face[i].map(|up| {

@@ -163,6 +163,8 @@ pub fn position_rank(arm: &Arm, q: &[f64]) -> usize {
     let (_, j) = arm.ee_jacobian(q);
     let jv = j.rows(0, 3).into_owned();
     let s = jv.svd(false, false).singular_values;
-    let big = s.iter().fold(0.0f64, |a, &b| a.max(b));
-    s.iter().filter(|&&v| v > 1e-9 * big.max(1e-300)).count()
+    let big = s.iter().fold(0.0f64, |a, &b| crate::linalg::nan_max(a, b));
+    s.iter()
+        .filter(|&&v| v > 1e-9 * crate::linalg::nan_max(big, 1e-300))
+        .count()
 }

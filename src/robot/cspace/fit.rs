@@ -3,6 +3,7 @@
 
 use super::CSpaceError;
 use crate::geometry::Implicit;
+use crate::linalg::{nan_max, nan_min};
 use crate::world::Boundary;
 
 /// Angular bins of the envelope.
@@ -73,7 +74,7 @@ pub(super) fn envelope(pts: &[[f64; 2]], c: [f64; 2], pad: f64) -> Vec<f64> {
         let rho = dx.hypot(dy);
         let r = rho + pad;
         if rho <= pad {
-            req.iter_mut().for_each(|v| *v = v.max(r));
+            req.iter_mut().for_each(|v| *v = nan_max(*v, r));
             continue;
         }
         let half = (pad / rho).asin();
@@ -84,7 +85,7 @@ pub(super) fn envelope(pts: &[[f64; 2]], c: [f64; 2], pad: f64) -> Vec<f64> {
         );
         for k in a..=b {
             let kk = k.rem_euclid(BINS as isize) as usize;
-            req[kk] = req[kk].max(r);
+            req[kk] = nan_max(req[kk], r);
         }
     }
     req
@@ -156,19 +157,19 @@ pub(super) fn fit(req: &[f64], c: [f64; 2], degrees: &[usize]) -> TrigFit {
         for (b, &r) in req.iter().enumerate() {
             for t in 0..5 {
                 let v = trig_eval(&cos, &sin, bin_angle(b as f64 + t as f64 / 4.0));
-                raise = raise.max(r - v);
-                lsq_err = lsq_err.max((r - v).abs());
+                raise = nan_max(raise, r - v);
+                lsq_err = nan_max(lsq_err, (r - v).abs());
             }
         }
-        let raise = raise.max(0.0) + slope * w / 8.0 + 1e-9;
+        let raise = nan_max(raise, 0.0) + slope * w / 8.0 + 1e-9;
         cos[0] += raise;
         let rs: Vec<f64> = (0..BINS * 2)
             .map(|b| trig_eval(&cos, &sin, bin_angle(b as f64 / 2.0)))
             .collect();
         let area: f64 = rs.iter().map(|r| r * r).sum();
         let lo_hi = [
-            rs.iter().copied().fold(f64::INFINITY, f64::min),
-            rs.iter().copied().fold(0.0, f64::max),
+            rs.iter().copied().fold(f64::INFINITY, nan_min),
+            rs.iter().copied().fold(0.0, nan_max),
         ];
         let cand = TrigFit {
             implicit: Implicit::Trig {

@@ -42,6 +42,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::geometry::{Implicit, TrueShape};
+use crate::linalg::nan_min;
 use crate::world::{Boundary, TuningSpec, World};
 use fit::{best_center, check_separable, envelope, star_check};
 
@@ -182,7 +183,7 @@ impl TrueShape<2> for ArmTruth {
         self.sources
             .iter()
             .map(|&j| d[j])
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, nan_min)
     }
 }
 
@@ -216,7 +217,7 @@ pub fn build(
     let r0 = bounds
         .iter()
         .map(|b| 0.5 * (b.1 - b.0))
-        .fold(f64::INFINITY, f64::min);
+        .fold(f64::INFINITY, nan_min);
     if !(r0 > 0.0) || goal.iter().any(|v| !v.is_finite()) {
         return Err(CSpaceError::Input("degenerate joint box or goal".into()));
     }

@@ -6,6 +6,7 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::shape::SharedShape;
 use serde::Deserialize;
 
+use crate::linalg::{nan_max, nan_min};
 use crate::robot::Arm;
 use crate::robot::collision::{ArmCollision, MeshMode, to_pose};
 
@@ -160,7 +161,7 @@ impl Scene {
 
     /// The smallest distance to any source, m: the collision check on the true link shapes.
     pub fn clearance(&self, q: &[f64]) -> f64 {
-        self.distances(q).into_iter().fold(f64::INFINITY, f64::min)
+        self.distances(q).into_iter().fold(f64::INFINITY, nan_min)
     }
 }
 
@@ -178,7 +179,7 @@ pub fn lipschitz(scene: &Scene) -> f64 {
         let reach = if link.kind.is_rotary() {
             (0..scene.collision.parts.len())
                 .map(|p| part_reach(scene, li, p))
-                .fold(0.0, f64::max)
+                .fold(0.0, nan_max)
         } else {
             1.0
         };
@@ -230,7 +231,7 @@ pub fn source_lipschitz(scene: &Scene) -> Vec<f64> {
                 if ra > 0.0 && rb > 0.0 {
                     continue;
                 }
-                per_dof[dof] += gear.abs() * ra.max(rb);
+                per_dof[dof] += gear.abs() * nan_max(ra, rb);
             }
             per_dof.iter().map(|v| v * v).sum::<f64>().sqrt()
         };
@@ -240,7 +241,7 @@ pub fn source_lipschitz(scene: &Scene) -> Vec<f64> {
                 .self_pairs
                 .iter()
                 .map(pair_bound)
-                .fold(0.0, f64::max),
+                .fold(0.0, nan_max),
         );
     }
     out

@@ -32,6 +32,7 @@ use super::{
 use crate::geometry::fit::{add_constant, directions};
 use crate::geometry::lsq::Design;
 use crate::geometry::{Implicit, RadialFn, TrueShape};
+use crate::linalg::{nan_max, nan_min};
 use crate::world::{Boundary, TuningSpec, World};
 
 /// Directions of the least-squares fit.
@@ -71,7 +72,7 @@ impl TrueShape<3> for ArmTruth3 {
         self.sources
             .iter()
             .map(|&j| d[j])
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, nan_min)
     }
 }
 
@@ -184,7 +185,7 @@ fn fit_star(
             .iter()
             .zip(req_ver)
             .map(|(u, r)| r - radial.eval(u))
-            .fold(0.0, f64::max);
+            .fold(0.0, nan_max);
         let node_gap = pts
             .par_iter()
             .map(|p| {
@@ -196,13 +197,13 @@ fn fit_star(
                 let u = [d[0] / rho, d[1] / rho, d[2] / rho];
                 rho + margin - radial.eval(&u)
             })
-            .reduce(|| 0.0, f64::max);
-        raise = raise.max(node_gap) + 1e-9;
+            .reduce(|| 0.0, nan_max);
+        raise = nan_max(raise, node_gap) + 1e-9;
         add_constant(&mut radial, raise);
         // Any raise the node check needed on top of the envelope is already in `raise`.
         let rs: Vec<f64> = ver_dirs.iter().map(|u| radial.eval(u)).collect();
-        let lo = rs.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = rs.iter().copied().fold(0.0, f64::max);
+        let lo = rs.iter().copied().fold(f64::INFINITY, nan_min);
+        let hi = rs.iter().copied().fold(0.0, nan_max);
         if !(lo > 0.0) {
             continue;
         }
@@ -250,7 +251,7 @@ pub fn build3(
     let r0 = bounds
         .iter()
         .map(|b| 0.5 * (b.1 - b.0))
-        .fold(f64::INFINITY, f64::min);
+        .fold(f64::INFINITY, nan_min);
     if !(r0 > 0.0) || goal.iter().any(|v| !v.is_finite()) {
         return Err(CSpaceError::Input("degenerate joint box or goal".into()));
     }
