@@ -359,6 +359,23 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
             a.worlds.display()
         )));
     }
+    // The service's session first (its endpoint bound, nothing declared), so that a bad
+    // --listen is refused before the worlds are certified.
+    let endpoint = a
+        .listen
+        .clone()
+        .unwrap_or_else(|| format!("tcp/127.0.0.1:{}", free_port()));
+    let cfg = BusConfig {
+        mode: Some(Mode::Peer),
+        listen: vec![endpoint.clone()],
+        ..Default::default()
+    }
+    .zenoh(&[])
+    .map_err(|e| CliError::usage(e.0))?;
+    let rt = runtime()?;
+    let session = rt
+        .block_on(Server::open(cfg))
+        .map_err(|e| CliError::usage(format!("demo: --listen {endpoint}: {}", e.0)))?;
     let pb = progress(files.len());
     pb.set_message("certifying the worlds");
     let report = catalog.load_folders(&a.worlds, &a.robots, &|l| {
@@ -409,17 +426,6 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     println!("(critical points by Morse index: [minima, saddles..., maxima])\n");
 
     // The service, in process, on loopback.
-    let endpoint = a
-        .listen
-        .clone()
-        .unwrap_or_else(|| format!("tcp/127.0.0.1:{}", free_port()));
-    let cfg = BusConfig {
-        mode: Some(Mode::Peer),
-        listen: vec![endpoint.clone()],
-        ..Default::default()
-    }
-    .zenoh(&[])
-    .map_err(|e| CliError::usage(e.0))?;
     let point_worlds: Vec<&str> = ["me570", "star_boxes", "office", "spatial"]
         .into_iter()
         .filter(|w| catalog.world(w).is_some())
@@ -454,14 +460,8 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     let observer = log
         .clone()
         .map(|l| l as Arc<dyn natmo::service::QueryObserver>);
-    let rt = runtime()?;
     let server = rt
-        .block_on(Server::start_observed(
-            catalog.clone(),
-            cfg,
-            false,
-            observer,
-        ))
+        .block_on(Server::start_on(catalog.clone(), session, false, observer))
         .map_err(|e| CliError::usage(format!("demo: {}", e.0)))?;
     eprintln!("natmo demo: serving on {endpoint}; the clients below ask it over Zenoh");
     let total = point_worlds.len() * a.starts + arms.len() + a.starts;

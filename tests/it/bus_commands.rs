@@ -215,6 +215,33 @@ fn serve_checks_endpoints_and_flags_before_loading_any_world() {
         let written = std::fs::read_dir(cache.path()).map_or(0, |d| d.count());
         assert_eq!(written, 0, "{args:?}: a certificate was written: {err}");
     }
+    // natmo demo's in-process service likewise.
+    let cache = crate::common::cluster::Scratch::new("cold-cache");
+    let o = Command::new(natmo())
+        .args([
+            "demo",
+            "--listen",
+            "bogus://x",
+            "--rerun",
+            "off",
+            "--worlds",
+        ])
+        .arg(worlds.path())
+        .arg("--robots")
+        .arg(robots.path())
+        .env("NATMO_CACHE_DIR", cache.path())
+        .env("NATMO_LOG", "natmo=info")
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "demo: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "demo: {err}");
+    assert!(err.contains("bogus"), "demo: {err}");
+    assert!(o.stdout.is_empty(), "demo printed its table: {err}");
+    let written = std::fs::read_dir(cache.path()).map_or(0, |d| d.count());
+    assert_eq!(written, 0, "demo: a certificate was written: {err}");
     drop(busy);
 }
 
