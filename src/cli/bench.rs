@@ -395,7 +395,7 @@ fn world_rows(
 /// One world of `natmo bench prove`: the census's tuning and the proof, timed.
 fn prove_row<const D: usize>(w: &World<D>, tune: &TuneArgs) -> Result<Value, CliError> {
     let t0 = Instant::now();
-    let t = certify::tune(w, &tune.options(D)?, &mut |_| {});
+    let t = certify::tune(w, &tune.options(D)?.sampled(), &mut |_| {});
     let tune_s = t0.elapsed().as_secs_f64();
     let p = natmo::certify::prove::prove(
         &t.nav,

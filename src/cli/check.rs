@@ -180,7 +180,7 @@ pub fn human(r: &Value) -> String {
         );
     }
     s += &format!(
-        "  census{}: {} starts ({} seeded), {} converged; critical points by index {:?}; Morse sum {} (chi = {})\n",
+        "  census{}: {} starts ({} seeded), {} converged, {} rejected, {} unresolved; critical points by index {:?}; Morse sum {} (chi = {})\n",
         if r["model_census"].is_object() {
             " of phi o h"
         } else {
@@ -189,6 +189,8 @@ pub fn human(r: &Value) -> String {
         r["census"]["starts"],
         r["census"]["seeds"],
         r["census"]["converged"],
+        r["census"]["rejected"],
+        r["census"]["unresolved"],
         counts,
         r["morse_sum"],
         r["euler_characteristic"]
@@ -256,7 +258,7 @@ fn proof_lines(p: &serde_json::Map<String, Value>) -> String {
         }
     }
     let verdict = if p["violations"].as_array().is_some_and(|v| v.is_empty()) {
-        if p["subject"].as_str() == Some("sphere_world") {
+        if p["unproved"].as_array().is_none_or(|u| u.is_empty()) {
             "proved"
         } else {
             "model sphere world proved"
@@ -283,6 +285,20 @@ fn proof_lines(p: &serde_json::Map<String, Value>) -> String {
         "  proved critical points by index {:?}; Morse sum {} (chi = {})\n",
         counts, p["morse_sum"], p["euler_characteristic"]
     );
+    if let Some(m) = p.get("map").and_then(|m| m.as_object()) {
+        s += &format!(
+            "  proof of the map h: {}; det Dh >= {}, {} direction boxes, {} collar boxes in {:.2} s\n",
+            if m["violations"].as_array().is_some_and(|v| v.is_empty()) {
+                "a diffeomorphism"
+            } else {
+                "NOT proved"
+            },
+            num(&m["det_bound"]),
+            m["direction_boxes"],
+            m["collar_boxes"],
+            m["elapsed_s"].as_f64().unwrap_or(0.0)
+        );
+    }
     for v in p["violations"].as_array().into_iter().flatten() {
         s += &format!("  proof: {}\n", v.as_str().unwrap_or("?"));
     }

@@ -159,9 +159,8 @@ fn a_hidden_pocket_minimum_is_caught_by_the_proof_and_by_the_census() {
 fn hidden_pocket_just_below_its_fold_is_not_certified() {
     let dir = std::env::temp_dir().join(format!("natmo-fold-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let text =
-        std::fs::read_to_string(common::root().join("tests/data/worlds/hidden_pocket.toml"))
-            .unwrap();
+    let text = std::fs::read_to_string(common::root().join("tests/data/worlds/hidden_pocket.toml"))
+        .unwrap();
     assert!(text.contains("\nk = 2\n"));
     for k in ["9.1", "9.2", "9.2038"] {
         let f = dir.join(format!("pocket_{k}.toml"));

@@ -154,7 +154,10 @@ fn the_tuned_k_does_not_depend_on_the_census_size() {
     let worlds: Vec<(String, AnyWorld)> = files
         .iter()
         .map(|f| (f.display().to_string(), natmo::world::load(f).unwrap()))
-        .chain(std::iter::once(("hidden_pocket (tuned)".to_string(), untuned)))
+        .chain(std::iter::once((
+            "hidden_pocket (tuned)".to_string(),
+            untuned,
+        )))
         .collect();
     for (name, w) in worlds {
         let ks: Vec<f64> = [3000, 30_000, 100_000]
