@@ -93,6 +93,81 @@ pub fn certify_with_model<const D: usize>(
     }
 }
 
+/// The critical points a complete proof located, as census seeds (the middles of their
+/// enclosures; the destination left out).
+fn proved_seeds<const D: usize>(p: &Proof) -> Vec<[f64; D]> {
+    p.critical_points
+        .iter()
+        .filter(|cp| !cp.destination && cp.lo.len() == D)
+        .map(|cp| std::array::from_fn(|i| 0.5 * (cp.lo[i] + cp.hi[i])))
+        .collect()
+}
+
+/// The final census of a sphere world: the full multi-start census, or, when `proof` is
+/// complete, Newton from the proved critical points alone. The proof is the certificate then;
+/// the census only locates and classifies the points it proved (and its report lists them), so
+/// its random starts would be spent on nothing.
+fn final_census<const D: usize>(
+    nav: &Nav<D>,
+    region: &Region<D>,
+    opts: &CensusOptions,
+    proof: Option<&Proof>,
+) -> Census<D> {
+    match proof.filter(|p| p.proved()) {
+        Some(p) => {
+            let r = Region {
+                seeds: proved_seeds(p),
+                ..region.clone()
+            };
+            census::run(
+                nav,
+                &r,
+                &CensusOptions {
+                    starts: 0,
+                    ..opts.clone()
+                },
+            )
+        }
+        None => census::run(nav, region, opts),
+    }
+}
+
+/// [`final_census`] for a star world ([`certify_with_model`]): with a complete proof (model
+/// and map), the model census from the proved points and the composite's from their
+/// preimages, which are exactly its critical points.
+fn final_star_census<const D: usize>(
+    nav: &Nav<D>,
+    region: &Region<D>,
+    opts: &CensusOptions,
+    proof: Option<&Proof>,
+) -> (Census<D>, Option<Census<D>>) {
+    match (nav, proof.filter(|p| p.proved())) {
+        (Nav::Star(s), Some(p)) => {
+            let zero = CensusOptions {
+                starts: 0,
+                ..opts.clone()
+            };
+            let r = Region {
+                seeds: proved_seeds(p),
+                ..region.clone()
+            };
+            let model = census::run(&s.model, &r, &zero);
+            let pulled: Vec<[f64; D]> = model
+                .critical_points
+                .iter()
+                .filter(|c| !c.destination)
+                .filter_map(|c| s.map.preimage(&c.q))
+                .collect();
+            let r = Region {
+                seeds: pulled,
+                ..region.clone()
+            };
+            (census::run(nav, &r, &zero), Some(model))
+        }
+        _ => certify_with_model(nav, region, opts),
+    }
+}
+
 /// The largest `λ` the tuner tries and a world file's `[tuning] lambda` may give.
 pub const LAMBDA_MAX: f64 = 1e40;
 
@@ -1088,7 +1163,7 @@ pub fn tune<const D: usize>(
     let (nav, diffeo, census, proof) = match &base {
         Nav::Sphere(s) => {
             let nav = Nav::Sphere(s.with_tuning(k, form0));
-            let c = census::run(&nav, &final_region, &opts.census);
+            let c = final_census(&nav, &final_region, &opts.census, model_proof.as_ref());
             (nav, None, c, model_proof)
         }
         Nav::Star(_) => {
@@ -1171,7 +1246,8 @@ pub fn tune<const D: usize>(
                             .unwrap_or_else(|| out_of_budget(mp, &star.map))
                     });
                     let nav = Nav::Star(star);
-                    let (c, mc) = certify_with_model(&nav, &final_region, &opts.census);
+                    let (c, mc) =
+                        final_star_census(&nav, &final_region, &opts.census, proof.as_ref());
                     model_census = mc;
                     let ok = match &proof {
                         Some(p) if p.proved() => true,
