@@ -41,7 +41,9 @@ pub trait Scalar:
     + Mul<f64, Output = Self>
     + Div<f64, Output = Self>
 {
-    /// A constant (all derivatives zero).
+    /// A constant (all derivatives zero). `NaN` (a function's value outside its domain) gives
+    /// NaN, or the whole line for intervals, as the value, and derivatives that say nothing:
+    /// the whole line for interval jets ([`Base::NAN_DERIVATIVE`]).
     fn cst(v: f64) -> Self;
     /// The value, dropping the derivatives.
     fn re(self) -> f64;
@@ -203,6 +205,11 @@ pub trait Base:
     const ZERO: Self;
     /// 1.
     const ONE: Self;
+    /// The derivatives of a NaN constant ([`Scalar::cst`]`(NaN)`, the value of a function
+    /// outside its domain): the whole line for an interval, which must enclose anything; 0 for
+    /// `f64`, whose NaN value already marks the jet (callers read derivatives only where the
+    /// value is a number, and a zero slope keeps a sampled descent inert there).
+    const NAN_DERIVATIVE: Self;
     /// The exact number `v`.
     fn from_f64(v: f64) -> Self;
     /// A number that [`Scalar::chain`] or [`Scalar::compose`] computed at the value's
@@ -219,6 +226,9 @@ pub trait Base:
     fn sqrt(self) -> Self;
     /// `x^p`.
     fn powf(self, p: f64) -> Self;
+    /// `x^(p − s)` for the exact real exponent `p − s` (an interval encloses it where binary64
+    /// cannot hold it; `f64` rounds it).
+    fn pow_minus(self, p: f64, s: f64) -> Self;
     /// `x²`.
     fn sqr(self) -> Self;
     /// `1/(1+e^{-x})`.
@@ -230,6 +240,7 @@ pub trait Base:
 impl Base for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    const NAN_DERIVATIVE: Self = 0.0;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v
@@ -257,6 +268,10 @@ impl Base for f64 {
     #[inline]
     fn powf(self, p: f64) -> Self {
         f64::powf(self, p)
+    }
+    #[inline]
+    fn pow_minus(self, p: f64, s: f64) -> Self {
+        f64::powf(self, p - s)
     }
     #[inline]
     fn sqr(self) -> Self {
@@ -296,6 +311,16 @@ impl<const D: usize> Jet1<D> {
 }
 
 impl<const D: usize, B: Base> Jet1<D, B> {
+    /// The value of a function outside its domain (NaN): value and gradient
+    /// [`Base::NAN_DERIVATIVE`]-filled, the value `B::from_f64(NaN)` (the whole line for an
+    /// interval).
+    #[inline]
+    pub fn undefined() -> Self {
+        Jet1 {
+            re: B::from_f64(f64::NAN),
+            grad: [B::NAN_DERIVATIVE; D],
+        }
+    }
     /// The constant `v` (all derivatives zero).
     #[inline]
     pub fn constant(v: B) -> Self {
@@ -379,6 +404,16 @@ impl<const D: usize> Jet2<D> {
 }
 
 impl<const D: usize, B: Base> Jet2<D, B> {
+    /// The value of a function outside its domain (NaN): as [`Jet1::undefined`], with the
+    /// Hessian [`Base::NAN_DERIVATIVE`]-filled too.
+    #[inline]
+    pub fn undefined() -> Self {
+        Jet2 {
+            re: B::from_f64(f64::NAN),
+            grad: [B::NAN_DERIVATIVE; D],
+            hess: [[B::NAN_DERIVATIVE; D]; D],
+        }
+    }
     /// The constant `v` (all derivatives zero).
     #[inline]
     pub fn constant(v: B) -> Self {
@@ -539,6 +574,9 @@ macro_rules! jet_ops {
         impl<const D: usize, B: Base> Scalar for $t<D, B> {
             #[inline]
             fn cst(v: f64) -> Self {
+                if v.is_nan() {
+                    return Self::undefined();
+                }
                 Self::constant(B::from_f64(v))
             }
             #[inline]
@@ -547,6 +585,9 @@ macro_rules! jet_ops {
             }
             #[inline]
             fn square_of(v: f64) -> Self {
+                if v.is_nan() {
+                    return Self::undefined();
+                }
                 Self::constant(B::from_f64(v).sqr())
             }
             #[inline]
@@ -566,10 +607,13 @@ macro_rules! jet_ops {
             }
             #[inline]
             fn powf(self, p: f64) -> Self {
+                // The exponents p − 1, p − 2 and the factor p(p − 1) are exact reals: enclosed,
+                // not rounded, when `B` is an interval (the same numbers as before for `f64`).
                 let f = self.re.powf(p);
-                let d1 = self.re.powf(p - 1.0) * p;
+                let d1 = self.re.pow_minus(p, 1.0) * p;
                 let d2 = if Self::ORDER >= 2 {
-                    self.re.powf(p - 2.0) * (p * (p - 1.0))
+                    let pb = B::from_f64(p);
+                    self.re.pow_minus(p, 2.0) * (pb * (pb - 1.0))
                 } else {
                     B::ZERO
                 };

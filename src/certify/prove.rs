@@ -376,6 +376,23 @@ fn bisect<const D: usize>(x: &Bx<D>) -> [Bx<D>; 2] {
     [a, b]
 }
 
+/// The box `c ± r` for every radius in `r`, its ends rounded outwards: it holds the closed
+/// ball `B̄(c, r)` of the exact reals (a box built as `c − r`, `c + r` rounded to nearest may
+/// miss a sliver of it).
+pub fn ball_box<const D: usize>(c: &[f64; D], r: Interval) -> [Interval; D] {
+    let r = Interval::new(-r.hi, r.hi);
+    std::array::from_fn(|i| Interval::point(c[i]) + r)
+}
+
+/// The [`crate::interval::libm_self_test`]'s failures as proof violations: a proof on a
+/// machine whose libm misses the bound the enclosures assume refuses itself.
+fn libm_violations() -> Vec<String> {
+    crate::interval::libm_self_test()
+        .iter()
+        .map(|f| format!("the libm self-test failed, so no enclosure is trusted: {f}"))
+        .collect()
+}
+
 fn corners<const D: usize>(x: &Bx<D>) -> (Vec<f64>, Vec<f64>) {
     (
         x.iter().map(|v| v.lo).collect(),
@@ -394,9 +411,7 @@ pub fn prove_sphere_world<const D: usize>(
     let t0 = Instant::now();
     let r0 = w.workspace_radius;
     let tiny = opts.min_width * r0;
-    let root: Bx<D> = std::array::from_fn(|i| {
-        Interval::new(w.workspace_center[i] - r0, w.workspace_center[i] + r0)
-    });
+    let root = ball_box(&w.workspace_center, Interval::point(r0));
     let mut frontier = vec![root];
     let mut closed = ClosedBy::default();
     let mut points = Vec::new();
@@ -492,7 +507,7 @@ pub fn prove_sphere_world<const D: usize>(
         .iter()
         .map(|p| if p.index % 2 == 0 { 1 } else { -1 })
         .sum();
-    let mut violations = Vec::new();
+    let mut violations = libm_violations();
     if !dest_free {
         violations.push("the destination is not provably in free space".to_string());
     }
@@ -601,6 +616,12 @@ pub struct MapProof {
     pub collar_boxes: usize,
     /// Wall time, s.
     pub elapsed_s: f64,
+    /// Of which the direction proofs (R), s.
+    #[serde(default)]
+    pub direction_s: f64,
+    /// Of which the collar-disjointness check (D), s.
+    #[serde(default)]
+    pub collar_s: f64,
     /// What could not be proved, one line each (empty when proved).
     pub violations: Vec<String>,
 }
@@ -708,7 +729,9 @@ pub fn prove_compact_map<const D: usize>(
         direction_boxes: 0,
         collar_boxes: 0,
         elapsed_s: 0.0,
-        violations: Vec::new(),
+        direction_s: 0.0,
+        collar_s: 0.0,
+        violations: libm_violations(),
     };
     let name = |j: usize| {
         if j == 0 {
@@ -738,15 +761,17 @@ pub fn prove_compact_map<const D: usize>(
         }
         match ray_bound(imp, rho, e, j == 0, opts, t0) {
             Ok((b, mm, r, n)) => {
-                // det Dh = m^{D−1} ∂g/∂t on the collar.
+                // det Dh = m^{D−1} ∂g/∂t on the collar: a lower bound, rounded down.
                 out.slope_bounds[j] = Some(b);
-                out.det_bound = out.det_bound.min(mm.powi(D as i32 - 1) * b);
+                let det = Interval::point(mm).powf(D as f64 - 1.0) * b;
+                out.det_bound = out.det_bound.min(det.lo);
                 out.direction_boxes += n;
                 ranges[j] = r;
             }
             Err(v) => out.violations.push(format!("{}: {v}", name(j))),
         }
     }
+    out.direction_s = t0.elapsed().as_secs_f64();
     if !out.violations.is_empty() {
         out.elapsed_s = t0.elapsed().as_secs_f64();
         return out;
@@ -767,12 +792,29 @@ pub fn prove_compact_map<const D: usize>(
             ));
         }
     }
-    // The sets {β_j ≤ ε_j} are pairwise disjoint: no box meets two of them.
+    // The sets {β_j ≤ ε_j} are pairwise disjoint: no box meets two of them. The root box holds
+    // the ball of radius max r̂₀ (rounded up) about c₀, so every point outside it (or on its
+    // boundary) has β₀ ≤ 0 ≤ ε₀; an obstacle's set is star-shaped about its centre, so if the
+    // centre is in the root box and the set reached outside, it would cross the root box's
+    // boundary inside a box that meets both it and the workspace's set.
     let c0 = map.boundary(0).0.center();
-    let big = ranges[0].hi * 1.0001;
-    let root: Bx<D> = std::array::from_fn(|i| Interval::new(c0[i] - big, c0[i] + big));
+    let big = Interval::point(ranges[0].hi) * 1.0001;
+    let root = ball_box(&c0, big);
+    let tiny = 1e-9 * big.hi;
+    for j in 1..m {
+        let c = map.boundary(j).0.center();
+        if !(0..D).all(|i| root[i].contains(c[i])) {
+            out.violations.push(format!(
+                "the centre of {} lies outside the workspace's bounding box",
+                name(j)
+            ));
+        }
+    }
+    if !out.violations.is_empty() {
+        out.elapsed_s = t0.elapsed().as_secs_f64();
+        return out;
+    }
     let mut frontier = vec![root];
-    let tiny = 1e-9 * big;
     // The boundaries whose set {β_j ≤ ε_j} the box may meet.
     let near = |x: &Bx<D>| -> Vec<usize> {
         let mut near = Vec::new();
@@ -781,12 +823,11 @@ pub fn prove_compact_map<const D: usize>(
             let t2 =
                 crate::scalar::vec::norm2(&std::array::from_fn::<Interval, D, _>(|i| x[i] - c[i]));
             let w = width(j);
-            // Quick exclusions from r̂'s range: β_j = t²/r̂² − 1 (obstacle), 1 − t²/r̂² (workspace).
-            let clear = if j == 0 {
-                (t2 / ranges[0].sqr()).hi < 1.0 - w
-            } else {
-                (t2 / ranges[j].sqr()).lo > 1.0 + w
-            };
+            // Quick exclusions from r̂'s range: β_j = t²/r̂² − 1 (obstacle), 1 − t²/r̂²
+            // (workspace), enclosed with interval operations.
+            let s2 = t2 / ranges[j].sqr();
+            let beta = if j == 0 { Interval::ONE - s2 } else { s2 - 1.0 };
+            let clear = beta.lo > w;
             if !clear && map_beta(map, j, x).lo <= w {
                 near.push(j);
             }
@@ -829,6 +870,7 @@ pub fn prove_compact_map<const D: usize>(
         frontier = next;
     }
     out.elapsed_s = t0.elapsed().as_secs_f64();
+    out.collar_s = out.elapsed_s - out.direction_s;
     out
 }
 
@@ -1013,6 +1055,36 @@ mod tests {
             let q2 = [q3[0], q3[1]];
             prop_assert!(sound(&w2, &x2, &q2).is_ok(), "{:?}", sound(&w2, &x2, &q2));
         }
+    }
+
+    proptest! {
+        /// The root box `c ± r` holds the exact reals `c − r` and `c + r` (checked without
+        /// rounding: the error-free sum gives the exact `c ∓ r` as `s + err`, and `lo − s` is
+        /// exact for neighbouring numbers), at any magnitude; the old round-to-nearest box
+        /// missed one of them about half the time.
+        #[test]
+        fn root_boxes_hold_the_exact_ball(
+            c in proptest::array::uniform3(prop_oneof![-1e6f64..1e6, -1.0f64..1.0]),
+            r in prop_oneof![1e-3f64..10.0, 1.0f64..1e7],
+        ) {
+            let two_sum = |a: f64, b: f64| {
+                let s = a + b;
+                let bb = s - a;
+                (s, (a - (s - bb)) + (b - bb))
+            };
+            let b = ball_box(&c, Interval::point(r));
+            for i in 0..3 {
+                let (s, e) = two_sum(c[i], -r);
+                prop_assert!(b[i].lo - s <= e, "{} − {r}: {:?}", c[i], b[i]);
+                let (s, e) = two_sum(c[i], r);
+                prop_assert!(b[i].hi - s >= e, "{} + {r}: {:?}", c[i], b[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn the_libm_self_test_passes_here_so_proofs_do_not_refuse_themselves() {
+        assert!(libm_violations().is_empty(), "{:?}", libm_violations());
     }
 
     /// A 3-D world: the saddles behind the two balls have index 2 (read from the 3 × 3

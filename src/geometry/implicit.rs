@@ -2,7 +2,7 @@
 //! [`crate::geometry`]).
 
 use crate::interval::Interval;
-use crate::scalar::{Scalar, vec};
+use crate::scalar::{Jet1, Scalar, vec};
 
 /// A smooth positive function on unit directions, `r̂(u) = Σ_α c_α u^α`, summed over the
 /// monomials `u^α = u_0^{α_0} ⋯ u_{D-1}^{α_{D-1}}` of total degree `L − 1` and `L`.
@@ -142,6 +142,26 @@ impl<const D: usize> RadialFn<D> {
             sum = sum + m * c;
         }
         sum
+    }
+}
+
+impl<const D: usize> RadialFn<D> {
+    /// The polynomial `r̂` enclosed over the box `u` (of `R^D`: the polynomial is defined off
+    /// the unit sphere too, so a box of directions stands for itself). The direct evaluation
+    /// monomial by monomial, intersected with the mean-value form
+    /// `r̂(m) + ∇r̂(U)·(U − m)` about the box's midpoint `m` (for `v ∈ U`,
+    /// `r̂(v) = r̂(m) + ∇r̂(ξ)·(v − m)` with `ξ` on the segment, inside the convex box): its
+    /// overestimate shrinks like the square of the box's width, where the direct one only
+    /// shrinks like the width and is large when the coefficients cancel.
+    pub fn enclose(&self, u: &[Interval; D]) -> Interval {
+        let j = self.eval_reference(&Jet1::<D, Interval>::seeded_point(u));
+        let m: [f64; D] = std::array::from_fn(|i| u[i].mid());
+        let mut mean_value = self.eval_reference(&m.map(Interval::point));
+        for i in 0..D {
+            mean_value = mean_value + j.grad[i] * (u[i] - m[i]);
+        }
+        // Both hold the range; an empty intersection cannot happen in exact arithmetic.
+        j.re.intersect(mean_value).unwrap_or(j.re)
     }
 }
 
@@ -389,12 +409,14 @@ impl<const D: usize> Implicit<D> {
                     }
                     sum = sum + x.powf(*p as f64);
                 }
-                n2.sqrt() * sum.powf(-1.0 / *p as f64)
+                // The exponent −1/p enclosed (binary64 cannot hold 1/12).
+                let e = -(Interval::ONE / Interval::point(*p as f64));
+                n2.sqrt() * sum.pow(e)
             }
             Implicit::Trig { cos, sin, .. } => {
                 // Mean-value form in the polar angle: r̂(Θ) ⊂ r̂(θ_m) + r̂′(Θ)(Θ − θ_m), with
                 // Θ the angles of the box (spanned by its corners when it misses the origin).
-                let Some(theta) = angle_range(d[0], d[1]) else {
+                let Some(theta) = Interval::polar_angle(d[0], d[1]) else {
                     return Interval::ENTIRE;
                 };
                 let series = |t: Interval, derivative: bool| {
@@ -422,7 +444,7 @@ impl<const D: usize> Implicit<D> {
             Implicit::Radial { radial, .. } => {
                 let inv = n2.sqrt().recip();
                 let u: [Interval; D] = std::array::from_fn(|i| d[i] * inv);
-                radial.eval_reference(&u)
+                radial.enclose(&u)
             }
         }
     }
@@ -452,33 +474,6 @@ impl<const D: usize> Implicit<D> {
             Implicit::Radial { radial, .. } => radial.eval(u),
         }
     }
-}
-
-/// The polar angles of the offsets in the box `x × y`, as an interval (in `(−π, 3π/2]`,
-/// contiguous); `None` when the box holds the origin.
-fn angle_range(x: Interval, y: Interval) -> Option<Interval> {
-    if x.contains(0.0) && y.contains(0.0) {
-        return None;
-    }
-    let corners = [(x.lo, y.lo), (x.lo, y.hi), (x.hi, y.lo), (x.hi, y.hi)];
-    // A box crossing the negative x-axis: measure angles in [0, 2π) so the range is contiguous.
-    let wrap = x.hi < 0.0 && y.lo < 0.0 && y.hi >= 0.0;
-    let angle = |(a, b): (f64, f64)| {
-        let t = b.atan2(a);
-        if wrap && t < 0.0 {
-            t + std::f64::consts::TAU
-        } else {
-            t
-        }
-    };
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for c in corners {
-        let t = angle(c);
-        lo = lo.min(t);
-        hi = hi.max(t);
-    }
-    // atan2's error (libm) and the TAU shift: widen by a few ulps of π.
-    Some(Interval::new(lo - 4e-15, hi + 4e-15))
 }
 
 /// `r̂(θ(d))` for the planar offset `d` (only `d[0]`, `d[1]` are read), with derivatives:
@@ -531,6 +526,74 @@ fn trig_radius<T: Scalar, const D: usize>(d: &[T; D], cos: &[f64], sin: &[f64]) 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// `RadialFn::enclose` (direct evaluation ∩ mean-value form) holds the polynomial's
+        /// value at random points of random boxes, for random degrees and coefficients (large
+        /// ones included, whose cancellations the direct evaluation overestimates), and so does
+        /// `radius_enclosure` along random directions of a direction box; the mean-value form is
+        /// never wider than the direct one's hull for small boxes.
+        #[test]
+        fn radial_enclosures_hold_the_point_values(
+            degree in 1usize..9,
+            seed in proptest::collection::vec(-1.0f64..1.0, 81),
+            scale in prop_oneof![0.1f64..1.0, 1.0f64..300.0],
+            c in proptest::array::uniform3(-1.2f64..1.2),
+            half in prop_oneof![1e-9f64..1e-4, 1e-4f64..0.6],
+            t in proptest::collection::vec(0.0f64..=1.0, 12),
+        ) {
+            let n = RadialFn::<3>::basis(degree).len();
+            let coeffs: Vec<f64> = (0..n).map(|i| seed[i % seed.len()] * scale).collect();
+            let radial = RadialFn::<3>::new(degree, coeffs);
+            let u: [Interval; 3] = std::array::from_fn(|i| Interval::new(c[i] - half, c[i] + half));
+            let r = radial.enclose(&u);
+            let direct = radial.eval_reference(&u);
+            prop_assert!(r.lo >= direct.lo && r.hi <= direct.hi);
+            for k in 0..4 {
+                let v: [f64; 3] = std::array::from_fn(|i| u[i].lo + (u[i].hi - u[i].lo) * t[3 * k + i]);
+                let pv = radial.eval(&v);
+                // The point value is rounded too: allow its own rounding error.
+                let tol = 1e-13 * (1.0 + radial.coeffs.iter().map(|x| x.abs()).sum::<f64>());
+                prop_assert!(r.lo - tol <= pv && pv <= r.hi + tol, "{r:?} misses {pv} at {v:?}");
+            }
+            let imp = Implicit::Radial { center: [0.3, -0.2, 0.1], radial };
+            let rr = imp.radius_enclosure(&u);
+            let nv = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            if !u.iter().all(|x| x.contains(0.0)) && nv > 1e-3 {
+                let dir: [f64; 3] = std::array::from_fn(|i| c[i] / nv);
+                let pv = imp.radius(&dir);
+                let tol = 1e-13 * (1.0 + scale * 81.0);
+                prop_assert!(rr.lo - tol <= pv && pv <= rr.hi + tol, "{rr:?} misses {pv}");
+            }
+        }
+
+        /// A 3-D superquadric's `r̂` (exponent −1/p enclosed, p = 12 as for rooms) along random
+        /// directions of random direction boxes.
+        #[test]
+        fn superquadric_radius_enclosure_holds_the_point_values(
+            c in proptest::array::uniform3(-1.0f64..1.0),
+            half in 1e-6f64..0.3,
+            semi in proptest::array::uniform3(0.2f64..3.0),
+            p in prop_oneof![Just(2u32), Just(4), Just(6), Just(12)],
+            t in proptest::array::uniform3(0.0f64..=1.0),
+        ) {
+            let imp = Implicit::Superquadric {
+                center: [0.0; 3],
+                axes: [[0.6, 0.8, 0.0], [-0.8, 0.6, 0.0], [0.0, 0.0, 1.0]],
+                semi,
+                p,
+            };
+            let u: [Interval; 3] = std::array::from_fn(|i| Interval::new(c[i] - half, c[i] + half));
+            let v: [f64; 3] = std::array::from_fn(|i| u[i].lo + (u[i].hi - u[i].lo) * t[i]);
+            let nv = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            prop_assume!(nv > 1e-3);
+            let dir = v.map(|x| x / nv);
+            let r = imp.radius_enclosure(&u);
+            let pv = imp.radius(&dir);
+            prop_assert!(r.lo - 1e-14 * pv <= pv && pv <= r.hi + 1e-14 * pv, "{r:?} misses {pv}");
+        }
+    }
 
     #[test]
     fn basis_sizes_match_fourier_and_harmonics() {
