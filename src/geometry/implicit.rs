@@ -2,7 +2,7 @@
 //! [`crate::geometry`]).
 
 use crate::interval::Interval;
-use crate::scalar::{Jet1, Scalar, vec};
+use crate::scalar::{Scalar, vec};
 
 /// A smooth positive function on unit directions, `r̂(u) = Σ_α c_α u^α`, summed over the
 /// monomials `u^α = u_0^{α_0} ⋯ u_{D-1}^{α_{D-1}}` of total degree `L − 1` and `L`.
@@ -145,23 +145,278 @@ impl<const D: usize> RadialFn<D> {
     }
 }
 
+/// Exact ranges of the powers `x^0 … x^n` of one interval variable, each enclosed with outward
+/// rounding: odd powers are increasing, even ones are functions of `|x|`, so each range is
+/// spanned by powers of the ends (thin chains of products).
+fn power_ranges(x: Interval, n: usize, out: &mut [Interval]) {
+    let (mut a, mut b) = (Interval::ONE, Interval::ONE);
+    let (pa, pb) = (Interval::point(x.lo), Interval::point(x.hi));
+    let straddles = x.lo < 0.0 && x.hi > 0.0;
+    out[0] = Interval::ONE;
+    for k in 1..=n {
+        a = a * pa;
+        b = b * pb;
+        out[k] = if k % 2 == 1 {
+            Interval::new(a.lo, b.hi)
+        } else if straddles {
+            Interval::new(0.0, a.hi.max(b.hi))
+        } else {
+            a.hull(b)
+        };
+    }
+}
+
+/// `k·x` for an exact `k > 0`, rounded outwards (cheaper than the general product).
+#[inline]
+fn times(x: Interval, k: f64) -> Interval {
+    Interval::new((x.lo * k).next_down(), (x.hi * k).next_up())
+}
+
+/// A value, gradient and Hessian, enclosed.
+type Derivs<const D: usize> = (Interval, [Interval; D], [[Interval; D]; D]);
+
 impl<const D: usize> RadialFn<D> {
-    /// The polynomial `r̂` enclosed over the box `u` (of `R^D`: the polynomial is defined off
-    /// the unit sphere too, so a box of directions stands for itself). The direct evaluation
-    /// monomial by monomial, intersected with the mean-value form
-    /// `r̂(m) + ∇r̂(U)·(U − m)` about the box's midpoint `m` (for `v ∈ U`,
-    /// `r̂(v) = r̂(m) + ∇r̂(ξ)·(v − m)` with `ξ` on the segment, inside the convex box): its
-    /// overestimate shrinks like the square of the box's width, where the direct one only
-    /// shrinks like the width and is large when the coefficients cancel.
-    pub fn enclose(&self, u: &[Interval; D]) -> Interval {
-        let j = self.eval_reference(&Jet1::<D, Interval>::seeded_point(u));
-        let m: [f64; D] = std::array::from_fn(|i| u[i].mid());
-        let mut mean_value = self.eval_reference(&m.map(Interval::point));
-        for i in 0..D {
-            mean_value = mean_value + j.grad[i] * (u[i] - m[i]);
+    /// The value, gradient and (when `hessian`; else zero) Hessian of the polynomial `r̂`,
+    /// each enclosed over the box `u` of `R^D`. Every monomial's range is exact up to rounding
+    /// (a product of ranges of powers of independent variables); the overestimate is only the
+    /// sum's, which ignores cancellation between monomials.
+    fn derivs(&self, u: &[Interval; D], hessian: bool) -> Derivs<D> {
+        if D == 3 {
+            let (v, g, h) = self.derivs3(&std::array::from_fn(|i| u[i]), hessian);
+            return (
+                v,
+                std::array::from_fn(|i| g[i]),
+                std::array::from_fn(|i| std::array::from_fn(|k| h[i][k])),
+            );
         }
-        // Both hold the range; an empty intersection cannot happen in exact arithmetic.
-        j.re.intersect(mean_value).unwrap_or(j.re)
+        self.derivs_generic(u, hessian)
+    }
+
+    /// [`RadialFn::derivs`] for any `D`, monomial by monomial.
+    fn derivs_generic(&self, u: &[Interval; D], hessian: bool) -> Derivs<D> {
+        let l = self.degree;
+        let mut pw = [[Interval::ZERO; 34]; D];
+        for i in 0..D {
+            power_ranges(u[i], l, &mut pw[i]);
+        }
+        // The product of the powers of every variable but those in `skip`.
+        let rest = |e: &[usize; D], skip: &[usize]| -> Interval {
+            let mut r = Interval::ONE;
+            for (j, &ej) in e.iter().enumerate() {
+                if !skip.contains(&j) && ej > 0 {
+                    r = r * pw[j][ej];
+                }
+            }
+            r
+        };
+        let mut val = Interval::ZERO;
+        let mut g = [Interval::ZERO; D];
+        let mut h = [[Interval::ZERO; D]; D];
+        for (a, &c) in self.exponents.iter().zip(&self.coeffs) {
+            let e: [usize; D] = std::array::from_fn(|i| a[i] as usize);
+            let c = Interval::point(c);
+            val = val + c * rest(&e, &[]);
+            for i in 0..D {
+                if e[i] == 0 {
+                    continue;
+                }
+                let ci = c * e[i] as f64;
+                g[i] = g[i] + ci * pw[i][e[i] - 1] * rest(&e, &[i]);
+                if !hessian {
+                    continue;
+                }
+                if e[i] >= 2 {
+                    let cii = ci * (e[i] - 1) as f64;
+                    h[i][i] = h[i][i] + cii * pw[i][e[i] - 2] * rest(&e, &[i]);
+                }
+                for k in i + 1..D {
+                    if e[k] > 0 {
+                        let cik = ci * e[k] as f64;
+                        h[i][k] =
+                            h[i][k] + cik * pw[i][e[i] - 1] * pw[k][e[k] - 1] * rest(&e, &[i, k]);
+                    }
+                }
+            }
+        }
+        for i in 0..D {
+            for k in 0..i {
+                h[i][k] = h[k][i];
+            }
+        }
+        (val, g, h)
+    }
+
+    /// [`RadialFn::derivs`] in 3-D, nested by variable (`Σ_a u₀^a Σ_b u₁^b Σ_c c_abc u₂^c`, and
+    /// likewise for each derivative): by subdistributivity `x(y + z) ⊆ xy + xz` no wider than
+    /// the monomial sums, and several times cheaper (each coefficient is touched once, the
+    /// partial sums shared by the derivatives).
+    fn derivs3(&self, u: &[Interval; 3], hessian: bool) -> Derivs<3> {
+        let l = self.degree;
+        let mut pw = [[Interval::ZERO; 34]; 3];
+        for i in 0..3 {
+            power_ranges(u[i], l, &mut pw[i]);
+        }
+        let z = Interval::ZERO;
+        // t[a][b][r] = Σ_c c_abc ∂^r(u₂^c) for r = 0, 1, 2.
+        let mut t = [[[z; 3]; 33]; 33];
+        for (e, &c) in self.exponents.iter().zip(&self.coeffs) {
+            let (a, b, k) = (e[0] as usize, e[1] as usize, e[2] as usize);
+            let c = Interval::point(c);
+            let cell = &mut t[a][b];
+            cell[0] = cell[0] + c * pw[2][k];
+            if k >= 1 {
+                cell[1] = cell[1] + times(c * pw[2][k - 1], k as f64);
+            }
+            if hessian && k >= 2 {
+                cell[2] = cell[2] + times(c * pw[2][k - 2], (k * (k - 1)) as f64);
+            }
+        }
+        // r[a][q] = Σ_b (u₁^b, b u₁^{b−1}, b(b−1) u₁^{b−2}) × t[a][b][·]: the six partial sums
+        // q = (0: t₀), (1: ∂₁ t₀), (2: t₁), (3: ∂₁₁ t₀), (4: t₂), (5: ∂₁ t₁).
+        let mut val = z;
+        let mut g = [z; 3];
+        let mut h = [[z; 3]; 3];
+        for a in 0..=l {
+            let mut r = [z; 6];
+            for b in 0..=l - a {
+                let cell = t[a][b];
+                r[0] = r[0] + pw[1][b] * cell[0];
+                r[2] = r[2] + pw[1][b] * cell[1];
+                if b >= 1 {
+                    let d1 = times(pw[1][b - 1], b as f64);
+                    r[1] = r[1] + d1 * cell[0];
+                    if hessian {
+                        r[5] = r[5] + d1 * cell[1];
+                    }
+                }
+                if hessian {
+                    r[4] = r[4] + pw[1][b] * cell[2];
+                    if b >= 2 {
+                        r[3] = r[3] + times(pw[1][b - 2], (b * (b - 1)) as f64) * cell[0];
+                    }
+                }
+            }
+            let p0 = pw[0][a];
+            val = val + p0 * r[0];
+            g[1] = g[1] + p0 * r[1];
+            g[2] = g[2] + p0 * r[2];
+            if a >= 1 {
+                let d1 = times(pw[0][a - 1], a as f64);
+                g[0] = g[0] + d1 * r[0];
+                if hessian {
+                    h[0][1] = h[0][1] + d1 * r[1];
+                    h[0][2] = h[0][2] + d1 * r[2];
+                }
+            }
+            if hessian {
+                h[1][1] = h[1][1] + p0 * r[3];
+                h[2][2] = h[2][2] + p0 * r[4];
+                h[1][2] = h[1][2] + p0 * r[5];
+                if a >= 2 {
+                    h[0][0] = h[0][0] + times(pw[0][a - 2], (a * (a - 1)) as f64) * r[0];
+                }
+            }
+        }
+        h[1][0] = h[0][1];
+        h[2][0] = h[0][2];
+        h[2][1] = h[1][2];
+        (val, g, h)
+    }
+
+    /// `r̂` enclosed over the directions `d/‖d‖` of the offsets `d` in the box `d` (the whole
+    /// line when the box holds 0): the direct evaluation over the box of directions
+    /// `U = d/‖d‖` (in interval arithmetic), intersected with a second-order Taylor form of
+    /// the direction's radius `G(d) = r̂(d/‖d‖)` about the box's midpoint `m`,
+    /// `G(d) ∈ G(m) + ∇G(m)·(d − m) + ½ (d − m)ᵀ ∇²G(X)(d − m)` (Taylor's theorem with the
+    /// Lagrange remainder on the segment from `m` to `d`, inside the convex box `X`, where `G`
+    /// is smooth: `0 ∉ X`).
+    ///
+    /// `G` is constant along rays, so the Taylor form sees only the variation of `r̂` over the
+    /// directions. A polynomial evaluated over a box `U` of `R^D` also sees its variation off
+    /// the unit sphere, twenty to thirty times larger for a fit of degree 12: on the bundled
+    /// `spatial` world, boxes 0.01 wide give `r̂` over `U` to ±0.2 at best (the exact range),
+    /// the Taylor form to ±0.007 (the directions' true range ±0.003).
+    ///
+    /// With `u = d/n`, `n = ‖d‖`: `∂u_a/∂d_i = (δ_ai − u_a u_i)/n`,
+    /// `∂²u_a/∂d_i∂d_j = (3u_a u_i u_j − δ_ai u_j − δ_aj u_i − δ_ij u_a)/n²`, and
+    /// `∇²G = Jᵀ ∇²r̂(u) J + Σ_a ∂_a r̂(u) ∇²u_a`, each factor enclosed over `X`.
+    pub fn enclose_directions(&self, x: &[Interval; D]) -> Interval {
+        match self.direction_forms(x) {
+            // Both hold the range; an empty intersection cannot happen in exact arithmetic.
+            Some((direct, taylor)) => direct.intersect(taylor).unwrap_or(direct),
+            None => Interval::ENTIRE,
+        }
+    }
+
+    /// The two enclosures [`RadialFn::enclose_directions`] intersects, `(direct, Taylor)`;
+    /// `None` when the box holds 0.
+    fn direction_forms(&self, x: &[Interval; D]) -> Option<(Interval, Interval)> {
+        let n2 = vec::norm2(x);
+        // (Degrees above 32 are not fitted; the power tables stop there.)
+        if !(n2.lo > 0.0) || self.degree > 32 {
+            return None;
+        }
+        let n = n2.sqrt();
+        let inv = n.recip();
+        let u: [Interval; D] = std::array::from_fn(|i| x[i] * inv);
+        let (direct, gp, hp) = self.derivs(&u, true);
+        // At the midpoint: G(m) and ∇G(m) = (∇r̂ − u (u·∇r̂))/‖m‖, u = m/‖m‖ (thin intervals).
+        let m: [f64; D] = std::array::from_fn(|i| x[i].mid());
+        let mi = m.map(Interval::point);
+        let nm = vec::norm2(&mi).sqrt();
+        let um: [Interval; D] = std::array::from_fn(|i| mi[i] / nm);
+        let (gm, dm, _) = self.derivs(&um, false);
+        let mut radial = Interval::ZERO;
+        for a in 0..D {
+            radial = radial + um[a] * dm[a];
+        }
+        let hx: [Interval; D] = std::array::from_fn(|i| x[i] - m[i]);
+        let mut taylor = gm;
+        for i in 0..D {
+            taylor = taylor + (dm[i] - um[i] * radial) / nm * hx[i];
+        }
+        // ∇²G over X.
+        let n2i = inv.sqr();
+        let jac = |a: usize, i: usize| -> Interval {
+            let d = if a == i {
+                Interval::ONE
+            } else {
+                Interval::ZERO
+            };
+            (d - u[a] * u[i]) * inv
+        };
+        let j: [[Interval; D]; D] = std::array::from_fn(|a| std::array::from_fn(|i| jac(a, i)));
+        let mut quad = Interval::ZERO;
+        for i in 0..D {
+            for k in i..D {
+                let mut hik = Interval::ZERO;
+                for a in 0..D {
+                    for b in 0..D {
+                        hik = hik + hp[a][b] * j[a][i] * j[b][k];
+                    }
+                    // ∂²u_a/∂d_i∂d_k
+                    let mut s = u[a] * u[i] * u[k] * 3.0;
+                    if a == i {
+                        s = s - u[k];
+                    }
+                    if a == k {
+                        s = s - u[i];
+                    }
+                    if i == k {
+                        s = s - u[a];
+                    }
+                    hik = hik + gp[a] * s * n2i;
+                }
+                let hh = if i == k {
+                    hx[i].sqr()
+                } else {
+                    hx[i] * hx[k] * 2.0
+                };
+                quad = quad + hik * hh;
+            }
+        }
+        taylor = taylor + quad * 0.5;
+        Some((direct, taylor))
     }
 }
 
@@ -441,11 +696,7 @@ impl<const D: usize> Implicit<D> {
                 let mean_value = series(m, false) + series(theta, true) * (theta - m);
                 direct.intersect(mean_value).unwrap_or(direct)
             }
-            Implicit::Radial { radial, .. } => {
-                let inv = n2.sqrt().recip();
-                let u: [Interval; D] = std::array::from_fn(|i| d[i] * inv);
-                radial.enclose(&u)
-            }
+            Implicit::Radial { radial, .. } => radial.enclose_directions(d),
         }
     }
 
@@ -529,42 +780,115 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
-        /// `RadialFn::enclose` (direct evaluation ∩ mean-value form) holds the polynomial's
-        /// value at random points of random boxes, for random degrees and coefficients (large
-        /// ones included, whose cancellations the direct evaluation overestimates), and so does
-        /// `radius_enclosure` along random directions of a direction box; the mean-value form is
-        /// never wider than the direct one's hull for small boxes.
+        /// `RadialFn::enclose_directions` (direct evaluation ∩ second-order Taylor form in the
+        /// offsets) holds `r̂` along the directions of random points of random boxes (small
+        /// and large, near the unit sphere or far from it), for random degrees and
+        /// coefficients (large ones included, whose cancellations the direct evaluation
+        /// overestimates); `radius_enclosure` of a fitted 3-D shape is the same enclosure.
         #[test]
         fn radial_enclosures_hold_the_point_values(
-            degree in 1usize..9,
-            seed in proptest::collection::vec(-1.0f64..1.0, 81),
+            degree in 1usize..13,
+            seed in proptest::collection::vec(-1.0f64..1.0, 97),
             scale in prop_oneof![0.1f64..1.0, 1.0f64..300.0],
-            c in proptest::array::uniform3(-1.2f64..1.2),
-            half in prop_oneof![1e-9f64..1e-4, 1e-4f64..0.6],
+            c in proptest::array::uniform3(-3.0f64..3.0),
+            half in prop_oneof![1e-9f64..1e-4, 1e-4f64..0.05, 0.05f64..0.8],
             t in proptest::collection::vec(0.0f64..=1.0, 12),
         ) {
             let n = RadialFn::<3>::basis(degree).len();
-            let coeffs: Vec<f64> = (0..n).map(|i| seed[i % seed.len()] * scale).collect();
+            let coeffs: Vec<f64> = (0..n).map(|i| seed[i % seed.len()] * scale + 0.5).collect();
             let radial = RadialFn::<3>::new(degree, coeffs);
-            let u: [Interval; 3] = std::array::from_fn(|i| Interval::new(c[i] - half, c[i] + half));
-            let r = radial.enclose(&u);
-            let direct = radial.eval_reference(&u);
-            prop_assert!(r.lo >= direct.lo && r.hi <= direct.hi);
+            let x: [Interval; 3] = std::array::from_fn(|i| Interval::new(c[i] - half, c[i] + half));
+            let r = radial.enclose_directions(&x);
+            if x.iter().all(|v| v.contains(0.0)) {
+                prop_assert_eq!(r, Interval::ENTIRE);
+                return Ok(());
+            }
+            // The point value is rounded too: allow its own rounding error.
+            let tol = 1e-13 * (1.0 + radial.coeffs.iter().map(|x| x.abs()).sum::<f64>());
             for k in 0..4 {
-                let v: [f64; 3] = std::array::from_fn(|i| u[i].lo + (u[i].hi - u[i].lo) * t[3 * k + i]);
-                let pv = radial.eval(&v);
-                // The point value is rounded too: allow its own rounding error.
-                let tol = 1e-13 * (1.0 + radial.coeffs.iter().map(|x| x.abs()).sum::<f64>());
+                let v: [f64; 3] = std::array::from_fn(|i| x[i].lo + (x[i].hi - x[i].lo) * t[3 * k + i]);
+                let nv = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                if !(nv > 0.0) {
+                    continue;
+                }
+                let pv = radial.eval(&v.map(|a| a / nv));
                 prop_assert!(r.lo - tol <= pv && pv <= r.hi + tol, "{r:?} misses {pv} at {v:?}");
             }
+            // Each of the two forms holds the values on its own (the intersection cannot hide
+            // a wrong one), and the 3-D nested derivatives hold the point jets.
+            let (direct, taylor) = radial.direction_forms(&x).unwrap();
+            let u0: [Interval; 3] = std::array::from_fn(|i| Interval::new(c[i] - half, c[i] + half));
+            let (v3, g3, h3) = radial.derivs(&u0, true);
+            for k in 0..4 {
+                let v: [f64; 3] = std::array::from_fn(|i| x[i].lo + (x[i].hi - x[i].lo) * t[3 * k + i]);
+                let nv = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                if nv > 0.0 {
+                    let pv = radial.eval(&v.map(|a| a / nv));
+                    prop_assert!(direct.lo - tol <= pv && pv <= direct.hi + tol, "direct {direct:?} misses {pv}");
+                    prop_assert!(taylor.lo - tol <= pv && pv <= taylor.hi + tol, "Taylor {taylor:?} misses {pv}");
+                }
+                let j = radial.eval(&crate::scalar::Jet2::<3>::point(&v));
+                let tol2 = tol * 1e3;
+                prop_assert!(v3.lo - tol <= j.re && j.re <= v3.hi + tol);
+                for a in 0..3 {
+                    prop_assert!(g3[a].lo - tol2 <= j.grad[a] && j.grad[a] <= g3[a].hi + tol2, "grad {a}");
+                    for b in 0..3 {
+                        prop_assert!(h3[a][b].lo - tol2 <= j.hess[a][b] && j.hess[a][b] <= h3[a][b].hi + tol2, "hess {a}{b}");
+                    }
+                }
+            }
+            // The generic derivatives (any D) agree with the nested 3-D ones: both hold the
+            // point values, so they overlap.
+            // At the corners the linear part of the Taylor form is at its extremes and only a
+            // correct remainder holds the value.
+            for corner in 0..8 {
+                let v: [f64; 3] = std::array::from_fn(|i| if corner >> i & 1 == 1 { x[i].hi } else { x[i].lo });
+                let nv = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                let pv = radial.eval(&v.map(|a| a / nv));
+                prop_assert!(taylor.lo - tol <= pv && pv <= taylor.hi + tol, "Taylor {taylor:?} misses {pv} at corner {v:?}");
+            }
+            let (vg, gg, hg) = radial.derivs_generic(&u0, true);
+            prop_assert!(vg.intersect(v3).is_some());
+            for a in 0..3 {
+                prop_assert!(gg[a].intersect(g3[a]).is_some());
+                for b in 0..3 {
+                    prop_assert!(hg[a][b].intersect(h3[a][b]).is_some());
+                }
+            }
             let imp = Implicit::Radial { center: [0.3, -0.2, 0.1], radial };
-            let rr = imp.radius_enclosure(&u);
-            let nv = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-            if !u.iter().all(|x| x.contains(0.0)) && nv > 1e-3 {
-                let dir: [f64; 3] = std::array::from_fn(|i| c[i] / nv);
-                let pv = imp.radius(&dir);
-                let tol = 1e-13 * (1.0 + scale * 81.0);
-                prop_assert!(rr.lo - tol <= pv && pv <= rr.hi + tol, "{rr:?} misses {pv}");
+            prop_assert_eq!(imp.radius_enclosure(&x), r);
+        }
+
+        /// The same in the plane, through the generic (any `D`) derivatives.
+        #[test]
+        fn planar_radial_enclosures_hold_the_point_values(
+            degree in 1usize..16,
+            seed in proptest::collection::vec(-1.0f64..1.0, 33),
+            c in proptest::array::uniform2(-3.0f64..3.0),
+            half in prop_oneof![1e-6f64..0.05, 0.05f64..0.8],
+            t in proptest::collection::vec(0.0f64..=1.0, 8),
+        ) {
+            let n = RadialFn::<2>::basis(degree).len();
+            let coeffs: Vec<f64> = (0..n).map(|i| seed[i % seed.len()] * 3.0 + 0.5).collect();
+            let radial = RadialFn::<2>::new(degree, coeffs);
+            let x: [Interval; 2] = std::array::from_fn(|i| Interval::new(c[i] - half, c[i] + half));
+            let Some((direct, taylor)) = radial.direction_forms(&x) else {
+                prop_assert!(x.iter().all(|v| v.contains(0.0)) || vec::norm2(&x).lo <= 0.0);
+                return Ok(());
+            };
+            let tol = 1e-13 * (1.0 + radial.coeffs.iter().map(|x| x.abs()).sum::<f64>());
+            for k in 0..4 {
+                let v: [f64; 2] = std::array::from_fn(|i| x[i].lo + (x[i].hi - x[i].lo) * t[2 * k + i]);
+                let nv = v[0].hypot(v[1]);
+                let pv = radial.eval(&v.map(|a| a / nv));
+                prop_assert!(direct.lo - tol <= pv && pv <= direct.hi + tol);
+                prop_assert!(taylor.lo - tol <= pv && pv <= taylor.hi + tol, "{taylor:?} misses {pv}");
+            }
+            for corner in 0..4 {
+                let v: [f64; 2] = std::array::from_fn(|i| if corner >> i & 1 == 1 { x[i].hi } else { x[i].lo });
+                let nv = v[0].hypot(v[1]);
+                let pv = radial.eval(&v.map(|a| a / nv));
+                prop_assert!(taylor.lo - tol <= pv && pv <= taylor.hi + tol, "{taylor:?} misses {pv} at {v:?}");
             }
         }
 
