@@ -1032,12 +1032,17 @@ mod tests {
         assert!(s.lo < 0.1 + 0.2 && s.hi > 0.1 + 0.2);
     }
 
-    /// The first binary64 number below and above the extremum of `f` near `approx`, where
-    /// `slope` (f's derivative, through libm) changes sign: `(a, b)` with the extremum in
-    /// `(a, b]`. `None` if no sign change is found within a few thousand ulps.
-    fn straddle(approx: f64, slope: fn(f64) -> f64, rising: bool) -> Option<(f64, f64)> {
+    /// An extremum of cos or sin: its position `c` modulo 2π, the function, its derivative
+    /// (through libm), its value, and whether it is a maximum.
+    type Extremum = (f64, fn(Interval) -> Interval, fn(f64) -> f64, f64, bool);
+
+    /// The binary64 numbers just below and above the extremum near `approx`, where `slope`
+    /// changes sign (from positive before a maximum, negative before a minimum): `(a, b)`
+    /// with the extremum in `(a, b]`. `None` if no sign change is found within a few thousand
+    /// ulps.
+    fn straddle(approx: f64, slope: fn(f64) -> f64, maximum: bool) -> Option<(f64, f64)> {
         let before = |x: f64| {
-            if rising {
+            if maximum {
                 slope(x) > 0.0
             } else {
                 slope(x) < 0.0
@@ -1091,17 +1096,14 @@ mod tests {
         ) {
             use std::f64::consts::{FRAC_PI_2, PI, TAU};
             let k = k.floor();
-            // (centre, function, derivative, value, rising derivative before it)
-            let (c, f, d, v, rising): (f64, fn(Interval) -> Interval, fn(f64) -> f64, f64, bool) =
-                match which {
+            let (c, f, d, v, maximum): Extremum = match which {
                     0 => (0.0, Interval::cos, |x| -x.sin(), 1.0, true),
                     1 => (PI, Interval::cos, |x| -x.sin(), -1.0, false),
                     2 => (FRAC_PI_2, Interval::sin, f64::cos, 1.0, true),
                     _ => (FRAC_PI_2 + PI, Interval::sin, f64::cos, -1.0, false),
                 };
             let approx = c + TAU * k;
-            // The derivative is positive before a maximum, negative before a minimum.
-            let (a, b) = straddle(approx, d, rising).expect("no sign change near the extremum");
+            let (a, b) = straddle(approx, d, maximum).expect("no sign change near the extremum");
             // (a + w may round back to a: the interval must reach b.)
             let (l, r) = (Interval::new(a, (a + w).max(b)), Interval::new((b - w).min(a), b));
             prop_assert!(f(l).contains(v), "{l:?} misses {v}: {:?}", f(l));
