@@ -311,9 +311,9 @@ impl<const D: usize> Jet1<D> {
 }
 
 impl<const D: usize, B: Base> Jet1<D, B> {
-    /// The value of a function outside its domain (NaN): value and gradient
-    /// [`Base::NAN_DERIVATIVE`]-filled, the value `B::from_f64(NaN)` (the whole line for an
-    /// interval).
+    /// The value of a function outside its domain ([`Scalar::cst`]`(NaN)`): the value
+    /// `B::from_f64(NaN)` (NaN, or the whole line for an interval) and every derivative
+    /// [`Base::NAN_DERIVATIVE`].
     #[inline]
     pub fn undefined() -> Self {
         Jet1 {
