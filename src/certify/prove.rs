@@ -608,7 +608,7 @@ pub struct MapProof {
     /// `∂g/∂t` over its collar (`null` for a boundary without a switch).
     pub slope_bounds: Vec<Option<f64>>,
     /// A lower bound of `det Dh` over the closed free space, from the proved bounds
-    /// (rounded to nearest: `m^{D−1} ∂g/∂t` with both factors proved).
+    /// (`m^{D−1} ∂g/∂t` with both factors proved, rounded down).
     pub det_bound: f64,
     /// Direction boxes examined (every switched boundary).
     pub direction_boxes: usize,
