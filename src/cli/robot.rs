@@ -167,7 +167,7 @@ pub fn run(a: RobotArgs) -> Result<ExitCode, CliError> {
     let mut code = ExitCode::SUCCESS;
     let tgt = target(&a.arm, &cfg)?;
     if let Some(t) = tgt {
-        let gains = gains(&arm, &cfg, None, None)?;
+        let (gains, _) = gains(&arm, &cfg, None, None, None)?;
         let req = ArmRequest {
             q: q.clone(),
             target: Some(t),
@@ -283,24 +283,43 @@ fn print_human(arm: &Arm, out: &serde_json::Value) {
     }
 }
 
+/// The gains of a run: the flags', else the `.arm.toml`'s, else the default. The default is
+/// `natmo/arm/{robot}`'s (from the inertia at home) without a motion, and with one (`arm-sim`:
+/// the start, the target and the tolerance) the gains that settle it in about
+/// [`SETTLE_S`] seconds from the inertia along it ([`ArmGains::along_motion`]), returned with
+/// the choice so that it can be printed.
 fn gains(
     arm: &Arm,
     cfg: &ArmConfig,
     kp: Option<f64>,
     kd: Option<f64>,
-) -> Result<ArmGains, CliError> {
-    let auto = ArmGains::hooke_default(arm, 3.0);
+    motion: Option<(&[f64], [f64; 3], f64)>,
+) -> Result<(ArmGains, Option<arm::GainChoice>), CliError> {
+    let (kp, kd) = (kp.or(cfg.kp), kd.or(cfg.kd));
+    let (auto, choice) = match (kp.zip(kd), motion) {
+        (Some((kp, kd)), _) => (ArmGains { kp, kd }, None),
+        (None, Some((start, target, tol))) => {
+            match ArmGains::along_motion(arm, start, target, tol, SETTLE_S) {
+                Some(c) => (c.gains, Some(c)),
+                None => (ArmGains::hooke_default(arm, 3.0), None),
+            }
+        }
+        (None, None) => (ArmGains::hooke_default(arm, 3.0), None),
+    };
     let g = ArmGains {
-        kp: kp.or(cfg.kp).unwrap_or(auto.kp),
-        kd: kd.or(cfg.kd).unwrap_or(auto.kd),
+        kp: kp.unwrap_or(auto.kp),
+        kd: kd.unwrap_or(auto.kd),
     };
     if !(g.kp.is_finite() && g.kp > 0.0 && g.kd.is_finite() && g.kd >= 0.0) {
         return Err(CliError::usage(
             "--kp/--kd: must be finite, kp > 0 and kd >= 0",
         ));
     }
-    Ok(g)
+    Ok((g, choice))
 }
+
+/// The settling time `arm-sim`'s default gains aim at, s.
+pub const SETTLE_S: f64 = 3.0;
 
 /// `natmo arm-sim`.
 pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
@@ -318,7 +337,10 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
             "--max-time, --tolerance: must be finite numbers > 0",
         ));
     }
-    let g = gains(&arm, &cfg, a.kp, a.kd)?;
+    let (g, choice) = gains(&arm, &cfg, a.kp, a.kd, Some((&start, t, a.tolerance)))?;
+    if let Some(c) = &choice {
+        eprintln!("note: {}: {}", a.arm.urdf.display(), c.describe());
+    }
     let nav = KinematicNav::new(&arm, Task::Hooke { target: t.into() });
     let opts = ArmSimOptions {
         t_max: a.max_time,
@@ -357,8 +379,10 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
                 robot: name,
                 target: t,
                 gravity: opts.gravity,
-                kp: a.kp,
-                kd: a.kd,
+                // Gains of the command's own choice (along the motion) are sent: the
+                // service, which sees no motion, would default to others.
+                kp: a.kp.or(cfg.kp.is_none().then_some(g.kp)),
+                kd: a.kd.or(cfg.kd.is_none().then_some(g.kd)),
             };
             let run = arm::simulate_observed(&arm, &ctl, &nav, &start, &opts, None, obs);
             if let Some(f) = &run.failure {
@@ -375,10 +399,12 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
         run.trajectory.clear();
     }
     if a.arm.json {
-        println!(
-            "{}",
-            json!({"robot": arm.name, "target": t, "kp": g.kp, "kd": g.kd, "runs": [run]})
-        );
+        let mut out =
+            json!({"robot": arm.name, "target": t, "kp": g.kp, "kd": g.kd, "runs": [run]});
+        if let Some(c) = &choice {
+            out["gains_note"] = json!(c.describe());
+        }
+        println!("{out}");
     } else {
         println!(
             "{}: reached {} in {:.3} s ({} steps), final error {:.2e} m, q {:?}",

@@ -33,6 +33,19 @@
 //! A kick (a disturbed run) can throw the state
 //! out of the safe level; the reference then waits until the damping brings it back, and
 //! the guarantee resumes from there.
+//!
+//! **Assumptions.** As for the laws of [`crate::sim::limited`], the guarantee is about the
+//! exact loop: a unit mass `q̈ = u` with no model error, the spring's command evaluated
+//! continuously at the current state (no delay), only the *reference* held between moves.
+//! [`Governor::run`] integrates that loop (every integrator stage evaluates the spring). A
+//! sampled-data implementation that also holds the *command* for a period `Δt` does not keep
+//! the invariant exactly: from rest at `q − v = e₀`, the held command `u = −k e₀` gives
+//! `q̇ = uτ`, `q − v = e₀(1 − kτ²/2)` and `V(τ) = V(0)(1 + k²τ⁴/4)`, a rise where the
+//! continuous law has `V̇ = −2√k|q̇|² ≤ 0` ([`held_command_energy`] is that formula, checked
+//! against a held-command integration in the tests). The level then needs a margin of that
+//! order (for `a_max = v_max = 1` the stiffest spring is `100k₀ ≈ 11.1`, and at `Δt = 10 ms`
+//! `k²Δt⁴/4 ≈ 3·10⁻⁷`); natmo does not serve the governor (a query has no reference to hold),
+//! so no such loop runs here.
 
 use super::Run;
 use super::point_mass::{Kick, Leg, Motion, Observer, PointControl, PointFeedback, SimOptions};
@@ -77,6 +90,12 @@ impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for Spr
             phi: if phi.is_finite() { phi } else { self.phi_v },
         }))
     }
+}
+
+/// `V(τ)/V(0)` for the spring of stiffness `k` started from rest with its command held (not
+/// re-evaluated) for `τ` seconds: `1 + k²τ⁴/4` (module documentation, *Assumptions*).
+pub fn held_command_energy(k: f64, tau: f64) -> f64 {
+    1.0 + 0.25 * k * k * tau.powi(4)
 }
 
 fn norm(x: &[f64]) -> f64 {
@@ -239,5 +258,49 @@ impl<'a, const D: usize, N: NavigationFunction<D> + ?Sized> Governor<'a, D, N> {
         }
         let last_contact = m.last_contact_s;
         (m.finish(), kicked_at, last_contact)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The spring's energy `V = ½|q̇|² + ½k|q − v|²` (1-D, `v = 0`) after `t` seconds from
+    /// rest at `e0`, integrated by RK4 with `n` steps; `held` holds the first command.
+    fn spring_energy(k: f64, e0: f64, t: f64, n: usize, held: bool) -> f64 {
+        let u0 = -k * e0;
+        let acc = |x: f64, v: f64| {
+            if held {
+                u0
+            } else {
+                -k * x - 2.0 * k.sqrt() * v
+            }
+        };
+        let (mut x, mut v) = (e0, 0.0);
+        let h = t / n as f64;
+        for _ in 0..n {
+            let (k1x, k1v) = (v, acc(x, v));
+            let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+            let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+            let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
+            x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+            v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        }
+        0.5 * v * v + 0.5 * k * x * x
+    }
+
+    #[test]
+    fn a_held_command_lifts_the_springs_energy_where_the_continuous_one_lowers_it() {
+        for (k, e0, dt) in [(1.0, 0.3, 0.05), (11.1, 0.1, 0.01), (1111.0, 0.01, 0.001)] {
+            let v0 = 0.5 * k * e0 * e0;
+            let held = spring_energy(k, e0, dt, 200, true);
+            let want = held_command_energy(k, dt) * v0;
+            assert!(
+                (held - want).abs() <= 1e-12 * v0,
+                "k {k}: held {held}, formula {want}"
+            );
+            assert!(held > v0, "k {k}: the held command does not lift V");
+            assert!(spring_energy(k, e0, dt, 200, false) < v0);
+        }
     }
 }

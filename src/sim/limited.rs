@@ -3,29 +3,69 @@
 //!
 //! Plain saturation of the natural-motion law `u = −K_p∇φ − K_d q̇` breaks the energy
 //! argument exactly where braking is needed: the plant cannot brake as hard as the law asks,
-//! and `W = φ + |q̇|²/(2K_p)` may rise. The laws here keep an argument:
+//! and `W = φ + |q̇|²/(2K_p)` may rise. The laws here keep what they can of the argument:
 //!
-//! | [`Law`] | command | guarantee under the limits |
+//! | [`Law`] | command | guarantee under the limits (exact loop, see *Assumptions*) |
 //! | --- | --- | --- |
 //! | `natural` | `−K_p∇φ − K_d q̇`, clipped by the plant | none once the plant clips (the baseline) |
-//! | `apriori` | the same law with gains `s·K_p`, `√s·K_d` fitted once from the start | from rest `|q̇| ≤ √(2sK_pφ₀)` and `‖∇φ‖ ≤ G(φ₀)` along the motion, so `|u| ≤ s(K_p G(φ₀) + K_d√(2K_pφ₀)) ≤ a_max` and `|q̇| ≤ v_max`: the plant never clips and the unlimited guarantees hold (safety, convergence from almost every start) |
-//! | `energy` | gains `s(x)·K_p`, `√s(x)·K_d` scheduled on the state | `|u| ≤ a_max`, `|q̇| ≤ v_max` at every state by construction; `W` non-increasing (hence safety) as long as `K̇_p ≥ −2K_dK_p`, checked along every run |
+//! | `apriori` | the same law with constant gains `s₀·K_p`, `√s₀·K_d`, `s₀ = min(1, a_max/(K_p G(φ₀) + K_d√(2K_pφ₀)), v_max²/(2K_pφ₀))` fitted once from the start at rest | **sampled**: with constant gains `W` never rises, so `φ ≤ φ₀` and `|q̇| ≤ √(2s₀K_pφ₀) ≤ v_max`; then `|u| ≤ s₀(K_p‖∇φ‖ + K_d√(2K_pφ₀)) ≤ a_max` *if* `G(φ₀)` bounds `‖∇φ‖` on `{φ ≤ φ₀}` — a sampled estimate, so the limit (and with it the unlimited guarantees: safety, convergence from almost every start) is as good as that estimate; the plant reports a shortfall as `saturated_s` |
+//! | `energy` | gains `s·K_p`, `√s·K_d` with `s(q, q̇)` the largest scale in `(0, 1]` that meets both limits *at the current state* | `|u| ≤ a_max` at every state and `|q̇| < v_max` from every start with `|q̇| < v_max`, with no sampled bound; `W` never rises except where the acceleration bound binds and the gradient steepens along the motion faster than the condition below allows: where it does, `W` may rise and safety is measured, not proved |
 //! | `speed` (default) | a velocity loop `K_d(v_ref − q̇) + (Dv_ref) q̇` on `v_ref = −(K_p/K_d)∇φ` capped at `0.9·v_max` and at the speed `√(a_max‖∇φ‖/(2‖∇²φ‖))` at which following the field's curvature takes half of `a_max`, and, given the clearance `d` to the true shapes, at `√(a_max d/2)` (room to brake at a quarter of `a_max`) (the feedforward from the analytic Hessian), scaled into `a_max` | `|u| ≤ a_max` by construction; the reference field has the integral curves of `−∇φ` (no spurious attractor, never reaches a boundary); unclipped, the velocity error obeys `ė = −K_d e`, and the motion decreases `φ` (`φ̇ = ∇φ·q̇ < 0`) whenever `|e| < |v_ref|`; from rest `|e(0)| = |v_ref|`, and where the acceleration limit binds the decay is slower: measured, not proved |
-//!
 //! | `governor` | a critically damped spring `−k(q − v) − 2√k q̇` to a reference `v` that a governor moves down `−∇φ` only while the state stays in the reference's safe level ([`crate::sim::governor`]) | `|u| ≤ a_max`, `|q̇| ≤ v_max` and no contact with the true shapes at every instant, by an invariant level set (no sampled bound, nothing clipped); `φ(v)` decreases at every move; arrival time measured |
 //!
-//! `G(c)` is the largest `‖∇φ‖` on the sublevel set `{φ ≤ c}` ([`GradientBound`]). Here it
-//! is *sampled* (many random free points) and enlarged by a margin, not proved: the laws
-//! that use it are as safe as that estimate, and the plant reports when it clipped
-//! (`saturated_s` of a run), which is how an estimate that fell short would show.
+//! **Assumptions.** Every guarantee above is about the exact closed loop: a unit mass
+//! `q̈ = u` with no model error, `u` evaluated continuously at the current state (no delay,
+//! no sample-and-hold), and `∇φ`, `∇²φ` as computed. The simulator integrates that loop
+//! (adaptive Dormand–Prince, every stage evaluates the law at its own state), so its runs
+//! approach it to the integrator's tolerance. A client that asks `natmo/nav` at a fixed
+//! period `Δt` and holds the answer is a different loop: each command it receives is a value
+//! of the law at a real state, so under `energy` (and `speed`) `|u| ≤ a_max` still holds for
+//! every command — the bound is pointwise in the state — but between queries the state
+//! drifts from where the command was computed, so the speed bound and the monotonicity of
+//! `W` are not kept exactly (their errors are of order `Δt`), and `apriori`'s chain
+//! `φ ≤ φ₀ ⇒ ‖∇φ‖ ≤ G(φ₀)` loses its first link.
 //!
-//! The energy schedule: with `W = φ + |q̇|²/(2K_p)` and the law `q̈ = −K_p∇φ − K_d q̇`,
-//! `Ẇ = ∇φ·q̇ + q̇·q̈/K_p − K̇_p|q̇|²/(2K_p²) = −(|q̇|²/K_p)(K_d + K̇_p/(2K_p))`, so `Ẇ ≤ 0`
-//! whenever `K̇_p ≥ −2K_dK_p`: the gain may rise freely, and fall at most exponentially. The
-//! schedule picks the largest `s ∈ (0, 1]` with `s(K_p G(W_s) + K_d√(2K_pW_s)) ≤ a_max` and
-//! `2sK_pW_s ≤ v_max²`, `W_s = φ + |q̇|²/(2sK_p)`; since `|∇φ(q)| ≤ G(φ(q)) ≤ G(W_s)` and
-//! `|q̇| ≤ √(2sK_pW_s)` hold at every state, the bound on `|u|` needs no dynamics. As `W`
-//! falls, `G(W)` falls and the gain rises back toward the certified one.
+//! **The energy schedule.** With state-dependent gains `k = sK_p`, `d = √s K_d` and
+//! `W = φ + |q̇|²/(2k)`, along `q̈ = −k∇φ − d q̇`:
+//! `Ẇ = ∇φ·q̇ + q̇·q̈/k − k̇|q̇|²/(2k²) = −(|q̇|²/k)(d + k̇/(2k))`, so `Ẇ ≤ 0` exactly when
+//! `k̇ ≥ −2dk`, i.e. `ṡ ≥ −2K_d s^{3/2}`: the scale may rise freely and fall at most that
+//! fast. At the state `(q, q̇)` write `g = ‖∇φ(q)‖`, `v = |q̇|`. The conditions on `s` are
+//!
+//! - acceleration: `s·K_p g + √s·K_d v ≤ a_max`, which bounds `|u| ≤ k g + d v` directly;
+//!   its left side is strictly increasing in `s` (unless `g = v = 0`), so it holds on
+//!   `(0, s_a]`, `√s_a = 2a_max/(K_d v + √((K_d v)² + 4K_p g a_max))`;
+//! - speed: `2sK_pφ + v² ≤ v_max²`, linear in `s`: `(0, s_v]`, `s_v = (v_max² − v²)/(2K_pφ)`.
+//!
+//! The feasible set is the intersection of these intervals with `(0, 1]`, itself the interval
+//! `(0, s*]`, `s* = min(1, s_a, s_v)`, and the law takes `s*` (times `1 − 10⁻¹²`, so that
+//! rounding never lifts `|u|` over `a_max`). `s*` is continuous and locally Lipschitz in the
+//! state where `v < v_max` (a minimum of such functions), so the gains never jump and the
+//! closed loop is an ordinary ODE. Where `s_v` is the minimum, `2sK_pφ + v²` is held at
+//! `v_max²` and `ṡ = √s K_d v²/(K_pφ) ≥ 0`; so `v` never reaches `v_max` (it approaches it at
+//! most exponentially) and `W` does not rise. Where 1 is the minimum, `ṡ = 0`. Where `s_a`
+//! is the minimum, differentiating `sK_p g + √sK_d v = a_max` along the motion gives
+//! `ṡ ≥ −2K_d s^{3/2}` exactly when
+//!
+//! `γ ≤ √s·K_d·(2g + ∇φ·q̇/v) + 2(K_d²/K_p)·v`,  `γ = d‖∇φ‖/dt = ∇φᵀ∇²φ q̇ / g`
+//!
+//! (at a kink, where two bounds are equal, the smaller of their rates). The right side is
+//! positive (`2g + ∇φ·q̇/v ≥ g`), and `γ ≤ ‖∇²φ‖v`, so `‖∇²φ‖ ≤ 2K_d²/K_p` is sufficient; but
+//! near a boundary the gradient steepens without bound, and no quantity known at the start
+//! bounds how fast: this is what remains of the monotonicity condition, a local condition on
+//! the curvature along the motion. [`Limited::energy_rate`] evaluates `W`, `ṡ` and `Ẇ` at a
+//! state (analytic, from the Hessian) so that a run can be checked against it. The sampled
+//! `G` plays no part in this law: it bounds gradients, not their growth, so it could not
+//! supply the condition either.
+//!
+//! Outside the domain (`|q̇| ≥ v_max`, only after a kick or from a moving start) no `s > 0`
+//! meets the speed condition; the law then keeps `|u| ≤ a_max` with `s = min(1, s_a)`, the
+//! plant removes what would speed it up, and the argument resumes once the damping has
+//! brought `|q̇|` below `v_max`.
+//!
+//! `G(c)` is the largest `‖∇φ‖` on the sublevel set `{φ ≤ c}` ([`GradientBound`]). Here it
+//! is *sampled* (many random free points) and enlarged by a margin, not proved; only
+//! `apriori` uses it, and the plant reports when it clipped (`saturated_s` of a run), which is
+//! how an estimate that fell short would show.
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -213,8 +253,51 @@ pub struct Limited<'a, N: ?Sized> {
     pub clearance: Option<&'a Clearance<'a>>,
 }
 
+/// The energy law's bookkeeping at one state ([`Limited::energy_rate`]): the scale, `W`, and
+/// their rates along the exact closed loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnergyRate {
+    /// The scale `s` of the gains (`s·K_p`, `√s·K_d`).
+    pub s: f64,
+    /// `ṡ` (the right derivative where two bounds meet).
+    pub s_dot: f64,
+    /// `W = φ + |q̇|²/(2sK_p)`.
+    pub w: f64,
+    /// `Ẇ = −(|q̇|²/(sK_p))(√sK_d + ṡ/(2s))`.
+    pub w_dot: f64,
+    /// Whether the law claims `Ẇ ≤ 0` here: `ṡ ≥ −2K_d s^{3/2}` (always where the speed bound
+    /// or none binds; where the acceleration bound binds, the curvature condition of the
+    /// module documentation). Inside the domain (`|q̇| < v_max`) only.
+    pub claimed: bool,
+    /// The bound that sets `s`.
+    pub binding: Binding,
+}
+
+/// Which bound sets the energy law's scale.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Binding {
+    /// Neither: `s = 1`.
+    None,
+    /// The acceleration bound `sK_p g + √sK_d v ≤ a_max`.
+    Acceleration,
+    /// The speed bound `2sK_pφ + v² ≤ v_max²`.
+    Speed,
+}
+
+/// The factor that keeps rounding from lifting `|u|` over `a_max` (module documentation).
+const ROUND: f64 = 1.0 - 1e-12;
+
+/// A bound for the laws that use none (every law but [`Law::Apriori`]): `G(c) = ∞`.
+pub static NO_BOUND: GradientBound = GradientBound {
+    levels: Vec::new(),
+    values: Vec::new(),
+    samples: 0,
+    margin: 0.0,
+};
+
 impl<'a, N: ?Sized> Limited<'a, N> {
-    /// The law from a start at rest with `φ(start) = phi0` (used by [`Law::Apriori`] only).
+    /// The law from a start at rest with `φ(start) = phi0` (used by [`Law::Apriori`] only;
+    /// `bound` too: the other laws may be given [`NO_BOUND`]).
     pub fn new(
         nav: &'a N,
         kp: f64,
@@ -235,7 +318,7 @@ impl<'a, N: ?Sized> Limited<'a, N> {
             clearance: None,
         };
         if law == Law::Apriori {
-            l.s0 = l.scale(phi0.max(0.0), 0.0);
+            l.s0 = l.apriori_scale(phi0.max(0.0));
         }
         l
     }
@@ -247,65 +330,158 @@ impl<'a, N: ?Sized> Limited<'a, N> {
         self
     }
 
-    /// Whether the scale `s` meets both limits at `φ`, speed² `v2`.
-    fn fits(&self, s: f64, phi: f64, v2: f64) -> bool {
-        let k = s * self.kp;
-        let w = phi + v2 / (2.0 * k);
-        let kw = k * phi + 0.5 * v2; // k·W
+    /// The a-priori scale from rest at `φ₀`: the largest `s ∈ (0, 1]` with
+    /// `s(K_p G(φ₀) + K_d√(2K_pφ₀)) ≤ a_max` and `2sK_pφ₀ ≤ v_max²` (both linear in `s`).
+    fn apriori_scale(&self, phi0: f64) -> f64 {
+        let mut s = 1.0f64;
+        if let Some(a) = self.limits.acceleration {
+            let need = self.kp * self.bound.at(phi0) + self.kd * (2.0 * self.kp * phi0).sqrt();
+            if need > 0.0 {
+                s = s.min(ROUND * a / need);
+            }
+        }
         if let Some(v) = self.limits.speed
-            && 2.0 * kw > v * v
+            && self.kp * phi0 > 0.0
+        {
+            s = s.min(v * v / (2.0 * self.kp * phi0));
+        }
+        // G(φ₀) = ∞ (no samples) leaves no motion: the smallest positive scale instead of 0.
+        s.max(f64::MIN_POSITIVE)
+    }
+
+    /// Whether the scale `s` meets both limits at a state with `φ`, `‖∇φ‖ = gn` and
+    /// `|q̇|² = v2`: `sK_p gn + √sK_d|q̇| ≤ a_max` and `2sK_pφ + |q̇|² ≤ v_max²`.
+    pub fn fits(&self, s: f64, phi: f64, gn: f64, v2: f64) -> bool {
+        if let Some(v) = self.limits.speed
+            && 2.0 * s * self.kp * phi + v2 > v * v
         {
             return false;
         }
         if let Some(a) = self.limits.acceleration
-            && k * self.bound.at(w) + s.sqrt() * self.kd * (2.0 * kw).sqrt() > a
+            && s * self.kp * gn + s.sqrt() * self.kd * v2.sqrt() > a
         {
             return false;
         }
         true
     }
 
-    /// The largest `s ∈ [1e-9, 1]` that meets the limits at `φ`, `|q̇|² = v2`. The set of
-    /// such `s` need not be an interval (a small `s` makes `W_s` large and `G(W_s)` saturate),
-    /// so it is scanned from the top, ten points per decade, and the first feasible point
-    /// refined by bisection against the infeasible one above it.
-    fn scale(&self, phi: f64, v2: f64) -> f64 {
-        if !self.limits.is_limited() || self.fits(1.0, phi, v2) {
-            return 1.0;
-        }
-        let mut hi = 1.0f64;
-        let mut lo = None;
-        for i in 1..=90 {
-            let s = 10f64.powf(-(i as f64) / 10.0);
-            if self.fits(s, phi, v2) {
-                lo = Some(s);
-                break;
-            }
-            hi = s;
-        }
-        let Some(mut lo) = lo else {
-            return 1e-9;
-        };
-        for _ in 0..30 {
-            let m = (lo * hi).sqrt();
-            if self.fits(m, phi, v2) {
-                lo = m;
-            } else {
-                hi = m;
+    /// The energy law's scale at a state with `φ`, `‖∇φ‖ = gn`, `|q̇|² = v2`, and the bound
+    /// that sets it: `min(1, s_a, s_v)`, the largest point of the feasible interval (module
+    /// documentation), or `min(1, s_a)` outside the domain (`|q̇| ≥ v_max`).
+    fn energy_scale(&self, phi: f64, gn: f64, v2: f64) -> (f64, Binding) {
+        let mut s = 1.0f64;
+        let mut by = Binding::None;
+        if let Some(v) = self.limits.speed
+            && v2 < v * v
+            && self.kp * phi > 0.0
+        {
+            let sv = (v * v - v2) / (2.0 * self.kp * phi);
+            if sv < s {
+                (s, by) = (sv, Binding::Speed);
             }
         }
-        lo
+        if let Some(a) = self.limits.acceleration {
+            let (aa, bb) = (self.kp * gn, self.kd * v2.sqrt());
+            let t = 2.0 * a / (bb + (bb * bb + 4.0 * aa * a).sqrt());
+            let sa = ROUND * t * t;
+            if sa < s {
+                (s, by) = (sa, Binding::Acceleration);
+            }
+        }
+        (s, by)
     }
 
-    /// The gains `(K_p, K_d)` the law uses at a state with `φ` and velocity `dq` (the speed
-    /// law's are the certified ones).
-    pub fn gains(&self, phi: f64, dq: &[f64]) -> (f64, f64) {
+    /// The gains `(K_p, K_d)` the law uses at a state with `φ`, `‖∇φ‖ = gn` and velocity `dq`
+    /// (the speed and governor laws' are the certified ones).
+    pub fn gains(&self, phi: f64, gn: f64, dq: &[f64]) -> (f64, f64) {
         let s = match self.law {
             Law::Natural | Law::Speed | Law::Governor => 1.0,
             Law::Apriori => self.s0,
-            Law::Energy => self.scale(phi, dq.iter().map(|x| x * x).sum()),
+            Law::Energy if self.limits.is_limited() => {
+                self.energy_scale(phi, gn, dq.iter().map(|x| x * x).sum()).0
+            }
+            Law::Energy => 1.0,
         };
         (s * self.kp, s.sqrt() * self.kd)
+    }
+
+    /// The scale the law uses at that state (`K_p·s` is its `K_p`).
+    pub fn scale(&self, phi: f64, gn: f64, dq: &[f64]) -> f64 {
+        self.gains(phi, gn, dq).0 / self.kp
+    }
+}
+
+impl<'a, N: ?Sized> Limited<'a, N> {
+    /// The energy law's `s`, `ṡ`, `W` and `Ẇ` at `(q, q̇)` along the exact closed loop
+    /// (analytic, from `∇²φ`; the derivation is the module documentation's). `None` outside
+    /// free space, for another law, or outside the domain `|q̇| < v_max`.
+    pub fn energy_rate<const D: usize>(&self, q: &[f64; D], dq: &[f64; D]) -> Option<EnergyRate>
+    where
+        N: NavigationFunction<D>,
+    {
+        if self.law != Law::Energy {
+            return None;
+        }
+        let j = self.nav.hessian(q);
+        let (phi, g) = (j.re, j.grad);
+        if !phi.is_finite()
+            || g.iter()
+                .chain(j.hess.iter().flatten())
+                .any(|x| !x.is_finite())
+        {
+            return None;
+        }
+        let dot = |a: &[f64; D], b: &[f64; D]| (0..D).map(|i| a[i] * b[i]).sum::<f64>();
+        let gn = dot(&g, &g).sqrt();
+        let v2 = dot(dq, dq);
+        let v = v2.sqrt();
+        if let Some(vm) = self.limits.speed
+            && v >= vm
+        {
+            return None;
+        }
+        let (s, by) = if self.limits.is_limited() {
+            self.energy_scale(phi, gn, v2)
+        } else {
+            (1.0, Binding::None)
+        };
+        let (k, d) = (s * self.kp, s.sqrt() * self.kd);
+        let u: [f64; D] = std::array::from_fn(|i| -k * g[i] - d * dq[i]);
+        let gq = dot(&g, dq);
+        let s_dot = match by {
+            Binding::None => 0.0,
+            Binding::Speed => {
+                // s = (V² − v²)/(2K_pφ): ṡ = −(2q̇·u)/(2K_pφ) − s ∇φ·q̇/φ.
+                -dot(dq, &u) / (self.kp * phi) - s * gq / phi
+            }
+            Binding::Acceleration => {
+                // s = ROUND·t², t² A + t B = a_max, A = K_p g, B = K_d v:
+                // ṫ (2tA + B) = −(t² Ȧ + t Ḃ).
+                let hq: [f64; D] = std::array::from_fn(|i| dot(&j.hess[i], dq));
+                let gamma = if gn > 0.0 { dot(&g, &hq) / gn } else { 0.0 };
+                // v̇ = q̂̇·u, and |u| from rest (v = 0: the right derivative).
+                let v_dot = if v > 0.0 {
+                    dot(dq, &u) / v
+                } else {
+                    dot(&u, &u).sqrt()
+                };
+                let (aa, bb) = (self.kp * gn, self.kd * v);
+                let (a_dot, b_dot) = (self.kp * gamma, self.kd * v_dot);
+                let t = (s / ROUND).sqrt();
+                let t_dot = -(t * t * a_dot + t * b_dot) / (2.0 * t * aa + bb);
+                2.0 * ROUND * t * t_dot
+            }
+        };
+        let w = phi + v2 / (2.0 * k);
+        let w_dot = gq + dot(dq, &u) / k - self.kp * s_dot * v2 / (2.0 * k * k);
+        Some(EnergyRate {
+            s,
+            s_dot,
+            w,
+            w_dot,
+            claimed: s_dot >= -2.0 * self.kd * s * s.sqrt(),
+            binding: by,
+        })
     }
 }
 
@@ -373,7 +549,8 @@ impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for Lim
                 u
             }
             _ => {
-                let (kp, kd) = self.gains(phi, dq);
+                let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let (kp, kd) = self.gains(phi, gn, dq);
                 natural_motion(kp, kd, &g, dq)
             }
         };
@@ -405,6 +582,99 @@ mod tests {
             last = b.at(c);
         }
         assert!(b.at(2.0).is_finite());
+    }
+
+    use proptest::prelude::*;
+
+    fn law(kp: f64, kd: f64, a: Option<f64>, v: Option<f64>, l: Law) -> Limited<'static, ()> {
+        let limits = Actuation {
+            acceleration: a,
+            speed: v,
+        };
+        Limited::new(&(), kp, kd, limits, l, &NO_BOUND, 0.0)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// The energy law's scale at a random state meets both limits, is the largest that
+        /// does (the feasible set is the interval below it), and moves continuously with the
+        /// state.
+        #[test]
+        fn the_energy_scale_is_the_top_of_its_feasible_interval(
+            lkp in -2.0f64..3.0, lkd in -2.0f64..2.0,
+            a in 0.05f64..20.0, v in 0.05f64..20.0,
+            which in 0usize..3,
+            phi in 0.0f64..1.0, lgn in -6.0f64..8.0, frac in 0.0f64..0.999,
+            below in 0.0f64..1.0,
+        ) {
+            let (kp, kd) = (10f64.powf(lkp), 10f64.powf(lkd));
+            let (am, vm) = match which {
+                0 => (Some(a), Some(v)),
+                1 => (Some(a), None),
+                _ => (None, Some(v)),
+            };
+            let f = law(kp, kd, am, vm, Law::Energy);
+            let gn = 10f64.powf(lgn);
+            let v2 = (frac * v).powi(2);
+            let (s, by) = f.energy_scale(phi, gn, v2);
+            prop_assert!(s > 0.0 && s <= 1.0, "s = {s}");
+            prop_assert!(f.fits(s, phi, gn, v2), "s = {s} ({by:?}) does not fit");
+            // Every smaller scale fits too, and nothing above it (unless it is 1).
+            prop_assert!(f.fits(s * below, phi, gn, v2));
+            if s < 1.0 {
+                prop_assert!(!f.fits(s * (1.0 + 1e-9), phi, gn, v2), "s = {s} ({by:?}) is not the largest");
+            } else {
+                prop_assert_eq!(by, Binding::None);
+            }
+            // The command it gives is within a_max after rounding.
+            if let Some(a) = am {
+                let (k, d) = f.gains(phi, gn, &[frac * v]);
+                prop_assert!(k * gn + d * frac * v <= a, "{} > {a}", k * gn + d * frac * v);
+            }
+            // Continuity: a relative change of 1e-9 in the state moves s by about as much.
+            let (s1, _) = f.energy_scale(phi * (1.0 + 1e-9), gn * (1.0 + 1e-9), v2 * (1.0 + 1e-9));
+            prop_assert!((s1 - s).abs() <= 1e-6 * s, "s jumps from {s} to {s1}");
+        }
+
+        /// The a-priori scale from rest meets its bound: `s(K_p G(φ₀) + K_d√(2K_pφ₀)) ≤ a_max`
+        /// and `2sK_pφ₀ ≤ v_max²`, and is the largest such (or 1).
+        #[test]
+        fn the_apriori_scale_fits_its_bound(
+            lkp in -2.0f64..3.0, lkd in -2.0f64..2.0,
+            a in 0.05f64..20.0, v in 0.05f64..20.0, phi0 in 0.0f64..1.0, lg in -3.0f64..4.0,
+        ) {
+            let (kp, kd) = (10f64.powf(lkp), 10f64.powf(lkd));
+            let g = 10f64.powf(lg);
+            let b = GradientBound::from_samples(vec![(0.0, g), (1.0, g)], 0.0);
+            let limits = Actuation { acceleration: Some(a), speed: Some(v) };
+            let f = Limited::new(&(), kp, kd, limits, Law::Apriori, &b, phi0);
+            let (k, d) = f.gains(phi0, 0.0, &[0.0]);
+            let s = k / kp;
+            prop_assert!(s > 0.0 && s <= 1.0);
+            let need = k * b.at(phi0) + d * (2.0 * k * phi0).sqrt();
+            prop_assert!(need <= a, "{need} > {a}");
+            prop_assert!(2.0 * k * phi0 <= v * v * (1.0 + 1e-12));
+            let tight = (need - a).abs() <= 1e-9 * a
+                || (2.0 * k * phi0 - v * v).abs() <= 1e-9 * v * v
+                || s == 1.0;
+            prop_assert!(tight, "s = {s} is not the largest: {need} < {a}");
+        }
+    }
+
+    #[test]
+    fn without_a_bound_nothing_scales() {
+        let f = law(3.0, 2.0, None, None, Law::Energy);
+        assert_eq!(f.gains(0.5, 100.0, &[5.0]), (3.0, 2.0));
+        // Outside the domain (|q̇| ≥ v_max) the acceleration bound alone.
+        let f = law(3.0, 2.0, Some(1.0), Some(1.0), Law::Energy);
+        let (s, by) = f.energy_scale(0.5, 0.1, 4.0);
+        assert_eq!(by, Binding::Acceleration);
+        assert!(s > 0.0 && s * 3.0 * 0.1 + s.sqrt() * 2.0 * 2.0 <= 1.0);
+        assert!(
+            !f.fits(s, 0.5, 0.1, 4.0),
+            "no scale meets the speed bound there"
+        );
     }
 
     #[test]

@@ -4,14 +4,17 @@
 
 use std::path::Path;
 use std::process::Command;
+use std::sync::Mutex;
 
 use natmo::certify::Tuned;
 use natmo::nav::NavigationFunction;
 use natmo::planner::Problem;
 use natmo::planner::execute::{Tracker, track};
 use natmo::sim::governor::Governor;
-use natmo::sim::limited::{GradientBound, Law, Limited};
-use natmo::sim::{Sample, SimOptions, random_free_starts, simulate_observed};
+use natmo::sim::limited::{Binding, GradientBound, Law, Limited, NO_BOUND};
+use natmo::sim::{
+    PointControl, PointFeedback, Sample, SimOptions, random_free_starts, simulate_observed,
+};
 use natmo::world::{Actuation, AnyWorld, World};
 
 fn load2(path: &str) -> World<2> {
@@ -32,6 +35,43 @@ const LIMITS: Actuation = Actuation {
     acceleration: Some(1.0),
     speed: Some(1.0),
 };
+
+fn load3(path: &Path) -> World<3> {
+    match natmo::world::load(path).unwrap() {
+        AnyWorld::D3(w) => w,
+        AnyWorld::D2(_) => panic!("{} is 2-D", path.display()),
+    }
+}
+
+/// A law that records the largest `|u|` it ever commanded (every integrator stage), as a
+/// ratio to `a_max`, and how many stages it answered.
+struct Watched<'a, F> {
+    law: &'a F,
+    a_max: f64,
+    peak: Mutex<(f64, usize)>,
+}
+
+impl<const D: usize, F: PointFeedback<D>> PointFeedback<D> for Watched<'_, F> {
+    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+        let c = self.law.feedback(q, dq)?;
+        if let Some(c) = &c {
+            let n = c.u.iter().map(|x| x * x).sum::<f64>().sqrt() / self.a_max;
+            let mut p = self.peak.lock().unwrap();
+            p.0 = max_nan(p.0, n);
+            p.1 += 1;
+        }
+        Ok(c)
+    }
+}
+
+/// `max` that keeps a NaN (a NaN command must fail the check, not vanish from it).
+fn max_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
 
 /// Run `law` from `n` starts for at most `t_max` s, returning each run with its samples.
 fn runs(
@@ -65,48 +105,242 @@ fn runs(
         .collect()
 }
 
-/// `W = φ + |q̇|²/(2K_p)` with the law's own gains at each sample.
-fn energies(t: &Tuned<2>, law: Law, phi0: f64, samples: &[Sample<2>]) -> Vec<f64> {
-    let bound = GradientBound::sample(&t.nav, t.region.lo, t.region.hi, 20_000, 0, 0.25);
-    let f = Limited::new(&t.nav, t.kp, t.kd, LIMITS, law, &bound, phi0);
-    samples
-        .iter()
-        .map(|s| {
-            let (kp, _) = f.gains(s.phi, &s.dq);
-            s.phi + s.dq.iter().map(|v| v * v).sum::<f64>() / (2.0 * kp)
-        })
-        .collect()
-}
-
 #[test]
-fn the_gain_laws_never_need_clipping_and_their_energy_never_rises() {
+fn the_apriori_law_never_needs_clipping_where_its_sampled_bound_holds_and_w_never_rises() {
     for path in ["worlds/me570.toml", "worlds/star_ellipses.toml"] {
         let w = load2(path);
         let t = tuned(&w);
-        for law in [Law::Apriori, Law::Energy] {
-            for (r, samples, phi0) in runs(&w, &t, law, 12, 40.0) {
-                assert!(!r.collided, "{path} {law:?}: {r:?}");
-                assert!(r.max_u <= 1.0 + 1e-12, "{path} {law:?}: peak {}", r.max_u);
+        let bound = GradientBound::sample(&t.nav, t.region.lo, t.region.hi, 20_000, 0, 0.25);
+        for (r, samples, phi0) in runs(&w, &t, Law::Apriori, 12, 40.0) {
+            assert!(!r.collided, "{path}: {r:?}");
+            assert!(r.max_u <= 1.0 + 1e-12, "{path}: peak {}", r.max_u);
+            assert!(r.max_speed <= 1.0 + 1e-5, "{path}: speed {}", r.max_speed);
+            // The sampled bound held along these runs: the plant never clipped.
+            assert_eq!(r.saturated_s, 0.0, "{path}: the plant clipped");
+            // Constant gains: W = φ + |q̇|²/(2k) never rises (to the integrator's accuracy).
+            let f = Limited::new(&t.nav, t.kp, t.kd, LIMITS, Law::Apriori, &bound, phi0);
+            let (k, _) = f.gains(phi0, 0.0, &[0.0, 0.0]);
+            let e: Vec<f64> = samples
+                .iter()
+                .map(|s| s.phi + (s.dq[0] * s.dq[0] + s.dq[1] * s.dq[1]) / (2.0 * k))
+                .collect();
+            for (i, p) in e.windows(2).enumerate() {
                 assert!(
-                    r.max_speed <= 1.0 + 1e-5,
-                    "{path} {law:?}: speed {}",
-                    r.max_speed
+                    p[1] <= p[0] + 1e-7 * p[0].max(1e-3),
+                    "{path}: W rose from {} to {} at sample {i} of {:?}",
+                    p[0],
+                    p[1],
+                    r.start
                 );
-                assert_eq!(r.saturated_s, 0.0, "{path} {law:?}: the plant clipped");
-                // The derivation: W never rises (to the integrator's accuracy).
-                let e = energies(&t, law, phi0, &samples);
-                for (i, p) in e.windows(2).enumerate() {
-                    assert!(
-                        p[1] <= p[0] + 1e-7 * p[0].max(1e-3),
-                        "{path} {law:?}: W rose from {} to {} at sample {i} of {:?}",
-                        p[0],
-                        p[1],
-                        r.start
-                    );
-                }
-                assert!(e[0] < 1.0);
+            }
+            assert!(e[0] < 1.0);
+        }
+    }
+}
+
+/// What runs of the energy law measured: the largest commanded `|u|/a_max` (every stage),
+/// steps, steps where the law claims `Ẇ ≤ 0` at both ends, and the largest rise of `W`
+/// (relative to `W`) on claimed steps and on the others.
+#[derive(Debug, Default)]
+struct EnergyCheck {
+    peak: f64,
+    stages: usize,
+    steps: usize,
+    claimed: usize,
+    rise_claimed: f64,
+    rise_unclaimed: f64,
+    runs: usize,
+    reached: usize,
+}
+
+/// Run the energy law on `w` from `n` random starts with a tight integrator, checking the
+/// limits at every step and `W` where the law claims it.
+fn energy_check<const D: usize>(
+    name: &str,
+    w: &World<D>,
+    t: &Tuned<D>,
+    n: usize,
+    t_max: f64,
+) -> EnergyCheck {
+    let starts = random_free_starts(w, &t.nav, t.region.lo, t.region.hi, n, 11, 1e-2);
+    assert!(!starts.is_empty(), "{name}: no start");
+    let clearance = |q: &[f64; D]| w.clearance(q).0;
+    let mut out = EnergyCheck::default();
+    for s in &starts {
+        let f = Limited::new(&t.nav, t.kp, t.kd, LIMITS, Law::Energy, &NO_BOUND, 0.0);
+        let watched = Watched {
+            law: &f,
+            a_max: 1.0,
+            peak: Mutex::new((0.0, 0)),
+        };
+        let o = SimOptions {
+            kp: t.kp,
+            kd: t.kd,
+            max_time_s: t_max,
+            limits: LIMITS,
+            record: false,
+            rtol: 1e-10,
+            atol: 1e-12,
+            ..Default::default()
+        };
+        let mut samples: Vec<Sample<D>> = Vec::new();
+        let r = simulate_observed(&watched, w.destination, &clearance, s, &o, &mut samples);
+        let (peak, stages) = *watched.peak.lock().unwrap();
+        assert!(r.failure.is_none(), "{name} {s:?}: {:?}", r.failure);
+        assert!(
+            peak <= 1.0 + 1e-12,
+            "{name} {s:?}: the law commanded |u| = {peak} a_max"
+        );
+        assert_eq!(r.saturated_s, 0.0, "{name} {s:?}: the plant clipped");
+        assert!(r.max_speed < 1.0, "{name} {s:?}: speed {}", r.max_speed);
+        assert!(!r.collided, "{name} {s:?}: contact, {}", r.min_clearance);
+        out.peak = max_nan(out.peak, peak);
+        out.stages += stages;
+        out.runs += 1;
+        out.reached += r.reached as usize;
+        let rates: Vec<_> = samples
+            .iter()
+            .map(|x| f.energy_rate(&x.q, &x.dq).expect("inside the domain"))
+            .collect();
+        assert!(rates[0].w < 1.0, "{name}: W₀ = {}", rates[0].w);
+        for p in rates.windows(2) {
+            let rise = (p[1].w - p[0].w) / p[0].w.max(1e-12);
+            out.steps += 1;
+            if p[0].claimed && p[1].claimed {
+                out.claimed += 1;
+                out.rise_claimed = max_nan(out.rise_claimed, rise);
+            } else {
+                out.rise_unclaimed = max_nan(out.rise_unclaimed, rise);
             }
         }
+    }
+    eprintln!("{name}: {out:?}");
+    out
+}
+
+#[test]
+fn the_energy_law_holds_its_limits_at_every_step_and_w_where_it_claims_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("natmo-energy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // star_ellipses under compact switches too (the default for star worlds to be): a copy of
+    // the file with that one line.
+    let text = std::fs::read_to_string(root.join("worlds/star_ellipses.toml")).unwrap();
+    assert!(!text.contains("[tuning]"));
+    let compact = dir.join("star_ellipses_compact.toml");
+    std::fs::write(
+        &compact,
+        format!("{text}\n[tuning]\ntransform = \"compact\"\n"),
+    )
+    .unwrap();
+    let mut checks = Vec::new();
+    for path in [
+        root.join("worlds/me570.toml"),
+        root.join("worlds/star_ellipses.toml"),
+        compact.clone(),
+        root.join("worlds/star_boxes.toml"),
+        root.join("worlds/ompl_circles.toml"),
+        root.join("worlds/office.toml"),
+        root.join("worlds/warehouse.toml"),
+    ] {
+        let w = match natmo::world::load(&path).unwrap() {
+            AnyWorld::D2(w) => w,
+            AnyWorld::D3(_) => unreachable!(),
+        };
+        let t = tuned(&w);
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        checks.push(energy_check(&name, &w, &t, 6, 30.0));
+    }
+    let w = load3(&root.join("worlds/spatial.toml"));
+    let t = crate::common::tuned(&w);
+    assert!(t.certified());
+    checks.push(energy_check("spatial", &w, &t, 4, 30.0));
+    // Where the law claims Ẇ ≤ 0 at both ends of a step, W does not rise beyond the
+    // integrator's error (rtol 1e-10); and the claim covers most steps, so this is a test of
+    // something.
+    for c in &checks {
+        assert!(c.rise_claimed <= 1e-8, "{c:?}");
+        assert!(c.claimed * 10 >= c.steps * 9, "{c:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_energy_laws_rates_match_finite_differences_along_the_flow() {
+    use rand::{RngExt, SeedableRng};
+    for path in ["worlds/me570.toml", "worlds/star_ellipses.toml"] {
+        let w = load2(path);
+        let t = tuned(&w);
+        let f = Limited::new(&t.nav, t.kp, t.kd, LIMITS, Law::Energy, &NO_BOUND, 0.0);
+        let starts = random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 300, 5, 1e-2);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let mut compared = [0usize; 3];
+        // One RK4 step of the exact closed loop (no plant limits: the law keeps them).
+        let step = |q: [f64; 2], dq: [f64; 2], h: f64| -> ([f64; 2], [f64; 2]) {
+            let acc = |q: &[f64; 2], dq: &[f64; 2]| f.feedback(q, dq).unwrap().unwrap().u;
+            let add = |a: [f64; 2], b: [f64; 2], c: f64| [a[0] + c * b[0], a[1] + c * b[1]];
+            let k1 = (dq, acc(&q, &dq));
+            let (q2, v2) = (add(q, k1.0, h / 2.0), add(dq, k1.1, h / 2.0));
+            let k2 = (v2, acc(&q2, &v2));
+            let (q3, v3) = (add(q, k2.0, h / 2.0), add(dq, k2.1, h / 2.0));
+            let k3 = (v3, acc(&q3, &v3));
+            let (q4, v4) = (add(q, k3.0, h), add(dq, k3.1, h));
+            let k4 = (v4, acc(&q4, &v4));
+            let mix = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
+                [
+                    (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]) / 6.0,
+                    (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]) / 6.0,
+                ]
+            };
+            (
+                add(q, mix(k1.0, k2.0, k3.0, k4.0), h),
+                add(dq, mix(k1.1, k2.1, k3.1, k4.1), h),
+            )
+        };
+        for q in &starts {
+            let ang: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let sp: f64 = rng.random_range(0.0..0.95);
+            let dq = [sp * ang.cos(), sp * ang.sin()];
+            let Some(r0) = f.energy_rate(q, &dq) else {
+                continue;
+            };
+            let h = 1e-5;
+            let (qp, vp) = step(*q, dq, h);
+            let (qm, vm) = step(*q, dq, -h);
+            let (Some(rp), Some(rm)) = (f.energy_rate(&qp, &vp), f.energy_rate(&qm, &vm)) else {
+                continue;
+            };
+            // Away from the kinks of the minimum (the same bound on both sides).
+            if rp.binding != r0.binding || rm.binding != r0.binding {
+                continue;
+            }
+            let ds = (rp.s - rm.s) / (2.0 * h);
+            let dw = (rp.w - rm.w) / (2.0 * h);
+            let tol = |x: f64, scale: f64| 1e-5 * x.abs().max(scale);
+            assert!(
+                (ds - r0.s_dot).abs() <= tol(r0.s_dot, r0.s),
+                "{path} {q:?} {dq:?} {:?}: ṡ {} against {ds}",
+                r0.binding,
+                r0.s_dot
+            );
+            assert!(
+                (dw - r0.w_dot).abs() <= tol(r0.w_dot, 1e-3 * r0.w),
+                "{path} {q:?} {dq:?} {:?}: Ẇ {} against {dw}",
+                r0.binding,
+                r0.w_dot
+            );
+            // The claim is the sign of Ẇ (where |q̇| > 0).
+            if r0.w_dot.abs() > 1e-9 * r0.w {
+                assert_eq!(r0.claimed, r0.w_dot <= 0.0, "{path} {q:?} {dq:?}: {r0:?}");
+            }
+            compared[match r0.binding {
+                Binding::None => 0,
+                Binding::Acceleration => 1,
+                Binding::Speed => 2,
+            }] += 1;
+        }
+        eprintln!("{path}: compared (none, acceleration, speed) = {compared:?}");
+        assert!(compared[1] >= 50, "{path}: {compared:?}");
     }
 }
 
