@@ -48,7 +48,9 @@
 //!
 //! `γ ≤ √s·K_d·(2g + ∇φ·q̇/v) + 2(K_d²/K_p)·v`,  `γ = d‖∇φ‖/dt = ∇φᵀ∇²φ q̇ / g`
 //!
-//! (at a kink, where two bounds are equal, the smaller of their rates). The right side is
+//! (at a kink, where two bounds are equal, the right derivative of `s` is the smaller of
+//! their rates; [`Limited::energy_rate`] reports the rate of the one it picked). The right
+//! side is
 //! positive (`2g + ∇φ·q̇/v ≥ g`), and `γ ≤ ‖∇²φ‖v`, so `‖∇²φ‖ ≤ 2K_d²/K_p` is sufficient; but
 //! near a boundary the gradient steepens without bound, and no quantity known at the start
 //! bounds how fast: this is what remains of the monotonicity condition, a local condition on
@@ -284,7 +286,8 @@ pub enum Binding {
     Speed,
 }
 
-/// The factor that keeps rounding from lifting `|u|` over `a_max` (module documentation).
+/// The factor that keeps rounding from lifting `|u|` over `a_max` or `|q̇|` over `v_max`
+/// (module documentation).
 const ROUND: f64 = 1.0 - 1e-12;
 
 /// A bound for the laws that use none (every law but [`Law::Apriori`]): `G(c) = ∞`.
@@ -375,7 +378,7 @@ impl<'a, N: ?Sized> Limited<'a, N> {
             && v2 < v * v
             && self.kp * phi > 0.0
         {
-            let sv = (v * v - v2) / (2.0 * self.kp * phi);
+            let sv = ROUND * (v * v - v2) / (2.0 * self.kp * phi);
             if sv < s {
                 (s, by) = (sv, Binding::Speed);
             }
@@ -387,6 +390,24 @@ impl<'a, N: ?Sized> Limited<'a, N> {
             if sa < s {
                 (s, by) = (sa, Binding::Acceleration);
             }
+        }
+        // Rounding never lifts the chosen scale out of the feasible set: step down by a
+        // growing relative margin until the conditions hold in floating point.
+        // (Outside the domain only the acceleration condition.)
+        let inside = self.limits.speed.is_none_or(|v| v2 < v * v);
+        let ok = |s: f64| {
+            if inside {
+                self.fits(s, phi, gn, v2)
+            } else {
+                self.limits
+                    .acceleration
+                    .is_none_or(|a| s * self.kp * gn + s.sqrt() * self.kd * v2.sqrt() <= a)
+            }
+        };
+        let (s0, mut m) = (s, 1e-12);
+        while by != Binding::None && !ok(s) && m < 1.0 {
+            s = s0 * (1.0 - m);
+            m *= 4.0;
         }
         (s, by)
     }

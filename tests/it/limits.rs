@@ -255,11 +255,12 @@ fn the_energy_law_holds_its_limits_at_every_step_and_w_where_it_claims_it() {
     let t = crate::common::tuned(&w);
     assert!(t.certified());
     checks.push(energy_check("spatial", &w, &t, 4, 30.0));
-    // Where the law claims Ẇ ≤ 0 at both ends of a step, W does not rise beyond the
-    // integrator's error (rtol 1e-10); and the claim covers most steps, so this is a test of
-    // something.
+    // Where the law claims Ẇ ≤ 0 at both ends of a step, W does not rise beyond round-off
+    // (the integrator at rtol 1e-10); and the claim covers most steps, so this is a test of
+    // something. Where it does not claim it, W may rise (printed: star_boxes, office and
+    // warehouse have steps where the gradient steepens faster than the condition allows).
     for c in &checks {
-        assert!(c.rise_claimed <= 1e-8, "{c:?}");
+        assert!(c.rise_claimed <= 1e-12, "{c:?}");
         assert!(c.claimed * 10 >= c.steps * 9, "{c:?}");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -271,76 +272,105 @@ fn the_energy_laws_rates_match_finite_differences_along_the_flow() {
     for path in ["worlds/me570.toml", "worlds/star_ellipses.toml"] {
         let w = load2(path);
         let t = tuned(&w);
-        let f = Limited::new(&t.nav, t.kp, t.kd, LIMITS, Law::Energy, &NO_BOUND, 0.0);
         let starts = random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 300, 5, 1e-2);
         let mut rng = rand::rngs::StdRng::seed_from_u64(9);
         let mut compared = [0usize; 3];
-        // One RK4 step of the exact closed loop (no plant limits: the law keeps them).
-        let step = |q: [f64; 2], dq: [f64; 2], h: f64| -> ([f64; 2], [f64; 2]) {
-            let acc = |q: &[f64; 2], dq: &[f64; 2]| f.feedback(q, dq).unwrap().unwrap().u;
-            let add = |a: [f64; 2], b: [f64; 2], c: f64| [a[0] + c * b[0], a[1] + c * b[1]];
-            let k1 = (dq, acc(&q, &dq));
-            let (q2, v2) = (add(q, k1.0, h / 2.0), add(dq, k1.1, h / 2.0));
-            let k2 = (v2, acc(&q2, &v2));
-            let (q3, v3) = (add(q, k2.0, h / 2.0), add(dq, k2.1, h / 2.0));
-            let k3 = (v3, acc(&q3, &v3));
-            let (q4, v4) = (add(q, k3.0, h), add(dq, k3.1, h));
-            let k4 = (v4, acc(&q4, &v4));
-            let mix = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
-                [
-                    (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]) / 6.0,
-                    (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]) / 6.0,
-                ]
-            };
-            (
-                add(q, mix(k1.0, k2.0, k3.0, k4.0), h),
-                add(dq, mix(k1.1, k2.1, k3.1, k4.1), h),
-            )
+        // The bundled limits (mostly the speed bound binds), and a weak actuator (mostly the
+        // acceleration bound).
+        let weak = Actuation {
+            acceleration: Some(0.02),
+            speed: Some(5.0),
         };
-        for q in &starts {
-            let ang: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-            let sp: f64 = rng.random_range(0.0..0.95);
-            let dq = [sp * ang.cos(), sp * ang.sin()];
-            let Some(r0) = f.energy_rate(q, &dq) else {
-                continue;
+        for limits in [LIMITS, weak] {
+            let vmax = limits.speed.unwrap();
+            let f = Limited::new(&t.nav, t.kp, t.kd, limits, Law::Energy, &NO_BOUND, 0.0);
+            // One RK4 step of the exact closed loop (no plant limits: the law keeps them).
+            let step = |q: [f64; 2], dq: [f64; 2], h: f64| -> ([f64; 2], [f64; 2]) {
+                let acc = |q: &[f64; 2], dq: &[f64; 2]| f.feedback(q, dq).unwrap().unwrap().u;
+                let add = |a: [f64; 2], b: [f64; 2], c: f64| [a[0] + c * b[0], a[1] + c * b[1]];
+                let k1 = (dq, acc(&q, &dq));
+                let (q2, v2) = (add(q, k1.0, h / 2.0), add(dq, k1.1, h / 2.0));
+                let k2 = (v2, acc(&q2, &v2));
+                let (q3, v3) = (add(q, k2.0, h / 2.0), add(dq, k2.1, h / 2.0));
+                let k3 = (v3, acc(&q3, &v3));
+                let (q4, v4) = (add(q, k3.0, h), add(dq, k3.1, h));
+                let k4 = (v4, acc(&q4, &v4));
+                let mix = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
+                    [
+                        (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]) / 6.0,
+                        (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]) / 6.0,
+                    ]
+                };
+                (
+                    add(q, mix(k1.0, k2.0, k3.0, k4.0), h),
+                    add(dq, mix(k1.1, k2.1, k3.1, k4.1), h),
+                )
             };
-            let h = 1e-5;
-            let (qp, vp) = step(*q, dq, h);
-            let (qm, vm) = step(*q, dq, -h);
-            let (Some(rp), Some(rm)) = (f.energy_rate(&qp, &vp), f.energy_rate(&qm, &vm)) else {
-                continue;
-            };
-            // Away from the kinks of the minimum (the same bound on both sides).
-            if rp.binding != r0.binding || rm.binding != r0.binding {
-                continue;
+            for q in &starts {
+                let ang: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+                let sp: f64 = 0.95 * vmax * rng.random_range(0.0f64..1.0).powi(3);
+                let dq = [sp * ang.cos(), sp * ang.sin()];
+                let Some(r0) = f.energy_rate(q, &dq) else {
+                    continue;
+                };
+                // A step short against the time the velocity takes to turn (|q̇|/|u|), where
+                // |q̇| is far from smooth.
+                let un = f.feedback(q, &dq).unwrap().unwrap().u;
+                let un = un[0].hypot(un[1]);
+                // And against the time scales of s and W.
+                let h = 1e-5f64
+                    .min(1e-3 * sp / un.max(1e-300))
+                    .min(1e-3 * r0.s / r0.s_dot.abs().max(1e-300))
+                    .min(1e-3 * r0.w / r0.w_dot.abs().max(1e-300));
+                if !(h > 1e-9) {
+                    continue;
+                }
+                let (qp, vp) = step(*q, dq, h);
+                let (qm, vm) = step(*q, dq, -h);
+                let (Some(rp), Some(rm)) = (f.energy_rate(&qp, &vp), f.energy_rate(&qm, &vm))
+                else {
+                    continue;
+                };
+                // Away from the kinks of the minimum (the same bound on both sides).
+                if rp.binding != r0.binding || rm.binding != r0.binding {
+                    continue;
+                }
+                let ds = (rp.s - rm.s) / (2.0 * h);
+                let dw = (rp.w - rm.w) / (2.0 * h);
+                // Truncation (relative) and the rounding of the difference quotient (φ through
+                // a star world's map is good to some 10⁻¹⁴, relative).
+                let tol = |x: f64, scale: f64, of: f64| {
+                    1e-5 * x.abs().max(scale) + 128.0 * f64::EPSILON * of / h
+                };
+                assert!(
+                    (ds - r0.s_dot).abs() <= tol(r0.s_dot, r0.s, r0.s),
+                    "{path} {q:?} {dq:?} {:?}: ṡ {} against {ds}",
+                    r0.binding,
+                    r0.s_dot
+                );
+                assert!(
+                    (dw - r0.w_dot).abs() <= tol(r0.w_dot, 1e-3 * r0.w, r0.w),
+                    "{path} {q:?} {dq:?} {:?}: Ẇ {} against {dw} (W {}, h {h})",
+                    r0.binding,
+                    r0.w_dot,
+                    r0.w
+                );
+                // The claim is the sign of Ẇ (where |q̇| > 0).
+                if r0.w_dot.abs() > 1e-9 * r0.w {
+                    assert_eq!(r0.claimed, r0.w_dot <= 0.0, "{path} {q:?} {dq:?}: {r0:?}");
+                }
+                compared[match r0.binding {
+                    Binding::None => 0,
+                    Binding::Acceleration => 1,
+                    Binding::Speed => 2,
+                }] += 1;
             }
-            let ds = (rp.s - rm.s) / (2.0 * h);
-            let dw = (rp.w - rm.w) / (2.0 * h);
-            let tol = |x: f64, scale: f64| 1e-5 * x.abs().max(scale);
-            assert!(
-                (ds - r0.s_dot).abs() <= tol(r0.s_dot, r0.s),
-                "{path} {q:?} {dq:?} {:?}: ṡ {} against {ds}",
-                r0.binding,
-                r0.s_dot
-            );
-            assert!(
-                (dw - r0.w_dot).abs() <= tol(r0.w_dot, 1e-3 * r0.w),
-                "{path} {q:?} {dq:?} {:?}: Ẇ {} against {dw}",
-                r0.binding,
-                r0.w_dot
-            );
-            // The claim is the sign of Ẇ (where |q̇| > 0).
-            if r0.w_dot.abs() > 1e-9 * r0.w {
-                assert_eq!(r0.claimed, r0.w_dot <= 0.0, "{path} {q:?} {dq:?}: {r0:?}");
-            }
-            compared[match r0.binding {
-                Binding::None => 0,
-                Binding::Acceleration => 1,
-                Binding::Speed => 2,
-            }] += 1;
         }
         eprintln!("{path}: compared (none, acceleration, speed) = {compared:?}");
-        assert!(compared[1] >= 50, "{path}: {compared:?}");
+        assert!(
+            compared[1] >= 50 && compared[2] >= 50,
+            "{path}: {compared:?}"
+        );
     }
 }
 

@@ -195,3 +195,96 @@ fn bad_urdfs_exit_2_with_one_line_naming_the_element() {
     let (c, _, _) = natmo(&["robot", "robots/rr.urdf", "--ee", "nope"]);
     assert_eq!(c, 2);
 }
+
+const IIWA: &str =
+    "tests/data/urdf/drake_models/iiwa_description/urdf/iiwa14_spheres_collision.urdf";
+
+/// A URDF without an `.arm.toml` (drake's iiwa14, as a new user would try it) gets default
+/// gains from its inertia along the motion, printed in one line, and arrives within the
+/// default 10 s.
+#[test]
+fn an_arm_without_arm_toml_gets_gains_that_settle_within_the_default_time() {
+    assert!(
+        !Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(IIWA.replace(".urdf", ".arm.toml"))
+            .exists()
+    );
+    for target in ["0.5,0.2,0.6", "0.4,-0.3,0.5", "0.2,0.5,0.2"] {
+        let (c, out, err) = natmo(&[
+            "arm-sim",
+            IIWA,
+            "--target",
+            target,
+            "--json",
+            "--no-trajectory",
+        ]);
+        assert_eq!(c, 0, "{target}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let run = &v["runs"][0];
+        assert_eq!(run["reached"], true, "{target}: {run}");
+        assert!(run["time_s"].as_f64().unwrap() < 10.0, "{target}: {run}");
+        // The choice, one line on stderr and in the JSON, with the gains used.
+        let notes: Vec<&str> = err
+            .lines()
+            .filter(|l| l.contains("default gains"))
+            .collect();
+        assert_eq!(notes.len(), 1, "{err}");
+        let (kp, kd) = (v["kp"].as_f64().unwrap(), v["kd"].as_f64().unwrap());
+        assert!(
+            notes[0].contains(&format!("kp = {kp:.4}, kd = {kd:.4}")),
+            "{}",
+            notes[0]
+        );
+        assert!(notes[0].ends_with(v["gains_note"].as_str().unwrap()));
+        assert!(
+            notes[0].contains("damping ratio at 1.00 or more"),
+            "{}",
+            notes[0]
+        );
+    }
+    // Given gains, no choice is made or printed.
+    let (c, out, err) = natmo(&[
+        "arm-sim",
+        IIWA,
+        "--target",
+        "0.5,0.2,0.6",
+        "--json",
+        "--no-trajectory",
+        "--kp",
+        "500",
+        "--kd",
+        "4",
+    ]);
+    assert_eq!(c, 0, "{err}");
+    assert!(!err.contains("default gains"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (v["kp"].as_f64(), v["kd"].as_f64()),
+        (Some(500.0), Some(4.0))
+    );
+    assert!(v.get("gains_note").is_none());
+}
+
+/// The bundled arms keep their `.arm.toml` gains: no default is chosen for them.
+#[test]
+fn bundled_arms_keep_their_arm_toml_gains() {
+    for (name, kp, kd) in [
+        ("rr", 20.0, 6.0),
+        ("planar3", 30.0, 4.0),
+        ("scara", 1000.0, 20.0),
+        ("ur5", 800.0, 30.0),
+        ("panda", 400.0, 10.0),
+    ] {
+        let urdf = format!("robots/{name}.urdf");
+        let (c, out, err) = natmo(&["arm-sim", &urdf, "--json", "--no-trajectory"]);
+        assert_eq!(c, 0, "{name}: {err}");
+        assert!(!err.contains("default gains"), "{name}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(
+            (v["kp"].as_f64(), v["kd"].as_f64()),
+            (Some(kp), Some(kd)),
+            "{name}"
+        );
+        assert_eq!(v["runs"][0]["reached"], true, "{name}");
+    }
+}

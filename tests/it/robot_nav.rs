@@ -231,3 +231,49 @@ fn every_bundled_test_urdf_loads_or_fails_with_its_reason() {
         "{several_leaves} URDFs with several leaves"
     );
 }
+
+/// `ArmGains::along_motion` on drake's iiwa14 (no `.arm.toml`): the gains settle the run in a
+/// few seconds from several starts and targets, every mode of the linearised loop is at least
+/// critically damped, and asking for half the time doubles `√K_p` and `K_d` (the ratio is
+/// scale-free).
+#[test]
+fn gains_from_the_motion_settle_the_iiwa_in_a_few_seconds() {
+    let urdf = root()
+        .join("tests/data/urdf/drake_models/iiwa_description/urdf/iiwa14_spheres_collision.urdf");
+    let arm = robot::load(&urdf, &LoadOptions::default()).unwrap();
+    let home = arm.home();
+    let bent = vec![0.3, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0];
+    for (start, target) in [
+        (&home, [0.5, 0.2, 0.6]),
+        (&home, [0.4, -0.3, 0.5]),
+        (&bent, [-0.3, 0.4, 0.8]),
+        (&bent, [0.6, 0.0, 0.3]),
+    ] {
+        let c = ArmGains::along_motion(&arm, start, target, 1e-3, 3.0).unwrap();
+        assert!(c.zeta >= 1.0 - 1e-9, "{c:?}");
+        let half = ArmGains::along_motion(&arm, start, target, 1e-3, 1.5).unwrap();
+        assert!(
+            (half.gains.kp / c.gains.kp - 4.0).abs() < 1e-9,
+            "{half:?} {c:?}"
+        );
+        assert!(
+            (half.gains.kd / c.gains.kd - 2.0).abs() < 1e-9,
+            "{half:?} {c:?}"
+        );
+        let nav = KinematicNav::new(
+            &arm,
+            Task::Hooke {
+                target: target.into(),
+            },
+        );
+        let run = armsim::simulate(&arm, &nav, c.gains, start, &ArmSimOptions::default(), None);
+        assert!(
+            run.reached && run.time_s < 6.0,
+            "{target:?} from {start:?}: reached {} in {} s, error {} ({})",
+            run.reached,
+            run.time_s,
+            run.error,
+            c.describe()
+        );
+    }
+}
