@@ -408,8 +408,12 @@ fn sim_world<const D: usize>(
                 let a: [f64; D] = std::array::from_fn(|i| q[i]);
                 w.clearance(&a).0
             };
-            let bound =
-                natmo::sim::limited::GradientBound::sample(&t.nav, r.lo, r.hi, 20_000, 0, 0.25);
+            // Only the a-priori law uses the sampled G(c).
+            let bound = if law == natmo::sim::limited::Law::Apriori {
+                natmo::sim::limited::GradientBound::sample(&t.nav, r.lo, r.hi, 20_000, 0, 0.25)
+            } else {
+                natmo::sim::limited::NO_BOUND.clone()
+            };
             // One law per start: the a-priori law fits its gains to the start's φ.
             starts
                 .iter()

@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 use crate::certify::Tuned;
 use crate::nav::{Nav, NavigationFunction};
 use crate::sim::governor::Governor;
-use crate::sim::limited::{GradientBound, Law, Limited};
+use crate::sim::limited::{GradientBound, Law, Limited, NO_BOUND};
 use crate::sim::point_mass::Kick;
 use crate::sim::{Run, SimOptions, simulate_observed};
 
@@ -71,7 +71,12 @@ impl<'a, const D: usize> NavFn<'a, D> {
             self.tuned.kd,
             p.limits,
             self.law,
-            self.bound(),
+            // Only the a-priori law uses the sampled G(c).
+            if self.law == Law::Apriori {
+                self.bound()
+            } else {
+                &NO_BOUND
+            },
             nav.value(&p.start),
         )
     }
@@ -192,7 +197,9 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
     /// plan. The governor's first command is its reference's first safe level and move.
     fn first_command_s(&self, p: &Problem<D>, _plan: &Plan<D>) -> f64 {
         use crate::sim::PointFeedback;
-        let _ = self.bound();
+        if self.law == Law::Apriori {
+            let _ = self.bound();
+        }
         let clearance = |q: &[f64; D]| p.world.clearance(q).0;
         let mut t: Vec<f64> = (0..5)
             .map(|_| {

@@ -42,7 +42,7 @@ pub fn refusal(report: &CheckReport, policy: ProofPolicy) -> Option<String> {
 }
 use crate::nav::NavigationFunction;
 use crate::nav::census::fmt_point;
-use crate::sim::limited::{GradientBound, Law, Limited};
+use crate::sim::limited::{Law, Limited, NO_BOUND};
 use crate::world::{AnyWorld, World};
 
 /// A `natmo/nav/{world}` request.
@@ -145,8 +145,6 @@ pub struct WorldService<const D: usize> {
     opts: TuningOptions,
     goals: moka::sync::Cache<[u64; D], Result<Arc<Tuned<D>>, ServiceError>>,
     goal_tunings: std::sync::atomic::AtomicUsize,
-    /// `G(c)` of the world's function, for the energy-scheduled law (sampled on first use).
-    bound: std::sync::OnceLock<GradientBound>,
     /// Whether functions are proved before they are served (goal overrides included).
     policy: ProofPolicy,
 }
@@ -162,7 +160,6 @@ impl<const D: usize> WorldService<D> {
             opts,
             goals: moka::sync::Cache::new(GOAL_CACHE_CAPACITY),
             goal_tunings: Default::default(),
-            bound: Default::default(),
             policy: ProofPolicy::Off,
         }
     }
@@ -331,17 +328,8 @@ impl<const D: usize> WorldService<D> {
                     ));
                 }
                 Law::Speed | Law::Energy => {
-                    let own;
-                    let bound = if Arc::ptr_eq(&t, &self.tuned) {
-                        self.bound.get_or_init(|| {
-                            let g = &t.region;
-                            GradientBound::sample(&t.nav, g.lo, g.hi, 20_000, 0, 0.25)
-                        })
-                    } else {
-                        let g = &t.region;
-                        own = GradientBound::sample(&t.nav, g.lo, g.hi, 5_000, 0, 0.25);
-                        &own
-                    };
+                    // Neither uses the sampled G(c): both bound u at the state itself.
+                    let bound = &NO_BOUND;
                     let clearance = |x: &[f64]| {
                         let a: [f64; D] = std::array::from_fn(|i| x[i]);
                         self.world.clearance(&a).0

@@ -165,7 +165,7 @@ impl ArmGains {
     /// descent (the law's path in the overdamped limit; it depends on no gain), up to 4 000
     /// steps of at most 0.02 per joint. At each point `q_j`, the gravity-compensated loop
     /// linearised there, `M q̈ = −K_p J_vᵀJ_v δq − K_d q̇`, has (at most three) task modes
-    /// `ω² = K_pλ`, damped at `K_dν` ([`hooke_modes`]; their task directions are orthogonal
+    /// `ω² = K_pλ`, damped at `K_dν` (`hooke_modes`; their task directions are orthogonal
     /// and each carries the error along its own): damping ratio `ζ = K_dν/(2ω)` and decay rate
     /// `ω·ρ(ζ)`, `ρ(ζ) = ζ − √(ζ² − 1)` (overdamped) or `ζ` (underdamped). Scaling `K_p` by
     /// `α²` and `K_d` by `α` scales every rate by `α` and leaves every `ζ` unchanged, so:

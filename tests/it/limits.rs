@@ -322,7 +322,7 @@ fn the_energy_laws_rates_match_finite_differences_along_the_flow() {
                     .min(1e-3 * sp / un.max(1e-300))
                     .min(1e-3 * r0.s / r0.s_dot.abs().max(1e-300))
                     .min(1e-3 * r0.w / r0.w_dot.abs().max(1e-300));
-                if !(h > 1e-9) {
+                if h.is_nan() || h <= 1e-9 {
                     continue;
                 }
                 let (qp, vp) = step(*q, dq, h);
