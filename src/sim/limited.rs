@@ -55,7 +55,12 @@
 //! near a boundary the gradient steepens without bound, and no quantity known at the start
 //! bounds how fast: this is what remains of the monotonicity condition, a local condition on
 //! the curvature along the motion. [`Limited::energy_rate`] evaluates `W`, `ṡ` and `Ẇ` at a
-//! state (analytic, from the Hessian) so that a run can be checked against it. The sampled
+//! state (analytic, from the Hessian) so that a run can be checked against it. Measured
+//! (`tests/it/limits.rs`, six 30 s runs per bundled world, a = v = 1): the condition holds at
+//! every step in `me570`, `ompl_circles`, `spatial` and `star_ellipses` under compact or
+//! normalised switches, and fails at 0.4 % of the steps in `star_ellipses` (analytic) and
+//! `office`, 1.6 % in `star_boxes` and 6 % in `warehouse`, where `W` rose up to 36-fold in a
+//! step (a collapsing `s` inflates `|q̇|²/(2sK_p)`) — with no contact in any run. The sampled
 //! `G` plays no part in this law: it bounds gradients, not their growth, so it could not
 //! supply the condition either.
 //!

@@ -233,11 +233,20 @@ fn the_energy_law_holds_its_limits_at_every_step_and_w_where_it_claims_it() {
         format!("{text}\n[tuning]\ntransform = \"compact\"\n"),
     )
     .unwrap();
+    // And under normalised switches, where the old (G-scheduled) energy law once failed
+    // (docs/theory.md, "Against the analytic switches").
+    let normalized = dir.join("star_ellipses_normalized.toml");
+    std::fs::write(
+        &normalized,
+        format!("{text}\n[tuning]\ntransform = \"normalized\"\n"),
+    )
+    .unwrap();
     let mut checks = Vec::new();
     for path in [
         root.join("worlds/me570.toml"),
         root.join("worlds/star_ellipses.toml"),
         compact.clone(),
+        normalized.clone(),
         root.join("worlds/star_boxes.toml"),
         root.join("worlds/ompl_circles.toml"),
         root.join("worlds/office.toml"),
