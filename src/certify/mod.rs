@@ -799,7 +799,8 @@ pub fn check_diffeo_with<const D: usize>(
                 None => f64::INFINITY,
             }
         })
-        .reduce(|| 0.0, f64::max);
+        // A NaN error (h not finite beside a boundary) must fail the check, not vanish.
+        .reduce(|| 0.0, crate::linalg::nan_max);
     DiffeoCheck {
         samples: all.len(),
         folds,

@@ -707,8 +707,8 @@ fn ray_bound<const D: usize>(
             match o {
                 None => {}
                 Some((r, Some((b, m)))) => {
-                    slope = slope.min(b);
-                    m_min = m_min.min(m);
+                    slope = crate::linalg::nan_min(slope, b);
+                    m_min = crate::linalg::nan_min(m_min, m);
                     range = Some(range.map_or(r, |x| x.hull(r)));
                 }
                 Some((r, None)) => {
@@ -780,7 +780,7 @@ pub fn prove_compact_map<const D: usize>(
                 // det Dh = m^{D−1} ∂g/∂t on the collar: a lower bound, rounded down.
                 out.slope_bounds[j] = Some(b);
                 let det = Interval::point(mm).powf(D as f64 - 1.0) * b;
-                out.det_bound = out.det_bound.min(det.lo);
+                out.det_bound = crate::linalg::nan_min(out.det_bound, det.lo);
                 out.direction_boxes += n;
                 ranges[j] = r;
             }

@@ -39,7 +39,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::NavigationFunction;
-use crate::linalg::{norm, solve, symmetric_eigenvalues};
+use crate::linalg::{nan_max, nan_min, norm, solve, symmetric_eigenvalues};
 
 /// How hard the census looks.
 #[derive(Clone, Debug)]
@@ -462,8 +462,9 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         // means the composite's Hessian is numerically unreliable: degenerate.
         let ev = symmetric_eigenvalues(nav.census_model_hessian(&q));
         let ev_composite = symmetric_eigenvalues(nav.census_function(&q).hess);
-        let big = ev.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-        let small = ev.iter().fold(f64::INFINITY, |m, e| m.min(e.abs()));
+        // NaN eigenvalues (a model-side Hessian that says nothing) make the point degenerate.
+        let big = ev.iter().fold(0.0f64, |m, e| nan_max(m, e.abs()));
+        let small = ev.iter().fold(f64::INFINITY, |m, e| nan_min(m, e.abs()));
         let index = ev.iter().filter(|e| **e < 0.0).count();
         let index_composite = ev_composite.iter().filter(|e| **e < 0.0).count();
         let degenerate = !(small > opts.degenerate_ratio * big) || index != index_composite;
@@ -492,15 +493,6 @@ pub fn run<const D: usize, N: NavigationFunction<D> + ?Sized>(
         rejected,
         unresolved,
         unresolved_points,
-    }
-}
-
-/// The larger of two numbers, NaN if either is (a NaN Kantorovich quantity stays visible).
-fn nan_max(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() {
-        f64::NAN
-    } else {
-        a.max(b)
     }
 }
 
@@ -545,7 +537,7 @@ fn judge<const D: usize, N: NavigationFunction<D> + ?Sized>(
     let gn = norm(&g);
     let ev = symmetric_eigenvalues(j.hess);
     let big = ev.iter().fold(0.0f64, |m, e| nan_max(m, e.abs()));
-    let small = ev.iter().fold(f64::INFINITY, |m, e| m.min(e.abs()));
+    let small = ev.iter().fold(f64::INFINITY, |m, e| nan_min(m, e.abs()));
     if !(gn.is_finite() && big.is_finite() && gn <= 1e-7 * scale * big) {
         return Newton::Rejected;
     }

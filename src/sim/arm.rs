@@ -606,7 +606,7 @@ pub fn simulate_observed(
         });
         if let Some(c) = check {
             s.interpolate(0.5, &mut mid);
-            min_clear = min_clear.min(c(q)).min(c(&mid));
+            min_clear = crate::linalg::nan_min(crate::linalg::nan_min(min_clear, c(q)), c(&mid));
         }
         while s.t1() >= next_sample - 1e-12 {
             traj.push(q.to_vec());

@@ -193,7 +193,7 @@ impl GradientBound {
         let mut run = Vec::with_capacity(pts.len());
         let mut m: f64 = 0.0;
         for p in &pts {
-            m = m.max(p.1);
+            m = crate::linalg::nan_max(m, p.1);
             run.push((p.0, m));
         }
         let step = (run.len() / 256).max(1);

@@ -151,6 +151,11 @@ pub struct Run {
     /// answer).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
+    /// Why the integration ended before the goal and the time limit, when it did: the
+    /// integrator gave up (its step fell below the smallest, or it ran out of steps), with
+    /// where and how fast.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
 }
 
 /// Simulate from rest at `start` toward the navigation function's destination, under
@@ -339,6 +344,7 @@ pub struct Motion<'a, const D: usize> {
     over: bool,
     steps: usize,
     failure: Option<String>,
+    stopped: Option<String>,
 }
 
 impl<'a, const D: usize> Motion<'a, D> {
@@ -420,6 +426,7 @@ impl<'a, const D: usize> Motion<'a, D> {
             over: false,
             steps: 0,
             failure: None,
+            stopped: None,
         })
     }
 
@@ -525,9 +532,30 @@ impl<'a, const D: usize> Motion<'a, D> {
             // end was that close.
             End::StepTooSmall if until - out.t <= 1e-9 * until.abs().max(1.0) => Leg::Until,
             e => {
+                let speed = self.dq.iter().map(|v| v * v).sum::<f64>().sqrt();
                 if let End::Failed(s) = e {
                     self.failure = Some(s);
+                    self.over = true;
+                    return Leg::Ended;
                 }
+                self.stopped = Some(match e {
+                    End::StepTooSmall => format!(
+                        "the integrator's step fell below its smallest at t = {:.6} s, q = {}, \
+                         |dq| = {speed:.3e} m/s: the field varies there faster than the \
+                         integrator resolves (a boundary layer of phi thinner than double \
+                         precision, met at speed)",
+                        out.t,
+                        crate::nav::census::fmt_point(&self.q)
+                    ),
+                    End::TooManySteps => {
+                        format!(
+                            "the integrator took its largest number of steps by t = {:.3} s",
+                            out.t
+                        )
+                    }
+                    End::OutsideAtStart => "the start is outside the fitted free space".to_string(),
+                    other => format!("the integration ended: {other:?}"),
+                });
                 self.over = true;
                 Leg::Ended
             }
@@ -594,6 +622,7 @@ impl<'a, const D: usize> Motion<'a, D> {
             saturated_s: self.stats.saturated_s,
             max_speed: self.stats.max_speed,
             failure: self.failure,
+            stopped: self.stopped,
         }
     }
 }

@@ -463,7 +463,17 @@ pub fn build3(
         destination: goal,
         workspace,
         obstacles,
-        tuning: TuningSpec::default(),
+        // The paper's analytic switches, not the compact default: a three-joint C-obstacle
+        // is long and thin about its centre (the planar arm's post: radii 0.67–2.54 rad),
+        // and a goal near it caps the compact collar at half its β there (ε = 0.13), so in
+        // the far directions the collar squeezes the model's band twelvefold (det Dh ≈ 13)
+        // and the model's saddle into a layer the speed-limited law cannot follow at the
+        // arm's a_max (docs/theory.md, "Compact switches", what direction-dependent collars
+        // would change). The analytic map certifies these worlds (sampled).
+        tuning: TuningSpec {
+            transform: Some(crate::nav::Transform::Analytic),
+            ..TuningSpec::default()
+        },
         limits: Default::default(),
     };
     Ok(CSpaceWorld3 {
