@@ -513,10 +513,10 @@ pub fn seeds<const D: usize>(world: &World<D>) -> Vec<[f64; D]> {
         near.sort_by(|a, b| a.0.total_cmp(&b.0));
         near.truncate(GAP_NEIGHBOURS);
         for &(_, j, _) in &near {
-            if i < j || !neighbours[j].iter().any(|(n, _)| *n == i) {
-                if let Some((_, p, q)) = gap(i, j) {
-                    across(&p, &q, &mut seeds);
-                }
+            if (i < j || !neighbours[j].iter().any(|(n, _)| *n == i))
+                && let Some((_, p, q)) = gap(i, j)
+            {
+                across(&p, &q, &mut seeds);
             }
         }
         neighbours[i] = near.into_iter().map(|(_, j, mid)| (j, mid)).collect();
@@ -1195,7 +1195,9 @@ pub fn tune<const D: usize>(
                 Option<Census<D>>,
                 Option<Proof>,
             );
-            let mut last_passed: Option<Passed<D>> = None;
+            // Without a certifying map, what is reported is the first transform's (the
+            // default's: compact switches unless the file names one), not the last tried.
+            let mut last_passed: Option<(Transform, Passed<D>)> = None;
             let mut found = None;
             let single = transforms.len() == 1;
             'transforms: for t in &transforms {
@@ -1237,7 +1239,9 @@ pub fn tune<const D: usize>(
                             lambda: lam,
                             outcome,
                         });
-                        last = Some((Nav::Star(StarWorld::new(map, k, form0)), dc));
+                        if single || last.is_none() || *t == transforms[0] {
+                            last = Some((Nav::Star(StarWorld::new(map, k, form0)), dc));
+                        }
                         continue;
                     }
                     let star = StarWorld::new(map, k, form0);
@@ -1270,7 +1274,9 @@ pub fn tune<const D: usize>(
                         found = Some((nav, Some(dc), c, proof));
                         break 'transforms;
                     }
-                    last_passed = Some((nav, dc, c, model_census.take(), proof));
+                    if last_passed.as_ref().is_none_or(|(lt, _)| lt == t) {
+                        last_passed = Some((*t, (nav, dc, c, model_census.take(), proof)));
+                    }
                 }
                 if transforms.len() > 1 {
                     progress(&format!(
@@ -1281,7 +1287,7 @@ pub fn tune<const D: usize>(
             }
             match (found, last_passed) {
                 (Some(f), _) => f,
-                (None, Some((nav, dc, c, mc, p))) => {
+                (None, Some((_, (nav, dc, c, mc, p)))) => {
                     model_census = mc;
                     (nav, Some(dc), c, p)
                 }
