@@ -255,6 +255,37 @@ fn compact_star_worlds_are_proved_whole() {
     }
 }
 
+/// The hard planar star worlds of `scripts/gen_hard_worlds.py` (ten mixed shapes 0.5 apart;
+/// six thin 6:1 ellipses) are proved by default, with no `[tuning]` line in the file. With
+/// the analytic switches asked for, the thin ellipses are not certified: that was the old
+/// default, and the reason the default changed.
+#[test]
+fn hard_star_worlds_are_proved_by_default() {
+    for name in ["hard_mixed", "six_ellipses"] {
+        let f = common::root().join(format!("tests/data/worlds/{name}.toml"));
+        let text = std::fs::read_to_string(&f).unwrap();
+        assert!(!text.contains("[tuning]"));
+        let (code, r) = check(&f, &[]);
+        assert_eq!(code, Some(0), "{name}: {:?}", r["violations"]);
+        assert_eq!(r["transform"], "compact", "{name}");
+        assert_eq!(
+            r["certificate"], "proved",
+            "{name}: {:?}",
+            r["proof"]["unproved"]
+        );
+        assert_eq!(r["proof"]["subject"], "star_world", "{name}");
+    }
+    let f = common::root().join("tests/data/worlds/six_ellipses.toml");
+    let text = std::fs::read_to_string(&f).unwrap();
+    let dir = common::cluster::Scratch::new("six_ellipses_analytic");
+    let g = dir.path().join("six_ellipses.toml");
+    std::fs::write(&g, format!("{text}\n[tuning]\ntransform = \"analytic\"\n")).unwrap();
+    let (code, r) = check(&g, &[]);
+    assert_eq!(code, Some(1), "analytic six_ellipses: {r}");
+    assert_eq!(r["certified"], false);
+    assert_eq!(r["transform"], "analytic");
+}
+
 /// A 3-D sphere world (four balls in a ball) tuned by the census and proved: every critical
 /// point's index is read from the 3 × 3 interval Hessian.
 #[test]
