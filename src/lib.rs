@@ -28,3 +28,15 @@ pub mod world;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
+
+/// The Rust examples of `docs/interface.md` (one per Zenoh key and client), compiled as
+/// doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/interface.md")]
+pub struct InterfaceDoctests;
+
+/// The Rust example of `docs/arena/README.md` (worlds built in code), compiled and run as a
+/// doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/arena/README.md")]
+pub struct ArenaDoctests;
