@@ -24,6 +24,7 @@ mod bus_python;
 mod bus_remote;
 mod cli;
 mod compound;
+mod doc_links;
 mod faults;
 mod fuzz;
 mod limits;
