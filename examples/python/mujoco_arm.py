@@ -219,11 +219,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         except NatmoError as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
-        names = [j["name"] for j in info["joints"]]
+        names = [j.name for j in info.joints]
         joints = JointMap(model, names)
         if args.implicit_damping:
             model.dof_damping[joints.dof] += kd
-        ee_body = model.body(info["ee"]).id
+        ee_body = model.body(info.ee).id
         start = args.start if args.start is not None else cfg.get("home", [0.0] * len(names))
         if len(start) != len(names):
             ap.error(f"--start: {args.robot} has {len(names)} joints {names}")
@@ -235,7 +235,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # holds the arm against gravity, which is what natmo's "gravity" is.
         at_start = bus.robot(args.robot, start)
         gravity_mismatch = float(np.max(np.abs(
-            np.asarray(at_start["gravity"]) - data.qfrc_bias[joints.dof])))
+            np.asarray(at_start.gravity) - data.qfrc_bias[joints.dof])))
         target_v = np.asarray(target, dtype=float)
         gravity = not args.no_gravity_compensation
 
@@ -264,9 +264,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 q, dq = joints.q(data), joints.dq(data)
                 r = bus.arm(args.robot, q, dq, target=target_v, gravity=gravity, **extra)
                 max_ee_mismatch = max(max_ee_mismatch,
-                                      float(np.linalg.norm(np.asarray(r["ee"]) - ee_mj)))
+                                      float(np.linalg.norm(np.asarray(r.ee) - ee_mj)))
                 data.qfrc_applied[:] = 0.0
-                data.qfrc_applied[joints.dof] = r["tau"]
+                data.qfrc_applied[joints.dof] = r.tau
                 mujoco.mj_step2(model, data)
                 steps += 1
                 if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
@@ -291,7 +291,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "target": list(map(float, target_v)),
         "start": list(map(float, start)),
         "final_q": [float(x) for x in joints.q(data)],
-        "ee": info["ee"],
+        "ee": info.ee,
         "joints": names,
         "max_ee_mismatch_m": max_ee_mismatch,
         "gravity_mismatch_at_start": gravity_mismatch,

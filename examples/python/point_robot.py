@@ -23,7 +23,7 @@ import sys
 import time
 from typing import Callable, Sequence
 
-from natmo_client import DEFAULT_ENDPOINT, Natmo, NatmoError
+from natmo_client import DEFAULT_ENDPOINT, Natmo, NatmoError, NavReply, WorldReport
 
 Vec = list[float]
 
@@ -37,12 +37,11 @@ def parse_vector(text: str) -> Vec:
             f"expected numbers separated by commas, got {text!r}") from None
 
 
-def random_free_start(bus: Natmo, world: str, report: dict, rng: random.Random,
+def random_free_start(bus: Natmo, world: str, report: WorldReport, rng: random.Random,
                       tries: int = 1000) -> Vec:
     """A start drawn uniformly in the workspace's bounding box until natmo accepts it (a
     ``q`` outside free space is a ``bad_request``)."""
-    ws = report["workspace"]
-    center, rho = ws["center"], ws["rho"]
+    center, rho = report.workspace.center, report.workspace.rho
     for _ in range(tries):
         q = [c + rng.uniform(-rho, rho) for c in center]
         try:
@@ -57,7 +56,7 @@ def random_free_start(bus: Natmo, world: str, report: dict, rng: random.Random,
 
 
 def simulate(
-    control: Callable[[Vec, Vec], dict],
+    control: Callable[[Vec, Vec], NavReply],
     q0: Sequence[float],
     goal: Sequence[float],
     dt: float,
@@ -81,9 +80,9 @@ def simulate(
     def accel(p: Vec, v: Vec) -> Vec:
         nonlocal max_phi, max_energy
         r = control(p, v)
-        max_phi = max(max_phi, r["phi"])
-        max_energy = max(max_energy, r["energy"])
-        return r["u"]
+        max_phi = max(max_phi, r.phi)
+        max_energy = max(max_energy, r.energy)
+        return list(r.u)
 
     left_free = None
     d = dist(q)
@@ -164,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except NatmoError as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
-        goal = report["destination"]
+        goal = list(report.destination)
         dim = len(goal)
         if args.start is not None:
             if len(args.start) != dim:
@@ -195,7 +194,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "final_distance": run["final_distance"],
         "final_q": [float(x) for x in run["final_q"]],
         "min_phi_margin": run["min_phi_margin"],
-        "max_energy_ratio": run["max_energy"] / report["kp"],
+        "max_energy_ratio": run["max_energy"] / report.kp,
         "left_free_space": run["left_free_space"],
         "integrator": args.integrator,
         "rate_hz": args.rate,

@@ -103,11 +103,18 @@ impl<'a> Key<'a> {
     }
 }
 
+/// The protocol number `natmo/info` sends: raised only by a change that breaks a client of
+/// the previous number (`docs/interface.md`, "Protocol version").
+pub const PROTOCOL: u32 = 1;
+
 /// The `natmo/info` reply.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InfoReply {
     /// natmo's version.
     pub version: String,
+    /// The protocol number, [`PROTOCOL`] (0 when read from a service that predates it).
+    #[serde(default)]
+    pub protocol: u32,
     /// The worlds served (certified).
     pub worlds: Vec<String>,
     /// The arms served.
@@ -536,6 +543,7 @@ impl Catalog {
         let (worlds, robots, satellites) = self.names();
         InfoReply {
             version: env!("CARGO_PKG_VERSION").to_string(),
+            protocol: PROTOCOL,
             worlds,
             robots,
             satellites,

@@ -18,7 +18,7 @@ pub mod nav;
 pub mod plan;
 pub mod watch;
 
-pub use catalog::{Added, Catalog, CatalogOptions, Handled, InfoReply, Key, LoadReport};
+pub use catalog::{Added, Catalog, CatalogOptions, Handled, InfoReply, Key, LoadReport, PROTOCOL};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};

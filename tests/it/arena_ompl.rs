@@ -3,7 +3,7 @@
 //! `benchmark.db` that Planner Arena plots, checked with Python's sqlite3; and its PNG plots.
 //!
 //! The interpreter is `$NATMO_PYTHON`, else `.venv/bin/python` of the repository, with
-//! `examples/python/requirements.txt` installed (`./scripts/test-all.sh` creates the venv).
+//! `tests/python/requirements.txt` installed (`./scripts/test-all.sh` creates the venv).
 //! Without one the test fails: it never passes silently.
 
 use std::collections::BTreeMap;
@@ -25,7 +25,7 @@ fn python() -> PathBuf {
     assert!(
         p.is_file(),
         "no Python interpreter at {} (from {from}): run ./scripts/test-all.sh, which creates \
-         the venv with examples/python/requirements.txt, or set NATMO_PYTHON to a Python 3.11+ \
+         the venv with tests/python/requirements.txt, or set NATMO_PYTHON to a Python 3.11+ \
          that has them installed",
         p.display()
     );
@@ -170,8 +170,8 @@ fn arena_ompl_logs_make_a_planner_arena_database() {
     assert_eq!(
         deps.code,
         Some(0),
-        "{} cannot import ompl (pinned in examples/python/requirements.txt): install it with \
-         `{} -m pip install -r examples/python/requirements.txt`\n{deps}",
+        "{} cannot import ompl (pinned in tests/python/requirements.txt): install it with \
+         `{} -m pip install -r tests/python/requirements.txt`\n{deps}",
         py_bin.display(),
         py_bin.display()
     );

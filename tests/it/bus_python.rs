@@ -1,10 +1,13 @@
-//! The Python examples against a real `natmo serve`: the client module's contract checks
+//! The Python client package (`clients/python`, imported as installed) and the examples
+//! against a real `natmo serve`: the contract checks of every key and typed reply
 //! (`tests/python/check_client.py`), the point robot through `star_boxes`
-//! (`examples/python/point_robot.py`) and the MuJoCo arm (`examples/python/mujoco_arm.py`).
+//! (`examples/python/point_robot.py`), the MuJoCo arm (`examples/python/mujoco_arm.py`), and
+//! the package itself (`tests/python/check_package.py`: what is installed, the defaults, the
+//! protocol check, the retry through a `natmo router`).
 //!
 //! The interpreter is `$NATMO_PYTHON`, else `.venv/bin/python` of the repository, with
-//! `examples/python/requirements.txt` installed (`./scripts/test-all.sh` creates the venv).
-//! Without one the test fails: it never passes silently.
+//! `tests/python/requirements.txt` and `./clients/python` installed (`./scripts/test-all.sh`
+//! creates the venv). Without one the test fails: it never passes silently.
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -30,8 +33,8 @@ fn python() -> PathBuf {
     assert!(
         p.is_file(),
         "no Python interpreter at {} (from {from}): run ./scripts/test-all.sh, which creates \
-         the venv with examples/python/requirements.txt, or set NATMO_PYTHON to a Python 3.11+ \
-         that has them installed",
+         the venv with tests/python/requirements.txt and ./clients/python, or set NATMO_PYTHON \
+         to a Python 3.11+ that has them installed",
         p.display()
     );
     p
@@ -50,7 +53,8 @@ fn free_port() -> u16 {
     l.local_addr().expect("local address").port()
 }
 
-/// A running `natmo serve`, killed when dropped (also when a test panics).
+/// A running `natmo serve` (or `natmo router`), killed when dropped (also when a test
+/// panics).
 struct Server {
     child: Child,
     endpoint: String,
@@ -58,11 +62,21 @@ struct Server {
 }
 
 impl Server {
+    /// `natmo serve --listen tcp/127.0.0.1:PORT EXTRA...`, once it says it serves.
     fn start(extra: &[&str]) -> Server {
         crate::common::warm_bundled_cache();
+        Server::spawn("serve", extra, "natmo: serving on")
+    }
+
+    /// `natmo router --listen tcp/127.0.0.1:PORT`: a Zenoh router that serves no key.
+    fn router() -> Server {
+        Server::spawn("router", &[], "natmo: routing on")
+    }
+
+    fn spawn(command: &str, extra: &[&str], ready_line: &'static str) -> Server {
         let endpoint = format!("tcp/127.0.0.1:{}", free_port());
         let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
-            .args(["serve", "--listen", &endpoint])
+            .args([command, "--listen", &endpoint])
             .args(extra)
             .env("NATMO_CACHE_DIR", cache_dir())
             .current_dir(repo())
@@ -79,7 +93,7 @@ impl Server {
         // full pipe; the lines are shown when something fails.
         thread::spawn(move || {
             for line in BufReader::new(err).lines().map_while(Result::ok) {
-                let ready = line.starts_with("natmo: serving on");
+                let ready = line.starts_with(ready_line);
                 keep.lock().unwrap().push(line);
                 if ready {
                     let _ = tx.send(());
@@ -99,25 +113,25 @@ impl Server {
                 Err(mpsc::RecvTimeoutError::Disconnected) => {
                     let status = server.child.wait().ok();
                     panic!(
-                        "natmo serve ended before serving (status {status:?}):\n{}",
+                        "natmo {command} ended before serving (status {status:?}):\n{}",
                         server.log()
                     );
                 }
             }
             if let Ok(Some(status)) = server.child.try_wait() {
                 panic!(
-                    "natmo serve exited before serving ({status}):\n{}",
+                    "natmo {command} exited before serving ({status}):\n{}",
                     server.log()
                 );
             }
             assert!(
                 t0.elapsed() < SERVE_TIMEOUT,
-                "natmo serve did not say \"natmo: serving on\" within {SERVE_TIMEOUT:?}:\n{}",
+                "natmo {command} did not say \"{ready_line}\" within {SERVE_TIMEOUT:?}:\n{}",
                 server.log()
             );
         }
         eprintln!(
-            "natmo serve on {} ready in {:.2} s",
+            "natmo {command} on {} ready in {:.2} s",
             server.endpoint,
             t0.elapsed().as_secs_f64()
         );
@@ -237,23 +251,69 @@ fn run_python(script: &str, args: &[&str], limit: Duration) -> Run {
     run
 }
 
-#[test]
-fn python_client_and_examples_against_natmo_serve() {
-    let py = python();
-    // The interpreter has what requirements.txt pins (a clear message if not).
+/// The interpreter has the installed client package and what tests/python/requirements.txt
+/// pins (a clear message if not).
+fn python_has_the_client(py: &Path) {
     let deps = run_python(
         "-c",
-        &["import sys, tomllib, zenoh, mujoco, numpy; assert sys.version_info >= (3, 11)"],
+        &["import sys, tomllib, zenoh, mujoco, numpy, natmo_client; \
+           assert sys.version_info >= (3, 11)"],
         Duration::from_secs(60),
     );
     assert_eq!(
         deps.code,
         Some(0),
-        "{} cannot import the examples' requirements: install them with \
-         `{} -m pip install -r examples/python/requirements.txt` (or run ./scripts/test-all.sh)\n{deps}",
+        "{} cannot import the client package or the tests' requirements: install them with \
+         `{} -m pip install -r tests/python/requirements.txt ./clients/python` (or run \
+         ./scripts/test-all.sh)\n{deps}",
         py.display(),
         py.display()
     );
+}
+
+#[test]
+fn python_client_package_protocol_and_retry() {
+    let py = python();
+    python_has_the_client(&py);
+    let server = Server::start(&[]);
+    let router = Server::router();
+    let cache = cache_dir();
+    let run = run_python(
+        "tests/python/check_package.py",
+        &[
+            "--connect",
+            &server.endpoint,
+            "--router",
+            &router.endpoint,
+            "--natmo",
+            env!("CARGO_BIN_EXE_natmo"),
+            "--cache",
+            cache.to_str().expect("a UTF-8 cache path"),
+        ],
+        Duration::from_secs(150),
+    );
+    eprintln!("check_package.py: {:.2} s", run.elapsed.as_secs_f64());
+    assert_eq!(
+        run.code,
+        Some(0),
+        "check_package.py failed\n{run}\n--- natmo serve ---\n{}\n--- natmo router ---\n{}",
+        server.log(),
+        router.log()
+    );
+    let v = run.json("check_package.py");
+    assert!(v["passed"].as_u64().unwrap_or(0) >= 8, "{run}");
+    assert_eq!(v["failed"], serde_json::json!([]), "{run}");
+    if let Some(notes) = v["notes"].as_array() {
+        for n in notes {
+            eprintln!("check_package.py note: {}", n.as_str().unwrap_or_default());
+        }
+    }
+}
+
+#[test]
+fn python_client_and_examples_against_natmo_serve() {
+    let py = python();
+    python_has_the_client(&py);
 
     // The service records to Rerun as it serves: the named clients' tracks are checked last.
     let rrd = std::env::temp_dir().join(format!("natmo-serve-{}.rrd", std::process::id()));
