@@ -102,6 +102,11 @@ pub fn norm<const D: usize>(x: &[f64; D]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
+/// The Euclidean distance `‖a − b‖`.
+pub fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+    (0..D).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
 /// The larger of `a` and `b`, and NaN if either is NaN. [`f64::max`] returns the other
 /// argument when one is NaN, so a fold of errors or distances with it hides a NaN (a NaN
 /// error folds to 0 and passes any tolerance); every check that decides something (a test,
@@ -121,6 +126,35 @@ pub fn nan_min(a: f64, b: f64) -> f64 {
     } else {
         a.min(b)
     }
+}
+
+/// The determinant of a small square matrix (rows), by Gaussian elimination with partial
+/// pivoting.
+pub fn determinant<const D: usize>(mut a: [[f64; D]; D]) -> f64 {
+    let mut det = 1.0;
+    for col in 0..D {
+        let mut piv = col;
+        for r in col + 1..D {
+            if a[r][col].abs() > a[piv][col].abs() {
+                piv = r;
+            }
+        }
+        if a[piv][col] == 0.0 {
+            return 0.0;
+        }
+        if piv != col {
+            a.swap(piv, col);
+            det = -det;
+        }
+        det *= a[col][col];
+        for r in col + 1..D {
+            let f = a[r][col] / a[col][col];
+            for c in col..D {
+                a[r][c] -= f * a[col][c];
+            }
+        }
+    }
+    det
 }
 
 #[cfg(test)]
@@ -156,12 +190,20 @@ mod tests {
         let tr: f64 = ev.iter().sum();
         assert!((tr - 9.0).abs() < 1e-12);
         let det = ev.iter().product::<f64>();
-        assert!((det - crate::nav::purging::determinant(a)).abs() < 1e-11);
+        assert!((det - determinant(a)).abs() < 1e-11);
         assert!(ev[0] <= ev[1] && ev[1] <= ev[2]);
         assert!(solve([[1.0, 2.0], [2.0, 4.0]], [1.0, 1.0]).is_none());
         assert_eq!(
             symmetric_eigenvalues([[2.0, 0.0], [0.0, -1.0]]),
             [-1.0, 2.0]
+        );
+    }
+
+    #[test]
+    fn determinant_of_known_matrices() {
+        assert!((determinant([[2.0, 1.0], [1.0, 3.0]]) - 5.0).abs() < 1e-15);
+        assert!(
+            (determinant([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2.0]]) + 2.0).abs() < 1e-15
         );
     }
 }

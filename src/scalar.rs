@@ -765,14 +765,7 @@ pub mod vec {
     }
 
     /// `‖a − b‖` for plain points.
-    #[inline]
-    pub fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
-        let mut s = 0.0;
-        for i in 0..D {
-            s += (a[i] - b[i]) * (a[i] - b[i]);
-        }
-        s.sqrt()
-    }
+    pub use crate::linalg::dist;
 }
 
 #[cfg(test)]

@@ -24,3 +24,18 @@ pub fn escape_controls(s: &str) -> Cow<'_, str> {
     }
     Cow::Owned(out)
 }
+
+/// A point in a message, as a world file writes it: `[x, y]`, rounded to four decimals.
+pub fn point<const D: usize>(p: &[f64; D]) -> String {
+    let parts: Vec<String> = p
+        .iter()
+        .map(|v| format!("{}", (v * 1e4).round() / 1e4))
+        .collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// A point in a report: `(x, y)` with four decimals each.
+pub fn point4<const D: usize>(q: &[f64; D]) -> String {
+    let parts: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
+    format!("({})", parts.join(", "))
+}

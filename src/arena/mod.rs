@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::certify::Tuned;
 use crate::planner::disturb::{Impulses, Recovery};
-use crate::planner::execute::Execution;
+use crate::planner::execute::{self, Execution};
 use crate::planner::{Checker, Plan, Planner, Problem, Status, Termination, by_name};
 use crate::world::{Actuation, World};
 
@@ -284,10 +284,10 @@ pub fn run_trial<const D: usize>(
     for (pl, name) in planners.iter().zip(&o.planners) {
         let plan = pl.solve(&p, o.stop, seed);
         let (exec, rec) = match &o.disturb {
-            None => (pl.execute(&p, &plan), Recovery::default()),
-            Some(d) => pl.execute_disturbed(&p, &plan, &d.schedule(&p, seed), o.stop, seed),
+            None => (execute::execute(&**pl, &p, &plan), Recovery::default()),
+            Some(d) => execute::execute_disturbed(&**pl, &p, &plan, &d.schedule(&p, seed), o.stop, seed),
         };
-        let first = pl.first_command_s(&p, &plan);
+        let first = execute::first_command_s(&**pl, &p, &plan);
         let mut t = measure(&p, &plan, &exec, first, &world.name, name, i, seed);
         (t.disturbances, t.recoveries) = (rec.disturbances, rec.recoveries);
         (t.replans, t.replan_s) = (rec.replans, rec.replan_s);
@@ -317,15 +317,7 @@ pub fn median_iqr(v: &[f64]) -> (f64, f64, f64) {
         return (f64::NAN, f64::NAN, f64::NAN);
     }
     v.sort_by(f64::total_cmp);
-    let q = |p: f64| {
-        let x = p * (v.len() - 1) as f64;
-        let (i, f) = (x.floor() as usize, x.fract());
-        if i + 1 < v.len() {
-            v[i] * (1.0 - f) + v[i + 1] * f
-        } else {
-            v[i]
-        }
-    };
+    let q = |p: f64| crate::stats::quantile_linear(&v, p);
     (q(0.5), q(0.25), q(0.75))
 }
 

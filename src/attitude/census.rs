@@ -169,18 +169,7 @@ pub fn starts(samples: usize, seed: u64, omega_max: f64) -> Vec<Start> {
         .collect()
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
-}
+use crate::stats::median;
 
 /// The noise seed of run `i` of controller `c`.
 fn run_seed(seed: u64, i: usize, c: usize) -> u64 {

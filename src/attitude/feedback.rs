@@ -12,12 +12,51 @@
 //!   loop (2) exactly; `phi = φ_T(E)`; `E = Dᵀ R`; `e = omega − Eᵀ d`;
 //!   `energy = ½ eᵀ M e + k_p φ_T(E)` (J).
 
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 
 use super::parse::{self, NumTree};
 use super::satellite::Satellite;
 use crate::control::{Reference, ReferenceSample, Sinusoid, TrackingLaw};
 use crate::so3::{Mat3, quat_checked, quat_to_rotation, rotation_from_rows, rows};
+
+/// A `natmo/attitude/{satellite}` request, for clients that build it in Rust. Exactly one of
+/// `R` and `quat` is given. `reference` is one of the objects of
+/// this module's (`{"kind": "constant" | "spin" | "sample" | "sinusoid", ...}`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttitudeRequest {
+    /// The attitude, rows (body to world).
+    #[serde(rename = "R", default, skip_serializing_if = "Option::is_none")]
+    pub r: Option<[[f64; 3]; 3]>,
+    /// The attitude as a unit quaternion `[w, x, y, z]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quat: Option<[f64; 4]>,
+    /// Body angular velocity, rad/s.
+    pub omega: [f64; 3],
+    /// Time, s (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t: Option<f64>,
+    /// The reference (default: constant identity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<Value>,
+}
+
+/// A `natmo/attitude/{satellite}` reply.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AttitudeReply {
+    /// Body torque, N·m.
+    pub torque: [f64; 3],
+    /// `φ_T(E)`.
+    pub phi: f64,
+    /// The attitude error `E = DᵀR`, rows.
+    #[serde(rename = "E")]
+    pub e_mat: [[f64; 3]; 3],
+    /// The rate error `e = ω − Eᵀd`, rad/s.
+    pub e: [f64; 3],
+    /// `½ eᵀMe + k_p φ_T(E)`, J.
+    pub energy: f64,
+}
 
 /// Orthogonality (and quaternion norm) tolerance of requests.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;

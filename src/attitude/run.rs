@@ -10,7 +10,7 @@ use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
 use crate::attitude::satellite::Satellite;
-use crate::control::{Controller, Reference};
+use crate::control::{Controller, Memory, Reference};
 use crate::sim::rigid_body::{BodyState, rkmk4_step};
 use crate::so3::{Mat3, Vec3, angle, distance, quat_to_rotation, rotation_to_quat, vee};
 
@@ -188,6 +188,113 @@ pub fn classify(sat: &Satellite, e_mat: &Mat3, tolerance: f64) -> EndState {
     EndState::Unsettled
 }
 
+/// What drives the body in the attitude loop ([`integrate`]): a law asked for the torque at
+/// every stage of every step, given what it measures.
+pub trait AttitudeLaw {
+    /// Once before each step, at its start time `t`, with the measured attitude: update any
+    /// discrete state (a hybrid law's switches).
+    fn begin_step(&mut self, _t: f64, _measured: &Mat3) {}
+    /// The torque at a stage (time `t`, measured attitude, exact body rate), N·m; `Err` stops
+    /// the loop before the step it was asked in.
+    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, String>;
+}
+
+/// One accepted step of [`integrate`], handed to its observer.
+pub struct Step<'a> {
+    /// Time at the end of the step, s.
+    pub t: f64,
+    /// Steps taken so far (this one included).
+    pub steps: usize,
+    /// The state at the end of the step.
+    pub state: &'a BodyState,
+    /// The torque of the step's first stage, N·m.
+    pub torque: Vec3,
+}
+
+/// The one attitude loop: RKMK4 on SO(3) at step `dt` for at most `n_steps` steps from
+/// `state`, the law asked at every stage. `noise(step)` gives the measurement rotation held
+/// over that step (`None`: the attitude is measured exactly); the observer sees every step
+/// and may stop the loop. Returns the final state, its time and the law's error if it
+/// failed.
+pub fn integrate<L: AttitudeLaw + ?Sized>(
+    sat: &Satellite,
+    law: &mut L,
+    mut state: BodyState,
+    dt: f64,
+    n_steps: usize,
+    mut noise: impl FnMut(usize) -> Option<Mat3>,
+    mut observe: impl FnMut(&mut L, Step<'_>) -> std::ops::ControlFlow<()>,
+) -> (BodyState, f64, Option<String>) {
+    let mut t = 0.0;
+    for k in 0..n_steps {
+        let held = noise(k);
+        let measure = |r: &Mat3| match &held {
+            Some(n) => r * n,
+            None => *r,
+        };
+        law.begin_step(t, &measure(&state.attitude));
+        let mut u0: Option<Vec3> = None;
+        let mut failure: Option<String> = None;
+        let next = rkmk4_step(&sat.body, &state, t, dt, |tt, st| {
+            if failure.is_some() {
+                return Vec3::zeros();
+            }
+            match law.torque(tt, &measure(&st.attitude), &st.rate) {
+                Ok(u) => {
+                    u0.get_or_insert(u);
+                    u
+                }
+                Err(e) => {
+                    failure = Some(e);
+                    Vec3::zeros()
+                }
+            }
+        });
+        if failure.is_some() {
+            return (state, t, failure);
+        }
+        state = next;
+        t += dt;
+        let step = Step {
+            t,
+            steps: k + 1,
+            state: &state,
+            torque: u0.expect("a step asks for at least one torque"),
+        };
+        if observe(law, step).is_break() {
+            break;
+        }
+    }
+    (state, t, None)
+}
+
+/// A [`Controller`] tracking a [`Reference`] as an [`AttitudeLaw`], counting its switches.
+struct Tracking<'a> {
+    controller: &'a Controller,
+    reference: &'a Reference,
+    mem: Memory,
+    switches: usize,
+}
+
+impl AttitudeLaw for Tracking<'_> {
+    fn begin_step(&mut self, t: f64, measured: &Mat3) {
+        let d = self.reference.sample(t).attitude;
+        let e_measured = if d == Mat3::identity() {
+            *measured
+        } else {
+            d.transpose() * measured
+        };
+        if self.controller.update(&mut self.mem, &e_measured) {
+            self.switches += 1;
+        }
+    }
+    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, String> {
+        Ok(self
+            .controller
+            .torque(&self.mem, measured, rate, &self.reference.sample(t)))
+    }
+}
+
 /// Simulate `controller` on `sat` tracking `reference` from `start`; `seed` drives the noise.
 pub fn run(
     sat: &Satellite,
@@ -198,9 +305,8 @@ pub fn run(
     seed: u64,
 ) -> RunReport {
     let mut rng = StdRng::seed_from_u64(seed);
-    let body = &sat.body;
     let q0 = start.quat;
-    let mut s = BodyState {
+    let s = BodyState {
         attitude: quat_to_rotation(&q0),
         rate: Vec3::from(start.omega),
     };
@@ -209,14 +315,13 @@ pub fn run(
     // The lift of E(0) continues the start's quaternion: q_E = q_D* ⊗ q_R.
     let qd = rotation_to_quat(&d0);
     let qe = crate::so3::quat_mul(&[qd[0], -qd[1], -qd[2], -qd[3]], &q0);
-    let mut noise = noise_rotation(&mut rng, opts.noise);
-    let mut mem = controller.init(&(d0.transpose() * s.attitude * noise), &qe);
+    let noise = noise_rotation(&mut rng, opts.noise);
+    let mem = controller.init(&(d0.transpose() * s.attitude * noise), &qe);
     let initial_angle = angle(&e0);
     // Angle thresholds as trace thresholds: angle(E) > α ⇔ tr E < 1 + 2 cos α.
     let deg1 = 1f64.to_radians();
     let tr_1deg = 1.0 + 2.0 * deg1.cos();
     let tr_settle = 1.0 + 2.0 * opts.settle_angle.cos();
-    let (mut t, mut steps, mut switches) = (0.0, 0usize, 0usize);
     let (mut travelled, mut peak, mut impulse) = (0.0, 0.0f64, 0.0);
     let mut last_outside = if initial_angle > deg1 {
         Some(0.0)
@@ -231,76 +336,66 @@ pub fn run(
     let n_steps = (opts.duration / opts.dt).ceil() as usize;
     let stop_early = opts.stop_when_settled && opts.noise <= 0.0;
     let noisy = opts.noise > 0.0;
-    for _ in 0..n_steps {
-        if noisy && steps > 0 {
-            noise = noise_rotation(&mut rng, opts.noise);
-        }
-        let d = reference.sample(t).attitude;
-        let measured = if noisy {
-            s.attitude * noise
-        } else {
-            s.attitude
-        };
-        let e_measured = if d == Mat3::identity() {
-            measured
-        } else {
-            d.transpose() * measured
-        };
-        if controller.update(&mut mem, &e_measured) {
-            switches += 1;
-        }
-        let mut u0 = Vec3::zeros();
-        let mut first = true;
-        s = rkmk4_step(body, &s, t, opts.dt, |tt, st| {
-            let measured = if noisy {
-                st.attitude * noise
+    let mut law = Tracking {
+        controller,
+        reference,
+        mem,
+        switches: 0,
+    };
+    let mut steps = 0usize;
+    let (end_state, t, _) = integrate(
+        sat,
+        &mut law,
+        s,
+        opts.dt,
+        n_steps,
+        |k| match (noisy, k) {
+            (false, _) => None,
+            (true, 0) => Some(noise),
+            (true, _) => Some(noise_rotation(&mut rng, opts.noise)),
+        },
+        |law, step| {
+            let (t, s) = (step.t, step.state);
+            steps = step.steps;
+            let sample = reference.sample(t);
+            let e_mat = if sample.attitude == Mat3::identity() {
+                s.attitude
             } else {
-                st.attitude
+                sample.attitude.transpose() * s.attitude
             };
-            let u = controller.torque(&mem, &measured, &st.rate, &reference.sample(tt));
-            if first {
-                u0 = u;
-                first = false;
+            let turn = step_angle(&(e_prev.transpose() * e_mat));
+            travelled += turn;
+            since_lift += turn;
+            e_prev = e_mat;
+            // The lift is re-read well before the error can turn by π between readings.
+            if since_lift > 0.5 || step.steps % 4 == 0 {
+                lift = align(rotation_to_quat(&e_mat), &lift);
+                since_lift = 0.0;
             }
-            u
-        });
-        t += opts.dt;
-        steps += 1;
-        let sample = reference.sample(t);
-        let e_mat = if sample.attitude == Mat3::identity() {
-            s.attitude
-        } else {
-            sample.attitude.transpose() * s.attitude
-        };
-        let step = step_angle(&(e_prev.transpose() * e_mat));
-        travelled += step;
-        since_lift += step;
-        e_prev = e_mat;
-        // The lift is re-read well before the error can turn by π between readings.
-        if since_lift > 0.5 || steps % 4 == 0 {
-            lift = align(rotation_to_quat(&e_mat), &lift);
-            since_lift = 0.0;
-        }
-        let un = u0.norm();
-        peak = crate::linalg::nan_max(peak, un);
-        impulse += un * opts.dt;
-        let tr = e_mat.trace();
-        if tr < tr_1deg {
-            last_outside = Some(t);
-        }
-        if psi_below.is_none() && tr > 1.0 {
-            psi_below = Some(t);
-        }
-        if !(tr.is_finite() && s.rate.iter().all(|v| v.is_finite())) {
-            break;
-        }
-        if stop_early && tr > tr_settle {
-            let e = s.rate - e_mat.transpose() * sample.rate;
-            if e.norm() < opts.settle_rate && controller.on_goal_branch(&mem) {
-                break;
+            let un = step.torque.norm();
+            peak = crate::linalg::nan_max(peak, un);
+            impulse += un * opts.dt;
+            let tr = e_mat.trace();
+            if tr < tr_1deg {
+                last_outside = Some(t);
             }
-        }
-    }
+            if psi_below.is_none() && tr > 1.0 {
+                psi_below = Some(t);
+            }
+            if !(tr.is_finite() && s.rate.iter().all(|v| v.is_finite())) {
+                return std::ops::ControlFlow::Break(());
+            }
+            if stop_early && tr > tr_settle {
+                let e = s.rate - e_mat.transpose() * sample.rate;
+                if e.norm() < opts.settle_rate && law.controller.on_goal_branch(&law.mem) {
+                    return std::ops::ControlFlow::Break(());
+                }
+            }
+            std::ops::ControlFlow::Continue(())
+        },
+    );
+    let s = end_state;
+    let switches = law.switches;
     lift = align(rotation_to_quat(&e_prev), &lift);
     let sample = reference.sample(t);
     let e_mat = sample.attitude.transpose() * s.attitude;

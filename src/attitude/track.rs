@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::Satellite;
-use super::run::Start;
-use crate::service::attitude::{AttitudeReply, AttitudeRequest, attitude};
-use crate::sim::rigid_body::{BodyState, rkmk4_step};
+use super::run::{AttitudeLaw, Start, integrate};
+use super::feedback::{AttitudeReply, AttitudeRequest, attitude_feedback};
+use crate::sim::rigid_body::BodyState;
 use crate::so3::{Mat3, Vec3, angle, quat_to_rotation, rows};
 
 /// A controller answering `natmo/attitude/{satellite}` requests.
@@ -28,7 +28,9 @@ pub struct LocalAttitude<'a> {
 impl AttitudeFeedback for LocalAttitude<'_> {
     fn feedback(&self, req: &AttitudeRequest) -> Result<AttitudeReply, String> {
         let v = serde_json::to_value(req).map_err(|e| e.to_string())?;
-        attitude(self.satellite, &v).map_err(|e| e.error)
+        let reply = attitude_feedback(self.satellite, &v).map_err(|e| e.to_string())?;
+        serde_json::from_value(reply)
+            .map_err(|e| format!("satellite "{}": attitude reply: {e}", self.satellite.name))
     }
 }
 
@@ -69,8 +71,36 @@ pub struct Track {
     pub failure: Option<String>,
 }
 
+/// A request-answering controller as an [`AttitudeLaw`]: each stage is one request; the
+/// reply to a step's first stage is kept for its sample.
+struct Asking<'a> {
+    fb: &'a dyn AttitudeFeedback,
+    reference: Option<&'a Value>,
+    first: Option<AttitudeReply>,
+}
+
+impl AttitudeLaw for Asking<'_> {
+    fn begin_step(&mut self, _t: f64, _measured: &Mat3) {
+        self.first = None;
+    }
+    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, String> {
+        let req = AttitudeRequest {
+            r: Some(rows(measured)),
+            omega: [rate.x, rate.y, rate.z],
+            t: Some(t),
+            reference: self.reference.cloned(),
+            ..Default::default()
+        };
+        let rep = self.fb.feedback(&req)?;
+        let u = Vec3::from(rep.torque);
+        self.first.get_or_insert(rep);
+        Ok(u)
+    }
+}
+
 /// Integrate `duration` s at step `dt` from `start`, asking `fb` for the torque at every
-/// stage with `reference` (a request's `reference` object; `None` is the identity).
+/// stage with `reference` (a request's `reference` object; `None` is the identity): the
+/// attitude loop of [`super::run::integrate`], which [`super::run::run`] shares.
 pub fn track(
     sat: &Satellite,
     fb: &dyn AttitudeFeedback,
@@ -79,56 +109,40 @@ pub fn track(
     dt: f64,
     duration: f64,
 ) -> Track {
-    let mut s = BodyState {
+    let s = BodyState {
         attitude: quat_to_rotation(&start.quat),
         rate: Vec3::from(start.omega),
     };
-    let mut t = 0.0;
     let mut samples = Vec::new();
-    let mut failure: Option<String> = None;
     let n = (duration / dt).ceil() as usize;
-    for _ in 0..n {
-        let mut first: Option<AttitudeReply> = None;
-        let next = rkmk4_step(&sat.body, &s, t, dt, |tt, st| {
-            if failure.is_some() {
-                return Vec3::zeros();
-            }
-            let req = AttitudeRequest {
-                r: Some(rows(&st.attitude)),
-                omega: [st.rate.x, st.rate.y, st.rate.z],
-                t: Some(tt),
-                reference: reference.cloned(),
-                ..Default::default()
-            };
-            match fb.feedback(&req) {
-                Ok(rep) => {
-                    let u = Vec3::from(rep.torque);
-                    first.get_or_insert(rep);
-                    u
-                }
-                Err(e) => {
-                    failure = Some(e);
-                    Vec3::zeros()
-                }
-            }
-        });
-        if failure.is_some() {
-            break;
-        }
-        s = next;
-        t += dt;
-        let rep = first.expect("a step asks for at least one torque");
-        let e = Mat3::from_fn(|i, j| rep.e_mat[i][j]);
-        samples.push(TrackSample {
-            t,
-            r: rows(&s.attitude),
-            omega: [s.rate.x, s.rate.y, s.rate.z],
-            torque: rep.torque,
-            phi: rep.phi,
-            error_angle: angle(&e),
-            e_mat: rep.e_mat,
-        });
-    }
+    let mut law = Asking {
+        fb,
+        reference,
+        first: None,
+    };
+    let (_, _, failure) = integrate(
+        sat,
+        &mut law,
+        s,
+        dt,
+        n,
+        |_| None,
+        |law, step| {
+            let s = step.state;
+            let rep = law.first.take().expect("a step asks for at least one torque");
+            let e = Mat3::from_fn(|i, j| rep.e_mat[i][j]);
+            samples.push(TrackSample {
+                t: step.t,
+                r: rows(&s.attitude),
+                omega: [s.rate.x, s.rate.y, s.rate.z],
+                torque: rep.torque,
+                phi: rep.phi,
+                error_angle: angle(&e),
+                e_mat: rep.e_mat,
+            });
+            std::ops::ControlFlow::Continue(())
+        },
+    );
     Track {
         satellite: sat.name.clone(),
         start: *start,

@@ -62,8 +62,7 @@ impl ClientStats {
             return None;
         }
         v.sort_by(f64::total_cmp);
-        let i = ((v.len() - 1) as f64 * p.clamp(0.0, 1.0)).round() as usize;
-        Some(v[i])
+        Some(crate::stats::quantile_nearest(&v, p))
     }
 }
 

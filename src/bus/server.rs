@@ -360,7 +360,7 @@ impl Inner {
 
     fn declare_world(self: &Arc<Self>, name: &str) -> Result<(), BusError> {
         self.declare(&format!("natmo/world/{name}"), true, false)?;
-        for p in crate::planner::NAMES {
+        for p in crate::planner::all_names() {
             self.declare(&format!("natmo/plan/{p}/{name}"), true, false)?;
         }
         self.declare(&format!("natmo/nav/{name}"), true, false)?;

@@ -46,7 +46,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::linalg::{norm, symmetric_eigenvalues};
 use crate::nav::census::{self, Census, CensusOptions, Region, Violation};
-use crate::nav::purging::determinant;
+use crate::linalg::determinant;
 use crate::nav::{
     Form, Nav, NavigationFunction, PurgingMap, SphereWorld, StarWorld, Switches, Transform,
 };
@@ -168,8 +168,7 @@ fn final_star_census<const D: usize>(
     }
 }
 
-/// The largest `λ` the tuner tries and a world file's `[tuning] lambda` may give.
-pub const LAMBDA_MAX: f64 = 1e40;
+pub use crate::world::LAMBDA_MAX;
 
 /// Options of the tuner.
 #[derive(Clone, Debug)]
@@ -907,13 +906,7 @@ fn boundary_samples<const D: usize>(
     out
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+use crate::stats::upper_median as median;
 
 /// The ladder of `k` values tried before bisection.
 pub const K_LADDER: [f64; 16] = [

@@ -9,7 +9,7 @@ use clap::Args;
 use super::{CliError, TuneArgs};
 use natmo::arena::{ArenaOptions, Trial, csv, markdown, ompl_log, plot, run_world, summarise};
 use natmo::certify::cache::CertCache;
-use natmo::planner::{NAMES, Param, Termination, by_name};
+use natmo::planner::{Param, Termination, all_names, by_name};
 use natmo::world::{AnyWorld, World};
 
 /// Arguments of `natmo arena`.
@@ -179,15 +179,16 @@ fn one<const D: usize>(
 
 /// Run `natmo arena`.
 pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
+    let names = all_names();
     for p in &a.planners {
         let base = p.split(':').next().unwrap_or(p);
         if let Some(law) = p.strip_prefix("navfn:") {
-            natmo::sim::limited::Law::parse(law)
+            natmo::control::limited::Law::parse(law)
                 .map_err(|e| CliError::usage(format!("--planners {p}: {e}")))?;
-        } else if !NAMES.contains(&base) || p.contains(':') {
+        } else if !names.iter().any(|n| n == base) || p.contains(':') {
             return Err(CliError::usage(format!(
                 "--planners: unknown planner \"{p}\" (planners: {})",
-                NAMES.join(", ")
+                names.join(", ")
             )));
         }
     }

@@ -136,12 +136,7 @@ pub(super) fn rss_mb(pid: u32) -> Option<f64> {
 }
 
 /// The value at rank `round((n - 1) p)` of sorted values (NaN when there are none).
-pub(super) fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
-}
+pub(super) use natmo::stats::quantile_nearest as quantile;
 
 fn quantiles(v: &mut [f64]) -> Value {
     v.sort_by(f64::total_cmp);

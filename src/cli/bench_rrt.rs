@@ -206,13 +206,7 @@ struct Run {
 }
 
 /// Nearest-rank quantile of sorted values.
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let k = ((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    sorted[k - 1]
-}
+use natmo::stats::quantile_rank as quantile;
 
 fn times_us(runs: &[&Run]) -> Value {
     let mut t: Vec<f64> = runs.iter().map(|r| r.time_s * 1e6).collect();

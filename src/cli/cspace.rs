@@ -16,8 +16,8 @@ use serde_json::json;
 use super::{CliError, TuneArgs};
 use natmo::certify::tune;
 use natmo::nav::NavigationFunction;
-use natmo::robot::cspace::Scene as ArmScene;
-use natmo::robot::cspace::{self, CSpaceOptions};
+use natmo::cspace::Scene as ArmScene;
+use natmo::cspace::{self, CSpaceOptions};
 use natmo::robot::{LoadOptions, load};
 use natmo::sim::arm::ArmSimOptions;
 

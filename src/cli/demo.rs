@@ -67,12 +67,8 @@ struct Row {
     p50_us: Option<f64>,
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    Some(v[v.len() / 2])
+fn median(v: Vec<f64>) -> Option<f64> {
+    (!v.is_empty()).then(|| natmo::stats::upper_median(v))
 }
 
 fn progress(total: usize) -> indicatif::ProgressBar {

@@ -269,10 +269,10 @@ fn sim_world<const D: usize>(
     };
     let limits = w.limits.or(flags);
     let law = match &a.law {
-        Some(l) => natmo::sim::limited::Law::parse(l)
+        Some(l) => natmo::control::limited::Law::parse(l)
             .map_err(|e| CliError::usage(format!("--law: {e}")))?,
-        None if limits.is_limited() => natmo::sim::limited::Law::default(),
-        None => natmo::sim::limited::Law::Natural,
+        None if limits.is_limited() => natmo::control::limited::Law::default(),
+        None => natmo::control::limited::Law::Natural,
     };
     let mut o = SimOptions {
         tolerance,
@@ -381,7 +381,7 @@ fn sim_world<const D: usize>(
             natmo::nav::Nav::Star(s) => Some(&s.map),
             natmo::nav::Nav::Sphere(_) => None,
         };
-        let runs = if law == natmo::sim::limited::Law::Natural {
+        let runs = if law == natmo::control::limited::Law::Natural {
             let f = natmo::sim::NaturalMotion {
                 nav: &t.nav,
                 kp: o.kp,
@@ -409,16 +409,16 @@ fn sim_world<const D: usize>(
                 w.clearance(&a).0
             };
             // Only the a-priori law uses the sampled G(c).
-            let bound = if law == natmo::sim::limited::Law::Apriori {
-                natmo::sim::limited::GradientBound::sample(&t.nav, r.lo, r.hi, 20_000, 0, 0.25)
+            let bound = if law == natmo::control::limited::Law::Apriori {
+                natmo::control::limited::GradientBound::sample(&t.nav, r.lo, r.hi, 20_000, 0, 0.25)
             } else {
-                natmo::sim::limited::NO_BOUND.clone()
+                natmo::control::limited::NO_BOUND.clone()
             };
             // One law per start: the a-priori law fits its gains to the start's φ.
             starts
                 .iter()
                 .map(|s| {
-                    let f = natmo::sim::limited::Limited::new(
+                    let f = natmo::control::limited::Limited::new(
                         &t.nav,
                         o.kp,
                         o.kd,

@@ -129,13 +129,7 @@ pub fn directions<const D: usize>(n: usize, offset: f64) -> Vec<[f64; D]> {
         .collect()
 }
 
-fn fmt_point<const D: usize>(p: &[f64; D]) -> String {
-    let parts: Vec<String> = p
-        .iter()
-        .map(|v| format!("{}", (v * 1e4).round() / 1e4))
-        .collect();
-    format!("[{}]", parts.join(", "))
-}
+use crate::text::point as fmt_point;
 
 /// The star centre of a shape when the file gives none: the centroid for convex shapes,
 /// else the Chebyshev centre of the kernel (see [`crate::geometry::kernel`]).

@@ -30,17 +30,7 @@ pub fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
     (0..D).map(|i| a[i] * b[i]).sum()
 }
 
-/// `‖a‖`.
-#[inline]
-pub fn norm<const D: usize>(a: &[f64; D]) -> f64 {
-    dot(a, a).sqrt()
-}
-
-/// `‖a − b‖`.
-#[inline]
-pub fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
-    norm(&sub(a, b))
-}
+pub use crate::linalg::{dist, norm};
 
 /// `a/‖a‖` (`a` must be non-zero).
 #[inline]

@@ -16,6 +16,7 @@
 
 pub mod fit;
 pub mod implicit;
+pub mod junction;
 pub mod kernel;
 pub mod la;
 pub(crate) mod lsq;

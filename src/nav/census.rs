@@ -501,10 +501,7 @@ fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
 }
 
 /// A point as `(x, y[, z])` with four decimals, for messages.
-pub fn fmt_point<const D: usize>(q: &[f64; D]) -> String {
-    let parts: Vec<String> = q.iter().map(|v| format!("{v:.4}")).collect();
-    format!("({})", parts.join(", "))
-}
+pub use crate::text::point4 as fmt_point;
 
 /// How one start ended.
 enum Newton<const D: usize> {

@@ -61,9 +61,7 @@ fn central_gradient<const D: usize, N: NavigationFunction<D> + ?Sized>(
     })
 }
 
-fn norm<const D: usize>(v: &[f64; D]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
+use crate::linalg::norm;
 
 /// What [`check`] could compare.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

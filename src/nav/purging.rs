@@ -32,40 +32,7 @@ use super::{Form, SphereWorld};
 use crate::geometry::Implicit;
 use crate::scalar::{Jet1, Scalar, vec};
 
-/// Which switches a [`PurgingMap`] uses, by name (`transform` in `natmo check` and on the
-/// bus; `[tuning] transform` in a world file).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Transform {
-    /// The paper's analytic switches with parameter `λ`, on the obstacle functions `β_i`.
-    Analytic,
-    /// The paper's analytic switches on the normalised `β̃_i = β_i/(1 + β_i) ∈ (0, 1)`:
-    /// `λ` need not outgrow a product of `M` large factors.
-    Normalized,
-    /// Compact-support switches on disjoint collars (`[tuning] transform = "compact"`).
-    Compact,
-}
-
-impl Transform {
-    /// The name on the wire and in world files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Transform::Analytic => "analytic",
-            Transform::Normalized => "normalized",
-            Transform::Compact => "compact",
-        }
-    }
-
-    /// Parse a name.
-    pub fn from_name(s: &str) -> Option<Transform> {
-        match s {
-            "analytic" => Some(Transform::Analytic),
-            "normalized" => Some(Transform::Normalized),
-            "compact" => Some(Transform::Compact),
-            _ => None,
-        }
-    }
-}
+pub use crate::world::Transform;
 
 /// The switches of a [`PurgingMap`]. See the module documentation.
 #[derive(Clone, Debug, PartialEq)]
@@ -669,38 +636,10 @@ impl<const D: usize> PurgingMap<D> {
     }
 }
 
-/// The determinant of a small square matrix (rows), by Gaussian elimination with partial
-/// pivoting.
-pub fn determinant<const D: usize>(mut a: [[f64; D]; D]) -> f64 {
-    let mut det = 1.0;
-    for col in 0..D {
-        let mut piv = col;
-        for r in col + 1..D {
-            if a[r][col].abs() > a[piv][col].abs() {
-                piv = r;
-            }
-        }
-        if a[piv][col] == 0.0 {
-            return 0.0;
-        }
-        if piv != col {
-            a.swap(piv, col);
-            det = -det;
-        }
-        det *= a[col][col];
-        for r in col + 1..D {
-            let f = a[r][col] / a[col][col];
-            for c in col..D {
-                a[r][c] -= f * a[col][c];
-            }
-        }
-    }
-    det
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::determinant;
 
     fn map() -> PurgingMap<2> {
         PurgingMap {
@@ -798,11 +737,4 @@ mod tests {
         }
     }
 
-    #[test]
-    fn determinant_of_known_matrices() {
-        assert!((determinant([[2.0, 1.0], [1.0, 3.0]]) - 5.0).abs() < 1e-15);
-        assert!(
-            (determinant([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2.0]]) + 2.0).abs() < 1e-15
-        );
-    }
 }

@@ -84,7 +84,7 @@ impl<const D: usize> NavigationFunction<D> for StarWorld<D> {
     /// not finite, or `q` is not in free space.
     fn census_model_hessian(&self, q: &[f64; D]) -> [[f64; D]; D] {
         match self.map.jacobian(q) {
-            Some((p, dh)) if super::purging::determinant(dh) > 0.0 => {
+            Some((p, dh)) if crate::linalg::determinant(dh) > 0.0 => {
                 self.model.census_eval(&Jet2::point(&p)).hess
             }
             _ => [[f64::NAN; D]; D],

@@ -8,12 +8,77 @@
 //! sideways, at rest at both ends), and a PD loop with feedforward,
 //! `u = r̈ + K_p (r − q) + K_d (ṙ − q̇)`, critically damped at `ω = 4 a_max / v_max`, follows it;
 //! the plant clips what exceeds its limits. A feedback law (the navigation function's) is
-//! executed by itself instead ([`Planner::execute`](super::Planner::execute)).
+//! executed by itself instead ([`FeedbackLaw`], found through
+//! [`Planner::feedback_law`](super::Planner::feedback_law)). [`execute`],
+//! [`execute_disturbed`] and [`first_command_s`] choose between the two for any planner.
 
 use crate::sim::{Observer, PointControl, PointFeedback, Run, Sample, SimOptions};
 use crate::world::Actuation;
 
-use super::{Plan, Problem, dist};
+use super::{Plan, Planner, Problem, Termination, dist};
+
+/// A planner that is a feedback law (natmo's `navfn`): it is executed by running the law on
+/// the plant, not by tracking its path, and its first command needs no plan.
+pub trait FeedbackLaw<const D: usize>: Sync {
+    /// Run the law from the problem's start (`plan` is its own motion from there).
+    fn execute(&self, problem: &Problem<D>, plan: &Plan<D>) -> Execution<D>;
+    /// Run the law while `kicks` hit the plant: it runs on through them, no replanning.
+    fn execute_disturbed(
+        &self,
+        problem: &Problem<D>,
+        plan: &Plan<D>,
+        kicks: &[crate::sim::point_mass::Kick<D>],
+    ) -> (Execution<D>, super::disturb::Recovery);
+    /// Seconds from the query to the first command: one evaluation of the law.
+    fn first_command_s(&self, problem: &Problem<D>) -> f64;
+}
+
+/// Execute `planner`'s plan on the unit-mass plant with the problem's limits: a feedback law
+/// runs itself; any other plan is followed by the shared [`Tracker`].
+pub fn execute<const D: usize>(
+    planner: &dyn Planner<D>,
+    problem: &Problem<D>,
+    plan: &Plan<D>,
+) -> Execution<D> {
+    match planner.feedback_law() {
+        Some(f) => f.execute(problem, plan),
+        None => track_plan(problem, plan),
+    }
+}
+
+/// Execute `planner`'s plan while `kicks` hit the plant ([`super::disturb`]): a feedback
+/// law runs on through the kicks; otherwise the shared tracker follows the path and, when a
+/// kick throws it farther than [`super::disturb::replan_error`] off its reference, brakes
+/// to rest and asks `planner` again from there (the `k`-th new plan with seed `seed + k`,
+/// under `stop`).
+pub fn execute_disturbed<const D: usize>(
+    planner: &dyn Planner<D>,
+    problem: &Problem<D>,
+    plan: &Plan<D>,
+    kicks: &[crate::sim::point_mass::Kick<D>],
+    stop: Termination,
+    seed: u64,
+) -> (Execution<D>, super::disturb::Recovery) {
+    match planner.feedback_law() {
+        Some(f) => f.execute_disturbed(problem, plan, kicks),
+        None => super::disturb::track_disturbed(problem, plan, kicks, &mut |q, k| {
+            planner.solve(q, stop, seed.wrapping_add(k as u64))
+        }),
+    }
+}
+
+/// Seconds from the query to the first command the robot can act on: a path must be planned
+/// first (the plan's time); a feedback law answers at once.
+pub fn first_command_s<const D: usize>(
+    planner: &dyn Planner<D>,
+    problem: &Problem<D>,
+    plan: &Plan<D>,
+) -> f64 {
+    match planner.feedback_law() {
+        Some(f) => f.first_command_s(problem),
+        None => plan.time_s,
+    }
+}
 
 /// How a plan's execution went.
 #[derive(Clone, Debug, PartialEq)]

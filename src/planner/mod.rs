@@ -24,6 +24,7 @@ pub mod disturb;
 pub mod execute;
 pub mod navfn;
 pub mod prm;
+pub mod registry;
 pub mod rrt_connect;
 
 use std::time::Instant;
@@ -242,31 +243,10 @@ pub trait Planner<const D: usize>: Send + Sync {
     fn params(&self) -> Vec<Param>;
     /// Plan. The same problem, termination and seed give the same plan (timeouts aside).
     fn solve(&self, problem: &Problem<D>, stop: Termination, seed: u64) -> Plan<D>;
-    /// Execute a plan on the unit-mass plant with the problem's limits: by default the
-    /// shared [`execute::Tracker`] follows the path; a feedback law runs itself.
-    fn execute(&self, problem: &Problem<D>, plan: &Plan<D>) -> execute::Execution<D> {
-        execute::track_plan(problem, plan)
-    }
-    /// Execute a plan while `kicks` hit the plant ([`disturb`]): by default the shared tracker
-    /// follows the path and, when a kick throws it farther than [`disturb::replan_error`] off
-    /// its reference, brakes to rest and plans again from there with this planner (the `k`-th
-    /// new plan with seed `seed + k`, under `stop`); a feedback law runs on through the kicks.
-    fn execute_disturbed(
-        &self,
-        problem: &Problem<D>,
-        plan: &Plan<D>,
-        kicks: &[crate::sim::point_mass::Kick<D>],
-        stop: Termination,
-        seed: u64,
-    ) -> (execute::Execution<D>, disturb::Recovery) {
-        disturb::track_disturbed(problem, plan, kicks, &mut |q, k| {
-            self.solve(q, stop, seed.wrapping_add(k as u64))
-        })
-    }
-    /// Seconds from the query to the first command the robot can act on: a path must be
-    /// planned first (the default, the plan's time); a feedback law answers at once.
-    fn first_command_s(&self, _problem: &Problem<D>, plan: &Plan<D>) -> f64 {
-        plan.time_s
+    /// The planner as a feedback law, when it is one: then [`execute::execute`] runs the law
+    /// itself instead of tracking its path (`None`, the default: a path planner).
+    fn feedback_law(&self) -> Option<&dyn execute::FeedbackLaw<D>> {
+        None
     }
 }
 
@@ -495,9 +475,7 @@ impl<'a, const D: usize> Checker<'a, D> {
 }
 
 /// Euclidean distance.
-pub fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
-    (0..D).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
-}
+pub use crate::linalg::dist;
 
 /// The sum of a polyline's segment lengths.
 pub fn path_length<const D: usize>(p: &[[f64; D]]) -> f64 {
@@ -526,33 +504,4 @@ pub fn shortcut<const D: usize>(
     }
 }
 
-/// The planners by name, for a world and its certified function (`navfn` needs it).
-pub fn by_name<'a, const D: usize>(
-    name: &str,
-    tuned: Option<&'a crate::certify::Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
-    match name {
-        "navfn" => match tuned {
-            Some(t) => Ok(Box::new(navfn::NavFn::new(t))),
-            None => Err("navfn needs a certified navigation function".into()),
-        },
-        n if n.starts_with("navfn:") => {
-            let law = crate::sim::limited::Law::parse(&n["navfn:".len()..])?;
-            match tuned {
-                Some(t) => Ok(Box::new(navfn::NavFn::with_law(t, law))),
-                None => Err("navfn needs a certified navigation function".into()),
-            }
-        }
-        "apf" => Ok(Box::new(apf::Apf::default())),
-        "rrt_connect" => Ok(Box::new(rrt_connect::RrtConnect::default())),
-        "astar" => Ok(Box::new(astar::AStar::default())),
-        "prm" => Ok(Box::new(prm::Prm::default())),
-        other => Err(format!(
-            "unknown planner \"{other}\" (planners: {})",
-            NAMES.join(", ")
-        )),
-    }
-}
-
-/// The planners natmo has.
-pub const NAMES: [&str; 5] = ["navfn", "apf", "rrt_connect", "astar", "prm"];
+pub use registry::{Factory, all_names, by_name, names, register};

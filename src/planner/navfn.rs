@@ -12,12 +12,12 @@ use std::sync::OnceLock;
 use crate::certify::Tuned;
 use crate::nav::{Nav, NavigationFunction};
 use crate::sim::governor::Governor;
-use crate::sim::limited::{GradientBound, Law, Limited, NO_BOUND};
+use crate::control::limited::{GradientBound, Law, Limited, NO_BOUND};
 use crate::sim::point_mass::Kick;
 use crate::sim::{Run, SimOptions, simulate_observed};
 
 use super::disturb::{Recovery, run_kicked};
-use super::execute::{Execution, Watch};
+use super::execute::{Execution, FeedbackLaw, Watch};
 use super::{Checker, Clock, Param, Plan, Planner, Problem, Status, Termination, dist};
 
 /// A run remembered: its start, its goal and its execution.
@@ -193,9 +193,15 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
         }
     }
 
+    fn feedback_law(&self) -> Option<&dyn FeedbackLaw<D>> {
+        Some(self)
+    }
+}
+
+impl<const D: usize> FeedbackLaw<D> for NavFn<'_, D> {
     /// One evaluation of the law at the start (the median of five): the feedback needs no
     /// plan. The governor's first command is its reference's first safe level and move.
-    fn first_command_s(&self, p: &Problem<D>, _plan: &Plan<D>) -> f64 {
+    fn first_command_s(&self, p: &Problem<D>) -> f64 {
         use crate::sim::PointFeedback;
         if self.law == Law::Apriori {
             let _ = self.bound();
@@ -244,8 +250,6 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
         p: &Problem<D>,
         plan: &Plan<D>,
         kicks: &[Kick<D>],
-        _stop: Termination,
-        _seed: u64,
     ) -> (Execution<D>, Recovery) {
         if plan.path.is_empty() {
             return (Execution::none(), Recovery::default());
@@ -255,3 +259,4 @@ impl<const D: usize> Planner<D> for NavFn<'_, D> {
         (Execution::from_run(&run, &w), rec)
     }
 }
+

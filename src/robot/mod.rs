@@ -11,7 +11,6 @@
 
 pub mod collision;
 pub mod config;
-pub mod cspace;
 pub mod dynamics;
 pub mod kinematics;
 pub mod urdf;

@@ -8,8 +8,8 @@ use super::ServiceError;
 use super::nav::{AnyService, WorldService};
 use crate::arena::{self, ArenaOptions, Summary, Trial};
 use crate::planner::disturb::Impulses;
-use crate::planner::{NAMES, Termination};
-use crate::sim::limited::Law;
+use crate::planner::{Termination, all_names};
+use crate::control::limited::Law;
 use crate::world::Actuation;
 
 /// The planners of a request that names none.
@@ -108,12 +108,12 @@ impl ArenaRequest {
                 Some(law) => Law::parse(law)
                     .map(|_| true)
                     .map_err(|e| ServiceError::bad(format!("field \"planners\": {p}: {e}")))?,
-                None => NAMES.contains(&p.as_str()),
+                None => all_names().iter().any(|n| n == p),
             };
             if !ok {
                 return Err(ServiceError::bad(format!(
                     "field \"planners\": unknown planner \"{p}\" (planners: {})",
-                    NAMES.join(", ")
+                    all_names().join(", ")
                 )));
             }
         }

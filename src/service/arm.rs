@@ -185,26 +185,7 @@ pub struct ArmReply {
     pub ee: [f64; 3],
 }
 
-/// The natural-motion torque `τ = −kp·∇φ̂ − kd·q̇ (+ g(q))`: the expression the service and
-/// the in-process arm simulation share.
-pub fn natural_motion_torque(
-    arm: &Arm,
-    grad: &DVector<f64>,
-    q: &[f64],
-    dq: &[f64],
-    gains: ArmGains,
-    gravity: bool,
-) -> Vec<f64> {
-    let mut tau: Vec<f64> = (0..arm.n())
-        .map(|i| -gains.kp * grad[i] - gains.kd * dq[i])
-        .collect();
-    if gravity {
-        for (t, g) in tau.iter_mut().zip(arm.gravity(q).iter()) {
-            *t += g;
-        }
-    }
-    tau
-}
+pub use crate::control::arm::natural_motion_torque;
 
 /// Answer a `natmo/arm/{robot}` request; `task` is the resolved world when the request names
 /// one (the caller looks it up), else the Hooke target is used.

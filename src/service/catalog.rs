@@ -539,10 +539,7 @@ impl Catalog {
             worlds,
             robots,
             satellites,
-            planners: crate::planner::NAMES
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            planners: crate::planner::all_names(),
             instance: instance.map(str::to_string),
             skipped: self.skipped.read().map(|s| s.clone()).unwrap_or_default(),
             reload_errors: self

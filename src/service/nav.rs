@@ -6,7 +6,7 @@
 //! world's tuned gains unless the request gives its own, `energy = ½|dq|² + kp·phi`. Under
 //! actuation limits (the world's `[limits]`, or the request's `a_max`/`v_max`, which win)
 //! `u` comes from a law that respects them (`law`: `speed` by default, `energy`, or `natural`
-//! clipped; `natmo::sim::limited` says what each guarantees). A `goal`
+//! clipped; `natmo::control::limited` says what each guarantees). A `goal`
 //! other than the world's destination is served by a function tuned and certified for that
 //! goal on first use and cached (bounded, least recently used, one tuning per goal even under
 //! concurrent requests, failures cached too).
@@ -46,7 +46,7 @@ pub fn refusal(report: &CheckReport, policy: ProofPolicy) -> Option<String> {
 }
 use crate::nav::NavigationFunction;
 use crate::nav::census::fmt_point;
-use crate::sim::limited::{Law, Limited, NO_BOUND};
+use crate::control::limited::{Law, Limited, NO_BOUND};
 use crate::world::{AnyWorld, World};
 
 /// A `natmo/nav/{world}` request.
@@ -75,7 +75,7 @@ pub struct NavRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v_max: Option<f64>,
     /// The law under the limits: `speed` (default), `energy` or `natural` (plain
-    /// saturation); see `natmo::sim::limited`.
+    /// saturation); see `natmo::control::limited`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub law: Option<String>,
 }
@@ -95,33 +95,7 @@ pub struct NavReply {
     pub free: bool,
 }
 
-/// The natural-motion law of a unit mass, `u = −kp·∇φ − kd·q̇`: the one expression every
-/// in-process simulation and the service use, so that they agree to the last bit.
-#[inline]
-pub fn natural_motion<const D: usize>(
-    kp: f64,
-    kd: f64,
-    grad: &[f64; D],
-    dq: &[f64; D],
-) -> [f64; D] {
-    std::array::from_fn(|i| -kp * grad[i] - kd * dq[i])
-}
-
-/// Bound `u` by limits the way the plant does: first the speed bound (no acceleration along
-/// `dq` once `|dq| ≥ v_max`), then `|u| ≤ a_max` by scaling. A plain saturation: the energy
-/// argument does not survive it in general (the `natural` law under limits).
-pub fn limit<const D: usize>(
-    u: &mut [f64; D],
-    dq: &[f64; D],
-    a_max: Option<f64>,
-    v_max: Option<f64>,
-) {
-    crate::world::Actuation {
-        acceleration: a_max,
-        speed: v_max,
-    }
-    .apply(u, dq);
-}
+pub use crate::control::point::{limit, natural_motion};
 
 /// The cache key of a goal: `-0.0` and `0.0` are the same goal.
 fn goal_key<const D: usize>(g: &[f64; D]) -> [u64; D] {

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::nav::{AnyService, WorldService};
 use super::{Limits, ServiceError, check_vector};
-use crate::planner::{NAMES, Planner, Problem, Status, Termination, by_name};
+use crate::planner::{Planner, Problem, Status, Termination, by_name, names};
 
 /// The longest `time_limit_s` a request may ask for.
 pub const MAX_TIME_LIMIT_S: f64 = 60.0;
@@ -62,10 +62,11 @@ impl<const D: usize> WorldService<D> {
         r: &PlanRequest,
         limits: &Limits,
     ) -> Result<PlanReply, ServiceError> {
-        if !NAMES.contains(&planner) {
+        let known = names::<D>();
+        if !known.iter().any(|n| n == planner) {
             return Err(ServiceError::not_found(format!(
                 "no planner \"{planner}\" (planners: {})",
-                NAMES.join(", ")
+                known.join(", ")
             )));
         }
         check_vector(&r.start, "start", Some(D), limits)?;

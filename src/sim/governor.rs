@@ -34,7 +34,7 @@
 //! out of the safe level; the reference then waits until the damping brings it back, and
 //! the guarantee resumes from there.
 //!
-//! **Assumptions.** As for the laws of [`crate::sim::limited`], the guarantee is about the
+//! **Assumptions.** As for the laws of [`crate::control::limited`], the guarantee is about the
 //! exact loop: a unit mass `q̈ = u` with no model error, the spring's command evaluated
 //! continuously at the current state (no delay), only the *reference* held between moves.
 //! [`Governor::run`] integrates that loop (every integrator stage evaluates the spring). A

@@ -2,15 +2,14 @@
 
 pub mod arm;
 pub mod governor;
-pub mod limited;
 pub mod ode;
 pub mod point_mass;
 pub mod rigid_body;
 
-pub use point_mass::{
-    NaturalMotion, Observer, PointControl, PointFeedback, Run, Sample, SimOptions, simulate,
-    simulate_observed, simulate_with,
-};
+/// The point-mass laws under limits live with the other laws, in [`crate::control`].
+pub use crate::control::limited;
+pub use crate::control::point::{NaturalMotion, PointControl, PointFeedback};
+pub use point_mass::{Observer, Run, Sample, SimOptions, simulate, simulate_observed, simulate_with};
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};

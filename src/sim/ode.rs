@@ -1,5 +1,6 @@
-//! The one integrator every simulation and every planner's executor runs on: the
-//! Dormand–Prince 5(4) pair with error control, first-same-as-last (each stage is evaluated
+//! The integrator of every Euclidean-state simulation (point masses, arms) and of every
+//! planner's executor (attitude runs step RKMK4 on SO(3) instead: `crate::attitude::run`):
+//! the Dormand–Prince 5(4) pair with error control, first-same-as-last (each stage is evaluated
 //! once, and the last stage of an accepted step is the first of the next), and its
 //! fourth-order continuous extension, so that a step can be inspected between its ends (the
 //! clearance of a step is checked on the interpolant, not on an extrapolation).

@@ -8,70 +8,15 @@
 //!
 //! The plant can carry actuation limits ([`Actuation`]): the command is saturated to
 //! `|u| ≤ a_max` and, at `|q̇| ≥ v_max`, the part of it that would speed the mass up is
-//! removed. Whatever law drives it obeys them; the laws of [`crate::sim::limited`] are built
+//! removed. Whatever law drives it obeys them; the laws of [`crate::control::limited`] are built
 //! so that the plant never has to clip.
 
 use serde::{Deserialize, Serialize};
 
 use super::ode::{End, Flow, OdeOptions, StageError, System, integrate_from};
-use crate::nav::{NavigationFunction, Potential};
-use crate::service::nav::natural_motion;
+use crate::control::point::{PointControl, PointFeedback};
+use crate::nav::NavigationFunction;
 use crate::world::Actuation;
-
-/// The control of a unit point mass at one state, and `φ` there.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PointControl<const D: usize> {
-    /// The acceleration command, m/s².
-    pub u: [f64; D],
-    /// The navigation function at the state.
-    pub phi: f64,
-}
-
-/// Where the control of a point mass comes from: computed in process ([`NaturalMotion`]) or
-/// asked of a service over the bus (`natmo::bus::RemoteNav`).
-pub trait PointFeedback<const D: usize>: Sync {
-    /// The control at `(q, dq)`: `Ok(None)` when `q` is outside free space (the
-    /// integrator rejects the stage and shortens the step), `Err` when the controller cannot
-    /// answer (the run stops with that error).
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String>;
-
-    /// The control at time `t` (s since the start of the run): the same as
-    /// [`PointFeedback::feedback`] for the time-invariant laws; a path tracker's reference
-    /// moves with time.
-    fn feedback_at(
-        &self,
-        _t: f64,
-        q: &[f64; D],
-        dq: &[f64; D],
-    ) -> Result<Option<PointControl<D>>, String> {
-        self.feedback(q, dq)
-    }
-}
-
-/// The natural-motion law `u = −K_p ∇φ − K_d q̇` of a navigation function, in process: the
-/// same expression as the `natmo/nav/{world}` service ([`natural_motion`]).
-pub struct NaturalMotion<'a, N: ?Sized> {
-    /// The navigation function.
-    pub nav: &'a N,
-    /// `K_p`.
-    pub kp: f64,
-    /// `K_d`.
-    pub kd: f64,
-}
-
-/// On any [`Potential`] (a navigation function, or an artificial potential field): one
-/// evaluation per stage.
-impl<const D: usize, N: Potential<D> + ?Sized> PointFeedback<D> for NaturalMotion<'_, N> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
-        match self.nav.potential(q) {
-            Ok((phi, g)) => Ok(Some(PointControl {
-                u: natural_motion(self.kp, self.kd, &g, dq),
-                phi,
-            })),
-            Err(_) => Ok(None),
-        }
-    }
-}
 
 /// Simulation settings.
 #[derive(Clone, Debug)]
@@ -268,9 +213,7 @@ impl<const D: usize, F: PointFeedback<D> + ?Sized> System for PointPlant<'_, F, 
     }
 }
 
-fn norm<const D: usize>(v: &[f64; D]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
+use crate::linalg::norm;
 
 /// [`simulate_with`], calling `obs` with the start and every accepted step.
 ///

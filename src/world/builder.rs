@@ -213,7 +213,7 @@ impl<const D: usize> WorldBuilder<D> {
 
     /// `[tuning] transform`: the star-to-sphere map (compact switches when not given, or the
     /// analytic ones when a `λ` is).
-    pub fn transform(mut self, transform: crate::nav::Transform) -> Self {
+    pub fn transform(mut self, transform: super::Transform) -> Self {
         self.tuning.transform = Some(transform.name().to_string());
         self
     }

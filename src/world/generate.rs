@@ -140,9 +140,7 @@ fn place(
     None
 }
 
-fn dist(a: &[f64; 2], b: &[f64; 2]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
+use crate::linalg::dist;
 
 /// Round to 1e-4 (short, readable world files; the file reproduces the world exactly).
 fn r4(x: f64) -> f64 {

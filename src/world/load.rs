@@ -106,14 +106,7 @@ pub fn parse_untrusted(text: &str, path: &Path) -> Result<AnyWorld, WorldError> 
     validate(&file, path)
 }
 
-/// Points in messages: four decimals.
-pub(crate) fn fmt_point<const D: usize>(p: &[f64; D]) -> String {
-    let parts: Vec<String> = p
-        .iter()
-        .map(|v| format!("{}", (v * 1e4).round() / 1e4))
-        .collect();
-    format!("[{}]", parts.join(", "))
-}
+pub(crate) use crate::text::point as fmt_point;
 
 struct Item<const D: usize, S> {
     name: String,
@@ -298,23 +291,23 @@ fn tuning(file: &WorldFile, path: &Path) -> Result<TuningSpec, WorldError> {
         Some(l) if !l.is_finite() => {
             return Err(terr(format!("lambda must be a finite number (got {l})")));
         }
-        Some(l) if l > crate::certify::LAMBDA_MAX => {
+        Some(l) if l > super::LAMBDA_MAX => {
             return Err(terr(format!(
                 "lambda is too large (got {l:e}; the tuner searches up to {:e})",
-                crate::certify::LAMBDA_MAX
+                super::LAMBDA_MAX
             )));
         }
         l => l,
     };
     let transform = match file.tuning.transform.as_deref() {
         None => None,
-        Some(t) => Some(crate::nav::Transform::from_name(t).ok_or_else(|| {
+        Some(t) => Some(super::Transform::from_name(t).ok_or_else(|| {
             terr(format!(
                 "transform must be \"compact\", \"normalized\" or \"analytic\" (got \"{t}\")"
             ))
         })?),
     };
-    if transform == Some(crate::nav::Transform::Compact) && lambda.is_some() {
+    if transform == Some(super::Transform::Compact) && lambda.is_some() {
         return Err(terr(
             "lambda is a parameter of transform = \"analytic\" or \"normalized\", not of \"compact\"".into(),
         ));
@@ -640,7 +633,7 @@ fn junction_center<const D: usize, S: Build<D>>(
 }
 
 /// The fitted junctions: every leaf's purge centre inside both envelopes and in both kernels
-/// ([`crate::nav::tree::Leaf::new`]); the destination outside the filled junction; the filled
+/// ([`crate::geometry::junction::Junction::new`]); the destination outside the filled junction; the filled
 /// junction clear of every other obstacle's envelope (its own tree's parts too, but for the
 /// leaf, its parent and its children).
 fn check_junctions<const D: usize>(
@@ -654,7 +647,7 @@ fn check_junctions<const D: usize>(
         };
         let err = |r: String| WorldError::new(path, Object::Obstacle(o.name.clone()), r);
         let leaf =
-            crate::nav::tree::Leaf::new(i, 0, 1, o.implicit.fast(), obs[p].implicit.fast(), c)
+            crate::geometry::junction::Junction::new(o.implicit.fast(), obs[p].implicit.fast(), c)
                 .map_err(err)?;
         if !(leaf.beta(dest) > 0.0) {
             return Err(WorldError::new(

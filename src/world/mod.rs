@@ -27,6 +27,8 @@ pub use load::{load, parse, parse_untrusted};
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use serde::{Deserialize, Serialize};
+
 use crate::geometry::{Implicit, TrueShape};
 
 /// One boundary component of free space: the workspace or an obstacle, with its true shape
@@ -59,8 +61,47 @@ pub struct Boundary<const D: usize> {
     /// is attached to (`None` for simple obstacles, roots and the workspace).
     pub parent: Option<usize>,
     /// For such a part: the purge centre, inside both it and its parent and in both
-    /// envelopes' kernels ([`crate::nav::tree`]).
+    /// envelopes' kernels ([`crate::geometry::junction`]).
     pub junction: Option<[f64; D]>,
+}
+
+/// The largest `λ` the tuner tries and a world file's `[tuning] lambda` may give.
+pub const LAMBDA_MAX: f64 = 1e40;
+
+/// Which switches a star world's purging map (`crate::nav::PurgingMap`) uses, by name
+/// (`transform` in `natmo check` and on the
+/// bus; `[tuning] transform` in a world file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Transform {
+    /// The paper's analytic switches with parameter `λ`, on the obstacle functions `β_i`.
+    Analytic,
+    /// The paper's analytic switches on the normalised `β̃_i = β_i/(1 + β_i) ∈ (0, 1)`:
+    /// `λ` need not outgrow a product of `M` large factors.
+    Normalized,
+    /// Compact-support switches on disjoint collars (`[tuning] transform = "compact"`).
+    Compact,
+}
+
+impl Transform {
+    /// The name on the wire and in world files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transform::Analytic => "analytic",
+            Transform::Normalized => "normalized",
+            Transform::Compact => "compact",
+        }
+    }
+
+    /// Parse a name.
+    pub fn from_name(s: &str) -> Option<Transform> {
+        match s {
+            "analytic" => Some(Transform::Analytic),
+            "normalized" => Some(Transform::Normalized),
+            "compact" => Some(Transform::Compact),
+            _ => None,
+        }
+    }
 }
 
 /// Optional fixed tuning from the world file's `[tuning]` table (checked, not trusted).
@@ -68,23 +109,23 @@ pub struct Boundary<const D: usize> {
 pub struct TuningSpec {
     /// The exponent `k` (≥ 1).
     pub k: Option<f64>,
-    /// The purging map's `λ` (> 0, at most [`crate::certify::LAMBDA_MAX`]; star worlds
+    /// The purging map's `λ` (> 0, at most [`LAMBDA_MAX`]; star worlds
     /// only; implies the analytic transform).
     pub lambda: Option<f64>,
     /// The star-to-sphere map (star worlds only). `None`: compact switches, unless a `λ` is
     /// given (the paper's analytic switches); the tuner falls back to the others when the
     /// default does not certify ([`TuningSpec::transform_given`] is then false).
-    pub transform: Option<crate::nav::Transform>,
+    pub transform: Option<Transform>,
 }
 
 impl TuningSpec {
     /// The transform a star world with this tuning uses first: the file's, else analytic
     /// switches when the file gives `λ`, else compact switches.
-    pub fn transform(&self) -> crate::nav::Transform {
+    pub fn transform(&self) -> Transform {
         match (self.transform, self.lambda) {
             (Some(t), _) => t,
-            (None, Some(_)) => crate::nav::Transform::Analytic,
-            (None, None) => crate::nav::Transform::Compact,
+            (None, Some(_)) => Transform::Analytic,
+            (None, None) => Transform::Compact,
         }
     }
 

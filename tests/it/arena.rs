@@ -74,7 +74,7 @@ fn natmo_arena_writes_its_report_and_rows() {
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(
         rows.len(),
-        2 * 12 * natmo::planner::NAMES.len(),
+        2 * 12 * natmo::planner::names::<2>().len(),
         "two worlds × 12 trials × every planner"
     );
     for r in &rows {

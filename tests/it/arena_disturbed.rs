@@ -154,8 +154,9 @@ fn a_tracker_without_kicks_is_the_plain_tracker_and_kicked_hard_replans() {
     assert_eq!(replan_error(p.limits), 1.0 / 8.0);
     assert!(e.reached && !e.contact, "{e:?}");
     assert_eq!(rec.recoveries, 1);
-    // The same through the trait, with the seed of the trial.
-    let (e2, rec2) = rrt.execute_disturbed(&p, &plan, &kicks, stop, 4);
+    // The same through the planner-generic executor, with the seed of the trial.
+    let (e2, rec2) =
+        natmo::planner::execute::execute_disturbed(&*rrt, &p, &plan, &kicks, stop, 4);
     assert_eq!((e2.reached, rec2.replans), (e.reached, rec.replans));
     assert_eq!(e2.time_s, e.time_s);
 }

@@ -670,7 +670,7 @@ async fn plans_answer_like_the_planners_in_process() {
     let cat = catalog.clone();
     blocking(120, move || {
         let info = c.info().unwrap();
-        assert_eq!(info.planners, natmo::planner::NAMES.to_vec());
+        assert_eq!(info.planners, natmo::planner::all_names());
         let req = natmo::service::plan::PlanRequest {
             start: vec![-7.5, 1.5],
             seed: Some(3),
@@ -679,7 +679,8 @@ async fn plans_answer_like_the_planners_in_process() {
             ..Default::default()
         };
         let body = serde_json::to_vec(&req).unwrap();
-        for p in natmo::planner::NAMES {
+        for p in natmo::planner::all_names() {
+            let p = p.as_str();
             let got: natmo::service::plan::PlanReply = serde_json::from_slice(
                 &c.request(&format!("natmo/plan/{p}/me570"), &body).unwrap(),
             )

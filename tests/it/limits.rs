@@ -1,5 +1,5 @@
 //! Actuation limits: the plant's limits bind every law; the navigation-function laws under
-//! limits keep what they claim (docs: `natmo::sim::limited`); the path tracker follows a
+//! limits keep what they claim (docs: `natmo::control::limited`); the path tracker follows a
 //! path within them; `[limits]` in world files and `--a-max`/`--v-max` reach the runs.
 
 use std::path::Path;
@@ -11,7 +11,7 @@ use natmo::nav::NavigationFunction;
 use natmo::planner::Problem;
 use natmo::planner::execute::{Tracker, track};
 use natmo::sim::governor::Governor;
-use natmo::sim::limited::{Binding, GradientBound, Law, Limited, NO_BOUND};
+use natmo::control::limited::{Binding, GradientBound, Law, Limited, NO_BOUND};
 use natmo::sim::{
     PointControl, PointFeedback, Sample, SimOptions, random_free_starts, simulate_observed,
 };

@@ -26,6 +26,7 @@ mod cli;
 mod compound;
 mod faults;
 mod fuzz;
+mod layers;
 mod limits;
 mod load_property;
 mod nav_contract;

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use natmo::certify::Tuned;
-use natmo::planner::{Checker, NAMES, Problem, Status, Termination, by_name};
+use natmo::planner::{Checker, Problem, Status, Termination, by_name, names};
 use natmo::world::{AnyWorld, World};
 
 fn world(path: &str) -> World<2> {
@@ -55,7 +55,8 @@ fn every_planner_passes_the_contract() {
     let w = world("worlds/me570.toml");
     let t = tuned(&w);
     let starts = natmo::sim::random_free_starts(&w, &t.nav, t.region.lo, t.region.hi, 5, 7, 1e-2);
-    for name in NAMES {
+    for name in names::<2>() {
+        let name = name.as_str();
         let planner = by_name::<2>(name, Some(&t)).unwrap();
         assert_eq!(planner.name(), name);
         assert!(

@@ -11,7 +11,7 @@
 //! | `apriori` | the same law with constant gains `s₀·K_p`, `√s₀·K_d`, `s₀ = min(1, a_max/(K_p G(φ₀) + K_d√(2K_pφ₀)), v_max²/(2K_pφ₀))` fitted once from the start at rest | **sampled**: with constant gains `W` never rises, so `φ ≤ φ₀` and `|q̇| ≤ √(2s₀K_pφ₀) ≤ v_max`; then `|u| ≤ s₀(K_p‖∇φ‖ + K_d√(2K_pφ₀)) ≤ a_max` *if* `G(φ₀)` bounds `‖∇φ‖` on `{φ ≤ φ₀}` — a sampled estimate, so the limit (and with it the unlimited guarantees: safety, convergence from almost every start) is as good as that estimate; the plant reports a shortfall as `saturated_s` |
 //! | `energy` | gains `s·K_p`, `√s·K_d` with `s(q, q̇)` the largest scale in `(0, 1]` that meets both limits *at the current state* | `|u| ≤ a_max` at every state and `|q̇| < v_max` from every start with `|q̇| < v_max`, with no sampled bound; `W` never rises except where the acceleration bound binds and the gradient steepens along the motion faster than the condition below allows: where it does, `W` may rise and safety is measured, not proved |
 //! | `speed` (default) | a velocity loop `K_d(v_ref − q̇) + (Dv_ref) q̇` on `v_ref = −(K_p/K_d)∇φ` capped at `0.9·v_max` and at the speed `√(a_max‖∇φ‖/(2‖∇²φ‖))` at which following the field's curvature takes half of `a_max`, and, given the clearance `d` to the true shapes, at `√(a_max d/2)` (room to brake at a quarter of `a_max`) (the feedforward from the analytic Hessian), scaled into `a_max` | `|u| ≤ a_max` by construction; the reference field has the integral curves of `−∇φ` (no spurious attractor, never reaches a boundary); unclipped, the velocity error obeys `ė = −K_d e`, and the motion decreases `φ` (`φ̇ = ∇φ·q̇ < 0`) whenever `|e| < |v_ref|`; from rest `|e(0)| = |v_ref|`, and where the acceleration limit binds the decay is slower: measured, not proved |
-//! | `governor` | a critically damped spring `−k(q − v) − 2√k q̇` to a reference `v` that a governor moves down `−∇φ` only while the state stays in the reference's safe level ([`crate::sim::governor`]) | `|u| ≤ a_max`, `|q̇| ≤ v_max` and no contact with the true shapes at every instant, by an invariant level set (no sampled bound, nothing clipped); `φ(v)` decreases at every move; arrival time measured |
+//! | `governor` | a critically damped spring `−k(q − v) − 2√k q̇` to a reference `v` that a governor moves down `−∇φ` only while the state stays in the reference's safe level (`crate::sim::governor`) | `|u| ≤ a_max`, `|q̇| ≤ v_max` and no contact with the true shapes at every instant, by an invariant level set (no sampled bound, nothing clipped); `φ(v)` decreases at every move; arrival time measured |
 //!
 //! **Assumptions.** Every guarantee above is about the exact closed loop: a unit mass
 //! `q̈ = u` with no model error, `u` evaluated continuously at the current state (no delay,
@@ -78,9 +78,8 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use super::{PointControl, PointFeedback};
+use super::point::{PointControl, PointFeedback, natural_motion};
 use crate::nav::NavigationFunction;
-use crate::service::nav::natural_motion;
 use crate::world::Actuation;
 
 /// A navigation-function law under actuation limits (see the module documentation).
@@ -97,7 +96,7 @@ pub enum Law {
     #[default]
     Speed,
     /// A spring to a reference point that a governor moves down the function
-    /// ([`crate::sim::governor`]): stateful, so a run's law, not a single query's.
+    /// (`crate::sim::governor`): stateful, so a run's law, not a single query's.
     Governor,
 }
 
@@ -138,7 +137,7 @@ impl Law {
     }
 
     /// Whether the law carries state from one instant to the next (it is run by
-    /// [`crate::sim::governor::Governor::run`], not as a [`PointFeedback`]).
+    /// `crate::sim::governor::Governor::run`, not as a [`PointFeedback`]).
     pub fn is_stateful(self) -> bool {
         self == Law::Governor
     }

@@ -76,9 +76,7 @@ impl TrueShape<3> for ArmTruth3 {
     }
 }
 
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
+use crate::linalg::dist;
 
 /// The lattice: node `(i, j, k)` at `lo + (i, j, k)·h`, flattened as `(i·n1 + j)·n2 + k`.
 struct Lattice {
