@@ -27,6 +27,7 @@ mod compound;
 mod doc_links;
 mod faults;
 mod fuzz;
+mod layers;
 mod limits;
 mod load_property;
 mod nav_contract;
