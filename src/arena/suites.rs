@@ -59,7 +59,7 @@ pub fn generated() -> Result<Vec<(WorldBuilder<2>, String)>, String> {
 pub struct ArmProblem {
     /// The URDF file.
     pub urdf: &'static str,
-    /// The workspace obstacles (TOML, `[[obstacle]]`).
+    /// The workspace obstacles (TOML, `[[obstacles]]`).
     pub obstacles: &'static str,
     /// The goal configuration, rad, one angle per joint.
     pub goal: &'static [f64],

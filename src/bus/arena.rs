@@ -1,4 +1,4 @@
-//! `natmo arena --remote`: an arena's trials spread over every `natmo serve` alive on the
+//! `natmo arena --connect`: an arena's trials spread over every `natmo serve` alive on the
 //! bus, one query (`natmo/arena/{instance}` with `"trial": i`) per trial.
 //!
 //! Each instance runs trial `i` with the same code, the same seeded start and the same seed
@@ -87,7 +87,7 @@ pub fn run_remote<const D: usize>(
     let instances = client.alive().map_err(|e| e.to_string())?;
     if instances.is_empty() {
         return Err(format!(
-            "--remote: no natmo serve is alive on the bus (no {ALIVE}/* token answered)"
+            "--connect: no natmo serve is alive on the bus (no {ALIVE}/* token answered)"
         ));
     }
     let n = starts.len();
@@ -118,7 +118,7 @@ pub fn run_remote<const D: usize>(
                 }
             })
             .wait()
-            .map_err(|e| format!("--remote: cannot watch the liveliness tokens: {e}"))?
+            .map_err(|e| format!("--connect: cannot watch the liveliness tokens: {e}"))?
     };
     let timeout = ro.timeout.unwrap_or_else(|| {
         Duration::from_secs_f64(o.planners.len() as f64 * (o.stop.time_s + 60.0))
@@ -150,7 +150,7 @@ pub fn run_remote<const D: usize>(
     let _ = watch.undeclare().wait();
     let mut s = shared
         .lock()
-        .map_err(|_| "--remote: a worker panicked".to_string())?;
+        .map_err(|_| "--connect: a worker panicked".to_string())?;
     if let Some(e) = s.fatal.take() {
         return Err(e);
     }
@@ -160,7 +160,7 @@ pub fn run_remote<const D: usize>(
             Some(r) => rows.extend(r),
             None => {
                 return Err(format!(
-                    "--remote: trial {i} of {world} was answered by no instance (instances lost: \
+                    "--connect: trial {i} of {world} was answered by no instance (instances lost: \
                      {})",
                     s.stats.lost.join(", ")
                 ));
@@ -194,7 +194,7 @@ fn worker<const D: usize>(
             // Every instance is out: nobody can answer what is left.
             if s.stats.answered.iter().all(|(i, _)| s.out.contains(i)) {
                 let why = format!(
-                    "--remote: no instance left to run the trials of {} (lost: {})",
+                    "--connect: no instance left to run the trials of {} (lost: {})",
                     base.world,
                     if s.stats.lost.is_empty() {
                         "none; none of them serves it".to_string()
@@ -317,7 +317,7 @@ fn check<const D: usize>(
     let here = starts.get(i).map(|s| s.to_vec());
     if r.starts.first() != here.as_ref() {
         return Err(Failure::Fatal(format!(
-            "--remote: instance {inst} starts trial {i} of {} at {:?}, this arena at {:?}: it \
+            "--connect: instance {inst} starts trial {i} of {} at {:?}, this arena at {:?}: it \
              serves another world or tuning under that name (serve the same file with the same \
              tuning)",
             r.world,
@@ -327,7 +327,7 @@ fn check<const D: usize>(
     }
     if (r.kp, r.kd) != gains {
         return Err(Failure::Fatal(format!(
-            "--remote: instance {inst} tunes {} to K_p = {}, K_d = {}, this arena to K_p = {}, \
+            "--connect: instance {inst} tunes {} to K_p = {}, K_d = {}, this arena to K_p = {}, \
              K_d = {}: serve the same file with the same tuning",
             r.world, r.kp, r.kd, gains.0, gains.1
         )));
@@ -335,7 +335,7 @@ fn check<const D: usize>(
     let want = planners.map_or(0, <[String]>::len);
     if r.rows.len() != want {
         return Err(Failure::Fatal(format!(
-            "--remote: instance {inst} answered trial {i} with {} rows, not {want}",
+            "--connect: instance {inst} answered trial {i} with {} rows, not {want}",
             r.rows.len()
         )));
     }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use serde_json::json;
 
 use super::{CliError, TuneArgs};
 use natmo::arena::{ArenaOptions, Trial, csv, markdown, ompl_log, plot, run_world, summarise};
@@ -15,8 +16,9 @@ use natmo::world::{AnyWorld, World};
 /// Arguments of `natmo arena`.
 #[derive(Args, Debug)]
 pub struct ArenaArgs {
-    /// World files (repeatable, or several after one flag).
-    #[arg(long, num_args = 1.., value_name = "FILE")]
+    /// World files or folders of them (`*.toml`, sorted), in any mix (repeatable, or
+    /// several after one flag).
+    #[arg(long, num_args = 1.., value_name = "PATH")]
     pub worlds: Vec<PathBuf>,
     /// A suite of worlds: `bundled` (every world in worlds/), `generated` (seeded random
     /// sphere and star worlds, written to OUT/worlds/), `traps` (suites/traps/: worlds where
@@ -24,8 +26,8 @@ pub struct ArenaArgs {
     /// in joint space).
     #[arg(long, value_name = "NAME")]
     pub suite: Option<String>,
-    /// Planners, comma-separated (navfn, apf, rrt_connect, astar, prm; `navfn:LAW` runs the
-    /// navigation function under another law: natural, apriori, energy, speed).
+    /// Planners, comma-separated (the help lists natmo's planners and laws: see
+    /// [`planners_help`]).
     #[arg(
         long,
         value_delimiter = ',',
@@ -53,8 +55,8 @@ pub struct ArenaArgs {
     /// liveliness tokens), one query per trial; the rows are those of the local run for the
     /// same seed. Every instance must serve the worlds under the same names, from the same
     /// files and tuning.
-    #[arg(long, value_name = "ENDPOINT")]
-    pub remote: Option<String>,
+    #[arg(long, visible_alias = "remote", value_name = "ENDPOINT")]
+    pub connect: Option<String>,
     /// Disturbed runs: N velocity kicks per execution, each of MAG × the speed limit (default
     /// MAG 0.5), in random directions at random times within the shortest possible time from
     /// start to goal; seeded, the same for every planner of a trial. A feedback law runs on; a
@@ -67,6 +69,10 @@ pub struct ArenaArgs {
     /// Tune every world afresh and write no certificate cache.
     #[arg(long)]
     pub no_cache: bool,
+    /// Print the summary as JSON on stdout (the numbers of the tables, per world and
+    /// planner) instead of the tables; progress stays on stderr.
+    #[arg(long)]
+    pub json: bool,
     /// Tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
@@ -74,6 +80,16 @@ pub struct ArenaArgs {
     /// colour per planner (`arena/{world}/{planner}/trial_{i}`).
     #[command(flatten)]
     pub rerun: super::RerunArgs,
+}
+
+/// The help of `--planners`, from the planner list and the laws.
+pub fn planners_help() -> String {
+    format!(
+        "Planners, comma-separated: {}; `navfn:LAW` runs the navigation function under \
+         another law: {}",
+        NAMES.join(", "),
+        natmo::sim::limited::Law::ALL.map(natmo::sim::limited::Law::name).join(", ")
+    )
 }
 
 /// One world's part of the arena: its rows and what the logs and plots need.
@@ -118,14 +134,13 @@ fn one<const D: usize>(
             w.path.display()
         )));
     }
-    let pb = indicatif::ProgressBar::new((o.trials * o.planners.len()) as u64);
-    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
-        "arena {} {{bar:30}} {{pos}}/{{len}} plans [{{elapsed}}, eta {{eta}}]",
-        w.name
-    )) {
-        pb.set_style(style);
-    }
+    let pb = super::progress_bar(
+        o.trials * o.planners.len(),
+        &format!(
+            "arena {} {{bar:30}} {{pos}}/{{len}} plans [{{elapsed}}, eta {{eta}}]",
+            w.name
+        ),
+    );
     let t0 = std::time::Instant::now();
     let rows = match sinks.remote {
         None => run_world(w, &t, o, &mut || pb.inc(1)).map_err(CliError::usage)?,
@@ -147,7 +162,7 @@ fn one<const D: usize>(
                 .map(|(i, n)| format!("{i}: {n}"))
                 .collect();
             pb.suspend(|| {
-                eprintln!(
+                note!(
                     "{}: trials per instance {}; re-sent {}",
                     w.name,
                     by.join(", "),
@@ -198,7 +213,10 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
         return Err(CliError::usage("--time-limit: a number of seconds > 0"));
     }
     // (file, from a suite: skipped with a note when it does not certify)
-    let mut files: Vec<(PathBuf, bool)> = a.worlds.iter().map(|f| (f.clone(), false)).collect();
+    let mut files: Vec<(PathBuf, bool)> = super::world_paths(&a.worlds, "--worlds")?
+        .into_iter()
+        .map(|f| (f, false))
+        .collect();
     let mut generated = Vec::new();
     let mut arms = false;
     match a.suite.as_deref() {
@@ -237,7 +255,7 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
     }
     if files.is_empty() && !arms {
         return Err(CliError::usage(
-            "no worlds: pass --worlds FILE... or --suite arms|bundled|generated|traps",
+            "no worlds: pass --worlds PATH... or --suite arms|bundled|generated|traps",
         ));
     }
     let cache = if a.no_cache {
@@ -271,12 +289,9 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
                 .replace("--speed", "--v-max"),
         )
     })?;
-    let client = match &a.remote {
+    let client = match &a.connect {
         None => None,
-        Some(ep) => Some(
-            super::serve::client(ep, None, 30.0)
-                .map_err(|e| CliError::usage(e.message.replace("--connect", "--remote")))?,
-        ),
+        Some(ep) => Some(super::serve::client(ep, None, 30.0)?),
     };
     let rec = a.rerun.open("arena")?;
     let sinks = Sinks {
@@ -388,13 +403,34 @@ pub fn run(a: ArenaArgs) -> Result<ExitCode, CliError> {
         a.time_limit
     );
     write("report.md", &report)?;
-    print!("{tables}{stalls}");
-    println!(
-        "wrote {}, {}, {} and the plots",
-        a.out.join("report.md").display(),
-        a.out.join("results.csv").display(),
-        a.out.join("ompl.log").display()
-    );
+    if a.json {
+        let worlds: Vec<serde_json::Value> = census
+            .iter()
+            .map(|(name, f, ok)| json!({"name": name, "file": f, "certified": ok}))
+            .collect();
+        let out = json!({
+            "worlds": worlds,
+            "planners": a.planners,
+            "trials": a.trials,
+            "seed": a.seed,
+            "time_limit_s": a.time_limit,
+            "summaries": summaries,
+            "files": {
+                "report": a.out.join("report.md"),
+                "results": a.out.join("results.csv"),
+                "ompl": a.out.join("ompl.log"),
+            },
+        });
+        println!("{out}");
+    } else {
+        print!("{tables}{stalls}");
+        println!(
+            "wrote {}, {}, {} and the plots",
+            a.out.join("report.md").display(),
+            a.out.join("results.csv").display(),
+            a.out.join("ompl.log").display()
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -414,7 +450,7 @@ fn arm_suite(
     let root = std::path::Path::new(".");
     let mut lines = Vec::new();
     if sinks.remote.is_some() {
-        eprintln!(
+        note!(
             "arena: the arms suite runs in this process (its C-space worlds are built here, no \
              service serves them)"
         );

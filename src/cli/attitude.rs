@@ -28,7 +28,7 @@ pub enum AttitudeCommand {
     /// The published cases (Mayhew–Sanfelice–Teel 2011, Lee 2010) for every controller.
     Compare(CompareArgs),
     /// One run of the paper's tracking law, with its trajectory (in process, or with the
-    /// torque asked of a running service: --remote).
+    /// torque asked of a running service: --connect).
     Run(RunArgs),
 }
 
@@ -61,8 +61,8 @@ pub struct RunArgs {
     pub reference: ReferenceKind,
     /// Integrate here and ask the torque of a running `natmo serve` at this endpoint at every
     /// stage (the satellite's name on the bus is its `name`).
-    #[arg(long, value_name = "ENDPOINT")]
-    pub remote: Option<String>,
+    #[arg(long, visible_alias = "remote", value_name = "ENDPOINT")]
+    pub connect: Option<String>,
     /// Print the run with its trajectory as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -92,8 +92,8 @@ pub struct CensusArgs {
     #[arg(long, default_value = "robots")]
     pub robots: PathBuf,
     /// Number of random starts.
-    #[arg(long, default_value_t = 1000)]
-    pub samples: usize,
+    #[arg(long, visible_alias = "samples", default_value_t = 1000)]
+    pub starts: usize,
     /// Seed of the starts and the noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -214,10 +214,10 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), CliError> {
 }
 
 fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
-    check((1..=10_000_000).contains(&a.samples), || {
+    check((1..=10_000_000).contains(&a.starts), || {
         format!(
-            "--samples: must be between 1 and 10000000, got {}",
-            a.samples
+            "--starts: must be between 1 and 10000000, got {}",
+            a.starts
         )
     })?;
     check(a.noise.is_finite() && (0.0..1.0).contains(&a.noise), || {
@@ -273,7 +273,7 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
         ReferenceKind::Sinusoid => Reference::Sinusoid(Sinusoid::default()),
     };
     let opts = CensusOptions {
-        samples: a.samples,
+        samples: a.starts,
         seed: a.seed,
         noise: a.noise,
         controllers: controllers.clone(),
@@ -284,13 +284,10 @@ fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
         stop_when_settled: !a.full,
         tolerance: a.tolerance.to_radians(),
     };
-    let pb = indicatif::ProgressBar::new((a.samples * controllers.len()) as u64);
-    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
+    let pb = super::progress_bar(
+        a.starts * controllers.len(),
         "attitude census {bar:30} {pos}/{len} runs [{elapsed}, eta {eta}]",
-    ) {
-        pb.set_style(style);
-    }
+    );
     let report = census::census(&sat, &opts, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     if let Some(rec) = a.rerun.open("satellite")? {
@@ -450,7 +447,7 @@ fn run_one(a: RunArgs) -> Result<ExitCode, CliError> {
     };
     let start = natmo::attitude::Start { quat, omega };
     let reference = reference_json(a.reference);
-    let run = match &a.remote {
+    let run = match &a.connect {
         None => track(
             &sat,
             &LocalAttitude { satellite: &sat },
@@ -467,7 +464,7 @@ fn run_one(a: RunArgs) -> Result<ExitCode, CliError> {
             };
             let run = track(&sat, &fb, reference.as_ref(), &start, dt, duration);
             if let Some(f) = &run.failure {
-                return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
+                return Err(CliError::usage(format!("--connect {endpoint}: {f}")));
             }
             run
         }

@@ -35,7 +35,7 @@ pub struct BenchArgs {
 pub enum BenchCommand {
     /// Time φ and ∇φ in worlds (default: every world in worlds/).
     Eval {
-        /// World files.
+        /// World files or folders of them (`*.toml`, sorted), in any mix.
         worlds: Vec<std::path::PathBuf>,
         /// Census and tuning settings.
         #[command(flatten)]
@@ -57,8 +57,8 @@ pub enum BenchCommand {
     /// arithmetic; times of both side by side, boxes per second, and how the proof grows with
     /// the number of disks.
     Prove {
-        /// World files (default: the bundled sphere worlds and the model worlds of the
-        /// bundled star worlds).
+        /// World files or folders of them, in any mix (default: the bundled sphere worlds
+        /// and the model worlds of the bundled star worlds).
         worlds: Vec<std::path::PathBuf>,
         /// Random disk worlds of these sizes (radius-10 disk, clearance 0.3).
         #[arg(long, value_delimiter = ',', default_value = "10,20,40")]
@@ -101,8 +101,8 @@ pub struct StressArgs {
     #[arg(long, default_value = "compact")]
     pub transform: String,
     /// Simulated runs from random starts in each certified world.
-    #[arg(long, default_value_t = 50)]
-    pub runs: usize,
+    #[arg(long, visible_alias = "runs", default_value_t = 50)]
+    pub starts: usize,
     /// Worlds certified at a time (1 keeps each world's check time free of the others').
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
@@ -164,13 +164,10 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
     let o3 = a.tune.options(3)?;
     let total =
         (a.planar.saturating_sub(a.from) + a.spatial.saturating_sub(a.from)) * transforms.len();
-    let pb = indicatif::ProgressBar::new(total as u64);
-    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
+    let pb = super::progress_bar(
+        total,
         "stress {bar:30} {pos}/{len} worlds [{elapsed}, eta {eta}] {msg}",
-    ) {
-        pb.set_style(style);
-    }
+    );
     let t0 = Instant::now();
     let mut planar = Vec::new();
     for i in a.from.min(a.planar)..a.planar {
@@ -226,7 +223,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
             }
         );
         if pb.is_hidden() {
-            eprintln!("{line}");
+            note!("{line}");
         } else {
             pb.println(line);
         }
@@ -239,7 +236,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
             .with_max_len(1)
             .map(|(w, t)| {
                 one(&w.name, *t);
-                let r = stress::run(w, Some(*t), &o2, a.runs);
+                let r = stress::run(w, Some(*t), &o2, a.starts);
                 done(&r);
                 r
             })
@@ -250,7 +247,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
                 .with_max_len(1)
                 .map(|(w, t)| {
                     one(&w.name, *t);
-                    let r = stress::run(w, Some(*t), &o3, a.runs);
+                    let r = stress::run(w, Some(*t), &o3, a.starts);
                     done(&r);
                     r
                 })
@@ -290,7 +287,7 @@ fn stress(a: &StressArgs) -> Result<Value, CliError> {
                 "contacts": r.iter().map(|r| r.contacts).sum::<usize>(),
                 "min_det_median": median(r.iter().map(|r| r.min_det).filter(|d| d.is_finite()).collect()),
             });
-            eprintln!(
+            note!(
                 "{:>8} {dim}-D: {certified}/{} certified, check median {:.2} s (max {:.2} s), runs reached {}/{}, contacts {}",
                 t.name(),
                 r.len(),
@@ -380,7 +377,7 @@ fn world_rows(
     let files = if worlds.is_empty() {
         super::world_files(std::path::Path::new("worlds"))?
     } else {
-        worlds
+        super::world_paths(&worlds, "WORLDS")?
     };
     let mut rows = Vec::new();
     for f in files {
@@ -402,7 +399,7 @@ fn prove_row<const D: usize>(w: &World<D>, tune: &TuneArgs) -> Result<Value, Cli
         &natmo::certify::prove::ProofOptions::default(),
         &|_, _| {},
     );
-    eprintln!(
+    note!(
         "{}: {} obstacles, k = {}, census tuning {:.2} s, proof {:.2} s ({} boxes, {:.0}/s): {}",
         w.name,
         w.obstacles.len(),

@@ -22,8 +22,8 @@ pub struct BusBenchArgs {
     #[arg(long, default_value_t = 4000)]
     pub queries: usize,
     /// Seconds per throughput series.
-    #[arg(long, default_value_t = 3.0)]
-    pub seconds: f64,
+    #[arg(long, visible_alias = "seconds", default_value_t = 3.0)]
+    pub duration: f64,
     /// Concurrent clients of the throughput series.
     #[arg(long, default_value_t = 8)]
     pub clients: usize,
@@ -31,9 +31,9 @@ pub struct BusBenchArgs {
     /// eclipse-zenoh, e.g. .venv/bin/python).
     #[arg(long, value_name = "PYTHON")]
     pub python: Option<PathBuf>,
-    /// Folder of world files served.
-    #[arg(long, default_value = "worlds")]
-    pub worlds: PathBuf,
+    /// World files or folders of them served (as `natmo serve --worlds`).
+    #[arg(long, num_args = 1.., value_name = "PATH", default_value = "worlds")]
+    pub worlds: Vec<PathBuf>,
     /// Folder of robots served.
     #[arg(long, default_value = "robots")]
     pub robots: PathBuf,
@@ -75,7 +75,7 @@ pub(super) fn stop(mut s: Serve) {
 }
 
 pub(super) fn spawn_serve(
-    worlds: &Path,
+    worlds: &[PathBuf],
     robots: &Path,
     cache: &Path,
     extra: &[&str],
@@ -95,7 +95,7 @@ pub(super) fn spawn_serve(
         ])
         .arg(cache)
         .arg("--worlds")
-        .arg(worlds)
+        .args(worlds)
         .arg("--robots")
         .arg(robots)
         .args(extra)
@@ -225,15 +225,15 @@ with zenoh.open(conf) as s:
 
 /// Run `natmo bench bus`.
 pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
-    if a.queries == 0 || a.clients == 0 || !(a.seconds > 0.0 && a.seconds.is_finite()) {
+    if a.queries == 0 || a.clients == 0 || !(a.duration > 0.0 && a.duration.is_finite()) {
         return Err(CliError::usage(
-            "--queries, --clients: at least 1; --seconds: a number > 0",
+            "--queries, --clients: at least 1; --duration: a number > 0",
         ));
     }
     let cache = std::env::temp_dir().join(format!("natmo-bench-cache-{}", std::process::id()));
     let say = |m: &str| {
         if !a.json {
-            eprintln!("natmo bench bus: {m}");
+            note!("natmo bench bus: {m}");
         }
     };
     // Start-up: cold (tunes and fills the cache), then warm (reads it).
@@ -304,14 +304,14 @@ pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
         tn = tn.max(throughput(
             &serve.endpoint,
             a.clients,
-            a.seconds,
+            a.duration,
             "natmo/nav/me570",
             &nav_body,
         )?);
         te = te.max(throughput(
             &serve.endpoint,
             a.clients,
-            a.seconds,
+            a.duration,
             "natmo/bench/echo",
             &echo_body,
         )?);
@@ -360,7 +360,7 @@ pub fn run(a: BusBenchArgs) -> Result<std::process::ExitCode, CliError> {
     let tl = throughput(
         &logged.endpoint,
         a.clients,
-        a.seconds,
+        a.duration,
         "natmo/nav/me570",
         &nav_body,
     )?;

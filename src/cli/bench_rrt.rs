@@ -50,8 +50,8 @@ pub struct RrtBenchArgs {
     #[arg(long, default_value_t = 0)]
     pub shortcut_rounds: usize,
     /// Time limit per solve, seconds (both planners).
-    #[arg(long, default_value_t = 5.0)]
-    pub time: f64,
+    #[arg(long, visible_alias = "time", default_value_t = 5.0)]
+    pub time_limit: f64,
     /// Folder with OMPL's circle_obstacles.txt and circle_queries.txt.
     #[arg(long, default_value = "benches/data/ompl")]
     pub data: PathBuf,
@@ -261,7 +261,7 @@ fn summary(runs: &[Run], queries: usize) -> Value {
 
 fn natmo_runs(planner: &RrtConnect, p: &Problem<2>, query: usize, a: &RrtBenchArgs) -> Vec<Run> {
     let stop = Termination {
-        time_s: a.time,
+        time_s: a.time_limit,
         iterations: usize::MAX,
     };
     let base = a.seed + 1000 * query as u64;
@@ -304,7 +304,7 @@ fn ompl_runs(
         .args(["--seed", &a.seed.to_string()])
         .args(["--range", &format!("{range:?}")])
         .args(["--eps", &format!("{eps:?}")])
-        .args(["--time", &format!("{:?}", a.time)])
+        .args(["--time", &format!("{:?}", a.time_limit)])
         .args(["--motion", &a.ompl_motion])
         .output()
         .map_err(|e| CliError::usage(format!("--ompl {}: cannot run: {e}", bin.display())))?;
@@ -356,8 +356,8 @@ pub fn run(a: RrtBenchArgs) -> Result<std::process::ExitCode, CliError> {
     if !(a.range > 0.0 && a.range.is_finite()) {
         return Err(CliError::usage("--range must be a positive fraction"));
     }
-    if !(a.time > 0.0 && a.time.is_finite()) {
-        return Err(CliError::usage("--time must be positive seconds"));
+    if !(a.time_limit > 0.0 && a.time_limit.is_finite()) {
+        return Err(CliError::usage("--time-limit must be positive seconds"));
     }
     let obstacles = a.data.join("circle_obstacles.txt");
     let disks = read_disks(&obstacles)?;
@@ -439,7 +439,7 @@ pub fn run(a: RrtBenchArgs) -> Result<std::process::ExitCode, CliError> {
             "range": range,
             "range_fraction": a.range,
             "eps": eps,
-            "time_limit_s": a.time,
+            "time_limit_s": a.time_limit,
             "shortcut_rounds": a.shortcut_rounds,
             "timed": "solve only",
         },

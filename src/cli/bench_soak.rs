@@ -28,17 +28,17 @@ pub struct SoakArgs {
     #[arg(long, default_value_t = 16)]
     pub clients: usize,
     /// Seconds of load.
-    #[arg(long, default_value_t = 600.0)]
-    pub seconds: f64,
+    #[arg(long, visible_alias = "seconds", default_value_t = 600.0)]
+    pub duration: f64,
     /// Seconds per recorded window.
     #[arg(long, default_value_t = 10.0)]
     pub window: f64,
     /// Seconds a client waits for one reply before counting it lost.
     #[arg(long, default_value_t = 5.0)]
     pub timeout: f64,
-    /// Folder of world files served.
-    #[arg(long, default_value = "worlds")]
-    pub worlds: PathBuf,
+    /// World files or folders of them served (as `natmo serve --worlds`).
+    #[arg(long, num_args = 1.., value_name = "PATH", default_value = "worlds")]
+    pub worlds: Vec<PathBuf>,
     /// Folder of robots served.
     #[arg(long, default_value = "robots")]
     pub robots: PathBuf,
@@ -193,14 +193,14 @@ fn mix(c: &Client) -> Result<Vec<Ask>, CliError> {
 /// Run `natmo bench soak`.
 pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
     let ok = |x: f64| x.is_finite() && x > 0.0;
-    if a.clients == 0 || !ok(a.seconds) || !ok(a.window) || !ok(a.timeout) || a.window > a.seconds {
+    if a.clients == 0 || !ok(a.duration) || !ok(a.window) || !ok(a.timeout) || a.window > a.duration {
         return Err(CliError::usage(
-            "--clients: at least 1; --seconds, --window, --timeout: numbers > 0, --window at most --seconds",
+            "--clients: at least 1; --duration, --window, --timeout: numbers > 0, --window at most --duration",
         ));
     }
     let say = |m: &str| {
         if !a.json {
-            eprintln!("natmo bench soak: {m}");
+            note!("natmo bench soak: {m}");
         }
     };
     let cache = a.cache.clone().unwrap_or_else(|| {
@@ -224,7 +224,7 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
         a.clients,
         asks.len(),
         keys.len(),
-        a.seconds,
+        a.duration,
         a.window,
         rss_mb(pid).unwrap_or(f64::NAN)
     ));
@@ -308,7 +308,7 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
         }
         // The recorder: one row per window.
         let mut next = a.window;
-        while next <= a.seconds + 1e-9 {
+        while next <= a.duration + 1e-9 {
             let wait = next - t0.elapsed().as_secs_f64();
             if wait > 0.0 {
                 std::thread::sleep(Duration::from_secs_f64(wait.min(0.25)));
@@ -353,7 +353,7 @@ pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
     }
     let elapsed = t0.elapsed().as_secs_f64();
     // Flatness: after the first minute (or the first fifth of a shorter run).
-    let settle = 60.0_f64.min(a.seconds / 5.0);
+    let settle = 60.0_f64.min(a.duration / 5.0);
     let after: Vec<&Value> = rows
         .iter()
         .filter(|r| r["t_s"].as_f64().unwrap_or(0.0) > settle)

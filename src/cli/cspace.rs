@@ -26,7 +26,8 @@ use natmo::sim::arm::ArmSimOptions;
 pub struct CSpaceArgs {
     /// The URDF file of a two- or three-joint arm with collision geometry.
     pub urdf: PathBuf,
-    /// Workspace obstacles (TOML, `[[obstacle]]` tables; see docs/arms.md).
+    /// Workspace obstacles (TOML, `[[obstacles]]` tables as in world files, or the older
+    /// `[[obstacle]]`; see docs/arms.md).
     #[arg(long)]
     pub obstacles: PathBuf,
     /// Goal configuration `a,b` (`a,b,c` for three joints), rad.
@@ -49,8 +50,8 @@ pub struct CSpaceArgs {
     #[arg(long)]
     pub margin: Option<f64>,
     /// Simulated time limit per run, s.
-    #[arg(long, default_value_t = 300.0)]
-    pub max_time: f64,
+    #[arg(long, visible_alias = "max-time", default_value_t = 300.0)]
+    pub duration: f64,
     /// Print JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -111,8 +112,8 @@ pub fn run(a: CSpaceArgs) -> Result<ExitCode, CliError> {
             "--grid must be at least 8 and --margin a finite number >= 0",
         ));
     }
-    if !(a.max_time.is_finite() && a.max_time > 0.0) {
-        return Err(CliError::usage("--max-time: must be a finite number > 0"));
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return Err(CliError::usage("--duration: must be a finite number > 0"));
     }
     let arm = load(&a.urdf, &LoadOptions::default()).map_err(|e| CliError::usage(e.to_string()))?;
     let three = arm.n() == 3;
@@ -201,7 +202,7 @@ fn finish<const D: usize>(
         }
     };
     let sim = ArmSimOptions {
-        t_max: a.max_time,
+        t_max: a.duration,
         tolerance: 1e-3,
         gravity: false,
         sample_dt: 1.0,

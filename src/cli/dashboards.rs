@@ -23,7 +23,7 @@ pub fn run(a: DashboardsArgs) -> Result<ExitCode, CliError> {
         .map_err(|e| CliError::usage(format!("--out {}: {e}", a.out.display())))?;
     for kind in KINDS {
         save(kind, &a.out).map_err(|e| CliError::usage(e.0))?;
-        eprintln!(
+        note!(
             "natmo: wrote {}/{kind}.rbl and {kind}.json",
             a.out.display()
         );

@@ -26,9 +26,10 @@ use natmo::sim::{PointFeedback, SimOptions};
 /// Arguments of `natmo demo`.
 #[derive(Args, Debug)]
 pub struct DemoArgs {
-    /// Folder of world files.
-    #[arg(long, default_value = "worlds")]
-    pub worlds: PathBuf,
+    /// World files or folders of them (`*.toml`), in any mix (repeatable, or several after
+    /// one flag).
+    #[arg(long, num_args = 1.., value_name = "PATH", default_value = "worlds")]
+    pub worlds: Vec<PathBuf>,
     /// Folder of robots (URDF arms with `.arm.toml` targets, satellite files).
     #[arg(long, default_value = "robots")]
     pub robots: PathBuf,
@@ -41,6 +42,10 @@ pub struct DemoArgs {
     /// Tune every world afresh and write no certificate cache.
     #[arg(long)]
     pub no_cache: bool,
+    /// Print the summary as JSON on stdout (the numbers of both tables) instead of the
+    /// tables; progress stays on stderr.
+    #[arg(long)]
+    pub json: bool,
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
@@ -76,14 +81,7 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 }
 
 fn progress(total: usize) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(total as u64);
-    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{msg:<40} {bar:30} {pos}/{len} runs [{elapsed}]")
-    {
-        pb.set_style(style);
-    }
-    pb
+    super::progress_bar(total, "{msg:<40} {bar:30} {pos}/{len} runs [{elapsed}]")
 }
 
 /// Point robots from random starts in a served world, the control from the service.
@@ -328,13 +326,12 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 /// Run `natmo demo`.
 pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     let t_start = Instant::now();
-    for (dir, flag) in [(&a.worlds, "--worlds"), (&a.robots, "--robots")] {
-        if !dir.is_dir() {
-            return Err(CliError::usage(format!(
-                "{flag} {}: not a folder",
-                dir.display()
-            )));
-        }
+    let files = super::world_paths(&a.worlds, "--worlds")?;
+    if !a.robots.is_dir() {
+        return Err(CliError::usage(format!(
+            "--robots {}: not a folder",
+            a.robots.display()
+        )));
     }
     if a.starts == 0 || a.starts > 1000 {
         return Err(CliError::usage(format!(
@@ -352,11 +349,14 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     let mut opts = catalog_options(&a.tune, cache, false)?;
     opts.rate_limit = 0.0;
     let catalog = Arc::new(Catalog::new(opts));
-    let files = super::world_files(&a.worlds)?;
     if files.is_empty() {
         return Err(CliError::usage(format!(
-            "{}: no world files (*.toml)",
-            a.worlds.display()
+            "--worlds {}: no world files (*.toml)",
+            a.worlds
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
         )));
     }
     // The service's session first (its endpoint bound, nothing declared), so that a bad
@@ -378,7 +378,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         .map_err(|e| CliError::usage(format!("demo: --listen {endpoint}: {}", e.0)))?;
     let pb = progress(files.len());
     pb.set_message("certifying the worlds");
-    let report = catalog.load_folders(&a.worlds, &a.robots, &|l| {
+    let report = catalog.load_files(&files, &a.robots, &|l| {
         if l.starts_with("world ") {
             pb.inc(1);
         }
@@ -388,42 +388,63 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         eprintln!("natmo demo: skipped: {s}");
     }
 
-    // The worlds and their certificates.
-    println!(
-        "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>7}",
-        "world",
-        "dim",
-        "obstacles",
-        "form",
-        "k",
-        "lambda",
-        "certified",
-        "critical points",
-        "tune s"
-    );
+    // The worlds and their certificates (with --json, printed at the end with the rest).
+    let mut world_rows = Vec::new();
     for (name, src) in &report.worlds {
         let Some(svc) = catalog.world(name) else {
             continue;
         };
         let r = svc.report();
+        world_rows.push(serde_json::json!({
+            "world": r.name,
+            "dim": r.dim,
+            "obstacles": r.obstacles.len(),
+            "form": r.form.name(),
+            "k": r.k,
+            "lambda": r.lambda,
+            "certified": r.certified,
+            "critical_points": r.counts(),
+            "from_cache": *src == Source::Cache,
+            "tune_s": (*src != Source::Cache).then_some(r.elapsed_s),
+        }));
+    }
+    if !a.json {
         println!(
             "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>7}",
-            r.name,
-            r.dim,
-            r.obstacles.len(),
-            r.form.name(),
-            r.k,
-            r.lambda.map(|l| format!("{l:.0e}")).unwrap_or("-".into()),
-            if r.certified { "yes" } else { "NO" },
-            format!("{:?}", r.counts()),
-            if *src == Source::Cache {
-                "cache".to_string()
-            } else {
-                format!("{:.1}", r.elapsed_s)
-            }
+            "world",
+            "dim",
+            "obstacles",
+            "form",
+            "k",
+            "lambda",
+            "certified",
+            "critical points",
+            "tune s"
         );
+        for (name, src) in &report.worlds {
+            let Some(svc) = catalog.world(name) else {
+                continue;
+            };
+            let r = svc.report();
+            println!(
+                "{:<16} {:>3} {:>9} {:<17} {:>5} {:>8} {:>9} {:<16} {:>7}",
+                r.name,
+                r.dim,
+                r.obstacles.len(),
+                r.form.name(),
+                r.k,
+                r.lambda.map(|l| format!("{l:.0e}")).unwrap_or("-".into()),
+                if r.certified { "yes" } else { "NO" },
+                format!("{:?}", r.counts()),
+                if *src == Source::Cache {
+                    "cache".to_string()
+                } else {
+                    format!("{:.1}", r.elapsed_s)
+                }
+            );
+        }
+        println!("(critical points by Morse index: [minima, saddles..., maxima])\n");
     }
-    println!("(critical points by Morse index: [minima, saddles..., maxima])\n");
 
     // The service, in process, on loopback.
     let point_worlds: Vec<&str> = ["me570", "star_boxes", "office", "spatial"]
@@ -463,7 +484,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     let server = rt
         .block_on(Server::start_on(catalog.clone(), session, false, observer))
         .map_err(|e| CliError::usage(format!("demo: {}", e.0)))?;
-    eprintln!("natmo demo: serving on {endpoint}; the clients below ask it over Zenoh");
+    note!("natmo demo: serving on {endpoint}; the clients below ask it over Zenoh");
     let total = point_worlds.len() * a.starts + arms.len() + a.starts;
     let pb = progress(total);
     let mut rows = Vec::new();
@@ -503,6 +524,54 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     super::close_recording(rec);
     result?;
 
+    let ok = report.skipped.is_empty() && rows.iter().all(|r| r.reached == r.runs);
+    let wall_s = t_start.elapsed().as_secs_f64();
+    if a.json {
+        let scenarios: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| {
+                serde_json::json!({
+                    "scenario": r.scenario,
+                    "runs": r.runs,
+                    "reached": r.reached,
+                    "median_time_s": r.time_s,
+                    "min_clearance": r.clearance,
+                    "final_error": r.error,
+                    "error_unit": r.error_unit,
+                    "queries": r.queries,
+                    "p50_us": r.p50_us,
+                })
+            })
+            .collect();
+        let out = serde_json::json!({
+            "worlds": world_rows,
+            "skipped": report.skipped,
+            "scenarios": scenarios,
+            "queries_served": served.served,
+            "queries_refused": served.failed,
+            "wall_s": wall_s,
+            "recording": saved,
+            "ok": ok,
+        });
+        println!("{out}");
+    } else {
+        print_scenarios(&rows, served.served, served.failed, wall_s, saved.as_deref());
+    }
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// The table of the scenarios, the queries served and where the recording went.
+fn print_scenarios(
+    rows: &[Row],
+    served: u64,
+    failed: u64,
+    wall_s: f64,
+    saved: Option<&std::path::Path>,
+) {
     println!(
         "{:<40} {:>8} {:>10} {:>13} {:>12} {:>8} {:>9}",
         "scenario (client over Zenoh)",
@@ -513,9 +582,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         "queries",
         "p50 µs"
     );
-    let mut ok = report.skipped.is_empty();
-    for r in &rows {
-        ok &= r.reached == r.runs;
+    for r in rows {
         println!(
             "{:<40} {:>8} {:>10} {:>13} {:>12} {:>8} {:>9}",
             r.scenario,
@@ -529,9 +596,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     }
     println!(
         "({} queries served in all, {} refused; point robots start at rest at random free points, reached = within 1 mm with no contact; arms within 1 mm; the satellite within 1° of its reference; wall {:.1} s)",
-        served.served,
-        served.failed,
-        t_start.elapsed().as_secs_f64()
+        served, failed, wall_s
     );
     if let Some(p) = saved {
         println!(
@@ -540,11 +605,6 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
             p.display()
         );
     }
-    Ok(if ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
 }
 
 fn free_port() -> u16 {

@@ -1,5 +1,15 @@
 //! The command line (docs/interface.md "Commands"). One file per subcommand.
 
+/// `eprintln!` for an informational line on stderr (what was written, where it serves, a
+/// choice made for the user): silent under `-q`. Warnings and errors use `eprintln!`.
+macro_rules! note {
+    ($($arg:tt)*) => {
+        if !$crate::cli::quiet() {
+            eprintln!($($arg)*);
+        }
+    };
+}
+
 mod arena;
 mod attitude;
 mod bench;
@@ -18,6 +28,7 @@ mod sim;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicI8, Ordering};
 
 use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 
@@ -25,6 +36,14 @@ use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "natmo", version, about, long_about = None)]
 pub struct Cli {
+    /// More detail on stderr: -v logs at info level (each world certified, each cache
+    /// hit), -vv at debug, -vvv at trace (NATMO_LOG, when set, chooses instead).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    /// Less on stderr: no progress bars and no informational lines, only warnings and
+    /// errors (and the readiness line of `serve` and `router`, which scripts wait for).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -64,6 +83,19 @@ pub enum Command {
     /// A two- or three-joint arm among workspace obstacles: fit the C-space star world,
     /// certify it and drive the arm to a goal configuration.
     Cspace(cspace::CSpaceArgs),
+    /// Print a shell completion script for natmo (bash, zsh, fish, powershell, elvish) on
+    /// stdout.
+    Completions(CompletionsArgs),
+}
+
+/// Arguments of `natmo completions`.
+#[derive(Args, Debug)]
+pub struct CompletionsArgs {
+    /// The shell: bash (`natmo completions bash > ~/.local/share/bash-completion/completions/natmo`),
+    /// zsh (into a folder of `$fpath` as `_natmo`), fish
+    /// (`~/.config/fish/completions/natmo.fish`), powershell or elvish.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
 }
 
 /// Census and tuning flags shared by the commands that tune a world.
@@ -182,10 +214,32 @@ pub fn world_files(dir: &std::path::Path) -> Result<Vec<PathBuf>, CliError> {
             ))
         })?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml") && p.is_file())
         .collect();
     files.sort();
     Ok(files)
+}
+
+/// The world files that `--worlds` paths name, in the paths' order: a file is itself, a
+/// folder its `*.toml` files in sorted order (see [`world_files`]). A path that is neither
+/// is bad input, named in one line under `flag`.
+pub fn world_paths(paths: &[PathBuf], flag: &str) -> Result<Vec<PathBuf>, CliError> {
+    let mut out = Vec::new();
+    for p in paths {
+        let neither = |why: String| {
+            CliError::usage(format!(
+                "{flag} {}: neither a world file nor a folder of world files{why}",
+                p.display()
+            ))
+        };
+        match std::fs::metadata(p) {
+            Ok(m) if m.is_dir() => out.extend(world_files(p)?),
+            Ok(m) if m.is_file() => out.push(p.clone()),
+            Ok(_) => return Err(neither(String::new())),
+            Err(e) => return Err(neither(format!(" ({e})"))),
+        }
+    }
+    Ok(out)
 }
 
 /// Load a world file, mapping its error to exit code 2.
@@ -193,19 +247,49 @@ pub fn load_world(path: &std::path::Path) -> Result<natmo::world::AnyWorld, CliE
     Ok(natmo::world::load(path)?)
 }
 
-/// A spinner on stderr for long work (hidden when stderr is not a terminal).
+/// -1 under `-q`, else the number of `-v`.
+static VERBOSITY: AtomicI8 = AtomicI8::new(0);
+
+/// Whether `-q` was given: no progress bars, no informational lines (see `note!`).
+pub fn quiet() -> bool {
+    VERBOSITY.load(Ordering::Relaxed) < 0
+}
+
+/// Where progress bars draw: stderr (indicatif hides them when it is not a terminal), or
+/// nowhere under `-q`.
+pub fn progress_target() -> indicatif::ProgressDrawTarget {
+    if quiet() {
+        indicatif::ProgressDrawTarget::hidden()
+    } else {
+        indicatif::ProgressDrawTarget::stderr()
+    }
+}
+
+/// A progress bar of `len` steps on [`progress_target`], drawn by `template` (indicatif's
+/// template syntax).
+pub fn progress_bar(len: usize, template: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::with_draw_target(Some(len as u64), progress_target());
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        pb.set_style(style);
+    }
+    pb
+}
+
+/// A spinner on stderr for long work (hidden when stderr is not a terminal, and under `-q`).
 pub fn spinner(msg: &str) -> indicatif::ProgressBar {
     let pb = indicatif::ProgressBar::new_spinner();
-    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    pb.set_draw_target(progress_target());
     pb.set_message(msg.to_string());
     pb.enable_steady_tick(std::time::Duration::from_millis(120));
     pb
 }
 
 /// The command line as parsed: [`Cli`] with every numeric flag read by [`number_arg`]'s
-/// parsers.
+/// parsers, and the help that lists what natmo has (arena's planners and laws).
 pub fn command() -> clap::Command {
-    numbers(Cli::command())
+    numbers(Cli::command()).mut_subcommand("arena", |c| {
+        c.mut_arg("planners", |a| a.help(arena::planners_help()))
+    })
 }
 
 fn numbers(cmd: clap::Command) -> clap::Command {
@@ -289,14 +373,25 @@ fn non_negative(s: &str) -> Result<f64, String> {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
+    let argv: Vec<String> = std::env::args_os()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
     let parsed = command()
-        .try_get_matches()
+        .try_get_matches_from(&argv)
         .and_then(|mut m| Cli::from_arg_matches_mut(&mut m));
     let cli = match parsed {
         Ok(c) => c,
-        Err(e) => return parse_error(e),
+        Err(e) => return parse_error(e, &argv),
     };
-    init_tracing();
+    VERBOSITY.store(
+        if cli.quiet {
+            -1
+        } else {
+            cli.verbose.min(3) as i8
+        },
+        Ordering::Relaxed,
+    );
+    init_tracing(cli.verbose);
     let result = match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Serve(a) => serve::run(a),
@@ -313,19 +408,88 @@ pub fn main() -> ExitCode {
         Command::Robot(a) => robot::run(a),
         Command::ArmSim(a) => robot::run_sim(a),
         Command::Cspace(a) => cspace::run(a),
+        Command::Completions(a) => completions(a),
     };
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {}", e.message);
+            eprintln!("error: {}", in_user_spelling(&e.message, &argv));
             ExitCode::from(e.code)
         }
     }
 }
 
+/// `natmo completions SHELL`: the script for the command line as parsed ([`command`]).
+fn completions(a: CompletionsArgs) -> Result<ExitCode, CliError> {
+    let mut out = Vec::new();
+    clap_complete::generate(a.shell, &mut command(), "natmo", &mut out);
+    use std::io::Write;
+    std::io::stdout()
+        .write_all(&out)
+        .map_err(|e| CliError::usage(format!("cannot write the completions: {e}")))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `(--name, --alias)` for every flag on `argv` spelled by one of its aliases (an old
+/// spelling: `--remote` for `--connect`), in the subcommands `argv` names.
+fn aliases_used(argv: &[String]) -> Vec<(String, String)> {
+    let root = command();
+    let mut chain = vec![&root];
+    for tok in argv.iter().skip(1) {
+        if let Some(sub) = chain.last().and_then(|c| c.find_subcommand(tok)) {
+            chain.push(sub);
+        }
+    }
+    let mut used = Vec::new();
+    for cmd in chain {
+        for arg in cmd.get_arguments() {
+            let (Some(long), Some(aliases)) = (arg.get_long(), arg.get_all_aliases()) else {
+                continue;
+            };
+            for alias in aliases {
+                let spelled = format!("--{alias}");
+                let eq = format!("{spelled}=");
+                if argv.iter().any(|t| *t == spelled || t.starts_with(&eq)) {
+                    used.push((format!("--{long}"), spelled));
+                }
+            }
+        }
+    }
+    used
+}
+
+/// `message` with every flag the user spelled by an alias named as the user spelled it, so
+/// that a one-line error names the flag on the user's command line.
+fn in_user_spelling(message: &str, argv: &[String]) -> String {
+    let mut m = message.to_string();
+    for (name, alias) in aliases_used(argv) {
+        m = replace_flag(&m, &name, &alias);
+    }
+    m
+}
+
+/// `text` with the flag `from` (a whole flag: not a part of a longer one) replaced by `to`.
+fn replace_flag(text: &str, from: &str, to: &str) -> String {
+    let part = |c: char| c.is_alphanumeric() || c == '-' || c == '_';
+    let mut out = String::with_capacity(text.len());
+    let mut last = 0;
+    for (i, _) in text.match_indices(from) {
+        let before = text[..i].chars().next_back();
+        let after = text[i + from.len()..].chars().next();
+        if before.is_some_and(part) || after.is_some_and(part) {
+            continue;
+        }
+        out.push_str(&text[last..i]);
+        out.push_str(to);
+        last = i + from.len();
+    }
+    out.push_str(&text[last..]);
+    out
+}
+
 /// A command-line parse error as one line naming the flag (exit 2); `--help` and `--version`
 /// print as clap renders them (exit 0).
-fn parse_error(e: clap::Error) -> ExitCode {
+fn parse_error(e: clap::Error, argv: &[String]) -> ExitCode {
     use clap::error::ErrorKind as K;
     if matches!(
         e.kind(),
@@ -335,7 +499,7 @@ fn parse_error(e: clap::Error) -> ExitCode {
         let _ = e.print();
         return ExitCode::from(code.clamp(0, 255) as u8);
     }
-    eprintln!("error: {}", one_line(&e));
+    eprintln!("error: {}", in_user_spelling(&one_line(&e), argv));
     ExitCode::from(2)
 }
 
@@ -395,11 +559,20 @@ fn one_line(e: &clap::Error) -> String {
     }
 }
 
-fn init_tracing() {
+/// The log on stderr: warnings and errors by default, more with each `-v` (`-q` leaves the
+/// log as it is: it silences progress and informational lines, never a warning); NATMO_LOG
+/// (an `EnvFilter` directive) chooses instead when it is set.
+fn init_tracing(verbose: u8) {
+    let level = match verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
     let filter = tracing_subscriber::EnvFilter::try_from_env("NATMO_LOG").unwrap_or_else(|_| {
         // Zenoh's own log stays quiet (errors reach the user as natmo's one line);
         // NATMO_LOG=zenoh=info shows it.
-        tracing_subscriber::EnvFilter::new("warn,zenoh=off")
+        tracing_subscriber::EnvFilter::new(format!("{level},zenoh=off"))
     });
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)

@@ -78,6 +78,6 @@ pub fn run(a: PlotArgs) -> Result<ExitCode, CliError> {
         .unwrap_or_else(|| std::path::PathBuf::from(format!("{}.svg", w.name)));
     std::fs::write(&out, svg)
         .map_err(|e| CliError::usage(format!("{}: cannot write: {e}", out.display())))?;
-    eprintln!("natmo: wrote {}", out.display());
+    note!("natmo: wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -70,8 +70,8 @@ pub struct ArmSimArgs {
     #[arg(long)]
     pub kd: Option<f64>,
     /// Simulated time limit, s.
-    #[arg(long, default_value_t = 10.0)]
-    pub max_time: f64,
+    #[arg(long, visible_alias = "max-time", default_value_t = 10.0)]
+    pub duration: f64,
     /// `reached` means the end effector within this distance of the target, m.
     #[arg(long, default_value_t = 1e-3)]
     pub tolerance: f64,
@@ -80,8 +80,8 @@ pub struct ArmSimArgs {
     pub no_trajectory: bool,
     /// Integrate the arm here and ask the torques of a running `natmo serve` at this endpoint
     /// at every step (the robot's name on the bus is the URDF's file stem).
-    #[arg(long, value_name = "ENDPOINT")]
-    pub remote: Option<String>,
+    #[arg(long, visible_alias = "remote", value_name = "ENDPOINT")]
+    pub connect: Option<String>,
     /// Rerun output: the arm posed over time, its target and end-effector path.
     #[command(flatten)]
     pub rerun: super::RerunArgs,
@@ -119,7 +119,7 @@ pub fn load_arm(a: &ArmArgs) -> Result<(Arm, ArmConfig), CliError> {
     };
     let arm = natmo::robot::load(&a.urdf, &opts).map_err(|e| CliError::usage(e.to_string()))?;
     for n in &arm.notes {
-        eprintln!("note: {}: {n}", a.urdf.display());
+        note!("note: {}: {n}", a.urdf.display());
     }
     Ok((arm, cfg))
 }
@@ -331,19 +331,19 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
         None => cfg.home.clone().unwrap_or_else(|| arm.home()),
     };
     arm.check_q(&start, "--start").map_err(CliError::usage)?;
-    if !(a.max_time.is_finite() && a.max_time > 0.0 && a.tolerance.is_finite() && a.tolerance > 0.0)
+    if !(a.duration.is_finite() && a.duration > 0.0 && a.tolerance.is_finite() && a.tolerance > 0.0)
     {
         return Err(CliError::usage(
-            "--max-time, --tolerance: must be finite numbers > 0",
+            "--duration, --tolerance: must be finite numbers > 0",
         ));
     }
     let (g, choice) = gains(&arm, &cfg, a.kp, a.kd, Some((&start, t, a.tolerance)))?;
     if let Some(c) = &choice {
-        eprintln!("note: {}: {}", a.arm.urdf.display(), c.describe());
+        note!("note: {}: {}", a.arm.urdf.display(), c.describe());
     }
     let nav = KinematicNav::new(&arm, Task::Hooke { target: t.into() });
     let opts = ArmSimOptions {
-        t_max: a.max_time,
+        t_max: a.duration,
         tolerance: a.tolerance,
         ..Default::default()
     };
@@ -356,7 +356,7 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
         Some(l) => l,
         None => &mut none,
     };
-    let mut run = match &a.remote {
+    let mut run = match &a.connect {
         None => {
             let ctl = arm::NaturalMotionArm {
                 arm: &arm,
@@ -386,7 +386,7 @@ pub fn run_sim(a: ArmSimArgs) -> Result<ExitCode, CliError> {
             };
             let run = arm::simulate_observed(&arm, &ctl, &nav, &start, &opts, None, obs);
             if let Some(f) = &run.failure {
-                return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
+                return Err(CliError::usage(format!("--connect {endpoint}: {f}")));
             }
             run
         }

@@ -66,9 +66,10 @@ pub struct ServeArgs {
     /// Session flags.
     #[command(flatten)]
     pub bus: BusArgs,
-    /// Folder of world files (`*.toml`).
-    #[arg(long, default_value = "worlds")]
-    pub worlds: PathBuf,
+    /// World files or folders of them (`*.toml`), in any mix (repeatable, or several after
+    /// one flag); a folder's new files are served as they appear.
+    #[arg(long, num_args = 1.., value_name = "PATH", default_value = "worlds")]
+    pub worlds: Vec<PathBuf>,
     /// Folder of robots (`*.urdf` with `.arm.toml`, `*.satellite.toml`).
     #[arg(long, default_value = "robots")]
     pub robots: PathBuf,
@@ -93,8 +94,8 @@ pub struct ServeArgs {
     /// answered with a bad_request naming the limit. 0: no limit.
     #[arg(long, value_name = "N", default_value_t = natmo::service::limit::DEFAULT_RATE)]
     pub rate_limit: f64,
-    /// Seconds between two looks at the --worlds and --robots folders: an edited or new
-    /// file is re-validated and re-certified in the background and served once it
+    /// Seconds between two looks at the --worlds files and folders and the --robots folder:
+    /// an edited or new file is re-validated and re-certified in the background and served once it
     /// passes; a broken edit keeps the previous version served (0: do not watch).
     #[arg(long, value_name = "SECONDS", default_value_t = 1.0)]
     pub watch_interval: f64,
@@ -152,13 +153,13 @@ fn shutdown_signal() -> Result<impl std::future::Future<Output = ()>, CliError> 
 
 /// Run `natmo serve`.
 pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
-    for (dir, flag) in [(&a.worlds, "--worlds"), (&a.robots, "--robots")] {
-        if !dir.is_dir() {
-            return Err(CliError::usage(format!(
-                "{flag} {}: not a folder",
-                dir.display()
-            )));
-        }
+    // Checked now; read again after the session opens (a file added meanwhile is served).
+    super::world_paths(&a.worlds, "--worlds")?;
+    if !a.robots.is_dir() {
+        return Err(CliError::usage(format!(
+            "--robots {}: not a folder",
+            a.robots.display()
+        )));
     }
     if !(a.watch_interval.is_finite() && a.watch_interval >= 0.0) {
         return Err(CliError::usage(format!(
@@ -207,7 +208,8 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
     let t0 = std::time::Instant::now();
     // Before loading, so that an edit made while the folders load is seen.
     let snapshot = natmo::service::watch::Snapshot::take(&a.worlds, &a.robots);
-    let report = catalog.load_folders(&a.worlds, &a.robots, &|l| tracing::info!("{l}"));
+    let files = super::world_paths(&a.worlds, "--worlds")?;
+    let report = catalog.load_files(&files, &a.robots, &|l| tracing::info!("{l}"));
     for s in &report.skipped {
         eprintln!("natmo: skipped: {s}");
     }
@@ -216,7 +218,7 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         .iter()
         .filter(|(_, s)| *s == Source::Cache)
         .count();
-    eprintln!(
+    note!(
         "natmo: {} worlds ({} from the certificate cache), {} robots, {} satellites ready in {:.2} s",
         report.worlds.len(),
         cached,
@@ -246,8 +248,10 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
                     // Declared first, so that whoever reads the line finds the keys served.
                     if let natmo::service::watch::Reload::Served { added, .. } = r {
                         declare(added);
+                        note!("natmo: {r}");
+                    } else {
+                        eprintln!("natmo: {r}");
                     }
-                    eprintln!("natmo: {r}");
                 },
             )
             .map_err(|e| CliError::usage(format!("cannot watch the folders: {e}")))?;
@@ -263,7 +267,7 @@ pub fn run(a: ServeArgs) -> Result<ExitCode, CliError> {
         if let Some(w) = watcher {
             w.stop();
         }
-        eprintln!(
+        note!(
             "natmo: shutting down ({} replies sent)",
             server.stats().served
         );

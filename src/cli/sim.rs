@@ -30,8 +30,8 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 1e-3)]
     pub tolerance: f64,
     /// Give up after this much simulated time, s.
-    #[arg(long, default_value_t = 300.0)]
-    pub max_time: f64,
+    #[arg(long, visible_alias = "max-time", default_value_t = 300.0)]
+    pub duration: f64,
     /// Override the tuned proportional gain.
     #[arg(long)]
     pub kp: Option<f64>,
@@ -67,8 +67,8 @@ pub struct SimArgs {
     pub package_path: Vec<String>,
     /// Integrate the plant here and ask the control of a running `natmo serve` at this
     /// endpoint at every step (the world's name on the bus is its `name`).
-    #[arg(long, value_name = "ENDPOINT")]
-    pub remote: Option<String>,
+    #[arg(long, visible_alias = "remote", value_name = "ENDPOINT")]
+    pub connect: Option<String>,
     /// Census and tuning settings.
     #[command(flatten)]
     pub tune: TuneArgs,
@@ -96,10 +96,10 @@ fn sim_arm(a: SimArgs) -> Result<ExitCode, CliError> {
         start: a.start.into_iter().next(),
         kp: a.kp,
         kd: a.kd,
-        max_time: a.max_time,
+        duration: a.duration,
         tolerance: a.tolerance,
         no_trajectory: a.no_trajectory,
-        remote: a.remote,
+        connect: a.connect,
         rerun: a.rerun,
     };
     super::robot::run_sim(args)
@@ -208,11 +208,9 @@ fn run_all_by<const D: usize>(
     root: &str,
     run: &(dyn Fn(&[f64; D], &mut dyn natmo::sim::point_mass::Observer<D>) -> Run + Sync),
 ) -> Vec<Run> {
-    let pb = indicatif::ProgressBar::new(starts.len() as u64);
-    pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-    pb.set_style(
-        indicatif::ProgressStyle::with_template("simulating {bar:30} {pos}/{len} runs [{elapsed}]")
-            .expect("template"),
+    let pb = super::progress_bar(
+        starts.len(),
+        "simulating {bar:30} {pos}/{len} runs [{elapsed}]",
     );
     let size = natmo::certify::region(w).scale;
     let runs: Vec<Run> = starts
@@ -248,7 +246,7 @@ fn sim_world<const D: usize>(
     a: &SimArgs,
 ) -> Result<(serde_json::Value, bool), CliError> {
     let tolerance = positive(a.tolerance, "--tolerance")?;
-    let max_time = positive(a.max_time, "--max-time")?;
+    let max_time = positive(a.duration, "--duration")?;
     let given: Vec<[f64; D]> = a
         .start
         .iter()
@@ -287,15 +285,15 @@ fn sim_world<const D: usize>(
         "star_world"
     };
     let rec = a.rerun.open(kind)?;
-    let (runs, meta) = if let Some(endpoint) = &a.remote {
+    let (runs, meta) = if let Some(endpoint) = &a.connect {
         // The plant here, the control from the service.
         let client = super::serve::client(endpoint, None, 30.0)?;
         let report = client.world(&w.name).map_err(|e| {
-            CliError::usage(format!("--remote {endpoint}: world \"{}\": {e}", w.name))
+            CliError::usage(format!("--connect {endpoint}: world \"{}\": {e}", w.name))
         })?;
         if report.dim != D || report.destination != w.destination.to_vec() {
             return Err(CliError::usage(format!(
-                "--remote {endpoint}: world \"{}\" on the service ({}-D, destination {:?}) is not the one in {} ({D}-D, destination {:?})",
+                "--connect {endpoint}: world \"{}\" on the service ({}-D, destination {:?}) is not the one in {} ({D}-D, destination {:?})",
                 w.name,
                 report.dim,
                 report.destination,
@@ -325,7 +323,7 @@ fn sim_world<const D: usize>(
             natmo::sim::random_starts_where(
                 w, region.lo, region.hi, a.starts, a.seed, tolerance, &mut free,
             )
-            .map_err(|e| CliError::usage(format!("--remote {endpoint}: {e}")))?
+            .map_err(|e| CliError::usage(format!("--connect {endpoint}: {e}")))?
         } else {
             given
         };
@@ -334,7 +332,7 @@ fn sim_world<const D: usize>(
         }
         let runs = run_all_with(w, &fb, &starts, &o, rec.as_ref().map(|r| (r, None)));
         if let Some(f) = runs.iter().find_map(|r| r.failure.clone()) {
-            return Err(CliError::usage(format!("--remote {endpoint}: {f}")));
+            return Err(CliError::usage(format!("--connect {endpoint}: {f}")));
         }
         let meta = (
             report.form.name(),
@@ -481,7 +479,8 @@ fn sim_world<const D: usize>(
             "kp": o.kp,
             "kd": o.kd,
             "certified": meta.3,
-            "remote": a.remote,
+            // The endpoint of --connect (the key predates the flag's name).
+            "remote": a.connect,
             "limits": limits,
             "law": law.name(),
             "summary": {

@@ -1,6 +1,6 @@
 //! `natmo/arena`: a small planner comparison run by the service on one of its worlds, the
 //! same code as `natmo arena` ([`crate::arena`]); and one trial of a larger one, which is
-//! how `natmo arena --remote` spreads an arena over several services.
+//! how `natmo arena --connect` spreads an arena over several services.
 
 use serde::{Deserialize, Serialize};
 
@@ -49,7 +49,7 @@ pub struct ArenaRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v_max: Option<f64>,
     /// Run only this trial (0-based, below `trials`) of the arena the other fields describe:
-    /// its rows are those of the whole arena's trial `trial`. What `natmo arena --remote`
+    /// its rows are those of the whole arena's trial `trial`. What `natmo arena --connect`
     /// sends.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trial: Option<usize>,
@@ -122,7 +122,7 @@ impl ArenaRequest {
             None if trials == 0 || trials * planners.len() > MAX_PLANS => {
                 return Err(ServiceError::bad(format!(
                     "field \"trials\": {trials} trials of {} planner(s) is more than {MAX_PLANS} \
-                     plans (or none); run a larger arena with natmo arena --remote",
+                     plans (or none); run a larger arena with natmo arena --connect",
                     planners.len()
                 )));
             }

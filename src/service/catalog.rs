@@ -324,8 +324,18 @@ impl Catalog {
         robots: &Path,
         progress: &(dyn Fn(&str) + Sync),
     ) -> LoadReport {
+        self.load_files(&files(worlds, ".toml"), robots, progress)
+    }
+
+    /// [`Catalog::load_folders`] with the world files given one by one (`natmo serve
+    /// --worlds` takes files and folders): the same report, the worlds in the order given.
+    pub fn load_files(
+        &self,
+        world_files: &[PathBuf],
+        robots: &Path,
+        progress: &(dyn Fn(&str) + Sync),
+    ) -> LoadReport {
         let mut report = LoadReport::default();
-        let world_files: Vec<PathBuf> = files(worlds, ".toml");
         let results: Vec<Result<(AnyService, Source), String>> = world_files
             .par_iter()
             .map(|p| {

@@ -1,8 +1,10 @@
-//! Live reload: `natmo serve` watches its `--worlds` and `--robots` folders and serves what
-//! changes there, without a restart and without a moment of serving something unchecked.
+//! Live reload: `natmo serve` watches its `--worlds` (world files and folders of them) and
+//! its `--robots` folder and serves what changes there, without a restart and without a
+//! moment of serving something unchecked.
 //!
-//! Every `interval` the watcher reads the folders' files (`*.toml` worlds; `*.urdf`,
-//! `*.arm.toml` and `*.satellite.toml` robots) and hashes their bytes. A file whose hash
+//! Every `interval` the watcher reads the files (the world files given, the `*.toml` worlds
+//! of the world folders; `*.urdf`, `*.arm.toml` and `*.satellite.toml` robots) and hashes
+//! their bytes. A file whose hash
 //! changed, and then stayed the same for one more interval (an editor's half-written save
 //! is not taken), is reloaded on the watcher's own thread, while the service goes on
 //! answering from what it served before:
@@ -50,10 +52,17 @@ fn hash(bytes: &[u8]) -> u64 {
 }
 
 impl Snapshot {
-    /// Hash every watched file of the two folders (unreadable ones are left out).
-    pub fn take(worlds: &Path, robots: &Path) -> Snapshot {
+    /// Hash every watched file: each of `worlds` that is a file, the world files of each
+    /// that is a folder, and the robot files of `robots` (unreadable ones are left out).
+    pub fn take(worlds: &[PathBuf], robots: &Path) -> Snapshot {
         let mut m = BTreeMap::new();
-        for (dir, in_worlds) in [(worlds, true), (robots, false)] {
+        for w in worlds.iter().filter(|w| w.is_file()) {
+            if let Ok(b) = std::fs::read(w) {
+                m.insert(w.clone(), hash(&b));
+            }
+        }
+        let folders = worlds.iter().filter(|w| w.is_dir()).map(|w| (w.as_path(), true));
+        for (dir, in_worlds) in folders.chain([(robots, false)]) {
             let Ok(rd) = std::fs::read_dir(dir) else {
                 continue;
             };
@@ -132,12 +141,13 @@ pub struct Watcher {
 }
 
 impl Watcher {
-    /// Watch `worlds` and `robots` every `interval`, starting from `initial` (the snapshot
-    /// taken before the folders were loaded, so that an edit made while they loaded is
-    /// seen). `report` gets every [`Reload`], on the watcher's thread.
+    /// Watch `worlds` (world files and folders) and `robots` every `interval`, starting
+    /// from `initial` (the snapshot taken before the folders were loaded, so that an edit
+    /// made while they loaded is seen). `report` gets every [`Reload`], on the watcher's
+    /// thread.
     pub fn start(
         catalog: Arc<Catalog>,
-        worlds: PathBuf,
+        worlds: Vec<PathBuf>,
         robots: PathBuf,
         interval: Duration,
         initial: Snapshot,
@@ -158,7 +168,8 @@ impl Watcher {
                     for (file, h) in &now.0 {
                         let stable = last.0.get(file) == Some(h);
                         if served.0.get(file) != Some(h) && stable {
-                            let r = catalog.reload_file(file, file.starts_with(&worlds));
+                            let world = worlds.iter().any(|w| file.starts_with(w));
+                            let r = catalog.reload_file(file, world);
                             served.0.insert(file.clone(), *h);
                             report(&r);
                         }

@@ -21,11 +21,12 @@ pub struct WorkspaceObstacle {
     pub pose: Pose,
 }
 
+/// `[[obstacles]]`, as in world files, or the older `[[obstacle]]` (one or the other).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ObstacleFile {
-    #[serde(default)]
-    obstacle: Vec<ObstacleSpec>,
+    obstacles: Option<Vec<ObstacleSpec>>,
+    obstacle: Option<Vec<ObstacleSpec>>,
 }
 
 #[derive(Deserialize)]
@@ -41,14 +42,26 @@ struct ObstacleSpec {
     half_height: Option<f64>,
 }
 
-/// Parse a workspace-obstacle file (TOML): `[[obstacle]]` tables with `name`, `shape`
+/// Parse a workspace-obstacle file (TOML): `[[obstacles]]` tables (as in world files; the
+/// older spelling `[[obstacle]]` is read too, but not both in one file) with `name`, `shape`
 /// (`ball` with `radius`; `cuboid` with `half_extents`; `capsule` along its z axis with
 /// `radius` and `half_height`), `center` `[x, y, z]` and optional `rpy` (rad). The error is
 /// one line naming the obstacle.
 pub fn parse_obstacles(text: &str) -> Result<Vec<WorkspaceObstacle>, String> {
     let file: ObstacleFile = toml::from_str(text).map_err(|e| e.message().to_string())?;
+    let specs = match (file.obstacles, file.obstacle) {
+        (Some(_), Some(_)) => {
+            return Err(
+                "both [[obstacles]] and [[obstacle]] tables: write every obstacle as \
+                 [[obstacles]] (the older [[obstacle]] is read only alone)"
+                    .to_string(),
+            );
+        }
+        (Some(v), None) | (None, Some(v)) => v,
+        (None, None) => Vec::new(),
+    };
     let mut out = Vec::new();
-    for (i, o) in file.obstacle.into_iter().enumerate() {
+    for (i, o) in specs.into_iter().enumerate() {
         let name = o.name.unwrap_or_else(|| format!("obstacle-{i}"));
         let bad = |why: &str| format!("obstacle \"{name}\": {why}");
         let pos = |v: Option<f64>, key: &str| match v {
