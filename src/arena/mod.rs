@@ -285,7 +285,9 @@ pub fn run_trial<const D: usize>(
         let plan = pl.solve(&p, o.stop, seed);
         let (exec, rec) = match &o.disturb {
             None => (execute::execute(&**pl, &p, &plan), Recovery::default()),
-            Some(d) => execute::execute_disturbed(&**pl, &p, &plan, &d.schedule(&p, seed), o.stop, seed),
+            Some(d) => {
+                execute::execute_disturbed(&**pl, &p, &plan, &d.schedule(&p, seed), o.stop, seed)
+            }
         };
         let first = execute::first_command_s(&**pl, &p, &plan);
         let mut t = measure(&p, &plan, &exec, first, &world.name, name, i, seed);

@@ -6,8 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::geometry::{Surface, TrueShape};
 use crate::cspace::{self, CSpaceError, CSpaceOptions, CSpaceWorld, Scene};
+use crate::geometry::{Surface, TrueShape};
 use crate::robot::{LoadOptions, load};
 use crate::world::World;
 use crate::world::builder::WorldBuilder;

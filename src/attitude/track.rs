@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::Satellite;
-use super::run::{AttitudeLaw, Start, integrate};
 use super::feedback::{AttitudeReply, AttitudeRequest, attitude_feedback};
+use super::run::{AttitudeLaw, Start, integrate};
 use crate::sim::rigid_body::BodyState;
 use crate::so3::{Mat3, Vec3, angle, quat_to_rotation, rows};
 
@@ -30,7 +30,7 @@ impl AttitudeFeedback for LocalAttitude<'_> {
         let v = serde_json::to_value(req).map_err(|e| e.to_string())?;
         let reply = attitude_feedback(self.satellite, &v).map_err(|e| e.to_string())?;
         serde_json::from_value(reply)
-            .map_err(|e| format!("satellite "{}": attitude reply: {e}", self.satellite.name))
+            .map_err(|e| format!("satellite \"{}\": attitude reply: {e}", self.satellite.name))
     }
 }
 
@@ -129,7 +129,10 @@ pub fn track(
         |_| None,
         |law, step| {
             let s = step.state;
-            let rep = law.first.take().expect("a step asks for at least one torque");
+            let rep = law
+                .first
+                .take()
+                .expect("a step asks for at least one torque");
             let e = Mat3::from_fn(|i, j| rep.e_mat[i][j]);
             samples.push(TrackSample {
                 t: step.t,

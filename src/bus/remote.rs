@@ -7,12 +7,12 @@
 
 use super::{Client, ClientError};
 use crate::attitude::track::AttitudeFeedback;
+use crate::control::point::{PointControl, PointFeedback};
 use crate::service::ErrorKind;
 use crate::service::arm::ArmRequest;
 use crate::service::attitude::{AttitudeReply, AttitudeRequest};
 use crate::service::nav::NavRequest;
 use crate::sim::arm::ArmController;
-use crate::sim::point_mass::{PointControl, PointFeedback};
 
 /// `natmo/nav/{world}` as a [`PointFeedback`]. A `q` the service finds outside free space is
 /// a rejected stage (as in process); any other error stops the run.

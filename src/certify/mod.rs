@@ -44,9 +44,9 @@ use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::linalg::determinant;
 use crate::linalg::{norm, symmetric_eigenvalues};
 use crate::nav::census::{self, Census, CensusOptions, Region, Violation};
-use crate::linalg::determinant;
 use crate::nav::{
     Form, Nav, NavigationFunction, PurgingMap, SphereWorld, StarWorld, Switches, Transform,
 };

@@ -87,8 +87,10 @@ pub fn planners_help() -> String {
     format!(
         "Planners, comma-separated: {}; `navfn:LAW` runs the navigation function under \
          another law: {}",
-        NAMES.join(", "),
-        natmo::sim::limited::Law::ALL.map(natmo::sim::limited::Law::name).join(", ")
+        all_names().join(", "),
+        natmo::control::limited::Law::ALL
+            .map(natmo::control::limited::Law::name)
+            .join(", ")
     )
 }
 

@@ -15,9 +15,9 @@ use serde_json::json;
 
 use super::{CliError, TuneArgs};
 use natmo::certify::tune;
-use natmo::nav::NavigationFunction;
 use natmo::cspace::Scene as ArmScene;
 use natmo::cspace::{self, CSpaceOptions};
+use natmo::nav::NavigationFunction;
 use natmo::robot::{LoadOptions, load};
 use natmo::sim::arm::ArmSimOptions;
 

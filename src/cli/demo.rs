@@ -551,7 +551,13 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         });
         println!("{out}");
     } else {
-        print_scenarios(&rows, served.served, served.failed, wall_s, saved.as_deref());
+        print_scenarios(
+            &rows,
+            served.served,
+            served.failed,
+            wall_s,
+            saved.as_deref(),
+        );
     }
     Ok(if ok {
         ExitCode::SUCCESS

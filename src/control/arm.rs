@@ -355,4 +355,3 @@ pub fn natural_motion_torque(
     }
     tau
 }
-

@@ -18,8 +18,8 @@ pub mod limited;
 pub mod point;
 pub mod synergistic;
 
+pub use arm::{ArmController, ArmGains, NaturalMotionArm, natural_motion_torque};
 pub use attitude::{Feedback, Reference, ReferenceSample, Sinusoid, TrackingLaw};
 pub use baselines::{Controller, ControllerName, Memory};
-pub use synergistic::SynergisticFamily;
-pub use arm::{ArmController, ArmGains, NaturalMotionArm, natural_motion_torque};
 pub use point::{NaturalMotion, PointControl, PointFeedback, natural_motion};
+pub use synergistic::SynergisticFamily;

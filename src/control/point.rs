@@ -86,4 +86,3 @@ pub fn limit<const D: usize>(
     }
     .apply(u, dq);
 }
-

@@ -41,7 +41,7 @@ pub struct Junction<const D: usize> {
     /// collar ([`EPS_MAX_LEAF`]).
     pub reach: f64,
     /// Upper bounds of the exit distances from `c` of the part and of the parent.
-    bounds: [f64; 2],
+    pub bounds: [f64; 2],
 }
 
 /// The C³ blend `b_δ(x)` of `max(x, 0)` with its first two derivatives: 0 for `x ≤ −δ`, `x`
@@ -178,8 +178,7 @@ impl<const D: usize> Junction<D> {
                 ));
             }
         }
-        let dirs =
-            super::fit::directions::<D>(JUNCTION_DIRECTIONS[D - 2], 0.29);
+        let dirs = super::fit::directions::<D>(JUNCTION_DIRECTIONS[D - 2], 0.29);
         let mut bounds = [0.0f64; 2];
         for (k, imp) in [&part, &parent].into_iter().enumerate() {
             let c0 = imp.center();
@@ -298,6 +297,7 @@ impl<const D: usize> Junction<D> {
     pub fn beside(&self, q: &[f64; D], eta: f64) -> [f64; D] {
         std::array::from_fn(|i| self.center[i] + (q[i] - self.center[i]) * (1.0 + eta))
     }
+}
 
 #[cfg(test)]
 mod tests {

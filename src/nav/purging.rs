@@ -26,8 +26,6 @@
 //! Either way, on boundary `j` the switch `σ_j` is 1 and the others vanish, so `h = T_j`
 //! lands on the model sphere `j`: boundaries map onto boundaries.
 
-use serde::{Deserialize, Serialize};
-
 use super::{Form, SphereWorld};
 use crate::geometry::Implicit;
 use crate::scalar::{Jet1, Scalar, vec};
@@ -736,5 +734,4 @@ mod tests {
             }
         }
     }
-
 }

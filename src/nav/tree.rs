@@ -23,8 +23,8 @@
 //! its root part, an ordinary star.
 
 use crate::geometry::Implicit;
-pub use crate::geometry::junction::{DELTA_REL, EPS_MAX_LEAF, Junction, blend};
 use crate::geometry::junction::exit;
+pub use crate::geometry::junction::{DELTA_REL, EPS_MAX_LEAF, Junction, blend};
 use crate::scalar::{Scalar, vec};
 
 use super::purging::zeta;
@@ -143,4 +143,3 @@ impl<const D: usize> Leaf<D> {
         Some(std::array::from_fn(|i| q[i] + f * d[i]))
     }
 }
-

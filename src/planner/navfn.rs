@@ -10,9 +10,9 @@
 use std::sync::OnceLock;
 
 use crate::certify::Tuned;
+use crate::control::limited::{GradientBound, Law, Limited, NO_BOUND};
 use crate::nav::{Nav, NavigationFunction};
 use crate::sim::governor::Governor;
-use crate::control::limited::{GradientBound, Law, Limited, NO_BOUND};
 use crate::sim::point_mass::Kick;
 use crate::sim::{Run, SimOptions, simulate_observed};
 
@@ -259,4 +259,3 @@ impl<const D: usize> FeedbackLaw<D> for NavFn<'_, D> {
         (Execution::from_run(&run, &w), rec)
     }
 }
-

@@ -29,10 +29,8 @@ use crate::certify::Tuned;
 
 /// What a registry entry builds: from the name's variant (after `:`) and the world's
 /// certified function (when the caller has one), a planner.
-pub type Factory<const D: usize> = for<'a> fn(
-    Option<&str>,
-    Option<&'a Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String>;
+pub type Factory<const D: usize> =
+    for<'a> fn(Option<&str>, Option<&'a Tuned<D>>) -> Result<Box<dyn Planner<D> + 'a>, String>;
 
 struct Entry<const D: usize> {
     name: String,
@@ -60,7 +58,10 @@ fn navfn<'a, const D: usize>(
     let t = tuned.ok_or("navfn needs a certified navigation function")?;
     Ok(match variant {
         None => Box::new(navfn::NavFn::new(t)),
-        Some(v) => Box::new(navfn::NavFn::with_law(t, crate::control::limited::Law::parse(v)?)),
+        Some(v) => Box::new(navfn::NavFn::with_law(
+            t,
+            crate::control::limited::Law::parse(v)?,
+        )),
     })
 }
 
@@ -75,7 +76,11 @@ fn rrt_connect<'a, const D: usize>(
     v: Option<&str>,
     _: Option<&'a Tuned<D>>,
 ) -> Result<Box<dyn Planner<D> + 'a>, String> {
-    plain("rrt_connect", v, Box::new(rrt_connect::RrtConnect::default()))
+    plain(
+        "rrt_connect",
+        v,
+        Box::new(rrt_connect::RrtConnect::default()),
+    )
 }
 
 fn astar<'a, const D: usize>(

@@ -7,9 +7,9 @@ use serde::{Deserialize, Serialize};
 use super::ServiceError;
 use super::nav::{AnyService, WorldService};
 use crate::arena::{self, ArenaOptions, Summary, Trial};
+use crate::control::limited::Law;
 use crate::planner::disturb::Impulses;
 use crate::planner::{Termination, all_names};
-use crate::control::limited::Law;
 use crate::world::Actuation;
 
 /// The planners of a request that names none.

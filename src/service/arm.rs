@@ -3,7 +3,6 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
 use super::{Limits, ServiceError, check_gain, check_vector};

@@ -44,9 +44,9 @@ pub fn refusal(report: &CheckReport, policy: ProofPolicy) -> Option<String> {
     }
     None
 }
+use crate::control::limited::{Law, Limited, NO_BOUND};
 use crate::nav::NavigationFunction;
 use crate::nav::census::fmt_point;
-use crate::control::limited::{Law, Limited, NO_BOUND};
 use crate::world::{AnyWorld, World};
 
 /// A `natmo/nav/{world}` request.

@@ -61,7 +61,10 @@ impl Snapshot {
                 m.insert(w.clone(), hash(&b));
             }
         }
-        let folders = worlds.iter().filter(|w| w.is_dir()).map(|w| (w.as_path(), true));
+        let folders = worlds
+            .iter()
+            .filter(|w| w.is_dir())
+            .map(|w| (w.as_path(), true));
         for (dir, in_worlds) in folders.chain([(robots, false)]) {
             let Ok(rd) = std::fs::read_dir(dir) else {
                 continue;

@@ -15,6 +15,7 @@ use super::ode::{End, ErrorNorm, Flow, OdeOptions, StageError, System, integrate
 pub use crate::control::arm::{
     ArmController, ArmGains, GainChoice, JointPotential, NaturalMotionArm, ZETA_MIN,
 };
+use crate::nav::kinematic::KinematicNav;
 use crate::robot::Arm;
 
 /// Options of [`simulate`].

@@ -48,7 +48,8 @@
 //! so no such loop runs here.
 
 use super::Run;
-use super::point_mass::{Kick, Leg, Motion, Observer, PointControl, PointFeedback, SimOptions};
+use super::point_mass::{Kick, Leg, Motion, Observer, SimOptions};
+use crate::control::point::{PointControl, PointFeedback};
 use crate::nav::NavigationFunction;
 use crate::world::Actuation;
 

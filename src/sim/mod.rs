@@ -9,7 +9,9 @@ pub mod rigid_body;
 /// The point-mass laws under limits live with the other laws, in [`crate::control`].
 pub use crate::control::limited;
 pub use crate::control::point::{NaturalMotion, PointControl, PointFeedback};
-pub use point_mass::{Observer, Run, Sample, SimOptions, simulate, simulate_observed, simulate_with};
+pub use point_mass::{
+    Observer, Run, Sample, SimOptions, simulate, simulate_observed, simulate_with,
+};
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};

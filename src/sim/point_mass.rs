@@ -14,7 +14,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::ode::{End, Flow, OdeOptions, StageError, System, integrate_from};
-use crate::control::point::{PointControl, PointFeedback};
+use crate::control::point::{NaturalMotion, PointFeedback};
 use crate::nav::NavigationFunction;
 use crate::world::Actuation;
 
