@@ -120,7 +120,7 @@ def main():
     dest, obs = mixed(random.Random(3))
     write(f"{out}/hard_mixed.toml", "hard_mixed",
           head.format("Ten boxes, ellipses, convex and star polygons"), dest, obs)
-    dest, obs = ellipses(random.Random(6))
+    dest, obs = ellipses(random.Random(0))
     write(f"{out}/six_ellipses.toml", "six_ellipses",
           head.format("Six thin 6:1 ellipses"), dest, obs)
 
