@@ -219,8 +219,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     def _() -> None:
         with Natmo(args.connect, timeout=0.2) as bus:
             before = bus.queries
-            # A goal override is tuned and certified on first use: seconds, not 0.2 s.
-            raises("timeout", lambda: bus.nav("me570", [0.0, 5.0], goal=[-6.0, 5.5]))
+            # A goal override is tuned and certified on first use: OMPL's 70 circles take
+            # seconds (about 19 s when measured), not 0.2 s. (me570 no longer does: it is
+            # proved in a tenth of a second.)
+            raises("timeout", lambda: bus.nav("ompl_circles", [58.0, 34.0], goal=[59.0, 35.5]))
             expect(bus.queries - before == 1 and bus.retried == 0,
                    f"{bus.queries - before} queries, {bus.retried} retried")
 
