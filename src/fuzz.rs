@@ -92,7 +92,7 @@ pub fn arm_toml(data: &[u8]) {
         return;
     };
     if let Err(msg) = crate::robot::config::parse_config(text) {
-        one_line("arm settings", &msg);
+        one_line("arm settings", &msg.to_string());
     }
 }
 
@@ -157,7 +157,7 @@ pub fn mesh(data: &[u8]) {
             crate::robot::collision::MeshMode::TriMesh,
         ] {
             if let Err(msg) = crate::robot::collision::mesh_shape(data, file, [1.0; 3], mode) {
-                one_line("collision mesh", &msg);
+                one_line("collision mesh", &msg.to_string());
             }
         }
     }

@@ -179,22 +179,48 @@ pub fn project(r: &Mat3) -> Mat3 {
     x
 }
 
+/// Why rows or a quaternion are not a rotation ([`rotation_from_rows`], [`quat_checked`]).
+/// The message is a short reason for the caller to prefix with the field name.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum RotationError {
+    /// An entry is NaN or infinite.
+    #[error("entries must be finite numbers")]
+    NotFinite,
+    /// `‖RᵀR − I‖` exceeds the tolerance.
+    #[error("not a rotation: ‖RᵀR − I‖ = {error:.3e} exceeds {tol:.0e}")]
+    NotOrthogonal {
+        /// `‖RᵀR − I‖`.
+        error: f64,
+        /// The tolerance it exceeds.
+        tol: f64,
+    },
+    /// `det R ≤ 0`.
+    #[error("not a rotation: determinant is negative (a reflection)")]
+    Reflection,
+    /// The quaternion's norm is not 1 within the tolerance.
+    #[error("not a unit quaternion: norm {norm:.9} differs from 1 by more than {tol:.0e}")]
+    NotUnit {
+        /// The quaternion's norm.
+        norm: f64,
+        /// The tolerance.
+        tol: f64,
+    },
+}
+
 /// A rotation from its rows, checked: every entry finite, `‖RᵀR − I‖ ≤ tol`, `det R > 0`.
 /// Returns the nearest exact rotation ([`project`]). The error is a short reason for the
 /// caller to prefix with the field name.
-pub fn rotation_from_rows(rows: &[[f64; 3]; 3], tol: f64) -> Result<Mat3, String> {
+pub fn rotation_from_rows(rows: &[[f64; 3]; 3], tol: f64) -> Result<Mat3, RotationError> {
     if rows.iter().flatten().any(|v| !v.is_finite()) {
-        return Err("entries must be finite numbers".into());
+        return Err(RotationError::NotFinite);
     }
     let r = Mat3::from_fn(|i, j| rows[i][j]);
     let err = orthogonality_error(&r);
     if !(err <= tol) {
-        return Err(format!(
-            "not a rotation: ‖RᵀR − I‖ = {err:.3e} exceeds {tol:.0e}"
-        ));
+        return Err(RotationError::NotOrthogonal { error: err, tol });
     }
     if r.determinant() <= 0.0 {
-        return Err("not a rotation: determinant is negative (a reflection)".into());
+        return Err(RotationError::Reflection);
     }
     Ok(project(&r))
 }
@@ -222,15 +248,13 @@ pub fn quat_to_rotation(q: &[f64; 4]) -> Mat3 {
 }
 
 /// A quaternion checked to be finite and of norm 1 within `tol`, returned normalised.
-pub fn quat_checked(q: &[f64; 4], tol: f64) -> Result<[f64; 4], String> {
+pub fn quat_checked(q: &[f64; 4], tol: f64) -> Result<[f64; 4], RotationError> {
     if q.iter().any(|v| !v.is_finite()) {
-        return Err("entries must be finite numbers".into());
+        return Err(RotationError::NotFinite);
     }
     let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
     if !((n - 1.0).abs() <= tol) {
-        return Err(format!(
-            "not a unit quaternion: norm {n:.9} differs from 1 by more than {tol:.0e}"
-        ));
+        return Err(RotationError::NotUnit { norm: n, tol });
     }
     Ok(q.map(|v| v / n))
 }

@@ -14,8 +14,86 @@ use serde::{Deserialize, Serialize};
 use crate::certify::Tuned;
 use crate::planner::disturb::{Impulses, Recovery};
 use crate::planner::execute::{self, Execution};
-use crate::planner::{Checker, Plan, Planner, Problem, Status, Termination, by_name};
+use crate::planner::{Checker, Plan, Planner, PlannerError, Problem, Status, Termination, by_name};
+use crate::robot::RobotError;
 use crate::world::{Actuation, World};
+
+/// Why an arena run, a suite or a plot cannot be had; one line naming the planner, the trial
+/// or the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ArenaError {
+    /// A planner of the options cannot be had.
+    #[error(transparent)]
+    Planner(#[from] PlannerError),
+    /// A trial beyond the starts drawn ([`run_trial`]).
+    #[error("trial {trial}: {world} has only {starts} starts")]
+    Trial {
+        /// The trial asked for.
+        trial: usize,
+        /// The world.
+        world: String,
+        /// The starts there are.
+        starts: usize,
+    },
+    /// A world of the `generated` suite cannot be drawn (the generator's reason).
+    #[error("{0}")]
+    World(String),
+    /// A file of the `arms` suite cannot be read.
+    #[error("{}: {error}", path.display())]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The operating system's reason.
+        error: String,
+    },
+    /// An arm of the `arms` suite cannot be loaded.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// An arm whose joints or goal do not match the suite's dimension.
+    #[error(
+        "{}: {joints} joints and a goal of {goal} angles, expected {expected}",
+        urdf.display()
+    )]
+    Joints {
+        /// The URDF.
+        urdf: std::path::PathBuf,
+        /// The arm's joints.
+        joints: usize,
+        /// The goal's angles.
+        goal: usize,
+        /// The dimension asked for.
+        expected: usize,
+    },
+    /// An obstacle file of the `arms` suite is refused (its reader's message, which names
+    /// the file).
+    #[error("{0}")]
+    Obstacles(String),
+    /// The C-space world of an arm cannot be built (the C-space builder's reason).
+    #[error("{}: {error}", urdf.display())]
+    CSpace {
+        /// The URDF.
+        urdf: std::path::PathBuf,
+        /// Why not.
+        error: String,
+    },
+    /// An arm whose Lipschitz bound is zero or not finite.
+    #[error("{}: the arm's Lipschitz bound is {lipschitz}", urdf.display())]
+    Lipschitz {
+        /// The URDF.
+        urdf: std::path::PathBuf,
+        /// The bound.
+        lipschitz: f64,
+    },
+    /// plotters or the PNG encoder failed (their `Debug` text).
+    #[error("drawing a plot: {0}")]
+    Drawing(String),
+    /// A world whose outline spans no area.
+    #[error("{world}: no outline to draw")]
+    NoOutline {
+        /// The world.
+        world: String,
+    },
+}
 
 /// JSON has no NaN (serde_json writes it as `null`): read `null` back as NaN.
 fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -224,7 +302,7 @@ pub fn run_world<const D: usize>(
     tuned: &Tuned<D>,
     o: &ArenaOptions,
     progress: &mut dyn FnMut(),
-) -> Result<Vec<Trial>, String> {
+) -> Result<Vec<Trial>, ArenaError> {
     let starts = starts(world, tuned, o);
     let planners = planners(tuned, o)?;
     let mut out = Vec::new();
@@ -238,10 +316,10 @@ pub fn run_world<const D: usize>(
 pub fn planners<'a, const D: usize>(
     tuned: &'a Tuned<D>,
     o: &ArenaOptions,
-) -> Result<Vec<Box<dyn Planner<D> + 'a>>, String> {
+) -> Result<Vec<Box<dyn Planner<D> + 'a>>, ArenaError> {
     o.planners
         .iter()
-        .map(|n| by_name::<D>(n, Some(tuned)))
+        .map(|n| by_name::<D>(n, Some(tuned)).map_err(ArenaError::from))
         .collect()
 }
 
@@ -274,10 +352,12 @@ pub fn run_trial<const D: usize>(
     starts: &[[f64; D]],
     i: usize,
     progress: &mut dyn FnMut(),
-) -> Result<Vec<Trial>, String> {
-    let s = starts
-        .get(i)
-        .ok_or_else(|| format!("trial {i}: {} has only {} starts", world.name, starts.len()))?;
+) -> Result<Vec<Trial>, ArenaError> {
+    let s = starts.get(i).ok_or_else(|| ArenaError::Trial {
+        trial: i,
+        world: world.name.clone(),
+        starts: starts.len(),
+    })?;
     let p = Problem::new(world, *s, world.destination).with_limits(o.limits);
     let seed = o.seed.wrapping_add(i as u64);
     let mut out = Vec::new();

@@ -13,7 +13,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{Trial, median_iqr, wilson};
+use super::{ArenaError, Trial, median_iqr, wilson};
 use crate::world::World;
 
 const FONT: &str = "sans-serif";
@@ -50,12 +50,16 @@ pub fn colour(planner: &str, index: usize) -> RGBColor {
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("drawing a plot: {e:?}")
+fn err<E: std::fmt::Debug>(e: E) -> ArenaError {
+    ArenaError::Drawing(format!("{e:?}"))
 }
 
 /// Draw into a `w` × `h` RGB image and encode it as PNG.
-fn png(w: u32, h: u32, draw: impl FnOnce(&Area) -> Result<(), String>) -> Result<Vec<u8>, String> {
+fn png(
+    w: u32,
+    h: u32,
+    draw: impl FnOnce(&Area) -> Result<(), ArenaError>,
+) -> Result<Vec<u8>, ArenaError> {
     font();
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
@@ -88,7 +92,7 @@ fn distinct<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
 
 /// A row of coloured swatches and names, centred at height `y` (in a smaller font when the
 /// names would not fit the width).
-fn legend(root: &Area, planners: &[&str], y: i32) -> Result<(), String> {
+fn legend(root: &Area, planners: &[&str], y: i32) -> Result<(), ArenaError> {
     let room = root.dim_in_pixel().0 as i32 - 16;
     let measure = |size: f64| {
         let style = TextStyle::from((FONT, size).into_font()).color(&BLACK);
@@ -124,7 +128,7 @@ fn legend(root: &Area, planners: &[&str], y: i32) -> Result<(), String> {
     Ok(())
 }
 
-fn title(root: &Area, text: &str) -> Result<(), String> {
+fn title(root: &Area, text: &str) -> Result<(), ArenaError> {
     let style = TextStyle::from((FONT, 20).into_font())
         .color(&BLACK)
         .pos(Pos::new(HPos::Center, VPos::Top));
@@ -138,7 +142,7 @@ fn title(root: &Area, text: &str) -> Result<(), String> {
 
 /// The success rate (solved / trials) of every planner in every world, grouped by world, with
 /// Wilson's 95 % interval as the error bar.
-pub fn success_png(rows: &[Trial]) -> Result<Vec<u8>, String> {
+pub fn success_png(rows: &[Trial]) -> Result<Vec<u8>, ArenaError> {
     let worlds = distinct(rows.iter().map(|r| r.world.as_str()));
     let planners = distinct(rows.iter().map(|r| r.planner.as_str()));
     let (nw, np) = (worlds.len().max(1), planners.len().max(1));
@@ -241,7 +245,7 @@ fn tukey(v: &[f64]) -> Option<([f64; 5], Vec<f64>)> {
 
 /// Box plots of the planning time of solved trials, one panel per world, planners side by
 /// side in their colours, on one logarithmic time axis.
-pub fn time_png(rows: &[Trial]) -> Result<Vec<u8>, String> {
+pub fn time_png(rows: &[Trial]) -> Result<Vec<u8>, ArenaError> {
     let worlds = distinct(rows.iter().map(|r| r.world.as_str()));
     let planners = distinct(rows.iter().map(|r| r.planner.as_str()));
     let times: Vec<f64> = rows
@@ -426,7 +430,7 @@ pub fn outline<const D: usize>(world: &World<D>) -> Outline {
 /// One world with every trial's path (x–y), one colour per planner: solid for solved trials,
 /// dashed and ending in a cross for the others; black dots are the starts, the ringed dot the
 /// goal. Free space is white, obstacles grey.
-pub fn map_png(o: &Outline, rows: &[Trial]) -> Result<Vec<u8>, String> {
+pub fn map_png(o: &Outline, rows: &[Trial]) -> Result<Vec<u8>, ArenaError> {
     let mine: Vec<&Trial> = rows.iter().filter(|r| r.world == o.name).collect();
     let planners = distinct(mine.iter().map(|r| r.planner.as_str()));
     let all = o.workspace.iter().chain(o.obstacles.iter().flatten());
@@ -443,7 +447,9 @@ pub fn map_png(o: &Outline, rows: &[Trial]) -> Result<Vec<u8>, String> {
         y1 = y1.max(y);
     }
     if !(x1 > x0 && y1 > y0) {
-        return Err(format!("{}: no outline to draw", o.name));
+        return Err(ArenaError::NoOutline {
+            world: o.name.clone(),
+        });
     }
     let pad = 0.03 * (x1 - x0).max(y1 - y0);
     let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);

@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::ArenaError;
 use crate::cspace::{self, CSpaceError, CSpaceOptions, CSpaceWorld, Scene};
 use crate::geometry::{Surface, TrueShape};
 use crate::robot::{LoadOptions, load};
@@ -23,7 +24,7 @@ pub const TRAPS_DIR: &str = "suites/traps";
 /// worlds (3, 4 and 5 obstacles, aspect ratio up to 3), each with the parameters that made it
 /// (a one-line description, for the world file's header). Fixed seeds: the same worlds on
 /// every run.
-pub fn generated() -> Result<Vec<(WorldBuilder<2>, String)>, String> {
+pub fn generated() -> Result<Vec<(WorldBuilder<2>, String)>, ArenaError> {
     let mut out = Vec::new();
     for (i, n) in [4usize, 6, 8].into_iter().enumerate() {
         let p = SphereParams {
@@ -33,7 +34,7 @@ pub fn generated() -> Result<Vec<(WorldBuilder<2>, String)>, String> {
         let seed = GENERATED_SEED + i as u64;
         let name = format!("gen_sphere_{n}");
         out.push((
-            sphere_world(&name, &p, seed)?,
+            sphere_world(&name, &p, seed).map_err(ArenaError::World)?,
             format!("natmo::world::generate::sphere_world(\"{name}\", {p:?}, seed {seed})"),
         ));
     }
@@ -45,7 +46,7 @@ pub fn generated() -> Result<Vec<(WorldBuilder<2>, String)>, String> {
         let seed = GENERATED_SEED + 10 + i as u64;
         let name = format!("gen_star_{n}");
         out.push((
-            star_world(&name, &p, seed)?,
+            star_world(&name, &p, seed).map_err(ArenaError::World)?,
             format!("natmo::world::generate::star_world(\"{name}\", {p:?}, seed {seed})"),
         ));
     }
@@ -119,33 +120,38 @@ pub struct ArmWorld<const D: usize> {
 /// Build the C-space star world of `p` (paths relative to `root`) with `natmo cspace`'s
 /// default options, its C-obstacles' true shapes rescaled to rad. `D` must be the arm's
 /// number of joints (2 or 3). Errors are one line, naming the file.
-pub fn arm_world<const D: usize>(root: &Path, p: &ArmProblem) -> Result<ArmWorld<D>, String> {
+pub fn arm_world<const D: usize>(root: &Path, p: &ArmProblem) -> Result<ArmWorld<D>, ArenaError> {
     let urdf = root.join(p.urdf);
     let obstacles = root.join(p.obstacles);
-    let read = |f: &Path| std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()));
+    let read = |f: &Path| {
+        std::fs::read_to_string(f).map_err(|e| ArenaError::Read {
+            path: f.to_path_buf(),
+            error: e.to_string(),
+        })
+    };
     let (urdf_text, obstacle_text) = (read(&urdf)?, read(&obstacles)?);
-    let arm = load(&urdf, &LoadOptions::default()).map_err(|e| e.to_string())?;
+    let arm = load(&urdf, &LoadOptions::default())?;
     if arm.n() != D || p.goal.len() != D {
-        return Err(format!(
-            "{}: {} joints and a goal of {} angles, expected {D}",
-            urdf.display(),
-            arm.n(),
-            p.goal.len()
-        ));
+        return Err(ArenaError::Joints {
+            urdf,
+            joints: arm.n(),
+            goal: p.goal.len(),
+            expected: D,
+        });
     }
-    let ws = cspace::load_obstacles(&obstacles)?;
-    let scene = Scene::new(arm, ws).map_err(|e| format!("{}: {e}", urdf.display()))?;
+    let ws = cspace::load_obstacles(&obstacles).map_err(ArenaError::Obstacles)?;
+    let cspace_err = |e: &dyn std::fmt::Display| ArenaError::CSpace {
+        urdf: urdf.clone(),
+        error: e.to_string(),
+    };
+    let scene = Scene::new(arm, ws).map_err(|e| cspace_err(&e))?;
     let lipschitz = cspace::lipschitz(&scene);
     let goal: [f64; D] = std::array::from_fn(|i| p.goal[i]);
     let opts = CSpaceOptions::default();
-    let built =
-        build_any::<D>(scene, goal, &opts).map_err(|e| format!("{}: {e}", urdf.display()))?;
+    let built = build_any::<D>(scene, goal, &opts).map_err(|e| cspace_err(&e))?;
     let mut world = built.world;
     if !(lipschitz.is_finite() && lipschitz > 0.0) {
-        return Err(format!(
-            "{}: the arm's Lipschitz bound is {lipschitz}",
-            urdf.display()
-        ));
+        return Err(ArenaError::Lipschitz { urdf, lipschitz });
     }
     for o in &mut world.obstacles {
         o.truth = Arc::new(JointClearance {

@@ -89,14 +89,15 @@ fn rotation(
     match (obj.get(key), obj.get(qkey)) {
         (Some(_), Some(_)) => Err((key.into(), format!("give either {key} or {qkey}, not both"))),
         (Some(v), None) => {
-            let r = parse::rows3(v).map_err(|e| (key.to_string(), e))?;
+            let r = parse::rows3(v).map_err(|e| (key.to_string(), e.to_string()))?;
             rotation_from_rows(&r, ROTATION_TOLERANCE)
                 .map(Some)
-                .map_err(|e| (key.to_string(), e))
+                .map_err(|e| (key.to_string(), e.to_string()))
         }
         (None, Some(v)) => {
-            let q = parse::array::<Value, 4>(v).map_err(|e| (qkey.to_string(), e))?;
-            let q = quat_checked(&q, ROTATION_TOLERANCE).map_err(|e| (qkey.to_string(), e))?;
+            let q = parse::array::<Value, 4>(v).map_err(|e| (qkey.to_string(), e.to_string()))?;
+            let q = quat_checked(&q, ROTATION_TOLERANCE)
+                .map_err(|e| (qkey.to_string(), e.to_string()))?;
             Ok(Some(quat_to_rotation(&q)))
         }
         (None, None) => Ok(None),
@@ -120,8 +121,8 @@ fn reference(v: &Value) -> Result<Reference, (String, String)> {
     let need = |k: &str| -> Result<&Value, (String, String)> {
         obj.get(k).ok_or_else(|| (f(k), "missing".into()))
     };
-    let vec = |k: &str| parse::vec3(need(k)?).map_err(|e| (f(k), e));
-    let num = |k: &str| parse::number(need(k)?).map_err(|e| (f(k), e));
+    let vec = |k: &str| parse::vec3(need(k)?).map_err(|e| (f(k), e.to_string()));
+    let num = |k: &str| parse::number(need(k)?).map_err(|e| (f(k), e.to_string()));
     let rot = |k: &str, q: &str| -> Result<Option<Mat3>, (String, String)> {
         rotation(obj, k, q).map_err(|(field, e)| (f(&field), e))
     };
@@ -197,10 +198,10 @@ pub fn attitude_feedback(sat: &Satellite, request: &Value) -> Result<Value, Feed
     let omega = obj
         .get("omega")
         .ok_or_else(|| bad(("omega".into(), "missing (3 numbers, rad/s)".into())))?;
-    let omega = parse::vec3(omega).map_err(|e| bad(("omega".into(), e)))?;
+    let omega = parse::vec3(omega).map_err(|e| bad(("omega".into(), e.to_string())))?;
     let t = match obj.get("t") {
         None | Some(Value::Null) => 0.0,
-        Some(v) => parse::number(v).map_err(|e| bad(("t".into(), e)))?,
+        Some(v) => parse::number(v).map_err(|e| bad(("t".into(), e.to_string())))?,
     };
     let reference = match obj.get("reference") {
         None | Some(Value::Null) => Reference::default(),

@@ -9,6 +9,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
+use crate::attitude::AttitudeError;
 use crate::attitude::satellite::Satellite;
 use crate::control::{Controller, Memory, Reference};
 use crate::sim::rigid_body::{BodyState, rkmk4_step};
@@ -196,7 +197,7 @@ pub trait AttitudeLaw {
     fn begin_step(&mut self, _t: f64, _measured: &Mat3) {}
     /// The torque at a stage (time `t`, measured attitude, exact body rate), N·m; `Err` stops
     /// the loop before the step it was asked in.
-    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, String>;
+    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, AttitudeError>;
 }
 
 /// One accepted step of [`integrate`], handed to its observer.
@@ -224,7 +225,7 @@ pub fn integrate<L: AttitudeLaw + ?Sized>(
     n_steps: usize,
     mut noise: impl FnMut(usize) -> Option<Mat3>,
     mut observe: impl FnMut(&mut L, Step<'_>) -> std::ops::ControlFlow<()>,
-) -> (BodyState, f64, Option<String>) {
+) -> (BodyState, f64, Option<AttitudeError>) {
     let mut t = 0.0;
     for k in 0..n_steps {
         let held = noise(k);
@@ -234,7 +235,7 @@ pub fn integrate<L: AttitudeLaw + ?Sized>(
         };
         law.begin_step(t, &measure(&state.attitude));
         let mut u0: Option<Vec3> = None;
-        let mut failure: Option<String> = None;
+        let mut failure: Option<AttitudeError> = None;
         let next = rkmk4_step(&sat.body, &state, t, dt, |tt, st| {
             if failure.is_some() {
                 return Vec3::zeros();
@@ -288,7 +289,7 @@ impl AttitudeLaw for Tracking<'_> {
             self.switches += 1;
         }
     }
-    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, String> {
+    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, AttitudeError> {
         Ok(self
             .controller
             .torque(&self.mem, measured, rate, &self.reference.sample(t)))

@@ -19,8 +19,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
-use super::parse;
-use crate::control::synergistic::{SynergisticFamily, default_warp};
+use super::{AttitudeError, parse};
+use crate::control::synergistic::{FamilyError, SynergisticFamily, default_warp};
 use crate::control::{Controller, ControllerName};
 use crate::nav::so3::{ModifiedTrace, check_spd};
 use crate::sim::rigid_body::RigidBody;
@@ -87,7 +87,7 @@ pub struct Satellite {
     pub potential: ModifiedTrace,
     /// The synergistic family of `φ_T`, or why this P admits none at the default warp (the
     /// family warps about P's eigenvectors; it needs roughly `π₃ < π₂ + 2π₁`).
-    pub family: Result<SynergisticFamily, String>,
+    pub family: Result<SynergisticFamily, FamilyError>,
     /// The plant.
     pub body: RigidBody,
 }
@@ -108,13 +108,12 @@ impl Satellite {
     /// `Err` with a one-line reason when the `hybrid` controller is unavailable (no
     /// synergistic family); [`Satellite::controller`] would then run the plain modified trace
     /// under that name, so callers refuse or leave it out.
-    pub fn check_controller(&self, name: ControllerName) -> Result<(), String> {
+    pub fn check_controller(&self, name: ControllerName) -> Result<(), AttitudeError> {
         match (&self.family, name) {
-            (Err(e), ControllerName::Hybrid) => Err(format!(
-                "satellite \"{}\": hybrid is unavailable: its potential admits no synergistic \
-                 warped family at the default warp ({e}); set `warp` or leave hybrid out",
-                self.name
-            )),
+            (Err(e), ControllerName::Hybrid) => Err(AttitudeError::HybridUnavailable {
+                satellite: self.name.clone(),
+                family: e.clone(),
+            }),
             _ => Ok(()),
         }
     }
@@ -263,7 +262,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<Satellite, SatelliteE
         let v = obj
             .get(field)
             .ok_or_else(|| err(n, field, "missing (3 rows of 3 numbers)".into()))?;
-        parse::matrix(v).map_err(|r| err(n, field, r))
+        parse::matrix(v).map_err(|r| err(n, field, r.to_string()))
     };
     let inertia = get("inertia")?;
     let potential_matrix = get("potential")?;
@@ -297,7 +296,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<Satellite, SatelliteE
     let family = match SynergisticFamily::new(&potential, warp) {
         Ok(f) => Ok(f),
         Err(e) if obj.contains_key("warp") => return Err(err(n, "warp", e.to_string())),
-        Err(e) => Err(e.to_string()),
+        Err(e) => Err(e),
     };
     let body =
         RigidBody::new(&inertia).ok_or_else(|| err(n, "inertia", "must be invertible".into()))?;

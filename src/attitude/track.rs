@@ -7,16 +7,16 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::Satellite;
 use super::feedback::{AttitudeReply, AttitudeRequest, attitude_feedback};
 use super::run::{AttitudeLaw, Start, integrate};
+use super::{AttitudeError, Satellite};
 use crate::sim::rigid_body::BodyState;
 use crate::so3::{Mat3, Vec3, angle, quat_to_rotation, rows};
 
 /// A controller answering `natmo/attitude/{satellite}` requests.
 pub trait AttitudeFeedback: Sync {
     /// The reply to `req`; `Err` when it cannot answer (the run stops with that error).
-    fn feedback(&self, req: &AttitudeRequest) -> Result<AttitudeReply, String>;
+    fn feedback(&self, req: &AttitudeRequest) -> Result<AttitudeReply, AttitudeError>;
 }
 
 /// The service's handler, in process.
@@ -26,11 +26,13 @@ pub struct LocalAttitude<'a> {
 }
 
 impl AttitudeFeedback for LocalAttitude<'_> {
-    fn feedback(&self, req: &AttitudeRequest) -> Result<AttitudeReply, String> {
-        let v = serde_json::to_value(req).map_err(|e| e.to_string())?;
-        let reply = attitude_feedback(self.satellite, &v).map_err(|e| e.to_string())?;
-        serde_json::from_value(reply)
-            .map_err(|e| format!("satellite \"{}\": attitude reply: {e}", self.satellite.name))
+    fn feedback(&self, req: &AttitudeRequest) -> Result<AttitudeReply, AttitudeError> {
+        let v = serde_json::to_value(req).map_err(|e| AttitudeError::Request(e.to_string()))?;
+        let reply = attitude_feedback(self.satellite, &v)?;
+        serde_json::from_value(reply).map_err(|e| AttitudeError::Reply {
+            satellite: self.satellite.name.clone(),
+            error: e.to_string(),
+        })
     }
 }
 
@@ -83,7 +85,7 @@ impl AttitudeLaw for Asking<'_> {
     fn begin_step(&mut self, _t: f64, _measured: &Mat3) {
         self.first = None;
     }
-    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, String> {
+    fn torque(&mut self, t: f64, measured: &Mat3, rate: &Vec3) -> Result<Vec3, AttitudeError> {
         let req = AttitudeRequest {
             r: Some(rows(measured)),
             omega: [rate.x, rate.y, rate.z],
@@ -151,6 +153,6 @@ pub fn track(
         start: *start,
         dt,
         samples,
-        failure,
+        failure: failure.map(|e| e.to_string()),
     }
 }

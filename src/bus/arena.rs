@@ -19,8 +19,119 @@ use zenoh::sample::SampleKind;
 use super::client::{ClientError, reply_error};
 use super::{ALIVE, Client};
 use crate::arena::{ArenaOptions, Trial};
-use crate::service::ErrorKind;
 use crate::service::arena::{ArenaReply, ArenaRequest};
+use crate::service::{ErrorKind, ServiceError};
+
+/// Why a remote arena stops; one line, naming the instance when one is to blame.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RemoteArenaError {
+    /// The instances alive cannot be listed.
+    #[error(transparent)]
+    Client(#[from] ClientError),
+    /// No instance is alive.
+    #[error("--connect: no natmo serve is alive on the bus (no {ALIVE}/* token answered)")]
+    NoInstance,
+    /// The liveliness tokens cannot be watched (Zenoh's reason).
+    #[error("--connect: cannot watch the liveliness tokens: {0}")]
+    Watch(String),
+    /// A worker thread panicked.
+    #[error("--connect: a worker panicked")]
+    Panicked,
+    /// Every instance is lost or does not serve the world.
+    #[error(
+        "--connect: no instance left to run the trials of {world} (lost: {})",
+        if lost.is_empty() { "none; none of them serves it".to_string() } else { lost.join(", ") }
+    )]
+    NoneLeft {
+        /// The world.
+        world: String,
+        /// The instances lost.
+        lost: Vec<String>,
+    },
+    /// A trial no instance answered.
+    #[error(
+        "--connect: trial {trial} of {world} was answered by no instance (instances lost: {})",
+        lost.join(", ")
+    )]
+    Unanswered {
+        /// The trial.
+        trial: usize,
+        /// The world.
+        world: String,
+        /// The instances lost.
+        lost: Vec<String>,
+    },
+    /// The request cannot be encoded.
+    #[error("{key}: {error}")]
+    Request {
+        /// The key.
+        key: String,
+        /// serde's reason.
+        error: String,
+    },
+    /// A reply that is not an arena reply.
+    #[error("{key}: unexpected reply: {error}")]
+    Reply {
+        /// The key.
+        key: String,
+        /// serde's reason.
+        error: String,
+    },
+    /// An instance refused the trial (other than by not serving the world).
+    #[error("{key}: {}: {}", error.kind.name(), error.error)]
+    Refused {
+        /// The key.
+        key: String,
+        /// The instance's error.
+        error: ServiceError,
+    },
+    /// An instance starts the trial elsewhere: another world or tuning under that name.
+    #[error(
+        "--connect: instance {instance} starts trial {trial} of {world} at {theirs:?}, this arena \
+         at {ours:?}: it serves another world or tuning under that name (serve the same file \
+         with the same tuning)"
+    )]
+    OtherStart {
+        /// The instance.
+        instance: String,
+        /// The trial.
+        trial: usize,
+        /// The world, as the instance names it.
+        world: String,
+        /// The instance's start.
+        theirs: Option<Vec<f64>>,
+        /// This arena's.
+        ours: Option<Vec<f64>>,
+    },
+    /// An instance tunes the world to other gains.
+    #[error(
+        "--connect: instance {instance} tunes {world} to K_p = {}, K_d = {}, this arena to K_p = \
+         {}, K_d = {}: serve the same file with the same tuning",
+        theirs.0, theirs.1, ours.0, ours.1
+    )]
+    OtherGains {
+        /// The instance.
+        instance: String,
+        /// The world, as the instance names it.
+        world: String,
+        /// The instance's `(K_p, K_d)`.
+        theirs: (f64, f64),
+        /// This arena's.
+        ours: (f64, f64),
+    },
+    /// An instance answered with another number of rows than planners.
+    #[error("--connect: instance {instance} answered trial {trial} with {rows} rows, not {want}")]
+    Rows {
+        /// The instance.
+        instance: String,
+        /// The trial.
+        trial: usize,
+        /// Rows answered.
+        rows: usize,
+        /// Planners asked for.
+        want: usize,
+    },
+}
 
 /// How a remote arena spreads its trials.
 #[derive(Clone, Debug)]
@@ -59,13 +170,13 @@ enum Failure {
     /// The instance does not serve the world: send the trial elsewhere, not there again.
     NotServed(String),
     /// The request itself is wrong, or an instance runs another function: stop.
-    Fatal(String),
+    Fatal(RemoteArenaError),
 }
 
 struct Shared {
     queue: VecDeque<usize>,
     done: Vec<Option<Vec<Trial>>>,
-    fatal: Option<String>,
+    fatal: Option<RemoteArenaError>,
     /// Instances no longer used (dead, or not serving the world).
     out: HashSet<String>,
     stats: RemoteStats,
@@ -83,12 +194,10 @@ pub fn run_remote<const D: usize>(
     gains: (f64, f64),
     ro: &RemoteOptions,
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<(Vec<Trial>, RemoteStats), String> {
-    let instances = client.alive().map_err(|e| e.to_string())?;
+) -> Result<(Vec<Trial>, RemoteStats), RemoteArenaError> {
+    let instances = client.alive()?;
     if instances.is_empty() {
-        return Err(format!(
-            "--connect: no natmo serve is alive on the bus (no {ALIVE}/* token answered)"
-        ));
+        return Err(RemoteArenaError::NoInstance);
     }
     let n = starts.len();
     let shared = Arc::new(Mutex::new(Shared {
@@ -118,7 +227,7 @@ pub fn run_remote<const D: usize>(
                 }
             })
             .wait()
-            .map_err(|e| format!("--connect: cannot watch the liveliness tokens: {e}"))?
+            .map_err(|e| RemoteArenaError::Watch(e.to_string()))?
     };
     let timeout = ro.timeout.unwrap_or_else(|| {
         Duration::from_secs_f64(o.planners.len() as f64 * (o.stop.time_s + 60.0))
@@ -148,9 +257,7 @@ pub fn run_remote<const D: usize>(
         }
     });
     let _ = watch.undeclare().wait();
-    let mut s = shared
-        .lock()
-        .map_err(|_| "--connect: a worker panicked".to_string())?;
+    let mut s = shared.lock().map_err(|_| RemoteArenaError::Panicked)?;
     if let Some(e) = s.fatal.take() {
         return Err(e);
     }
@@ -159,11 +266,11 @@ pub fn run_remote<const D: usize>(
         match d.take() {
             Some(r) => rows.extend(r),
             None => {
-                return Err(format!(
-                    "--connect: trial {i} of {world} was answered by no instance (instances lost: \
-                     {})",
-                    s.stats.lost.join(", ")
-                ));
+                return Err(RemoteArenaError::Unanswered {
+                    trial: i,
+                    world: world.to_string(),
+                    lost: s.stats.lost.clone(),
+                });
             }
         }
     }
@@ -193,15 +300,10 @@ fn worker<const D: usize>(
             }
             // Every instance is out: nobody can answer what is left.
             if s.stats.answered.iter().all(|(i, _)| s.out.contains(i)) {
-                let why = format!(
-                    "--connect: no instance left to run the trials of {} (lost: {})",
-                    base.world,
-                    if s.stats.lost.is_empty() {
-                        "none; none of them serves it".to_string()
-                    } else {
-                        s.stats.lost.join(", ")
-                    }
-                );
+                let why = RemoteArenaError::NoneLeft {
+                    world: base.world.clone(),
+                    lost: s.stats.lost.clone(),
+                };
                 s.fatal.get_or_insert(why);
                 return;
             }
@@ -262,7 +364,12 @@ fn ask(
     gone: &Mutex<HashSet<String>>,
 ) -> Result<ArenaReply, Failure> {
     let key = format!("natmo/arena/{inst}");
-    let body = serde_json::to_vec(req).map_err(|e| Failure::Fatal(format!("{key}: {e}")))?;
+    let body = serde_json::to_vec(req).map_err(|e| {
+        Failure::Fatal(RemoteArenaError::Request {
+            key: key.clone(),
+            error: e.to_string(),
+        })
+    })?;
     let replies = client
         .session()
         .get(&key)
@@ -276,17 +383,23 @@ fn ask(
         match replies.recv_timeout(Duration::from_millis(200)) {
             Ok(Some(r)) => {
                 return match r.result() {
-                    Ok(sample) => {
-                        serde_json::from_slice::<ArenaReply>(&sample.payload().to_bytes())
-                            .map_err(|e| Failure::Fatal(format!("{key}: unexpected reply: {e}")))
-                    }
+                    Ok(sample) => serde_json::from_slice::<ArenaReply>(
+                        &sample.payload().to_bytes(),
+                    )
+                    .map_err(|e| {
+                        Failure::Fatal(RemoteArenaError::Reply {
+                            key: key.clone(),
+                            error: e.to_string(),
+                        })
+                    }),
                     Err(e) => Err(match reply_error(&key, &e.payload().to_bytes()) {
                         ClientError::Service(se) if se.kind == ErrorKind::NotFound => {
                             Failure::NotServed(se.error)
                         }
-                        ClientError::Service(se) => {
-                            Failure::Fatal(format!("{key}: {}: {}", se.kind.name(), se.error))
-                        }
+                        ClientError::Service(se) => Failure::Fatal(RemoteArenaError::Refused {
+                            key: key.clone(),
+                            error: se,
+                        }),
                         // Zenoh's own error (a timeout): the instance did not answer.
                         e => Failure::Lost(e.to_string()),
                     }),
@@ -316,28 +429,30 @@ fn check<const D: usize>(
 ) -> Result<Vec<Trial>, Failure> {
     let here = starts.get(i).map(|s| s.to_vec());
     if r.starts.first() != here.as_ref() {
-        return Err(Failure::Fatal(format!(
-            "--connect: instance {inst} starts trial {i} of {} at {:?}, this arena at {:?}: it \
-             serves another world or tuning under that name (serve the same file with the same \
-             tuning)",
-            r.world,
-            r.starts.first(),
-            here
-        )));
+        return Err(Failure::Fatal(RemoteArenaError::OtherStart {
+            instance: inst.to_string(),
+            trial: i,
+            world: r.world,
+            theirs: r.starts.first().cloned(),
+            ours: here,
+        }));
     }
     if (r.kp, r.kd) != gains {
-        return Err(Failure::Fatal(format!(
-            "--connect: instance {inst} tunes {} to K_p = {}, K_d = {}, this arena to K_p = {}, \
-             K_d = {}: serve the same file with the same tuning",
-            r.world, r.kp, r.kd, gains.0, gains.1
-        )));
+        return Err(Failure::Fatal(RemoteArenaError::OtherGains {
+            instance: inst.to_string(),
+            world: r.world,
+            theirs: (r.kp, r.kd),
+            ours: gains,
+        }));
     }
     let want = planners.map_or(0, <[String]>::len);
     if r.rows.len() != want {
-        return Err(Failure::Fatal(format!(
-            "--connect: instance {inst} answered trial {i} with {} rows, not {want}",
-            r.rows.len()
-        )));
+        return Err(Failure::Fatal(RemoteArenaError::Rows {
+            instance: inst.to_string(),
+            trial: i,
+            rows: r.rows.len(),
+            want,
+        }));
     }
     let mut rows = r.rows;
     if let Some(p) = r.paths {

@@ -207,7 +207,7 @@ impl Client {
         &self,
         key: &str,
         payload: &[u8],
-    ) -> Result<Vec<Result<Vec<u8>, ServiceError>>, String> {
+    ) -> Result<Vec<Result<Vec<u8>, ServiceError>>, ClientError> {
         let replies = self
             .session
             .get(key)
@@ -217,7 +217,7 @@ impl Client {
             .target(zenoh::query::QueryTarget::All)
             .timeout(self.timeout)
             .wait()
-            .map_err(|e| format!("{key}: {e}"))?;
+            .map_err(|e| ClientError::Transport(format!("{key}: {e}")))?;
         let mut out = Vec::new();
         while let Ok(r) = replies.recv() {
             out.push(match r.result() {

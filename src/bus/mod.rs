@@ -18,7 +18,7 @@ pub mod remote;
 pub mod server;
 
 pub use client::{Client, ClientError, ClientStats};
-pub use remote::{RemoteArm, RemoteAttitude, RemoteNav};
+pub use remote::{RemoteArm, RemoteAttitude, RemoteError, RemoteNav};
 pub use server::Server;
 
 use std::path::PathBuf;

@@ -6,13 +6,45 @@
 //! same expression and JSON carries `f64` exactly, the trajectories agree to the last bit.
 
 use super::{Client, ClientError};
+use crate::attitude::AttitudeError;
 use crate::attitude::track::AttitudeFeedback;
+use crate::control::ControlError;
 use crate::control::point::{PointControl, PointFeedback};
 use crate::service::ErrorKind;
 use crate::service::arm::ArmRequest;
 use crate::service::attitude::{AttitudeReply, AttitudeRequest};
 use crate::service::nav::NavRequest;
 use crate::sim::arm::ArmController;
+
+/// Why a remote controller gives no control: the call failed, or its reply does not fit the
+/// plant. The controllers hand it on inside [`ControlError::Remote`] and
+/// [`AttitudeError::Remote`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RemoteError {
+    /// The call failed (the service's error, or no answer).
+    #[error(transparent)]
+    Client(#[from] ClientError),
+    /// The service sent another number of controls than the plant has coordinates.
+    #[error("the service sent {given} controls for {coordinates} coordinates")]
+    Controls {
+        /// Controls sent.
+        given: usize,
+        /// The plant's coordinates.
+        coordinates: usize,
+    },
+}
+
+impl From<RemoteError> for ControlError {
+    fn from(e: RemoteError) -> Self {
+        ControlError::Remote(Box::new(e))
+    }
+}
+
+impl From<RemoteError> for AttitudeError {
+    fn from(e: RemoteError) -> Self {
+        AttitudeError::Remote(Box::new(e))
+    }
+}
 
 /// `natmo/nav/{world}` as a [`PointFeedback`]. A `q` the service finds outside free space is
 /// a rejected stage (as in process); any other error stops the run.
@@ -28,7 +60,11 @@ pub struct RemoteNav<'a> {
 }
 
 impl<const D: usize> PointFeedback<D> for RemoteNav<'_> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         let req = NavRequest {
             q: q.to_vec(),
             dq: Some(dq.to_vec()),
@@ -41,16 +77,17 @@ impl<const D: usize> PointFeedback<D> for RemoteNav<'_> {
                 u: std::array::from_fn(|i| r.u[i]),
                 phi: r.phi,
             })),
-            Ok(r) => Err(format!(
-                "the service sent {} controls for {D} coordinates",
-                r.u.len()
-            )),
+            Ok(r) => Err(RemoteError::Controls {
+                given: r.u.len(),
+                coordinates: D,
+            }
+            .into()),
             Err(ClientError::Service(e))
                 if e.kind == ErrorKind::BadRequest && e.error.contains("is not in free space") =>
             {
                 Ok(None)
             }
-            Err(e) => Err(e.to_string()),
+            Err(e) => Err(RemoteError::from(e).into()),
         }
     }
 }
@@ -73,7 +110,7 @@ pub struct RemoteArm<'a> {
 }
 
 impl ArmController for RemoteArm<'_> {
-    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, String> {
+    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, ControlError> {
         let req = ArmRequest {
             q: q.to_vec(),
             dq: Some(dq.to_vec()),
@@ -86,7 +123,7 @@ impl ArmController for RemoteArm<'_> {
         self.client
             .arm(&self.robot, &req)
             .map(|r| r.tau)
-            .map_err(|e| e.to_string())
+            .map_err(|e| RemoteError::from(e).into())
     }
 }
 
@@ -99,9 +136,9 @@ pub struct RemoteAttitude<'a> {
 }
 
 impl AttitudeFeedback for RemoteAttitude<'_> {
-    fn feedback(&self, req: &AttitudeRequest) -> Result<AttitudeReply, String> {
+    fn feedback(&self, req: &AttitudeRequest) -> Result<AttitudeReply, AttitudeError> {
         self.client
             .attitude(&self.satellite, req)
-            .map_err(|e| e.to_string())
+            .map_err(|e| RemoteError::from(e).into())
     }
 }

@@ -53,6 +53,41 @@ use crate::nav::{
 use crate::world::World;
 use prove::{Certificate, Proof, ProofOptions};
 
+/// Why a certification step could not be done: a stress world that could not be drawn, or
+/// a boundary the interval proof could not decide.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CertifyError {
+    /// The world generator's reason ([`crate::world::generate`]) for the last of the draws
+    /// of a stress world ([`stress::planar`], [`stress::spatial`]).
+    #[error("{0}")]
+    World(String),
+    /// The proof split more direction boxes than [`ProofOptions::max_boxes`].
+    #[error("the direction box budget ({0}) ran out")]
+    BoxBudget(usize),
+    /// The proof ran past [`ProofOptions::time_limit_s`].
+    #[error("the time limit ({0} s) ran out")]
+    TimeLimit(f64),
+    /// Along a direction no positive slope bound exists: the star's radius enclosure there
+    /// does not clear the model radius by the collar.
+    #[error(
+        "along direction ({}) r̂ lies in [{lo:.6}, {hi:.6}] against the model radius {rho}: no \
+         positive slope bound (collar width {eps})",
+        direction.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", ")
+    )]
+    NoSlope {
+        /// The direction (the centre of its smallest box).
+        direction: Vec<f64>,
+        /// `r̂`'s enclosure there, lower end.
+        lo: f64,
+        /// Upper end.
+        hi: f64,
+        /// The model sphere's radius.
+        rho: f64,
+        /// The collar width.
+        eps: f64,
+    },
+}
+
 /// Run the census of a navigation function. For a star world the model sphere world's
 /// critical points are found first (full multi-start census) and pulled back through `h_λ`
 /// as starting points: if `h_λ` is a diffeomorphism they are exactly the critical points of

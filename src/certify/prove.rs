@@ -652,7 +652,7 @@ fn ray_bound<const D: usize>(
     workspace: bool,
     opts: &ProofOptions,
     t0: Instant,
-) -> Result<(f64, f64, Interval, usize), String> {
+) -> Result<(f64, f64, Interval, usize), super::CertifyError> {
     let mut frontier = vec![[Interval::new(-1.0, 1.0); D]];
     let mut boxes = 0usize;
     let mut slope = f64::INFINITY;
@@ -693,13 +693,10 @@ fn ray_bound<const D: usize>(
     while !frontier.is_empty() {
         boxes += frontier.len();
         if boxes > opts.max_boxes {
-            return Err(format!(
-                "the direction box budget ({}) ran out",
-                opts.max_boxes
-            ));
+            return Err(super::CertifyError::BoxBudget(opts.max_boxes));
         }
         if t0.elapsed().as_secs_f64() > opts.time_limit_s {
-            return Err(format!("the time limit ({} s) ran out", opts.time_limit_s));
+            return Err(super::CertifyError::TimeLimit(opts.time_limit_s));
         }
         let outcomes: Vec<_> = frontier.par_iter().map(classify).collect();
         let mut next = Vec::new();
@@ -713,14 +710,13 @@ fn ray_bound<const D: usize>(
                 }
                 Some((r, None)) => {
                     if u.iter().all(|v| v.hi - v.lo < 1e-9) {
-                        let c: Vec<String> = u.iter().map(|v| format!("{:.4}", v.mid())).collect();
-                        return Err(format!(
-                            "along direction ({}) r̂ lies in [{:.6}, {:.6}] against the model \
-                             radius {rho}: no positive slope bound (collar width {eps})",
-                            c.join(", "),
-                            r.lo,
-                            r.hi
-                        ));
+                        return Err(super::CertifyError::NoSlope {
+                            direction: u.iter().map(|v| v.mid()).collect(),
+                            lo: r.lo,
+                            hi: r.hi,
+                            rho,
+                            eps,
+                        });
                     }
                     next.extend(bisect(u));
                 }

@@ -21,7 +21,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{TuningOptions, tune};
+use super::{CertifyError, TuningOptions, tune};
 use crate::nav::{Nav, NavigationFunction, Switches, Transform};
 use crate::world::World;
 use crate::world::builder::WorldBuilder;
@@ -34,7 +34,7 @@ pub const SPATIAL: usize = 50;
 
 /// Planar world `i` of the suite (seeded by `i`; a crowded draw that does not fit is redrawn
 /// with the next seeds).
-pub fn planar(i: usize) -> Result<WorldBuilder<2>, String> {
+pub fn planar(i: usize) -> Result<WorldBuilder<2>, CertifyError> {
     let n = 5 + i % 16;
     let shrink = (10.0 / n as f64).sqrt().min(1.0);
     let p = StarParams {
@@ -52,12 +52,12 @@ pub fn planar(i: usize) -> Result<WorldBuilder<2>, String> {
             Err(e) => last = e,
         }
     }
-    Err(last)
+    Err(CertifyError::World(last))
 }
 
 /// Spatial world `i` of the suite; `mesh_dir` is the folder with `spiky_cube.obj` (without
 /// it the fourth kind is a random convex polyhedron).
-pub fn spatial(i: usize, mesh_dir: Option<&Path>) -> Result<WorldBuilder<3>, String> {
+pub fn spatial(i: usize, mesh_dir: Option<&Path>) -> Result<WorldBuilder<3>, CertifyError> {
     let p = Star3Params {
         obstacles: 4 + i % 7,
         size: (0.6, 1.3),
@@ -74,7 +74,7 @@ pub fn spatial(i: usize, mesh_dir: Option<&Path>) -> Result<WorldBuilder<3>, Str
             Err(e) => last = e,
         }
     }
-    Err(last)
+    Err(CertifyError::World(last))
 }
 
 /// One world's outcome.

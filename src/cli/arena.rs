@@ -628,7 +628,7 @@ fn write_ompl_logs(
 
 /// `success.png`, `time.png` and `map-<world>.png`; returns the report's section on them.
 fn write_plots(a: &ArenaArgs, rows: &[Trial], runs: &[WorldRun]) -> Result<String, CliError> {
-    let png = |r: Result<Vec<u8>, String>| r.map_err(CliError::usage);
+    let png = |r: Result<Vec<u8>, natmo::arena::ArenaError>| r.map_err(CliError::usage);
     write_file(&a.out.join("success.png"), &png(plot::success_png(rows))?)?;
     write_file(&a.out.join("time.png"), &png(plot::time_png(rows))?)?;
     let mut s = String::from(

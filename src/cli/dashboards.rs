@@ -22,7 +22,7 @@ pub fn run(a: DashboardsArgs) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::usage(format!("--out {}: {e}", a.out.display())))?;
     for kind in KINDS {
-        save(kind, &a.out).map_err(|e| CliError::usage(e.0))?;
+        save(kind, &a.out).map_err(|e| CliError::usage(e.to_string()))?;
         note!(
             "natmo: wrote {}/{kind}.rbl and {kind}.json",
             a.out.display()

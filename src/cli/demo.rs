@@ -108,7 +108,7 @@ fn point_robot<const D: usize>(
         kd: None,
     };
     let region = natmo::certify::region(w);
-    let mut free = |q: &[f64; D]| -> Result<bool, String> {
+    let mut free = |q: &[f64; D]| -> Result<bool, natmo::control::ControlError> {
         Ok(PointFeedback::<D>::feedback(&fb, q, &[0.0; D])?.is_some())
     };
     let pts = natmo::sim::random_starts_where(w, region.lo, region.hi, starts, 0, 1e-3, &mut free)

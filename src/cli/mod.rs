@@ -189,11 +189,11 @@ pub struct CliError {
 }
 
 impl CliError {
-    /// Bad input (exit 2).
-    pub fn usage(message: impl Into<String>) -> Self {
+    /// Bad input (exit 2): a message, or a library error's one-line `Display`.
+    pub fn usage(message: impl std::fmt::Display) -> Self {
         CliError {
             code: 2,
-            message: message.into(),
+            message: message.to_string(),
         }
     }
 }
@@ -598,7 +598,9 @@ fn parse_sink(s: &str) -> Result<SinkArg, String> {
     if s == "off" {
         return Ok(SinkArg(None));
     }
-    s.parse().map(|k| SinkArg(Some(k)))
+    s.parse()
+        .map(|k| SinkArg(Some(k)))
+        .map_err(|e: natmo::viz::rr::VizError| e.to_string())
 }
 
 impl RerunArgs {
@@ -620,7 +622,7 @@ impl RerunArgs {
         let bp = blueprint.or_else(|| natmo::viz::rr::dashboards::blueprint(kind));
         natmo::viz::rr::open(&format!("natmo-{kind}"), &sink, bp)
             .map(Some)
-            .map_err(|e| CliError::usage(e.0))
+            .map_err(|e| CliError::usage(e.to_string()))
     }
 
     /// [`RerunArgs::open_or`] with no default (off unless asked for).

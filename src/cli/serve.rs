@@ -392,7 +392,7 @@ pub fn run_query(a: QueryArgs) -> Result<ExitCode, CliError> {
     if a.all {
         let replies = c.request_all(&a.key, &payload);
         let _ = c.close();
-        let replies = replies.map_err(CliError::usage)?;
+        let replies = replies.map_err(|e| CliError::usage(e.to_string()))?;
         if replies.is_empty() {
             return Err(CliError::usage(format!("{}: no reply", a.key)));
         }

@@ -309,7 +309,7 @@ fn sim_world<const D: usize>(
             kp,
             kd,
         };
-        let mut free = |q: &[f64; D]| -> Result<bool, String> {
+        let mut free = |q: &[f64; D]| -> Result<bool, natmo::control::ControlError> {
             let c = natmo::sim::PointFeedback::<D>::feedback(&fb, q, &[0.0; D])?;
             Ok(c.is_some())
         };

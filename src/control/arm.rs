@@ -305,7 +305,7 @@ impl ArmGains {
 pub trait ArmController: Sync {
     /// The torques at `(q, q̇)`, N·m; `Err` when the controller cannot answer (the run stops
     /// with that error).
-    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, String>;
+    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, super::ControlError>;
 }
 
 /// The natural-motion law `τ = −K_p ∇φ̂ − K_d q̇ (+ g(q))` in process: the same expression
@@ -322,7 +322,7 @@ pub struct NaturalMotionArm<'a> {
 }
 
 impl ArmController for NaturalMotionArm<'_> {
-    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, String> {
+    fn torque(&self, q: &[f64], dq: &[f64]) -> Result<Vec<f64>, super::ControlError> {
         let (_, grad) = self.pot.potential(q);
         Ok(natural_motion_torque(
             self.arm,

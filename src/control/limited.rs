@@ -78,6 +78,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+use super::ControlError;
 use super::point::{PointControl, PointFeedback, natural_motion};
 use crate::nav::NavigationFunction;
 use crate::world::Actuation;
@@ -122,13 +123,11 @@ impl Law {
     }
 
     /// The law of a name.
-    pub fn parse(s: &str) -> Result<Law, String> {
-        Law::ALL.into_iter().find(|l| l.name() == s).ok_or_else(|| {
-            format!(
-                "unknown law \"{s}\" (laws: {})",
-                Law::ALL.map(Law::name).join(", ")
-            )
-        })
+    pub fn parse(s: &str) -> Result<Law, ControlError> {
+        Law::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| ControlError::UnknownLaw(s.to_string()))
     }
 
     /// Whether the law needs the start (fitted once per run).
@@ -511,16 +510,18 @@ impl<'a, N: ?Sized> Limited<'a, N> {
 }
 
 impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for Limited<'_, N> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         let (phi, g) = self.nav.gradient(q);
         if !phi.is_finite() || g.iter().any(|v| !v.is_finite()) {
             return Ok(None);
         }
         let u = match self.law {
             Law::Governor => {
-                return Err("the governor law carries a reference point: run it with \
-                     natmo::sim::governor::Governor::run"
-                    .into());
+                return Err(ControlError::Stateful);
             }
             Law::Speed => {
                 // v_ref = −c∇φ·σ, σ = min(1, V/(c|∇φ|)); its derivative along the motion
@@ -705,8 +706,13 @@ mod tests {
     #[test]
     fn laws_parse_by_name() {
         for l in Law::ALL {
-            assert_eq!(Law::parse(l.name()), Ok(l));
+            assert_eq!(Law::parse(l.name()).ok(), Some(l));
         }
-        assert!(Law::parse("bang").unwrap_err().contains("laws: natural"));
+        assert!(
+            Law::parse("bang")
+                .unwrap_err()
+                .to_string()
+                .contains("laws: natural")
+        );
     }
 }

@@ -23,3 +23,27 @@ pub use attitude::{Feedback, Reference, ReferenceSample, Sinusoid, TrackingLaw};
 pub use baselines::{Controller, ControllerName, Memory};
 pub use point::{NaturalMotion, PointControl, PointFeedback, natural_motion};
 pub use synergistic::SynergisticFamily;
+
+use limited::Law;
+
+/// Why a feedback law gives no control: a law asked the wrong way, an unknown law's name, or
+/// a controller of a higher layer that could not answer (a service over the bus).
+#[derive(Debug, thiserror::Error)]
+pub enum ControlError {
+    /// [`Law::parse`]: no law of that name.
+    #[error(
+        "unknown law \"{0}\" (laws: {laws})",
+        laws = Law::ALL.map(Law::name).join(", ")
+    )]
+    UnknownLaw(String),
+    /// The governor law asked as a [`PointFeedback`]: it carries state, so it runs on its own.
+    #[error(
+        "the governor law carries a reference point: run it with \
+         natmo::sim::governor::Governor::run"
+    )]
+    Stateful,
+    /// A controller of a higher layer failed (`natmo::bus::RemoteNav`, `RemoteArm`: the
+    /// service's error, or a reply that does not fit): its error, as it is.
+    #[error(transparent)]
+    Remote(Box<dyn std::error::Error + Send + Sync>),
+}

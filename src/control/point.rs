@@ -2,6 +2,7 @@
 //! navigation function (the one expression the simulator, the planners' executors and the
 //! `natmo/nav/{world}` service share) and the interface every point-mass law implements.
 
+use super::ControlError;
 use crate::nav::Potential;
 
 /// The control of a unit point mass at one state, and `φ` there.
@@ -19,7 +20,11 @@ pub trait PointFeedback<const D: usize>: Sync {
     /// The control at `(q, dq)`: `Ok(None)` when `q` is outside free space (the
     /// integrator rejects the stage and shortens the step), `Err` when the controller cannot
     /// answer (the run stops with that error).
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String>;
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, ControlError>;
 
     /// The control at time `t` (s since the start of the run): the same as
     /// [`PointFeedback::feedback`] for the time-invariant laws; a path tracker's reference
@@ -29,7 +34,7 @@ pub trait PointFeedback<const D: usize>: Sync {
         _t: f64,
         q: &[f64; D],
         dq: &[f64; D],
-    ) -> Result<Option<PointControl<D>>, String> {
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         self.feedback(q, dq)
     }
 }
@@ -48,7 +53,11 @@ pub struct NaturalMotion<'a, N: ?Sized> {
 /// On any [`Potential`] (a navigation function, or an artificial potential field): one
 /// evaluation per stage.
 impl<const D: usize, N: Potential<D> + ?Sized> PointFeedback<D> for NaturalMotion<'_, N> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         match self.nav.potential(q) {
             Ok((phi, g)) => Ok(Some(PointControl {
                 u: natural_motion(self.kp, self.kd, &g, dq),

@@ -136,7 +136,7 @@ impl std::fmt::Debug for Scene {
 impl Scene {
     /// Build the collision model (meshes as convex hulls).
     pub fn new(arm: Arm, obstacles: Vec<WorkspaceObstacle>) -> Result<Self, String> {
-        let collision = ArmCollision::new(&arm, MeshMode::ConvexHull)?;
+        let collision = ArmCollision::new(&arm, MeshMode::ConvexHull).map_err(|e| e.to_string())?;
         if collision.parts.is_empty() {
             return Err(format!("arm \"{}\" has no collision geometry", arm.name));
         }

@@ -29,6 +29,14 @@ use crate::scalar::{Scalar, vec};
 
 use super::purging::zeta;
 
+/// Why a leaf cannot be set up ([`Leaf::new`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TreeError {
+    /// The part, its parent and the centre make no junction ([`Junction::new`]'s reason).
+    #[error("{0}")]
+    Junction(String),
+}
+
 /// One leaf part of a compound obstacle and how it is purged into its parent: its
 /// [`Junction`] (read through it: `leaf.part`, `leaf.center`, `leaf.beta(q)`) and the
 /// collar width. See the module documentation.
@@ -63,12 +71,12 @@ impl<const D: usize> Leaf<D> {
         part: Implicit<D>,
         parent: Implicit<D>,
         center: [f64; D],
-    ) -> Result<Leaf<D>, String> {
+    ) -> Result<Leaf<D>, TreeError> {
         Ok(Leaf {
             id,
             root,
             depth,
-            junction: Junction::new(part, parent, center)?,
+            junction: Junction::new(part, parent, center).map_err(TreeError::Junction)?,
             eps: 0.0,
         })
     }

@@ -20,12 +20,13 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
+use crate::control::ControlError;
 use crate::sim::point_mass::{Kick, Leg, Motion};
 use crate::sim::{PointControl, PointFeedback, SimOptions};
 use crate::world::Actuation;
 
 use super::execute::{Execution, Tracker, Watch};
-use super::{Plan, Problem, dist};
+use super::{Plan, PlannerError, Problem, dist};
 
 /// The seeded disturbance model (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,7 +57,7 @@ impl Impulses {
 
     /// `N` or `N,MAG`: `N` kicks (1 to [`Impulses::MAX_COUNT`]) of `MAG` × `v_max` (a number in
     /// (0, [`Impulses::MAX_MAGNITUDE`]]; [`Impulses::DEFAULT_MAGNITUDE`] if omitted).
-    pub fn parse(s: &str) -> Result<Impulses, String> {
+    pub fn parse(s: &str) -> Result<Impulses, PlannerError> {
         let (n, m) = match s.split_once(',') {
             Some((n, m)) => (n.trim(), Some(m.trim())),
             None => (s.trim(), None),
@@ -65,24 +66,14 @@ impl Impulses {
             .parse::<usize>()
             .ok()
             .filter(|c| (1..=Self::MAX_COUNT).contains(c))
-            .ok_or_else(|| {
-                format!(
-                    "\"{s}\": N (kicks per run) must be a whole number from 1 to {}",
-                    Self::MAX_COUNT
-                )
-            })?;
+            .ok_or_else(|| PlannerError::Kicks(s.to_string()))?;
         let magnitude = match m {
             None => Self::DEFAULT_MAGNITUDE,
             Some(m) => m
                 .parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite() && *x > 0.0 && *x <= Self::MAX_MAGNITUDE)
-                .ok_or_else(|| {
-                    format!(
-                        "\"{s}\": MAG (kick size, a fraction of v_max) must be a number in (0, {}]",
-                        Self::MAX_MAGNITUDE
-                    )
-                })?,
+                .ok_or_else(|| PlannerError::KickSize(s.to_string()))?,
         };
         Ok(Impulses { count, magnitude })
     }
@@ -207,7 +198,11 @@ struct Shifted<const D: usize> {
 }
 
 impl<const D: usize> PointFeedback<D> for Shifted<D> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         self.tr.feedback_at(0.0, q, dq)
     }
 
@@ -216,7 +211,7 @@ impl<const D: usize> PointFeedback<D> for Shifted<D> {
         t: f64,
         q: &[f64; D],
         dq: &[f64; D],
-    ) -> Result<Option<PointControl<D>>, String> {
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         self.tr.feedback_at(t - self.t0, q, dq)
     }
 }
@@ -227,7 +222,11 @@ struct Brake {
 }
 
 impl<const D: usize> PointFeedback<D> for Brake {
-    fn feedback(&self, _q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        _q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         Ok(Some(PointControl {
             u: dq.map(|v| -self.omega * v),
             phi: 0.0,

@@ -12,6 +12,7 @@
 //! [`Planner::feedback_law`](super::Planner::feedback_law)). [`execute`],
 //! [`execute_disturbed`] and [`first_command_s`] choose between the two for any planner.
 
+use crate::control::ControlError;
 use crate::sim::{Observer, PointControl, PointFeedback, Run, Sample, SimOptions};
 use crate::world::Actuation;
 
@@ -357,7 +358,11 @@ impl<const D: usize> Tracker<D> {
 }
 
 impl<const D: usize> PointFeedback<D> for Tracker<D> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         self.feedback_at(0.0, q, dq)
     }
 
@@ -366,7 +371,7 @@ impl<const D: usize> PointFeedback<D> for Tracker<D> {
         t: f64,
         q: &[f64; D],
         dq: &[f64; D],
-    ) -> Result<Option<PointControl<D>>, String> {
+    ) -> Result<Option<PointControl<D>>, ControlError> {
         let (r, dr, ddr) = self.reference(t);
         Ok(Some(PointControl {
             u: std::array::from_fn(|k| {

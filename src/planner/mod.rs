@@ -505,3 +505,54 @@ pub fn shortcut<const D: usize>(
 }
 
 pub use registry::{Factory, all_names, by_name, names, register};
+
+/// Why a planner cannot be had or set up: a name the registry does not know or refuses, a
+/// variant it does not take, a `--disturb` that does not read.
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    /// No planner of that name for this dimension.
+    #[error("unknown planner \"{name}\" (planners: {})", planners.join(", "))]
+    Unknown {
+        /// The name asked for (with its variant, if any).
+        name: String,
+        /// The names there are.
+        planners: Vec<String>,
+    },
+    /// A variant (`name:variant`) of a planner that takes none.
+    #[error("planner \"{planner}\" has no variants (got \"{variant}\")")]
+    NoVariants {
+        /// The planner.
+        planner: String,
+        /// The variant given.
+        variant: String,
+    },
+    /// The variant of `navfn` is not a law.
+    #[error(transparent)]
+    Law(#[from] crate::control::ControlError),
+    /// A planner that needs the world's certified function, asked without one.
+    #[error("{planner} needs a certified navigation function")]
+    Uncertified {
+        /// The planner.
+        planner: String,
+    },
+    /// [`register`]: a name with other characters than letters, digits, `_` and `-`.
+    #[error("planner name \"{0}\": use letters, digits, '_' and '-'")]
+    BadName(String),
+    /// [`register`]: a name already taken.
+    #[error("planner name \"{0}\" is taken")]
+    Taken(String),
+    /// [`disturb::Impulses::parse`]: `N` is not a whole number from 1 to
+    /// [`disturb::Impulses::MAX_COUNT`] (the text given).
+    #[error(
+        "\"{0}\": N (kicks per run) must be a whole number from 1 to {max}",
+        max = disturb::Impulses::MAX_COUNT
+    )]
+    Kicks(String),
+    /// [`disturb::Impulses::parse`]: `MAG` is not a number in
+    /// (0, [`disturb::Impulses::MAX_MAGNITUDE`]] (the text given).
+    #[error(
+        "\"{0}\": MAG (kick size, a fraction of v_max) must be a number in (0, {max}]",
+        max = disturb::Impulses::MAX_MAGNITUDE
+    )]
+    KickSize(String),
+}

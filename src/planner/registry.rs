@@ -7,12 +7,13 @@
 //!
 //! ```
 //! use natmo::certify::Tuned;
-//! use natmo::planner::{Planner, by_name, names, register, rrt_connect::RrtConnect};
+//! use natmo::planner::rrt_connect::RrtConnect;
+//! use natmo::planner::{Planner, PlannerError, by_name, names, register};
 //!
 //! fn slow_rrt<'a>(
 //!     _variant: Option<&str>,
 //!     _tuned: Option<&'a Tuned<2>>,
-//! ) -> Result<Box<dyn Planner<2> + 'a>, String> {
+//! ) -> Result<Box<dyn Planner<2> + 'a>, PlannerError> {
 //!     Ok(Box::new(RrtConnect { range: 0.05, ..RrtConnect::default() }))
 //! }
 //! register::<2>("slow_rrt", slow_rrt).unwrap();
@@ -24,13 +25,15 @@
 use std::any::Any;
 use std::sync::RwLock;
 
-use super::{Planner, apf, astar, navfn, prm, rrt_connect};
+use super::{Planner, PlannerError, apf, astar, navfn, prm, rrt_connect};
 use crate::certify::Tuned;
 
 /// What a registry entry builds: from the name's variant (after `:`) and the world's
 /// certified function (when the caller has one), a planner.
-pub type Factory<const D: usize> =
-    for<'a> fn(Option<&str>, Option<&'a Tuned<D>>) -> Result<Box<dyn Planner<D> + 'a>, String>;
+pub type Factory<const D: usize> = for<'a> fn(
+    Option<&str>,
+    Option<&'a Tuned<D>>,
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError>;
 
 struct Entry<const D: usize> {
     name: String,
@@ -44,18 +47,23 @@ fn plain<'a, const D: usize>(
     name: &str,
     variant: Option<&str>,
     p: Box<dyn Planner<D> + 'a>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError> {
     match variant {
         None => Ok(p),
-        Some(v) => Err(format!("planner \"{name}\" has no variants (got \"{v}\")")),
+        Some(v) => Err(PlannerError::NoVariants {
+            planner: name.to_string(),
+            variant: v.to_string(),
+        }),
     }
 }
 
 fn navfn<'a, const D: usize>(
     variant: Option<&str>,
     tuned: Option<&'a Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
-    let t = tuned.ok_or("navfn needs a certified navigation function")?;
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError> {
+    let t = tuned.ok_or_else(|| PlannerError::Uncertified {
+        planner: "navfn".into(),
+    })?;
     Ok(match variant {
         None => Box::new(navfn::NavFn::new(t)),
         Some(v) => Box::new(navfn::NavFn::with_law(
@@ -68,14 +76,14 @@ fn navfn<'a, const D: usize>(
 fn apf<'a, const D: usize>(
     v: Option<&str>,
     _: Option<&'a Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError> {
     plain("apf", v, Box::new(apf::Apf::default()))
 }
 
 fn rrt_connect<'a, const D: usize>(
     v: Option<&str>,
     _: Option<&'a Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError> {
     plain(
         "rrt_connect",
         v,
@@ -86,14 +94,14 @@ fn rrt_connect<'a, const D: usize>(
 fn astar<'a, const D: usize>(
     v: Option<&str>,
     _: Option<&'a Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError> {
     plain("astar", v, Box::new(astar::AStar::default()))
 }
 
 fn prm<'a, const D: usize>(
     v: Option<&str>,
     _: Option<&'a Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError> {
     plain("prm", v, Box::new(prm::Prm::default()))
 }
 
@@ -120,18 +128,16 @@ fn with_added<const D: usize, R>(f: impl FnOnce(&[Entry<D>]) -> R) -> R {
 
 /// Add a planner for `D`-dimensional worlds under `name` (letters, digits, `_`, `-`; not a
 /// name already taken): from then on [`by_name`], the arena and the service find it.
-pub fn register<const D: usize>(name: &str, factory: Factory<D>) -> Result<(), String> {
+pub fn register<const D: usize>(name: &str, factory: Factory<D>) -> Result<(), PlannerError> {
     let ok = !name.is_empty()
         && name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
     if !ok {
-        return Err(format!(
-            "planner name \"{name}\": use letters, digits, '_' and '-'"
-        ));
+        return Err(PlannerError::BadName(name.to_string()));
     }
     if names::<D>().iter().any(|n| n == name) {
-        return Err(format!("planner name \"{name}\" is taken"));
+        return Err(PlannerError::Taken(name.to_string()));
     }
     let mut added = ADDED.write().unwrap_or_else(|e| e.into_inner());
     let entry = Entry {
@@ -173,7 +179,7 @@ pub fn all_names() -> Vec<String> {
 pub fn by_name<'a, const D: usize>(
     name: &str,
     tuned: Option<&'a Tuned<D>>,
-) -> Result<Box<dyn Planner<D> + 'a>, String> {
+) -> Result<Box<dyn Planner<D> + 'a>, PlannerError> {
     let (base, variant) = match name.split_once(':') {
         Some((b, v)) => (b, Some(v)),
         None => (name, None),
@@ -184,9 +190,9 @@ pub fn by_name<'a, const D: usize>(
     let added = with_added::<D, _>(|a| a.iter().find(|e| e.name == base).map(|e| e.factory));
     match added {
         Some(f) => f(variant, tuned),
-        None => Err(format!(
-            "unknown planner \"{name}\" (planners: {})",
-            names::<D>().join(", ")
-        )),
+        None => Err(PlannerError::Unknown {
+            name: name.to_string(),
+            planners: names::<D>(),
+        }),
     }
 }

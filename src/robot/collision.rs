@@ -6,7 +6,7 @@
 //! quarter turn about x is folded in). Meshes become their convex hull or a triangle mesh.
 //! Self-collision skips pairs of parts on the same link or on a parent and its child.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 use parry3d_f64::math::{Pose, Rotation, Vector};
@@ -22,6 +22,51 @@ pub enum MeshMode {
     ConvexHull,
     /// The triangle mesh itself.
     TriMesh,
+}
+
+/// Why a link's collision shape cannot be built; one line naming the mesh file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CollisionError {
+    /// The mesh file cannot be read.
+    #[error("cannot read mesh {}: {error}", path.display())]
+    Read {
+        /// The mesh file.
+        path: PathBuf,
+        /// The operating system's reason.
+        error: String,
+    },
+    /// The mesh file cannot be parsed (the world files' mesh reader's message, which names
+    /// the file).
+    #[error("{0}")]
+    Mesh(String),
+    /// The scaled vertices are not finite.
+    #[error("mesh {} has no usable triangles", path.display())]
+    NoTriangles {
+        /// The mesh file.
+        path: PathBuf,
+    },
+    /// The vertices span no volume.
+    #[error("mesh {}: degenerate convex hull", path.display())]
+    DegenerateHull {
+        /// The mesh file.
+        path: PathBuf,
+    },
+    /// parry refuses the triangles as a triangle mesh.
+    #[error("mesh {}: {reason}", path.display())]
+    TriMesh {
+        /// The mesh file.
+        path: PathBuf,
+        /// parry's reason.
+        reason: String,
+    },
+    /// One of the link's meshes failed ([`ArmCollision::new`]).
+    #[error("link \"{link}\": {error}")]
+    Link {
+        /// The link's name.
+        link: String,
+        /// Why its mesh failed.
+        error: Box<CollisionError>,
+    },
 }
 
 /// One collision part.
@@ -54,9 +99,11 @@ pub fn to_pose(iso: &Isometry3<f64>) -> Pose {
     )
 }
 
-fn load_mesh(path: &Path, scale: [f64; 3], mode: MeshMode) -> Result<SharedShape, String> {
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("cannot read mesh {}: {e}", path.display()))?;
+fn load_mesh(path: &Path, scale: [f64; 3], mode: MeshMode) -> Result<SharedShape, CollisionError> {
+    let bytes = std::fs::read(path).map_err(|e| CollisionError::Read {
+        path: path.to_path_buf(),
+        error: e.to_string(),
+    })?;
     mesh_shape(&bytes, path, scale, mode)
 }
 
@@ -67,28 +114,32 @@ pub fn mesh_shape(
     path: &Path,
     scale: [f64; 3],
     mode: MeshMode,
-) -> Result<SharedShape, String> {
+) -> Result<SharedShape, CollisionError> {
     let (vertices, tri) =
-        crate::world::build::mesh_triangles(bytes, path, &|p: &Path| std::fs::read(p))?;
+        crate::world::build::mesh_triangles(bytes, path, &|p: &Path| std::fs::read(p))
+            .map_err(CollisionError::Mesh)?;
     let v: Vec<Vector> = vertices
         .iter()
         .map(|p| Vector::new(p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]))
         .collect();
+    let path = path.to_path_buf();
     if v.iter().any(|p| !p.is_finite()) {
-        return Err(format!("mesh {} has no usable triangles", path.display()));
+        return Err(CollisionError::NoTriangles { path });
     }
     match mode {
-        MeshMode::ConvexHull => SharedShape::convex_hull(&v)
-            .ok_or_else(|| format!("mesh {}: degenerate convex hull", path.display())),
-        MeshMode::TriMesh => {
-            SharedShape::trimesh(v, tri).map_err(|e| format!("mesh {}: {e:?}", path.display()))
+        MeshMode::ConvexHull => {
+            SharedShape::convex_hull(&v).ok_or(CollisionError::DegenerateHull { path })
         }
+        MeshMode::TriMesh => SharedShape::trimesh(v, tri).map_err(|e| CollisionError::TriMesh {
+            path,
+            reason: format!("{e:?}"),
+        }),
     }
 }
 
 impl ArmCollision {
     /// Build the parts of every link (meshes loaded now).
-    pub fn new(arm: &Arm, mode: MeshMode) -> Result<Self, String> {
+    pub fn new(arm: &Arm, mode: MeshMode) -> Result<Self, CollisionError> {
         let quarter = Isometry3::rotation(nalgebra::Vector3::x() * std::f64::consts::FRAC_PI_2);
         let mut parts = Vec::new();
         for (li, l) in arm.links.iter().enumerate() {
@@ -105,8 +156,12 @@ impl ArmCollision {
                         (SharedShape::capsule_z(0.5 * length, *radius), false)
                     }
                     Geometry::Mesh { path, scale } => (
-                        load_mesh(path, [scale.x, scale.y, scale.z], mode)
-                            .map_err(|e| format!("link \"{}\": {e}", l.name))?,
+                        load_mesh(path, [scale.x, scale.y, scale.z], mode).map_err(|e| {
+                            CollisionError::Link {
+                                link: l.name.clone(),
+                                error: Box::new(e),
+                            }
+                        })?,
                         false,
                     ),
                 };

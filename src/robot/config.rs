@@ -14,7 +14,30 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::urdf::RobotError;
+use super::urdf::{Fault, RobotError};
+
+/// Why `.arm.toml` text cannot be used ([`parse_config`]); one line.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// Not TOML, or not the keys and types of an [`ArmConfig`] (the parser's message, on one
+    /// line).
+    #[error("{0}")]
+    Toml(String),
+    /// `kp` or `kd` is not a finite number > 0.
+    #[error("{key}: must be a finite number > 0, got {value}")]
+    Gain {
+        /// `kp` or `kd`.
+        key: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// `target` has a NaN or infinite value.
+    #[error("target: values must be finite, got {0:?}")]
+    Target([f64; 3]),
+    /// `home` has a NaN or infinite value.
+    #[error("home: values must be finite, got {0:?}")]
+    Home(Vec<f64>),
+}
 
 /// The contents of an `.arm.toml` file.
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -48,29 +71,31 @@ pub fn config_path(urdf: &Path) -> PathBuf {
 }
 
 /// Parse and check `.arm.toml` text (package paths unresolved); the error is one line.
-pub fn parse_config(text: &str) -> Result<ArmConfig, String> {
+pub fn parse_config(text: &str) -> Result<ArmConfig, ConfigError> {
     let cfg: ArmConfig = toml::from_str(text).map_err(|e| {
-        e.to_string()
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join(" ")
+        ConfigError::Toml(
+            e.to_string()
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect::<Vec<_>>()
+                .join(" "),
+        )
     })?;
-    for (k, v) in [("kp", cfg.kp), ("kd", cfg.kd)] {
-        if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(format!("{k}: must be a finite number > 0, got {v}"));
+    for (key, v) in [("kp", cfg.kp), ("kd", cfg.kd)] {
+        if let Some(value) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(ConfigError::Gain { key, value });
         }
     }
     if let Some(t) = cfg.target.filter(|t| t.iter().any(|v| !v.is_finite())) {
-        return Err(format!("target: values must be finite, got {t:?}"));
+        return Err(ConfigError::Target(t));
     }
     if let Some(h) = cfg
         .home
         .as_ref()
         .filter(|h| h.iter().any(|v| !v.is_finite()))
     {
-        return Err(format!("home: values must be finite, got {h:?}"));
+        return Err(ConfigError::Home(h.clone()));
     }
     Ok(cfg)
 }
@@ -81,17 +106,12 @@ pub fn read_config(urdf: &Path) -> Result<Option<(ArmConfig, PackagePaths)>, Rob
     if !p.is_file() {
         return Ok(None);
     }
-    let err = |r: String| RobotError {
+    let err = |reason: Fault| RobotError {
         path: p.clone(),
-        reason: r
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join(" "),
+        reason,
     };
-    let text = std::fs::read_to_string(&p).map_err(|e| err(format!("cannot read: {e}")))?;
-    let cfg = parse_config(&text).map_err(err)?;
+    let text = std::fs::read_to_string(&p).map_err(|e| err(Fault::Read(e.to_string())))?;
+    let cfg = parse_config(&text).map_err(|e| err(Fault::Config(e)))?;
     let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
     let pkgs = cfg
         .package_paths

@@ -19,7 +19,45 @@ use std::path::PathBuf;
 
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
-pub use urdf::{LoadOptions, RobotError, load, parse};
+pub use urdf::{Fault, LoadOptions, RobotError, load, parse};
+
+/// Why an arm refuses a request about its links or joints (an end-effector name, a
+/// configuration from outside).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ArmError {
+    /// [`Arm::set_ee`]: no link of that name.
+    #[error("--ee {name}: no such link (links: {})", links.join(", "))]
+    NoSuchLink {
+        /// The name asked for.
+        name: String,
+        /// The arm's links, in order.
+        links: Vec<String>,
+    },
+    /// [`Arm::check_q`]: not one value per joint.
+    #[error(
+        "{what}: {given} values given, the arm has {} joints ({})",
+        joints.len(),
+        joints.join(", ")
+    )]
+    Length {
+        /// What the values are (`--q`, a request field).
+        what: String,
+        /// How many were given.
+        given: usize,
+        /// The joints (degrees of freedom), in order.
+        joints: Vec<String>,
+    },
+    /// [`Arm::check_q`]: a value is NaN or infinite.
+    #[error("{what}: value {} ({joint}) is not finite", index + 1)]
+    NotFinite {
+        /// What the values are.
+        what: String,
+        /// The value's index (0-based; the message counts from 1).
+        index: usize,
+        /// Its joint.
+        joint: String,
+    },
+}
 
 /// Standard gravity in the base frame, m/s².
 pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
@@ -276,12 +314,10 @@ impl Arm {
     }
 
     /// Select the end-effector link by name.
-    pub fn set_ee(&mut self, name: &str) -> Result<(), String> {
-        self.ee = self.link_index(name).ok_or_else(|| {
-            format!(
-                "--ee {name}: no such link (links: {})",
-                self.link_names().join(", ")
-            )
+    pub fn set_ee(&mut self, name: &str) -> Result<(), ArmError> {
+        self.ee = self.link_index(name).ok_or_else(|| ArmError::NoSuchLink {
+            name: name.to_string(),
+            links: self.link_names().into_iter().map(str::to_string).collect(),
         })?;
         Ok(())
     }
@@ -315,25 +351,20 @@ impl Arm {
     }
 
     /// Check a configuration's length and values (for input from outside).
-    pub fn check_q(&self, q: &[f64], what: &str) -> Result<(), String> {
+    pub fn check_q(&self, q: &[f64], what: &str) -> Result<(), ArmError> {
         if q.len() != self.n() {
-            return Err(format!(
-                "{what}: {} values given, the arm has {} joints ({})",
-                q.len(),
-                self.n(),
-                self.dofs
-                    .iter()
-                    .map(|d| d.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ));
+            return Err(ArmError::Length {
+                what: what.to_string(),
+                given: q.len(),
+                joints: self.dofs.iter().map(|d| d.name.clone()).collect(),
+            });
         }
         if let Some(i) = q.iter().position(|v| !v.is_finite()) {
-            return Err(format!(
-                "{what}: value {} ({}) is not finite",
-                i + 1,
-                self.dofs[i].name
-            ));
+            return Err(ArmError::NotFinite {
+                what: what.to_string(),
+                index: i,
+                joint: self.dofs[i].name.clone(),
+            });
         }
         Ok(())
     }

@@ -31,29 +31,268 @@ use super::{Arm, CollisionGeom, Dof, Drive, Geometry, Inertial, JointKind, Link}
 use crate::text::escape_controls;
 use crate::world::build::{num, vecn};
 
-/// A URDF that cannot be used as an arm. `Display` is one line: `<file>: <reason>`.
+/// A URDF (or its `.arm.toml`) that cannot be used as an arm. `Display` is one line:
+/// `<file>: <reason>`.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{}: {}", escape_controls(&path.display().to_string()), escape_controls(reason))]
+#[error(
+    "{}: {}",
+    escape_controls(&path.display().to_string()),
+    escape_controls(&one_line(&reason.to_string()))
+)]
 pub struct RobotError {
-    /// The URDF file (or `<string>`).
+    /// The URDF file (or `<string>`), or its `.arm.toml`.
     pub path: PathBuf,
-    /// What is wrong, on one line, naming the element.
-    pub reason: String,
+    /// What is wrong, naming the element.
+    pub reason: Fault,
 }
 
 impl RobotError {
-    fn new(path: &Path, reason: impl Into<String>) -> Self {
-        let reason: String = reason.into();
-        let reason = reason
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join(" ");
+    fn new(path: &Path, reason: Fault) -> Self {
         RobotError {
             path: path.to_path_buf(),
             reason,
         }
+    }
+}
+
+/// `collision "name"`, or `collision 2` for the second unnamed one.
+fn element_label(element: &str, name: Option<&str>, index: usize) -> String {
+    match name {
+        Some(n) => format!("{element} \"{n}\""),
+        None => format!("{element} {}", index + 1),
+    }
+}
+
+/// Folds a message onto one line.
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// What is wrong with a URDF, the reason of a [`RobotError`]: a fault, possibly inside the
+/// element it is about ([`Fault::Link`], [`Fault::Joint`], [`Fault::Element`],
+/// [`Fault::Inertial`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Fault {
+    /// The file cannot be read.
+    #[error("cannot read: {0}")]
+    Read(String),
+    /// urdf-rs cannot read the XML.
+    #[error("malformed URDF: {0}")]
+    Malformed(String),
+    /// The `.arm.toml` beside the URDF is wrong.
+    #[error(transparent)]
+    Config(#[from] super::config::ConfigError),
+    /// The end-effector link asked for does not exist.
+    #[error(transparent)]
+    Arm(#[from] super::ArmError),
+    /// A fault of one link.
+    #[error("link \"{link}\": {fault}")]
+    Link {
+        /// The link's name.
+        link: String,
+        /// What is wrong with it.
+        fault: Box<Fault>,
+    },
+    /// A fault of one joint.
+    #[error("joint \"{joint}\": {fault}")]
+    Joint {
+        /// The joint's name.
+        joint: String,
+        /// What is wrong with it.
+        fault: Box<Fault>,
+    },
+    /// A fault of one collision or visual element of a link.
+    #[error("{}: {fault}", element_label(element, name.as_deref(), *index))]
+    Element {
+        /// `collision` or `visual`.
+        element: &'static str,
+        /// Its name (quoted in the message), when the file gives one.
+        name: Option<String>,
+        /// Its index among the link's elements of that kind (0-based; the message counts
+        /// from 1 when there is no name).
+        index: usize,
+        /// What is wrong with it.
+        fault: Box<Fault>,
+    },
+    /// A fault of a link's `<inertial>`.
+    #[error("inertial: {0}")]
+    Inertial(Box<Fault>),
+    /// A number the world files' bounds refuse (not finite, or beyond 1e9), or a vector of
+    /// the wrong length: the message of `crate::world::build::num` and `vecn`.
+    #[error("{0}")]
+    Number(String),
+    /// A link without a name (numbered from 1).
+    #[error("link {number}: empty name")]
+    EmptyLinkName {
+        /// The link's position in the file, from 1.
+        number: usize,
+    },
+    /// A second link or joint of the same name.
+    #[error("defined twice")]
+    DefinedTwice,
+    /// A floating, planar or spherical joint.
+    #[error(
+        "type {kind} is not supported for arms (only revolute, continuous, prismatic and fixed \
+         joints on a fixed base)"
+    )]
+    UnsupportedJoint {
+        /// `floating`, `planar` or `spherical`.
+        kind: &'static str,
+    },
+    /// A joint's parent link is not defined.
+    #[error("parent link \"{link}\" is not defined")]
+    UndefinedParent {
+        /// The parent's name.
+        link: String,
+    },
+    /// A joint's child link is not defined.
+    #[error("child link \"{link}\" is not defined")]
+    UndefinedChild {
+        /// The child's name.
+        link: String,
+    },
+    /// A joint whose parent and child are the same link.
+    #[error("link \"{link}\" is its own parent")]
+    OwnParent {
+        /// The link.
+        link: String,
+    },
+    /// A link that is the child of two joints.
+    #[error("child of two joints, \"{first}\" and \"{second}\" (a cycle or a closed chain)")]
+    TwoParents {
+        /// The first joint.
+        first: String,
+        /// The second joint.
+        second: String,
+    },
+    /// Every link has a parent.
+    #[error("the joints form a cycle: every link has a parent")]
+    NoRoot,
+    /// More than one link is no joint's child.
+    #[error(
+        "{count} roots (links that are no joint's child): {}{}; an arm is one tree",
+        first.join(", "),
+        if *count > first.len() { ", ..." } else { "" }
+    )]
+    Roots {
+        /// How many roots.
+        count: usize,
+        /// The first few of them.
+        first: Vec<String>,
+    },
+    /// A link the root does not reach: the joints form a cycle through it.
+    #[error("the joints form a cycle through it")]
+    Cycle,
+    /// No joint moves.
+    #[error(
+        "no movable joint (revolute, continuous or prismatic, not a mimic): an arm needs at \
+         least one to control"
+    )]
+    NoMovableJoint,
+    /// A joint axis that is zero or not finite.
+    #[error("axis {0:?} must be finite and non-zero")]
+    Axis([f64; 3]),
+    /// A mimic's multiplier or offset is not finite.
+    #[error("mimic multiplier and offset must be finite")]
+    MimicNotFinite,
+    /// A mimic of a joint the file does not define.
+    #[error("mimics joint \"{joint}\", which is not defined")]
+    MimicUndefined {
+        /// The joint mimicked.
+        joint: String,
+    },
+    /// A mimic of a fixed joint.
+    #[error("mimics joint \"{joint}\", which does not move")]
+    MimicFixed {
+        /// The joint mimicked.
+        joint: String,
+    },
+    /// Mimics that mimic each other in a circle.
+    #[error("mimic chain through \"{leader}\" is a cycle")]
+    MimicCycle {
+        /// The first joint mimicked.
+        leader: String,
+    },
+    /// A limit bound is NaN.
+    #[error("limit is NaN")]
+    LimitNan,
+    /// `lower > upper`.
+    #[error("limit lower {lower} > upper {upper}")]
+    LimitOrder {
+        /// The lower bound.
+        lower: f64,
+        /// The upper bound.
+        upper: f64,
+    },
+    /// A finite limit bound beyond the world files' bound (`crate::world::build::num`'s
+    /// message).
+    #[error("{0}; omit the bound for an unbounded joint")]
+    LimitBound(String),
+    /// A mass or inertia entry that is not finite.
+    #[error("mass and inertia must be finite")]
+    InertialNotFinite,
+    /// An inertia entry beyond the world files' bound (`crate::world::build::num`'s message).
+    #[error("inertia {0}")]
+    InertiaEntry(String),
+    /// A mass that is not positive (with a nonzero inertia).
+    #[error("mass {0} must be > 0")]
+    Mass(f64),
+    /// An inertia with a negative principal moment.
+    #[error("inertia has a negative principal moment ({0:.3e})")]
+    NegativeMoment(f64),
+    /// Principal moments that no rigid body has.
+    #[error("principal moments violate the triangle inequality")]
+    Triangle,
+    /// A size that is negative or not finite.
+    #[error("{what} {value} must be finite and >= 0")]
+    Size {
+        /// `box size`, `radius` or `length`.
+        what: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A mesh in a URDF received over the bus (no file is read for it).
+    #[error(
+        "mesh \"{filename}\": no file is read for a URDF loaded over the bus (primitives only: \
+         box, cylinder, capsule, sphere)"
+    )]
+    MeshOverBus {
+        /// The mesh reference.
+        filename: String,
+    },
+    /// A mesh reference that resolves to no file ([`resolve`]).
+    #[error(
+        "mesh \"{filename}\" not found (use --package-path NAME=DIR or ROS_PACKAGE_PATH; first \
+         place tried: {})",
+        tried.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
+    )]
+    MeshNotFound {
+        /// The mesh reference.
+        filename: String,
+        /// The first place looked in.
+        tried: Option<PathBuf>,
+    },
+}
+
+impl Fault {
+    fn link(link: &str, fault: Fault) -> Fault {
+        Fault::Link {
+            link: link.to_string(),
+            fault: Box::new(fault),
+        }
+    }
+    fn joint(joint: &str, fault: Fault) -> Fault {
+        Fault::Joint {
+            joint: joint.to_string(),
+            fault: Box::new(fault),
+        }
+    }
+    fn inertial(fault: Fault) -> Fault {
+        Fault::Inertial(Box::new(fault))
     }
 }
 
@@ -74,25 +313,26 @@ pub struct LoadOptions {
 /// Load a URDF file.
 pub fn load(path: &Path, opts: &LoadOptions) -> Result<Arm, RobotError> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| RobotError::new(path, format!("cannot read: {e}")))?;
+        .map_err(|e| RobotError::new(path, Fault::Read(e.to_string())))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse(&text, path, &dir, opts)
 }
 
 /// Parse URDF text. `path` names it in errors; `dir` is where relative mesh paths start.
 pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<Arm, RobotError> {
-    let err = |r: String| RobotError::new(path, r);
-    let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("malformed URDF: {e}")))?;
+    let err = |r: Fault| RobotError::new(path, r);
+    let robot =
+        urdf_rs::read_from_string(text).map_err(|e| err(Fault::Malformed(e.to_string())))?;
     let mut notes = Vec::new();
 
     // Links by name.
     let mut by_name: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
         if l.name.is_empty() {
-            return Err(err(format!("link {}: empty name", i + 1)));
+            return Err(err(Fault::EmptyLinkName { number: i + 1 }));
         }
         if by_name.insert(&l.name, i).is_some() {
-            return Err(err(format!("link \"{}\": defined twice", l.name)));
+            return Err(err(Fault::link(&l.name, Fault::DefinedTwice)));
         }
     }
     let mut names: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
@@ -118,43 +358,41 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
     let mut parent_joint: Vec<Option<usize>> = vec![None; names.len()];
     for (ji, j) in robot.joints.iter().enumerate() {
         let jn = &j.name;
+        let jerr = |f: Fault| err(Fault::joint(jn, f));
         if joint_names.insert(jn, ji).is_some() {
-            return Err(err(format!("joint \"{jn}\": defined twice")));
+            return Err(jerr(Fault::DefinedTwice));
         }
         use urdf_rs::JointType as T;
         if matches!(j.joint_type, T::Floating | T::Planar | T::Spherical) {
-            let t = match j.joint_type {
+            let kind = match j.joint_type {
                 T::Floating => "floating",
                 T::Planar => "planar",
                 _ => "spherical",
             };
-            return Err(err(format!(
-                "joint \"{jn}\": type {t} is not supported for arms (only revolute, continuous, \
-                 prismatic and fixed joints on a fixed base)"
-            )));
+            return Err(jerr(Fault::UnsupportedJoint { kind }));
         }
         let p = link_of(&j.parent.link).ok_or_else(|| {
-            err(format!(
-                "joint \"{jn}\": parent link \"{}\" is not defined",
-                j.parent.link
-            ))
+            jerr(Fault::UndefinedParent {
+                link: j.parent.link.clone(),
+            })
         })?;
         let c = link_of(&j.child.link).ok_or_else(|| {
-            err(format!(
-                "joint \"{jn}\": child link \"{}\" is not defined",
-                j.child.link
-            ))
+            jerr(Fault::UndefinedChild {
+                link: j.child.link.clone(),
+            })
         })?;
         if p == c {
-            return Err(err(format!(
-                "joint \"{jn}\": link \"{}\" is its own parent",
-                j.child.link
-            )));
+            return Err(jerr(Fault::OwnParent {
+                link: j.child.link.clone(),
+            }));
         }
         if let Some(other) = parent_joint[c] {
-            return Err(err(format!(
-                "link \"{}\": child of two joints, \"{}\" and \"{jn}\" (a cycle or a closed chain)",
-                names[c], robot.joints[other].name
+            return Err(err(Fault::link(
+                &names[c],
+                Fault::TwoParents {
+                    first: robot.joints[other].name.clone(),
+                    second: jn.clone(),
+                },
             )));
         }
         parent_joint[c] = Some(ji);
@@ -165,20 +403,13 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
         .filter(|&i| parent_joint[i].is_none())
         .collect();
     match roots.len() {
-        0 => {
-            return Err(err(
-                "the joints form a cycle: every link has a parent".to_string()
-            ));
-        }
+        0 => return Err(err(Fault::NoRoot)),
         1 => {}
         _ => {
-            let list: Vec<&str> = roots.iter().take(4).map(|&i| names[i].as_str()).collect();
-            return Err(err(format!(
-                "{} roots (links that are no joint's child): {}{}; an arm is one tree",
-                roots.len(),
-                list.join(", "),
-                if roots.len() > 4 { ", ..." } else { "" }
-            )));
+            return Err(err(Fault::Roots {
+                count: roots.len(),
+                first: roots.iter().take(4).map(|&i| names[i].clone()).collect(),
+            }));
         }
     }
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); names.len()];
@@ -196,10 +427,7 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
     }
     if order.len() != names.len() {
         let lost = (0..names.len()).find(|i| !order.contains(i)).unwrap_or(0);
-        return Err(err(format!(
-            "link \"{}\": the joints form a cycle through it",
-            names[lost]
-        )));
+        return Err(err(Fault::link(&names[lost], Fault::Cycle)));
     }
     let mut new_index = vec![0; names.len()];
     for (k, &i) in order.iter().enumerate() {
@@ -220,8 +448,8 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
     for j in &robot.joints {
         if movable(&j.joint_type) && j.mimic.is_none() {
             let kind = kind_of(&j.joint_type);
-            let (lower, upper) = limits(j, kind, &mut notes)
-                .map_err(|r| err(format!("joint \"{}\": {r}", j.name)))?;
+            let (lower, upper) =
+                limits(j, kind, &mut notes).map_err(|r| err(Fault::joint(&j.name, r)))?;
             dof_of_joint.insert(&j.name, dofs.len());
             dofs.push(Dof {
                 name: j.name.clone(),
@@ -234,10 +462,7 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
     }
 
     if dofs.is_empty() {
-        return Err(err(
-            "no movable joint (revolute, continuous or prismatic, not a mimic): an arm needs at least one to control"
-                .into(),
-        ));
+        return Err(err(Fault::NoMovableJoint));
     }
 
     // Links in the new order.
@@ -246,7 +471,7 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
     for &i in &order {
         let name = names[i].clone();
         let urdf_link = robot.links.get(i);
-        let ctx = |r: String| err(format!("link \"{name}\": {r}"));
+        let ctx = |r: Fault| err(Fault::link(&name, r));
         let inertial = match urdf_link {
             Some(l) => inertial(&l.inertial).map_err(ctx)?,
             None => None,
@@ -270,7 +495,7 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
             ),
             Some(ji) => {
                 let j = &robot.joints[ji];
-                let jctx = |r: String| err(format!("joint \"{}\": {r}", j.name));
+                let jctx = |r: Fault| err(Fault::joint(&j.name, r));
                 let origin = pose(&j.origin).map_err(jctx)?;
                 let kind = kind_of(&j.joint_type);
                 let a = Vector3::from(j.axis.xyz.0);
@@ -278,10 +503,7 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
                     Vector3::z_axis()
                 } else {
                     if !a.iter().all(|v| v.is_finite()) || a.norm() < 1e-12 {
-                        return Err(jctx(format!(
-                            "axis {:?} must be finite and non-zero",
-                            j.axis.xyz.0
-                        )));
+                        return Err(jctx(Fault::Axis(j.axis.xyz.0)));
                     }
                     Unit::new_normalize(a)
                 };
@@ -292,15 +514,16 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
                     let (multiplier, offset) =
                         (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
                     if !(multiplier.is_finite() && offset.is_finite()) {
-                        return Err(jctx("mimic multiplier and offset must be finite".into()));
+                        return Err(jctx(Fault::MimicNotFinite));
                     }
-                    num("mimic multiplier", multiplier).map_err(jctx)?;
-                    num("mimic offset", offset).map_err(jctx)?;
+                    let number = |what: &str, v: f64| num(what, v).map_err(Fault::Number);
+                    number("mimic multiplier", multiplier).map_err(jctx)?;
+                    number("mimic offset", offset).map_err(jctx)?;
                     // A mimic of a mimic composes; so does the bound.
                     let (dof, m0, o0) = lead;
                     let (multiplier, offset) = (multiplier * m0, multiplier * o0 + offset);
-                    num("composed mimic multiplier", multiplier).map_err(jctx)?;
-                    num("composed mimic offset", offset).map_err(jctx)?;
+                    number("composed mimic multiplier", multiplier).map_err(jctx)?;
+                    number("composed mimic offset", offset).map_err(jctx)?;
                     Drive::Mimic {
                         dof,
                         multiplier,
@@ -346,7 +569,7 @@ pub fn parse(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<
         notes,
     };
     match &opts.ee {
-        Some(e) => arm.set_ee(e).map_err(err)?,
+        Some(e) => arm.set_ee(e).map_err(|e| err(e.into()))?,
         None => {
             arm.ee = arm.default_ee();
             let leaves = arm.leaves();
@@ -388,7 +611,7 @@ fn resolve_mimic(
     robot: &urdf_rs::Robot,
     leader: &str,
     dofs: &HashMap<&str, usize>,
-) -> Result<(usize, f64, f64), String> {
+) -> Result<(usize, f64, f64), Fault> {
     let (mut name, mut mult, mut off) = (leader.to_string(), 1.0, 0.0);
     for _ in 0..=robot.joints.len() {
         if let Some(&d) = dofs.get(name.as_str()) {
@@ -398,7 +621,9 @@ fn resolve_mimic(
             .joints
             .iter()
             .find(|j| j.name == name)
-            .ok_or_else(|| format!("mimics joint \"{name}\", which is not defined"))?;
+            .ok_or_else(|| Fault::MimicUndefined {
+                joint: name.clone(),
+            })?;
         match &j.mimic {
             Some(m) => {
                 let (a, b) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
@@ -407,31 +632,36 @@ fn resolve_mimic(
                 mult *= a;
                 name = m.joint.clone();
             }
-            None => return Err(format!("mimics joint \"{name}\", which does not move")),
+            None => return Err(Fault::MimicFixed { joint: name }),
         }
     }
-    Err(format!("mimic chain through \"{leader}\" is a cycle"))
+    Err(Fault::MimicCycle {
+        leader: leader.to_string(),
+    })
 }
 
 fn limits(
     j: &urdf_rs::Joint,
     kind: JointKind,
     notes: &mut Vec<String>,
-) -> Result<(f64, f64), String> {
+) -> Result<(f64, f64), Fault> {
     if kind == JointKind::Continuous {
         return Ok((f64::NEG_INFINITY, f64::INFINITY));
     }
     let (lo, hi) = (j.limit.lower, j.limit.upper);
     if lo.is_nan() || hi.is_nan() {
-        return Err("limit is NaN".into());
+        return Err(Fault::LimitNan);
     }
     if lo > hi {
-        return Err(format!("limit lower {lo} > upper {hi}"));
+        return Err(Fault::LimitOrder {
+            lower: lo,
+            upper: hi,
+        });
     }
     // An omitted bound is infinite (unbounded); a finite one must be of a usable size.
     for (v, what) in [(lo, "limit lower"), (hi, "limit upper")] {
         if v.is_finite() {
-            num(what, v).map_err(|e| format!("{e}; omit the bound for an unbounded joint"))?;
+            num(what, v).map_err(Fault::LimitBound)?;
         }
     }
     if lo == hi {
@@ -446,9 +676,9 @@ fn limits(
 
 /// A pose whose numbers are finite and of magnitude at most the world files' bound
 /// ([`crate::world::build::MAX_MAGNITUDE`], through [`vecn`]).
-fn pose(p: &urdf_rs::Pose) -> Result<Isometry3<f64>, String> {
-    vecn::<3>("origin xyz", &p.xyz.0)?;
-    vecn::<3>("origin rpy", &p.rpy.0)?;
+fn pose(p: &urdf_rs::Pose) -> Result<Isometry3<f64>, Fault> {
+    vecn::<3>("origin xyz", &p.xyz.0).map_err(Fault::Number)?;
+    vecn::<3>("origin rpy", &p.rpy.0).map_err(Fault::Number)?;
     let [r, pi, y] = p.rpy.0;
     Ok(Isometry3::from_parts(
         Translation3::from(Vector3::from(p.xyz.0)),
@@ -456,27 +686,27 @@ fn pose(p: &urdf_rs::Pose) -> Result<Isometry3<f64>, String> {
     ))
 }
 
-fn inertial(i: &urdf_rs::Inertial) -> Result<Option<Inertial>, String> {
+fn inertial(i: &urdf_rs::Inertial) -> Result<Option<Inertial>, Fault> {
     let m = i.mass.value;
     let t = &i.inertia;
     let vals = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
     if !m.is_finite() || vals.iter().any(|v| !v.is_finite()) {
-        return Err("inertial: mass and inertia must be finite".into());
+        return Err(Fault::inertial(Fault::InertialNotFinite));
     }
-    num("mass", m).map_err(|e| format!("inertial: {e}"))?;
+    num("mass", m).map_err(|e| Fault::inertial(Fault::Number(e)))?;
     for (v, name) in vals.iter().zip(["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]) {
-        num(name, *v).map_err(|e| format!("inertial: inertia {e}"))?;
+        num(name, *v).map_err(|e| Fault::inertial(Fault::InertiaEntry(e)))?;
     }
     if m == 0.0 && vals.iter().all(|&v| v == 0.0) {
         return Ok(None);
     }
     if m <= 0.0 {
-        return Err(format!("inertial: mass {m} must be > 0"));
+        return Err(Fault::inertial(Fault::Mass(m)));
     }
     let inertia = Matrix3::new(
         t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
     );
-    let origin = pose(&i.origin).map_err(|e| format!("inertial: {e}"))?;
+    let origin = pose(&i.origin).map_err(Fault::inertial)?;
     // Rotate the inertia from the inertial frame into link axes.
     let r = origin.rotation.to_rotation_matrix();
     let inertia = r.matrix() * inertia * r.matrix().transpose();
@@ -484,14 +714,11 @@ fn inertial(i: &urdf_rs::Inertial) -> Result<Option<Inertial>, String> {
     let scale = eig.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     let tol = 1e-9 * scale.max(1e-300);
     if eig.iter().any(|&e| e < -tol) {
-        return Err(format!(
-            "inertial: inertia has a negative principal moment ({:.3e})",
-            eig.min()
-        ));
+        return Err(Fault::inertial(Fault::NegativeMoment(eig.min())));
     }
     let (a, b, c) = (eig[0], eig[1], eig[2]);
     if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-        return Err("inertial: principal moments violate the triangle inequality".into());
+        return Err(Fault::inertial(Fault::Triangle));
     }
     Ok(Some(Inertial {
         mass: m,
@@ -506,7 +733,7 @@ fn collision(
     dir: &Path,
     opts: &LoadOptions,
     notes: &mut Vec<String>,
-) -> Result<Vec<CollisionGeom>, String> {
+) -> Result<Vec<CollisionGeom>, Fault> {
     let items = l
         .collision
         .iter()
@@ -548,26 +775,31 @@ fn visuals(
 
 fn geometries<'g>(
     link: &str,
-    what: &str,
+    what: &'static str,
     items: impl Iterator<Item = (Option<&'g String>, &'g urdf_rs::Pose, &'g urdf_rs::Geometry)>,
     path: &Path,
     dir: &Path,
     opts: &LoadOptions,
     notes: &mut Vec<String>,
-) -> Result<Vec<CollisionGeom>, String> {
+) -> Result<Vec<CollisionGeom>, Fault> {
     let mut out = Vec::new();
     for (k, (name, origin, geometry)) in items.enumerate() {
         let label = match name {
             Some(n) => format!("{what} \"{n}\""),
             None => format!("{what} {}", k + 1),
         };
-        let ctx = |r: String| format!("{label}: {r}");
+        let ctx = |r: Fault| Fault::Element {
+            element: what,
+            name: name.cloned(),
+            index: k,
+            fault: Box::new(r),
+        };
         let link_from_geom = pose(origin).map_err(ctx)?;
-        let pos = |v: f64, what: &str| -> Result<f64, String> {
+        let pos = |v: f64, what: &'static str| -> Result<f64, Fault> {
             if !v.is_finite() || v < 0.0 {
-                Err(ctx(format!("{what} {v} must be finite and >= 0")))
+                Err(ctx(Fault::Size { what, value: v }))
             } else {
-                num(what, v).map_err(ctx)
+                num(what, v).map_err(|e| ctx(Fault::Number(e)))
             }
         };
         let geometry = match geometry {
@@ -622,12 +854,12 @@ fn geometries<'g>(
             }
             urdf_rs::Geometry::Mesh { filename, scale } => {
                 if opts.no_files {
-                    return Err(ctx(format!(
-                        "mesh \"{filename}\": no file is read for a URDF loaded over the bus (primitives only: box, cylinder, capsule, sphere)"
-                    )));
+                    return Err(ctx(Fault::MeshOverBus {
+                        filename: filename.clone(),
+                    }));
                 }
                 let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-                vecn::<3>("mesh scale", &scale).map_err(ctx)?;
+                vecn::<3>("mesh scale", &scale).map_err(|e| ctx(Fault::Number(e)))?;
                 let p = resolve(filename, path, dir, opts).map_err(ctx)?;
                 Geometry::Mesh {
                     path: p,
@@ -649,7 +881,7 @@ pub fn resolve(
     urdf: &Path,
     dir: &Path,
     opts: &LoadOptions,
-) -> Result<PathBuf, String> {
+) -> Result<PathBuf, Fault> {
     let mut tried: Vec<PathBuf> = Vec::new();
     if let Some(rest) = filename.strip_prefix("package://") {
         let (pkg, rel) = rest.split_once('/').unwrap_or((rest, ""));
@@ -696,11 +928,8 @@ pub fn resolve(
         return Ok(found.clone());
     }
     let _ = urdf;
-    Err(format!(
-        "mesh \"{filename}\" not found (use --package-path NAME=DIR or ROS_PACKAGE_PATH; first place tried: {})",
-        tried
-            .first()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default()
-    ))
+    Err(Fault::MeshNotFound {
+        filename: filename.to_string(),
+        tried: tried.into_iter().next(),
+    })
 }

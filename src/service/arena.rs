@@ -176,13 +176,17 @@ impl<const D: usize> WorldService<D> {
             Some(i) => vec![i],
             None => (0..starts.len()).collect(),
         };
-        let planners = arena::planners(tuned, &o).map_err(ServiceError::bad)?;
+        let planners = arena::planners(tuned, &o)?;
         let mut rows = Vec::new();
         for &i in &which {
-            rows.extend(
-                arena::run_trial(&self.world, &planners, &o, &starts, i, &mut || {})
-                    .map_err(ServiceError::infeasible)?,
-            );
+            rows.extend(arena::run_trial(
+                &self.world,
+                &planners,
+                &o,
+                &starts,
+                i,
+                &mut || {},
+            )?);
         }
         let paths = r
             .paths

@@ -17,11 +17,71 @@ use serde_json::Value;
 use super::arm::{self, ArmEntry, ArmRequest, RobotRequest};
 use super::nav::{AnyService, NavRequest, WorldService};
 use super::{Limits, ServiceError, from_value, json_payload, one_or_batch};
+use crate::attitude::SatelliteError;
 use crate::certify::TuningOptions;
 use crate::certify::cache::{CertCache, Source};
 use crate::nav::kinematic::Task;
-use crate::robot::{self, LoadOptions};
-use crate::world::AnyWorld;
+use crate::robot::{self, LoadOptions, RobotError};
+use crate::world::{AnyWorld, WorldError};
+
+/// Why a file of the served folders is not served ([`LoadReport::skipped`],
+/// [`super::watch::Reload::Rejected`]); one line naming the file.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file cannot be read.
+    #[error("{}: cannot read: {error}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        error: String,
+    },
+    /// A world file that does not load.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// A world whose navigation function is not certified.
+    #[error("{}: world \"{world}\" is not certified, not served: {violation}", path.display())]
+    NotCertified {
+        /// The file.
+        path: PathBuf,
+        /// The world.
+        world: String,
+        /// The first violation of its check.
+        violation: String,
+    },
+    /// A certified world the proof policy refuses.
+    #[error("{}: world \"{world}\" is not served: {why}", path.display())]
+    NotServed {
+        /// The file.
+        path: PathBuf,
+        /// The world.
+        world: String,
+        /// Why (the policy's reason).
+        why: String,
+    },
+    /// A world the catalog would not serve on reload.
+    #[error("{}: {}", path.display(), error.error)]
+    Refused {
+        /// The file.
+        path: PathBuf,
+        /// The catalog's error.
+        error: ServiceError,
+    },
+    /// A satellite file that does not load.
+    #[error(transparent)]
+    Satellite(#[from] SatelliteError),
+    /// An `.arm.toml` without its URDF.
+    #[error("{}: no {} beside it to load", file.display(), urdf.display())]
+    NoUrdf {
+        /// The `.arm.toml`.
+        file: PathBuf,
+        /// The URDF looked for.
+        urdf: PathBuf,
+    },
+    /// A URDF (or its `.arm.toml`) that does not load.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+}
 
 /// A key of `docs/interface.md` ("Zenoh keys"), parsed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -343,27 +403,28 @@ impl Catalog {
         progress: &(dyn Fn(&str) + Sync),
     ) -> LoadReport {
         let mut report = LoadReport::default();
-        let results: Vec<Result<(AnyService, Source), String>> = world_files
+        let results: Vec<Result<(AnyService, Source), LoadError>> = world_files
             .par_iter()
             .map(|p| {
-                let text = std::fs::read_to_string(p)
-                    .map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
-                let w = crate::world::parse(&text, p).map_err(|e| e.to_string())?;
+                let text = std::fs::read_to_string(p).map_err(|e| LoadError::Read {
+                    path: p.clone(),
+                    error: e.to_string(),
+                })?;
+                let w = crate::world::parse(&text, p)?;
                 let (svc, src) = self.certify_world(w, &text);
                 if !svc.certified() {
-                    return Err(format!(
-                        "{}: world \"{}\" is not certified, not served: {}",
-                        p.display(),
-                        svc.name(),
-                        svc.report().violations.first().cloned().unwrap_or_default()
-                    ));
+                    return Err(LoadError::NotCertified {
+                        path: p.clone(),
+                        world: svc.name().to_string(),
+                        violation: svc.report().violations.first().cloned().unwrap_or_default(),
+                    });
                 }
                 if let Some(why) = svc.refusal() {
-                    return Err(format!(
-                        "{}: world \"{}\" is not served: {why}",
-                        p.display(),
-                        svc.name()
-                    ));
+                    return Err(LoadError::NotServed {
+                        path: p.clone(),
+                        world: svc.name().to_string(),
+                        why,
+                    });
                 }
                 progress(&format!(
                     "world {}: certified{}{}",
@@ -393,7 +454,7 @@ impl Catalog {
                     }
                     report.worlds.push((name, src));
                 }
-                Err(e) => report.skipped.push(e),
+                Err(e) => report.skipped.push(e.to_string()),
             }
         }
         for p in files(robots, ".urdf") {
@@ -406,7 +467,7 @@ impl Catalog {
                     }
                     report.robots.push(name);
                 }
-                Err(e) => report.skipped.push(e),
+                Err(e) => report.skipped.push(e.to_string()),
             }
         }
         for p in files(robots, ".satellite.toml") {
@@ -434,18 +495,23 @@ impl Catalog {
     pub fn reload_file(&self, file: &Path, world: bool) -> super::watch::Reload {
         use super::watch::Reload;
         let t0 = std::time::Instant::now();
-        let result: Result<Added, String> = (|| {
+        let result: Result<Added, LoadError> = (|| {
             let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
             if world {
-                let text = std::fs::read_to_string(file)
-                    .map_err(|e| format!("{}: cannot read: {e}", file.display()))?;
-                let w = crate::world::parse(&text, file).map_err(|e| e.to_string())?;
+                let text = std::fs::read_to_string(file).map_err(|e| LoadError::Read {
+                    path: file.to_path_buf(),
+                    error: e.to_string(),
+                })?;
+                let w = crate::world::parse(&text, file)?;
                 let svc = self
                     .certify_and_serve(w, &text)
-                    .map_err(|e| format!("{}: {}", file.display(), e.error))?;
+                    .map_err(|error| LoadError::Refused {
+                        path: file.to_path_buf(),
+                        error,
+                    })?;
                 Ok(Added::World(svc.name().to_string()))
             } else if name.ends_with(".satellite.toml") {
-                let s = crate::attitude::load(file).map_err(|e| e.to_string())?;
+                let s = crate::attitude::load(file)?;
                 let n = s.name.clone();
                 self.insert_satellite(s);
                 Ok(Added::Satellite(n))
@@ -456,11 +522,10 @@ impl Catalog {
                     file.to_path_buf()
                 };
                 if !urdf.is_file() {
-                    return Err(format!(
-                        "{}: no {} beside it to load",
-                        file.display(),
-                        urdf.display()
-                    ));
+                    return Err(LoadError::NoUrdf {
+                        file: file.to_path_buf(),
+                        urdf,
+                    });
                 }
                 let e = load_arm(&urdf)?;
                 let n = stem(&urdf, ".urdf");
@@ -484,7 +549,7 @@ impl Catalog {
                 }
             }
             Err(why) => {
-                let why = ServiceError::bad(why).error;
+                let why = ServiceError::bad(why.to_string()).error;
                 let reason = format!("{why} (the previous version, if any, stays served)");
                 if let Ok(mut m) = self.reload_errors.write() {
                     m.insert(file.to_path_buf(), reason.clone());
@@ -825,8 +890,8 @@ impl Catalog {
 }
 
 /// Load an arm file with its `.arm.toml`; one-line error.
-pub fn load_arm(p: &Path) -> Result<ArmEntry, String> {
-    let (config, pkgs) = match crate::robot::config::read_config(p).map_err(|e| e.to_string())? {
+pub fn load_arm(p: &Path) -> Result<ArmEntry, RobotError> {
+    let (config, pkgs) = match crate::robot::config::read_config(p)? {
         Some((c, k)) => (c, k),
         None => Default::default(),
     };
@@ -835,6 +900,6 @@ pub fn load_arm(p: &Path) -> Result<ArmEntry, String> {
         ee: config.ee.clone(),
         ..Default::default()
     };
-    let arm = robot::load(p, &opts).map_err(|e| e.to_string())?;
+    let arm = robot::load(p, &opts)?;
     Ok(ArmEntry::new(arm, config))
 }

@@ -124,6 +124,28 @@ impl ServiceError {
     }
 }
 
+/// A planner name, variant or disturbance a request gives that cannot be had: a
+/// `bad_request`.
+impl From<crate::planner::PlannerError> for ServiceError {
+    fn from(e: crate::planner::PlannerError) -> Self {
+        ServiceError::bad(e.to_string())
+    }
+}
+
+/// An arena request's planners that cannot be had are a `bad_request`; a trial beyond the
+/// starts drawn is `infeasible`; the rest (suites, plots) is never a request's doing:
+/// `internal`.
+impl From<crate::arena::ArenaError> for ServiceError {
+    fn from(e: crate::arena::ArenaError) -> Self {
+        use crate::arena::ArenaError as A;
+        match e {
+            A::Planner(p) => p.into(),
+            e @ A::Trial { .. } => ServiceError::infeasible(e.to_string()),
+            e => ServiceError::internal(e.to_string()),
+        }
+    }
+}
+
 /// Caps on what a request may carry; exceeding one is a `bad_request` naming it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {

@@ -90,8 +90,7 @@ impl<const D: usize> WorldService<D> {
         } else {
             self.tuned.clone()
         };
-        let p: Box<dyn Planner<D> + '_> =
-            by_name::<D>(planner, Some(&tuned)).map_err(ServiceError::bad)?;
+        let p: Box<dyn Planner<D> + '_> = by_name::<D>(planner, Some(&tuned))?;
         let plan = p.solve(
             &problem,
             Termination {

@@ -82,7 +82,7 @@ pub fn closed_loop(
     ctl: &dyn ArmController,
     gravity: bool,
     y: &DVector<f64>,
-) -> Result<(DVector<f64>, DVector<f64>), String> {
+) -> Result<(DVector<f64>, DVector<f64>), super::SimError> {
     let n = arm.n();
     let q = y.rows(0, n);
     let qd = y.rows(n, n);
@@ -90,10 +90,10 @@ pub fn closed_loop(
         (q.iter().copied().collect(), qd.iter().copied().collect());
     let tau = DVector::from_vec(ctl.torque(&qs, &qds)?);
     if tau.len() != n {
-        return Err(format!(
-            "the controller gave {} torques for {n} joints",
-            tau.len()
-        ));
+        return Err(super::SimError::Torques {
+            given: tau.len(),
+            joints: n,
+        });
     }
     let g = if gravity {
         crate::robot::GRAVITY
@@ -197,7 +197,7 @@ impl System for ArmPlant<'_> {
             self.gravity,
             &DVector::from_column_slice(y),
         )
-        .map_err(StageError::Failed)?;
+        .map_err(|e| StageError::Failed(e.to_string()))?;
         if f.iter().any(|v| !v.is_finite()) {
             return Err(StageError::Outside);
         }

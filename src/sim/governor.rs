@@ -82,7 +82,11 @@ struct Spring<'a, const D: usize, N: ?Sized> {
 }
 
 impl<const D: usize, N: NavigationFunction<D> + ?Sized> PointFeedback<D> for Spring<'_, D, N> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, crate::control::ControlError> {
         let u = std::array::from_fn(|i| -self.k * (q[i] - self.v[i]) - self.d * dq[i]);
         // φ of the robot where it is defined (the observer plots it), else the reference's.
         let phi = self.nav.value(q);

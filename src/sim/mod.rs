@@ -16,8 +16,26 @@ pub use point_mass::{
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
+use crate::control::ControlError;
 use crate::nav::NavigationFunction;
 use crate::world::World;
+
+/// Why a simulation step cannot be taken: the controller failed, or answered with the wrong
+/// number of torques.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The controller could not answer.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// An arm controller's torques do not match the arm's joints.
+    #[error("the controller gave {given} torques for {joints} joints")]
+    Torques {
+        /// Torques given.
+        given: usize,
+        /// The arm's joints.
+        joints: usize,
+    },
+}
 
 /// `n` random starts, uniform in the box `[lo, hi]`, in the fitted free space of `nav`,
 /// with positive clearance to the world's true shapes and farther than `tol` from the
@@ -31,21 +49,22 @@ pub fn random_free_starts<const D: usize, N: NavigationFunction<D> + ?Sized>(
     seed: u64,
     tol: f64,
 ) -> Vec<[f64; D]> {
-    random_starts_where(w, lo, hi, n, seed, tol, &mut |q| Ok(nav.is_free(q))).unwrap_or_default()
+    let mut free = |q: &[f64; D]| Ok::<bool, std::convert::Infallible>(nav.is_free(q));
+    random_starts_where(w, lo, hi, n, seed, tol, &mut free).unwrap_or_default()
 }
 
 /// [`random_free_starts`] with the free-space test given as a function (a remote service's
 /// answer, say); the draws and so the starts are the same for the same test. An error of the
 /// test stops the sampling with it.
-pub fn random_starts_where<const D: usize>(
+pub fn random_starts_where<const D: usize, E>(
     w: &World<D>,
     lo: [f64; D],
     hi: [f64; D],
     n: usize,
     seed: u64,
     tol: f64,
-    is_free: &mut dyn FnMut(&[f64; D]) -> Result<bool, String>,
-) -> Result<Vec<[f64; D]>, String> {
+    is_free: &mut dyn FnMut(&[f64; D]) -> Result<bool, E>,
+) -> Result<Vec<[f64; D]>, E> {
     let mut rng = StdRng::seed_from_u64(seed);
     let goal = w.destination;
     let mut out = Vec::with_capacity(n);

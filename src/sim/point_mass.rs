@@ -208,7 +208,7 @@ impl<const D: usize, F: PointFeedback<D> + ?Sized> System for PointPlant<'_, F, 
                 })
             }
             Ok(None) => Err(StageError::Outside),
-            Err(e) => Err(StageError::Failed(e)),
+            Err(e) => Err(StageError::Failed(e.to_string())),
         }
     }
 }

@@ -25,7 +25,11 @@ fn world(path: &str) -> World<2> {
 /// No force: the mass coasts.
 struct Coast;
 impl PointFeedback<2> for Coast {
-    fn feedback(&self, _: &[f64; 2], _: &[f64; 2]) -> Result<Option<PointControl<2>>, String> {
+    fn feedback(
+        &self,
+        _: &[f64; 2],
+        _: &[f64; 2],
+    ) -> Result<Option<PointControl<2>>, natmo::control::ControlError> {
         Ok(Some(PointControl {
             u: [0.0; 2],
             phi: 0.0,

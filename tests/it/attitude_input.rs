@@ -62,7 +62,8 @@ fn good_and_bundled_files_load() {
     assert!(spread.family.is_err());
     let e = spread
         .check_controller(natmo::control::ControllerName::Hybrid)
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("hybrid is unavailable") && !e.contains('\n'),
         "{e}"

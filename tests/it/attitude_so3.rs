@@ -187,6 +187,7 @@ fn rotation_rows_are_checked() {
     assert!(
         rotation_from_rows(&off, 1e-6)
             .unwrap_err()
+            .to_string()
             .contains("not a rotation")
     );
     let mut slight = r;
@@ -197,6 +198,7 @@ fn rotation_rows_are_checked() {
     assert!(
         rotation_from_rows(&reflection, 1e-6)
             .unwrap_err()
+            .to_string()
             .contains("reflection")
     );
     let mut nan = r;
@@ -204,6 +206,7 @@ fn rotation_rows_are_checked() {
     assert!(
         rotation_from_rows(&nan, 1e-6)
             .unwrap_err()
+            .to_string()
             .contains("finite")
     );
 }

@@ -52,7 +52,11 @@ struct Watched<'a, F> {
 }
 
 impl<const D: usize, F: PointFeedback<D>> PointFeedback<D> for Watched<'_, F> {
-    fn feedback(&self, q: &[f64; D], dq: &[f64; D]) -> Result<Option<PointControl<D>>, String> {
+    fn feedback(
+        &self,
+        q: &[f64; D],
+        dq: &[f64; D],
+    ) -> Result<Option<PointControl<D>>, natmo::control::ControlError> {
         let c = self.law.feedback(q, dq)?;
         if let Some(c) = &c {
             let n = c.u.iter().map(|x| x * x).sum::<f64>().sqrt() / self.a_max;

@@ -379,9 +379,13 @@ pub fn blueprint(kind: &str) -> Option<Blueprint> {
 /// Write the dashboard of `kind` to `dir/{kind}.rbl` (application `natmo-{kind}`) and its
 /// description to `dir/{kind}.json`.
 pub fn save(kind: &str, dir: &std::path::Path) -> Result<(), super::VizError> {
-    let d = dashboard(kind).ok_or_else(|| super::VizError(format!("no dashboard \"{kind}\"")))?;
+    use super::VizError;
+    let d = dashboard(kind).ok_or_else(|| VizError::NoDashboard(kind.to_string()))?;
     let rbl = dir.join(format!("{kind}.rbl"));
-    let fail = |e: &dyn std::fmt::Display| super::VizError(format!("{}: {e}", rbl.display()));
+    let fail = |e: &dyn std::fmt::Display| VizError::Write {
+        path: rbl.clone(),
+        error: e.to_string(),
+    };
     let rec = rerun::RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(format!(
         "natmo-{kind}"
     )))
@@ -394,5 +398,8 @@ pub fn save(kind: &str, dir: &std::path::Path) -> Result<(), super::VizError> {
     rec.flush_blocking().map_err(|e| fail(&e))?;
     let json = serde_json::to_string_pretty(&d).map_err(|e| fail(&e))? + "\n";
     let jp = dir.join(format!("{kind}.json"));
-    std::fs::write(&jp, json).map_err(|e| super::VizError(format!("{}: {e}", jp.display())))
+    std::fs::write(&jp, json).map_err(|e| VizError::Write {
+        path: jp.clone(),
+        error: e.to_string(),
+    })
 }

@@ -34,8 +34,8 @@ pub enum Sink {
 }
 
 impl std::str::FromStr for Sink {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Sink, String> {
+    type Err = VizError;
+    fn from_str(s: &str) -> Result<Sink, VizError> {
         match s.split_once('=') {
             Some(("save", f)) if !f.is_empty() => Ok(Sink::Save(PathBuf::from(f))),
             Some(("connect", u)) if !u.is_empty() => Ok(Sink::Connect(Some(u.to_string()))),
@@ -43,17 +43,58 @@ impl std::str::FromStr for Sink {
             None if s == "spawn" => Ok(Sink::Spawn),
             // A bare recording file name is `save=` it.
             None if s.len() > 4 && s.ends_with(".rrd") => Ok(Sink::Save(PathBuf::from(s))),
-            _ => Err(format!(
-                "--rerun {s}: expected save=FILE, FILE.rrd, connect, connect=URL or spawn"
-            )),
+            _ => Err(VizError::Sink(s.to_string())),
         }
     }
 }
 
-/// A failure to open a recording.
+/// A `--rerun` value that names no sink, or a recording or dashboard that cannot be opened
+/// or written; one line naming the sink or the file.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct VizError(pub String);
+pub enum VizError {
+    /// Not one of the sinks' forms (the text given).
+    #[error("--rerun {0}: expected save=FILE, FILE.rrd, connect, connect=URL or spawn")]
+    Sink(String),
+    /// The `.rrd` file cannot be written.
+    #[error("--rerun save={}: {error}", path.display())]
+    Save {
+        /// The file.
+        path: PathBuf,
+        /// Rerun's reason.
+        error: String,
+    },
+    /// No viewer at the default URL.
+    #[error("--rerun: {error}")]
+    Connect {
+        /// Rerun's reason.
+        error: String,
+    },
+    /// No viewer at the URL given.
+    #[error("--rerun connect={url}: {error}")]
+    ConnectUrl {
+        /// The URL.
+        url: String,
+        /// Rerun's reason.
+        error: String,
+    },
+    /// The viewer cannot be started.
+    #[error("--rerun spawn: {error} (the viewer comes with `pip install rerun-sdk==0.36.3`)")]
+    Spawn {
+        /// Rerun's reason.
+        error: String,
+    },
+    /// [`dashboards::save`]: no dashboard of that kind.
+    #[error("no dashboard \"{0}\"")]
+    NoDashboard(String),
+    /// [`dashboards::save`]: a file cannot be written.
+    #[error("{}: {error}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        error: String,
+    },
+}
 
 /// Open a recording of application `app` into `sink`, with `blueprint` as its layout.
 pub fn open(
@@ -65,19 +106,23 @@ pub fn open(
     if let Some(bp) = blueprint {
         b = b.with_blueprint(bp);
     }
-    let what = |e: &dyn std::fmt::Display| VizError(format!("--rerun: {e}"));
     match sink {
-        Sink::Save(p) => b
-            .save(p)
-            .map_err(|e| VizError(format!("--rerun save={}: {e}", p.display()))),
-        Sink::Connect(None) => b.connect_grpc().map_err(|e| what(&e)),
-        Sink::Connect(Some(u)) => b
-            .connect_grpc_opts(u.clone())
-            .map_err(|e| VizError(format!("--rerun connect={u}: {e}"))),
-        Sink::Spawn => b.spawn().map_err(|e| {
-            VizError(format!(
-                "--rerun spawn: {e} (the viewer comes with `pip install rerun-sdk==0.36.3`)"
-            ))
+        Sink::Save(p) => b.save(p).map_err(|e| VizError::Save {
+            path: p.clone(),
+            error: e.to_string(),
+        }),
+        Sink::Connect(None) => b.connect_grpc().map_err(|e| VizError::Connect {
+            error: e.to_string(),
+        }),
+        Sink::Connect(Some(u)) => {
+            b.connect_grpc_opts(u.clone())
+                .map_err(|e| VizError::ConnectUrl {
+                    url: u.clone(),
+                    error: e.to_string(),
+                })
+        }
+        Sink::Spawn => b.spawn().map_err(|e| VizError::Spawn {
+            error: e.to_string(),
         }),
     }
 }
