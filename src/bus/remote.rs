@@ -1,6 +1,6 @@
 //! Controllers that ask a service: the plant is integrated here, the control comes over the
 //! bus at every stage of every step. Each is the remote twin of an in-process controller
-//! ([`NaturalMotion`](crate::sim::point_mass::NaturalMotion),
+//! ([`NaturalMotion`](crate::sim::NaturalMotion),
 //! [`NaturalMotionArm`](crate::sim::arm::NaturalMotionArm),
 //! [`LocalAttitude`](crate::attitude::track::LocalAttitude)); since the service computes the
 //! same expression and JSON carries `f64` exactly, the trajectories agree to the last bit.

@@ -9,7 +9,7 @@
 //! `u = r̈ + K_p (r − q) + K_d (ṙ − q̇)`, critically damped at `ω = 4 a_max / v_max`, follows it;
 //! the plant clips what exceeds its limits. A feedback law (the navigation function's) is
 //! executed by itself instead ([`FeedbackLaw`], found through
-//! [`Planner::feedback_law`](super::Planner::feedback_law)). [`execute`],
+//! [`Planner::feedback_law`]). [`execute`],
 //! [`execute_disturbed`] and [`first_command_s`] choose between the two for any planner.
 
 use crate::control::ControlError;

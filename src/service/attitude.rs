@@ -43,7 +43,7 @@ pub fn satellite(sat: &Satellite) -> SatelliteReply {
 /// Answer a `natmo/attitude/{satellite}` request given as JSON (every error is a
 /// `bad_request` naming the field).
 pub fn attitude(sat: &Satellite, request: &Value) -> Result<AttitudeReply, ServiceError> {
-    let v = attitude_feedback(sat, request).map_err(|e| ServiceError::bad(e.to_string()))?;
+    let v = attitude_feedback(sat, request)?;
     from_value(v, "attitude reply")
         .map_err(|e| ServiceError::internal(format!("satellite \"{}\": {}", sat.name, e.error)))
 }

@@ -805,8 +805,7 @@ impl Catalog {
             ))
         })?;
         let path = PathBuf::from(format!("bus:{name}"));
-        let mut world = crate::world::parse_untrusted(text, &path)
-            .map_err(|e| ServiceError::bad(e.to_string()))?;
+        let mut world = crate::world::parse_untrusted(text, &path)?;
         match &mut world {
             AnyWorld::D2(w) => w.name = name.to_string(),
             AnyWorld::D3(w) => w.name = name.to_string(),
@@ -877,8 +876,7 @@ impl Catalog {
             ..Default::default()
         };
         let path = PathBuf::from(format!("bus:{name}"));
-        let arm = robot::parse(&r.urdf, &path, Path::new(""), &opts)
-            .map_err(|e| ServiceError::bad(e.to_string()))?;
+        let arm = robot::parse(&r.urdf, &path, Path::new(""), &opts)?;
         let e = Arc::new(ArmEntry::new(arm, config));
         let _one = self.loading.lock().map_err(poisoned)?;
         self.arms

@@ -124,6 +124,27 @@ impl ServiceError {
     }
 }
 
+/// A bad `natmo/attitude/{satellite}` request: its kind, `bad_request`.
+impl From<crate::attitude::FeedbackError> for ServiceError {
+    fn from(e: crate::attitude::FeedbackError) -> Self {
+        ServiceError::bad(e.to_string())
+    }
+}
+
+/// A URDF a request carries that is not an arm: a `bad_request`.
+impl From<crate::robot::RobotError> for ServiceError {
+    fn from(e: crate::robot::RobotError) -> Self {
+        ServiceError::bad(e.to_string())
+    }
+}
+
+/// A world a request carries that does not load: a `bad_request`.
+impl From<crate::world::WorldError> for ServiceError {
+    fn from(e: crate::world::WorldError) -> Self {
+        ServiceError::bad(e.to_string())
+    }
+}
+
 /// A planner name, variant or disturbance a request gives that cannot be had: a
 /// `bad_request`.
 impl From<crate::planner::PlannerError> for ServiceError {
