@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::geometry::{Surface, TrueShape};
-use crate::cspace::{self, CSpaceError, CSpaceOptions, CSpaceWorld, Scene};
+use crate::cspace::{self, CSpaceOptions, Scene};
 use crate::robot::{LoadOptions, load};
 use crate::world::World;
 use crate::world::builder::WorldBuilder;
@@ -139,7 +139,7 @@ pub fn arm_world<const D: usize>(root: &Path, p: &ArmProblem) -> Result<ArmWorld
     let goal: [f64; D] = std::array::from_fn(|i| p.goal[i]);
     let opts = CSpaceOptions::default();
     let built =
-        build_any::<D>(scene, goal, &opts).map_err(|e| format!("{}: {e}", urdf.display()))?;
+        cspace::build::<D>(scene, goal, &opts).map_err(|e| format!("{}: {e}", urdf.display()))?;
     let mut world = built.world;
     if !(lipschitz.is_finite() && lipschitz > 0.0) {
         return Err(format!(
@@ -170,32 +170,4 @@ pub fn arm_world<const D: usize>(root: &Path, p: &ArmProblem) -> Result<ArmWorld
         lipschitz,
         world,
     })
-}
-
-/// `cspace::build` (2 joints) or `cspace::build3` (3 joints) as one generic call.
-fn build_any<const D: usize>(
-    scene: Scene,
-    goal: [f64; D],
-    opts: &CSpaceOptions,
-) -> Result<CSpaceWorld<D>, CSpaceError> {
-    let any: Box<dyn std::any::Any> = match D {
-        2 => Box::new(cspace::build(
-            scene,
-            std::array::from_fn(|i| goal[i]),
-            opts,
-        )?),
-        3 => Box::new(cspace::build3(
-            scene,
-            std::array::from_fn(|i| goal[i]),
-            opts,
-        )?),
-        _ => {
-            return Err(CSpaceError::Input(format!(
-                "C-space worlds have 2 or 3 joints, not {D}"
-            )));
-        }
-    };
-    any.downcast::<CSpaceWorld<D>>()
-        .map(|b| *b)
-        .map_err(|_| CSpaceError::Input("C-space world of the wrong dimension".into()))
 }

@@ -1,63 +1,64 @@
-//! Fitting one C-obstacle: its centre, radial envelope, trigonometric fit and star check,
-//! and the separability check of the fitted set.
+//! The stars of two-joint C-obstacles: the centre, the radial envelope on angular bins, the
+//! trigonometric fit. Written for `[f64; D]` so that [`super::build`] serves both joint
+//! counts with one body; only `D = 2` reaches them (three joints: [`super::three`]).
 
-use super::CSpaceError;
+use super::lattice::{Lattice, border_and_deep, star_rays};
+use super::{Star, dist};
 use crate::geometry::Implicit;
 use crate::linalg::{nan_max, nan_min};
-use crate::world::Boundary;
 
 /// Angular bins of the envelope.
 pub(super) const BINS: usize = 1440;
 
-/// The star centre of a component: among its nodes at least half as deep as the deepest
-/// (depth: distance to the component's border nodes), at most 64 of them spread evenly,
-/// the one whose fitted star (degree 8) encloses the least area.
-pub(super) fn best_center(
-    members: &[usize],
+/// The star of component `id` (its `members` at `pts`): the centre, the fit of the degree in
+/// `degrees` enclosing the least area, and the star check on the bins' rays.
+///
+/// The centre: among the component's nodes at least half as deep as the deepest (depth:
+/// distance to the component's border nodes), at most 64 of them spread evenly, the one whose
+/// fitted star (degree 8) encloses the least area.
+pub(super) fn trig_star<const D: usize>(
+    lat: &Lattice<D>,
     comp: &[usize],
-    n0: usize,
-    n1: usize,
-    pts: &[[f64; 2]],
+    id: usize,
+    members: &[usize],
+    pts: &[[f64; D]],
     pad: f64,
-) -> [f64; 2] {
-    let id = comp[members[0]];
-    let inside = |i: isize, j: isize| {
-        i >= 0
-            && j >= 0
-            && i < n0 as isize
-            && j < n1 as isize
-            && comp[i as usize * n1 + j as usize] == id
-    };
-    let border: Vec<[f64; 2]> = members
-        .iter()
-        .zip(pts)
-        .filter(|(k, _)| {
-            let (i, j) = ((**k / n1) as isize, (**k % n1) as isize);
-            !(inside(i - 1, j) && inside(i + 1, j) && inside(i, j - 1) && inside(i, j + 1))
-        })
-        .map(|(_, p)| *p)
-        .collect();
-    let depth: Vec<f64> = pts
-        .iter()
-        .map(|p| {
-            border
-                .iter()
-                .map(|b| (b[0] - p[0]).hypot(b[1] - p[1]))
-                .fold(f64::INFINITY, f64::min)
-        })
-        .collect();
-    let deepest = depth.iter().copied().fold(0.0, f64::max);
-    let deep: Vec<usize> = (0..pts.len())
-        .filter(|&i| depth[i] >= 0.5 * deepest)
-        .collect();
+    degrees: &[usize],
+) -> Star<D> {
+    let (_, deep) = border_and_deep(lat, comp, id, members, pts, dist);
     let step = deep.len().div_ceil(64).max(1);
-    let area = |c: &[f64; 2]| fit(&envelope(pts, *c, pad), *c, &[8]).area;
-    deep.iter()
+    let area = |c: &[f64; D]| fit(&envelope(pts, *c, pad), *c, &[8]).area;
+    let center = deep
+        .iter()
         .step_by(step)
         .map(|&i| (area(&pts[i]), pts[i]))
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, c)| c)
-        .expect("non-empty component")
+        .expect("non-empty component");
+    let req = envelope(pts, center, pad);
+    let f = fit(&req, center, degrees);
+    let rays: Vec<[f64; D]> = (0..BINS).map(|b| on_circle(bin_angle(b as f64 + 0.5))).collect();
+    Star {
+        center,
+        implicit: f.implicit,
+        range: f.range,
+        degree: f.degree,
+        lsq_error: f.lsq_error,
+        raise: f.raise,
+        star_rays: star_rays(lat, comp, id, center, &rays, &req),
+    }
+}
+
+/// The unit vector at angle `th` (`D = 2`).
+pub(super) fn on_circle<const D: usize>(th: f64) -> [f64; D] {
+    std::array::from_fn(|i| if i == 0 { th.cos() } else { th.sin() })
+}
+
+/// The directions of the separability check: 2880, two per bin.
+pub(super) fn check_directions<const D: usize>() -> Vec<[f64; D]> {
+    (0..BINS * 2)
+        .map(|b| on_circle(bin_angle(b as f64 / 2.0)))
+        .collect()
 }
 
 pub(super) fn bin_angle(b: f64) -> f64 {
@@ -66,7 +67,7 @@ pub(super) fn bin_angle(b: f64) -> f64 {
 
 /// The radial envelope per angular bin: the largest radius along any direction of the bin
 /// at which a disc of radius `pad` about a node reaches.
-pub(super) fn envelope(pts: &[[f64; 2]], c: [f64; 2], pad: f64) -> Vec<f64> {
+pub(super) fn envelope<const D: usize>(pts: &[[f64; D]], c: [f64; D], pad: f64) -> Vec<f64> {
     let mut req = vec![0.0f64; BINS];
     let w = std::f64::consts::TAU / BINS as f64;
     for p in pts {
@@ -92,9 +93,9 @@ pub(super) fn envelope(pts: &[[f64; 2]], c: [f64; 2], pad: f64) -> Vec<f64> {
 }
 
 /// A fitted C-obstacle boundary.
-pub(super) struct TrigFit {
+pub(super) struct TrigFit<const D: usize> {
     /// The star (an [`Implicit::Trig`]), containing the envelope.
-    pub implicit: Implicit<2>,
+    pub implicit: Implicit<D>,
     /// Smallest and largest `r̂`, rad.
     pub range: [f64; 2],
     /// The degree.
@@ -116,8 +117,8 @@ pub(super) fn trig_eval(cos: &[f64], sin: &[f64], th: f64) -> f64 {
 /// Least-squares trigonometric fits of each degree to the envelope, raised to clear it on
 /// every bin (checked at five points per bin, plus the derivative bound times the gap).
 /// Returns the one of least enclosed area.
-pub(super) fn fit(req: &[f64], c: [f64; 2], degrees: &[usize]) -> TrigFit {
-    let mut best: Option<(f64, TrigFit)> = None;
+pub(super) fn fit<const D: usize>(req: &[f64], c: [f64; D], degrees: &[usize]) -> TrigFit<D> {
+    let mut best: Option<(f64, TrigFit<D>)> = None;
     let w = std::f64::consts::TAU / BINS as f64;
     for &l in degrees {
         let m = 2 * l + 1;
@@ -188,92 +189,4 @@ pub(super) fn fit(req: &[f64], c: [f64; 2], degrees: &[usize]) -> TrigFit {
         }
     }
     best.expect("some degree fits").1
-}
-
-/// The fraction of bin rays from the centre that meet the component in one interval from
-/// the centre (on the lattice, nearest-node lookup every half spacing): 1 when the sampled
-/// component is star-shaped about the centre.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn star_check(
-    members: &[usize],
-    comp: &[usize],
-    c: [f64; 2],
-    req: &[f64],
-    n0: usize,
-    n1: usize,
-    h: f64,
-    lo0: f64,
-    lo1: f64,
-) -> f64 {
-    let id = comp[members[0]];
-    let single = (0..BINS)
-        .filter(|&b| {
-            let th = bin_angle(b as f64 + 0.5);
-            // Outside run length since the last inside sample; a re-entry after more than
-            // two spacings outside breaks the interval (shorter gaps are lattice flicker
-            // along a grazing ray).
-            let mut out_run: Option<f64> = None;
-            let mut t = 0.0;
-            while t <= req[b] {
-                let (x, y) = (c[0] + t * th.cos(), c[1] + t * th.sin());
-                let (i, j) = (((x - lo0) / h).round(), ((y - lo1) / h).round());
-                let inside = i >= 0.0
-                    && j >= 0.0
-                    && (i as usize) < n0
-                    && (j as usize) < n1
-                    && comp[i as usize * n1 + j as usize] == id;
-                match (inside, out_run) {
-                    (true, Some(r)) if r > 2.0 * h => return false,
-                    (true, _) => out_run = Some(0.0),
-                    (false, Some(r)) => out_run = Some(r + 0.5 * h),
-                    (false, None) => out_run = Some(0.5 * h),
-                }
-                t += 0.5 * h;
-            }
-            true
-        })
-        .count();
-    single as f64 / BINS as f64
-}
-
-/// Pairwise disjointness, containment in the ball and a free goal, on 2880 boundary points
-/// of each fitted star.
-pub(super) fn check_separable(
-    obs: &[Boundary<2>],
-    c0: [f64; 2],
-    r0: f64,
-    goal: [f64; 2],
-) -> Result<(), CSpaceError> {
-    let boundary = |o: &Boundary<2>| -> Vec<[f64; 2]> {
-        let c = o.implicit.center();
-        (0..BINS * 2)
-            .map(|b| {
-                let th = bin_angle(b as f64 / 2.0);
-                let u = [th.cos(), th.sin()];
-                let r = o.implicit.radius(&u);
-                [c[0] + r * u[0], c[1] + r * u[1]]
-            })
-            .collect()
-    };
-    let pts: Vec<Vec<[f64; 2]>> = obs.iter().map(boundary).collect();
-    for (i, o) in obs.iter().enumerate() {
-        if pts[i]
-            .iter()
-            .any(|p| (p[0] - c0[0]).hypot(p[1] - c0[1]) >= r0)
-        {
-            return Err(CSpaceError::Boundary(o.name.clone()));
-        }
-        if o.implicit.beta(&goal) <= 0.0 {
-            return Err(CSpaceError::Goal(o.name.clone()));
-        }
-        for (j, p) in obs.iter().enumerate().skip(i + 1) {
-            let overlap = pts[i].iter().any(|q| p.implicit.beta(q) <= 0.0)
-                || pts[j].iter().any(|q| o.implicit.beta(q) <= 0.0)
-                || p.implicit.beta(&o.implicit.center()) <= 0.0;
-            if overlap {
-                return Err(CSpaceError::Touch(o.name.clone(), p.name.clone()));
-            }
-        }
-    }
-    Ok(())
 }

@@ -1,10 +1,12 @@
-//! C-space star worlds for planar-chart arms with two joints: the configurations in which the
+//! C-space star worlds for arms with two or three joints: the configurations in which the
 //! arm touches its surroundings, sampled with parry, wrapped in smooth star-shaped
-//! C-obstacles, and turned into a [`World<2>`] in joint space that the star-world tuner
-//! ([`crate::certify::tune`]) certifies like any other world. Three-joint arms get the
-//! same construction in 3-D from [`build3`] (a [`World<3>`] of spherical-harmonic stars).
+//! C-obstacles, and turned into a [`World<2>`] or [`World<3>`] in joint space that the
+//! star-world tuner ([`crate::certify::tune`]) certifies like any other world. One
+//! [`build`] serves both joint counts; the stars differ (trigonometric polynomials for two
+//! joints, [`fit`]; spherical harmonics for three, [`three`], which also says what else
+//! differs in 3-D).
 //!
-//! Contract of [`build`]:
+//! Contract of [`build`] for two joints:
 //!
 //! - **Joint space used.** The joint box is the URDF limits, with `±limit` (default π) for an
 //!   unbounded joint. The configuration space served is the ball inscribed in that box
@@ -28,6 +30,7 @@
 
 mod drive;
 mod fit;
+mod lattice;
 mod scene;
 mod three;
 
@@ -35,7 +38,6 @@ pub use drive::{NavPotential, arm_gains, drive, drive_scene, drive_scene_observe
 pub use scene::{
     Scene, WorkspaceObstacle, lipschitz, load_obstacles, parse_obstacles, source_lipschitz,
 };
-pub use three::{CObstacleInfo3, CSpaceWorld3, build3};
 
 use std::sync::Arc;
 
@@ -44,7 +46,7 @@ use rayon::prelude::*;
 use crate::geometry::{Implicit, TrueShape};
 use crate::linalg::nan_min;
 use crate::world::{Boundary, TuningSpec, World};
-use fit::{best_center, check_separable, envelope, star_check};
+use lattice::{Lattice, all_neighbours, axis_neighbours, components};
 
 /// Options of [`build`].
 #[derive(Clone, Debug)]
@@ -158,15 +160,22 @@ pub struct CSpaceWorld<const D: usize = 2> {
     pub queries: usize,
 }
 
+/// One fitted three-joint C-obstacle's report.
+pub type CObstacleInfo3 = CObstacleInfo<3>;
+
+/// A three-joint C-space star world with its evidence.
+pub type CSpaceWorld3 = CSpaceWorld<3>;
+
+/// The joint-space ball, as a true shape.
 #[derive(Debug)]
-struct BallTruth {
-    center: [f64; 2],
+struct BallTruth<const D: usize> {
+    center: [f64; D],
     radius: f64,
 }
 
-impl TrueShape<2> for BallTruth {
-    fn signed_distance(&self, q: &[f64; 2]) -> f64 {
-        ((q[0] - self.center[0]).powi(2) + (q[1] - self.center[1]).powi(2)).sqrt() - self.radius
+impl<const D: usize> TrueShape<D> for BallTruth<D> {
+    fn signed_distance(&self, q: &[f64; D]) -> f64 {
+        crate::linalg::dist(q, &self.center) - self.radius
     }
 }
 
@@ -177,8 +186,8 @@ struct ArmTruth {
     sources: Vec<usize>,
 }
 
-impl TrueShape<2> for ArmTruth {
-    fn signed_distance(&self, q: &[f64; 2]) -> f64 {
+impl<const D: usize> TrueShape<D> for ArmTruth {
+    fn signed_distance(&self, q: &[f64; D]) -> f64 {
         let d = self.scene.distances(q);
         self.sources
             .iter()
@@ -187,33 +196,70 @@ impl TrueShape<2> for ArmTruth {
     }
 }
 
-/// Sample, fit and check the C-space star world of a two-joint arm toward `goal`.
-pub fn build(
+/// A fitted C-obstacle boundary.
+struct Star<const D: usize> {
+    center: [f64; D],
+    implicit: Implicit<D>,
+    /// Smallest and largest `r̂`, rad.
+    range: [f64; 2],
+    degree: usize,
+    /// Largest radial error of the least-squares fit, rad.
+    lsq_error: f64,
+    /// The constant added to clear the envelope, rad.
+    raise: f64,
+    /// [`CObstacleInfo::star_rays`].
+    star_rays: f64,
+}
+
+/// The distance between joint-space points: `hypot` for two joints (as their construction
+/// has always measured it), the Euclidean norm of the difference otherwise.
+fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+    if D == 2 {
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    } else {
+        crate::linalg::dist(a, b)
+    }
+}
+
+/// Sample, fit and check the C-space star world of an arm with `D` joints (2 or 3) toward
+/// `goal` (see the module documentation, and [`three`] for three joints).
+pub fn build<const D: usize>(
     scene: Scene,
-    goal: [f64; 2],
+    goal: [f64; D],
     opts: &CSpaceOptions,
-) -> Result<CSpaceWorld, CSpaceError> {
-    let arm = &scene.arm;
-    if arm.n() != 2 {
+) -> Result<CSpaceWorld<D>, CSpaceError> {
+    if D != 2 && D != 3 {
         return Err(CSpaceError::Input(format!(
-            "build needs an arm with 2 joints (build3 takes 3); \"{}\" has {}",
-            arm.name,
-            arm.n()
+            "C-space worlds have 2 or 3 joints, not {D}"
         )));
     }
-    if !(8..=4000).contains(&opts.grid)
-        || opts.degrees.is_empty()
-        || opts.degrees.iter().any(|d| !(1..=32).contains(d))
+    let arm = &scene.arm;
+    if arm.n() != D {
+        let (name, n) = (&arm.name, arm.n());
+        return Err(CSpaceError::Input(if D == 2 {
+            format!("build needs an arm with 2 joints (build3 takes 3); \"{name}\" has {n}")
+        } else {
+            format!("build3 needs an arm with 3 joints; \"{name}\" has {n}")
+        }));
+    }
+    let (grid, degrees) = if D == 2 {
+        (opts.grid, &opts.degrees)
+    } else {
+        (opts.grid3, &opts.degrees3)
+    };
+    let (max_grid, max_degree) = if D == 2 { (4000, 32) } else { (160, 12) };
+    if !(8..=max_grid).contains(&grid)
+        || degrees.is_empty()
+        || degrees.iter().any(|d| !(1..=max_degree).contains(d))
     {
-        return Err(CSpaceError::Input(
-            "grid must be in 8..=4000 and the degrees in 1..=32".into(),
-        ));
+        return Err(CSpaceError::Input(if D == 2 {
+            "grid must be in 8..=4000 and the degrees in 1..=32".into()
+        } else {
+            "grid3 must be in 8..=160 and degrees3 in 1..=12".into()
+        }));
     }
     let bounds = joint_box(&scene, opts)?;
-    let c0 = [
-        0.5 * (bounds[0].0 + bounds[0].1),
-        0.5 * (bounds[1].0 + bounds[1].1),
-    ];
+    let c0: [f64; D] = std::array::from_fn(|a| 0.5 * (bounds[a].0 + bounds[a].1));
     let r0 = bounds
         .iter()
         .map(|b| 0.5 * (b.1 - b.0))
@@ -221,87 +267,71 @@ pub fn build(
     if !(r0 > 0.0) || goal.iter().any(|v| !v.is_finite()) {
         return Err(CSpaceError::Input("degenerate joint box or goal".into()));
     }
-    if (goal[0] - c0[0]).hypot(goal[1] - c0[1]) >= r0 {
+    if dist(&goal, &c0) >= r0 {
+        let list = |p: &[f64; D]| p.map(|v| v.to_string()).join(", ");
         return Err(CSpaceError::Input(format!(
-            "goal ({}, {}) is outside the joint-space ball (centre ({}, {}), radius {r0:.4})",
-            goal[0], goal[1], c0[0], c0[1]
+            "goal ({}) is outside the joint-space ball (centre ({}), radius {r0:.4})",
+            list(&goal),
+            list(&c0)
         )));
     }
     let lip = lipschitz(&scene);
-    let n = opts.grid;
-    let h = (0..2)
-        .map(|i| (bounds[i].1 - bounds[i].0) / (n - 1) as f64)
+    // Two joints: one bound for every source; three: per source (self-collision ignores the
+    // joints that move both parts of a pair rigidly).
+    let lips = if D == 2 {
+        vec![lip; scene.sources()]
+    } else {
+        source_lipschitz(&scene)
+    };
+    let n = grid;
+    let h = (0..D)
+        .map(|a| (bounds[a].1 - bounds[a].0) / (n - 1) as f64)
         .fold(0.0, f64::max);
-    let node = |i: usize, j: usize| [bounds[0].0 + i as f64 * h, bounds[1].0 + j as f64 * h];
-    let (n0, n1) = (
-        ((bounds[0].1 - bounds[0].0) / h).round() as usize + 1,
-        ((bounds[1].1 - bounds[1].0) / h).round() as usize + 1,
-    );
-    let s = h * std::f64::consts::FRAC_1_SQRT_2;
+    let lat = Lattice {
+        n: std::array::from_fn(|a| ((bounds[a].1 - bounds[a].0) / h).round() as usize + 1),
+        lo: std::array::from_fn(|a| bounds[a].0),
+        h,
+    };
+    // The half-diagonal of a lattice cell.
+    let s = if D == 2 {
+        h * std::f64::consts::FRAC_1_SQRT_2
+    } else {
+        h * 3f64.sqrt() / 2.0
+    };
     let margin = opts.margin.unwrap_or(2.0 * h);
     let pad = s + margin;
     // Labels: a bit mask of the sources within L·s of the node.
-    let labels: Vec<u64> = (0..n0 * n1)
+    let labels: Vec<u64> = (0..lat.len())
         .into_par_iter()
         .map(|k| {
-            let q = node(k / n1, k % n1);
             scene
-                .distances(&q)
+                .distances(&lat.point(k))
                 .iter()
                 .enumerate()
-                .filter(|(_, d)| **d <= lip * s)
+                .filter(|(j, d)| **d <= lips[*j] * s)
                 .fold(0u64, |m, (j, _)| m | (1u64 << j))
         })
         .collect();
-    let queries = n0 * n1;
-    // 8-connected components.
-    let mut comp = vec![usize::MAX; n0 * n1];
-    let mut comps: Vec<Vec<usize>> = Vec::new();
-    for start in 0..n0 * n1 {
-        if labels[start] == 0 || comp[start] != usize::MAX {
-            continue;
-        }
-        let id = comps.len();
-        let mut members = vec![start];
-        comp[start] = id;
-        let mut head = 0;
-        while head < members.len() {
-            let k = members[head];
-            head += 1;
-            let (i, j) = ((k / n1) as isize, (k % n1) as isize);
-            for (di, dj) in [
-                (-1, -1),
-                (-1, 0),
-                (-1, 1),
-                (0, -1),
-                (0, 1),
-                (1, -1),
-                (1, 0),
-                (1, 1),
-            ] {
-                let (a, b) = (i + di, j + dj);
-                if a < 0 || b < 0 || a >= n0 as isize || b >= n1 as isize {
-                    continue;
-                }
-                let kk = a as usize * n1 + b as usize;
-                if labels[kk] != 0 && comp[kk] == usize::MAX {
-                    comp[kk] = id;
-                    members.push(kk);
-                }
-            }
-        }
-        comps.push(members);
-    }
+    let queries = lat.len();
+    // 8-connected components in 2-D, 6-connected in 3-D.
+    let links = if D == 2 {
+        all_neighbours::<D>()
+    } else {
+        axis_neighbours::<D>()
+    };
+    let (comp, comps) = components(&lat, &labels, &links);
+    let dirs = (D == 3).then(three::Dirs::<D>::new);
     let scene = Arc::new(scene);
     let mut obstacles = Vec::new();
     let mut info = Vec::new();
-    for members in &comps {
-        let pts: Vec<[f64; 2]> = members.iter().map(|&k| node(k / n1, k % n1)).collect();
-        // Irrelevant when every padded node lies outside the ball.
-        if pts
-            .iter()
-            .all(|p| (p[0] - c0[0]).hypot(p[1] - c0[1]) > r0 + pad)
-        {
+    for (id, members) in comps.iter().enumerate() {
+        let pts: Vec<[f64; D]> = members.iter().map(|&k| lat.point(k)).collect();
+        // Irrelevant when every padded node lies outside the ball (2-D), or when no node is
+        // within `s` of it (3-D: every colliding configuration in the ball has a labelled
+        // node within `s`; the margin is not needed beyond the joint limits, which bound
+        // free space themselves).
+        let reach = if D == 2 { pad } else { s };
+        if pts.iter().all(|p| dist(p, &c0) > r0 + reach) {
             continue;
         }
         let idx = obstacles.len();
@@ -314,22 +344,15 @@ pub fn build(
             .map(|&j| scene.source_name(j).to_string())
             .collect();
         let name = format!("c-obstacle-{idx} ({})", names.join(", "));
-        let center = best_center(members, &comp, n0, n1, &pts, pad);
-        let envelope = envelope(&pts, center, pad);
-        let f = fit::fit(&envelope, center, &opts.degrees);
-        let lo_hi = f.range;
-        let star = star_check(
-            members,
-            &comp,
-            center,
-            &envelope,
-            n0,
-            n1,
-            h,
-            bounds[0].0,
-            bounds[1].0,
-        );
-        let truth: Arc<dyn TrueShape<2>> = Arc::new(ArmTruth {
+        let star = match &dirs {
+            None => fit::trig_star(&lat, &comp, id, members, &pts, pad, degrees),
+            Some(d) => {
+                three::harmonic_star(&lat, &comp, id, members, &pts, pad, margin, degrees, d)
+                    .ok_or_else(|| CSpaceError::Boundary(name.clone()))?
+            }
+        };
+        let center = star.center;
+        let truth: Arc<dyn TrueShape<D>> = Arc::new(ArmTruth {
             scene: scene.clone(),
             sources,
         });
@@ -338,26 +361,30 @@ pub fn build(
             sources: names.clone(),
             center,
             nodes: members.len(),
-            star_shaped: star >= 1.0,
-            star_rays: star,
-            radius_range: lo_hi,
-            degree: f.degree,
+            star_shaped: star.star_rays >= 1.0,
+            star_rays: star.star_rays,
+            radius_range: star.range,
+            degree: star.degree,
         });
         obstacles.push(Boundary {
             name,
             shape: "c-obstacle".into(),
-            implicit: f.implicit,
+            implicit: star.implicit,
             exact: false,
-            rho: lo_hi[0],
-            fit_error: f.lsq_error,
-            margin: f.raise,
+            rho: star.range[0],
+            fit_error: star.lsq_error,
+            margin: star.raise,
             truth,
             spec: serde_json::json!({ "center": center, "sources": names, "nodes": members.len() }),
             parent: None,
             junction: None,
         });
     }
-    check_separable(&obstacles, c0, r0, goal)?;
+    let check_dirs = match dirs {
+        None => fit::check_directions::<D>(),
+        Some(d) => d.verify,
+    };
+    check_separable(&obstacles, &check_dirs, c0, r0, goal)?;
     let workspace = Boundary {
         name: "joint-limits".into(),
         shape: "ball".into(),
@@ -377,13 +404,28 @@ pub fn build(
         parent: None,
         junction: None,
     };
+    // Three joints: the paper's analytic switches, not the compact default. A three-joint
+    // C-obstacle is long and thin about its centre (the planar arm's post: radii 0.67–2.54
+    // rad), and a goal near it caps the compact collar at half its β there (ε = 0.13), so in
+    // the far directions the collar squeezes the model's band twelvefold (det Dh ≈ 13) and
+    // the model's saddle into a layer the speed-limited law cannot follow at the arm's a_max
+    // (docs/theory.md, "Compact switches", what direction-dependent collars would change).
+    // The analytic map certifies these worlds (sampled).
+    let tuning = if D == 2 {
+        TuningSpec::default()
+    } else {
+        TuningSpec {
+            transform: Some(crate::nav::Transform::Analytic),
+            ..TuningSpec::default()
+        }
+    };
     let world = World {
         name: format!("{}-cspace", scene.arm.name),
         path: std::path::PathBuf::new(),
         destination: goal,
         workspace,
         obstacles,
-        tuning: TuningSpec::default(),
+        tuning,
         limits: Default::default(),
     };
     Ok(CSpaceWorld {
@@ -397,7 +439,56 @@ pub fn build(
     })
 }
 
-/// The checks `build` and `build3` share (margin, number of collision sources), and the joint
+/// [`build`] for three joints (the name it had before `build` served both).
+pub fn build3(
+    scene: Scene,
+    goal: [f64; 3],
+    opts: &CSpaceOptions,
+) -> Result<CSpaceWorld3, CSpaceError> {
+    build(scene, goal, opts)
+}
+
+/// Containment in the ball, a free goal and pairwise disjointness, on the boundary points of
+/// each fitted star along `dirs`.
+fn check_separable<const D: usize>(
+    obs: &[Boundary<D>],
+    dirs: &[[f64; D]],
+    c0: [f64; D],
+    r0: f64,
+    goal: [f64; D],
+) -> Result<(), CSpaceError> {
+    let pts: Vec<Vec<[f64; D]>> = obs
+        .iter()
+        .map(|o| {
+            let c = o.implicit.center();
+            dirs.iter()
+                .map(|u| {
+                    let r = o.implicit.radius(u);
+                    std::array::from_fn(|a| c[a] + r * u[a])
+                })
+                .collect()
+        })
+        .collect();
+    for (i, o) in obs.iter().enumerate() {
+        if pts[i].iter().any(|p| dist(p, &c0) >= r0) {
+            return Err(CSpaceError::Boundary(o.name.clone()));
+        }
+        if o.implicit.beta(&goal) <= 0.0 {
+            return Err(CSpaceError::Goal(o.name.clone()));
+        }
+        for (j, p) in obs.iter().enumerate().skip(i + 1) {
+            let overlap = pts[i].iter().any(|q| p.implicit.beta(q) <= 0.0)
+                || pts[j].iter().any(|q| o.implicit.beta(q) <= 0.0)
+                || p.implicit.beta(&o.implicit.center()) <= 0.0;
+            if overlap {
+                return Err(CSpaceError::Touch(o.name.clone(), p.name.clone()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The checks of [`build`] for both joint counts (margin, number of collision sources), and the joint
 /// box: each joint's limits, an unbounded side clipped to `±opts.unbounded_limit`.
 pub(crate) fn joint_box(
     scene: &Scene,

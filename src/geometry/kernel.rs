@@ -79,20 +79,7 @@ pub fn chebyshev_center<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn edges(v: &[[f64; 2]]) -> Vec<Plane<2>> {
-        let n = v.len();
-        (0..n)
-            .map(|i| {
-                let d = la::sub(&v[(i + 1) % n], &v[i]);
-                let normal = la::unit(&[d[1], -d[0]]);
-                Plane {
-                    normal,
-                    offset: la::dot(&normal, &v[i]),
-                }
-            })
-            .collect()
-    }
+    use crate::geometry::shape2d::edge_planes;
 
     #[test]
     fn l_shape_kernel_is_the_corner_square() {
@@ -105,7 +92,7 @@ mod tests {
             [1.0, 3.0],
             [0.0, 3.0],
         ];
-        let (c, m) = chebyshev_center(&edges(&l), &[0.0, 0.0], &[3.0, 3.0]);
+        let (c, m) = chebyshev_center(&edge_planes(&l), &[0.0, 0.0], &[3.0, 3.0]);
         assert!((m - 0.5).abs() < 1e-9, "{m}");
         assert!(la::dist(&c, &[0.5, 0.5]) < 1e-6, "{c:?}");
     }
@@ -123,7 +110,7 @@ mod tests {
             [1.0, 3.0],
             [0.0, 3.0],
         ];
-        let (_, m) = chebyshev_center(&edges(&u), &[0.0, 0.0], &[3.0, 3.0]);
+        let (_, m) = chebyshev_center(&edge_planes(&u), &[0.0, 0.0], &[3.0, 3.0]);
         assert!(m <= 0.0, "{m}");
     }
 }

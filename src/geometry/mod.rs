@@ -24,6 +24,7 @@ pub mod quadric;
 pub mod shape2d;
 pub mod shape3d;
 pub mod shapes;
+pub mod solid;
 mod surface;
 
 pub use implicit::{Implicit, RadialFn};

@@ -26,6 +26,17 @@ impl<const D: usize> Ellipsoid<D> {
         la::add(&self.center, &la::mat_vec(&self.rot, y))
     }
 
+    /// The smallest axis-aligned box containing the ellipsoid.
+    pub fn aabb(&self) -> ([f64; D], [f64; D]) {
+        let ext: [f64; D] = std::array::from_fn(|i| {
+            (0..D)
+                .map(|k| (self.rot[i][k] * self.semi_axes[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        });
+        (la::sub(&self.center, &ext), la::add(&self.center, &ext))
+    }
+
     /// `A = R diag(1/e²) Rᵀ`.
     pub fn matrix(&self) -> [[f64; D]; D] {
         std::array::from_fn(|i| {

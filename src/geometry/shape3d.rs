@@ -1,5 +1,6 @@
-//! Spatial true shapes: parry3d shapes (ball, cuboid, capsule, convex polyhedron, closed
-//! triangle mesh) and the analytic ellipsoid, as one [`Solid3`].
+//! Spatial true shapes: [`Solid3`], the [`Shape`] of parry3d shapes (ball, cuboid, capsule,
+//! convex polyhedron, closed triangle mesh) and the analytic ellipsoid, with its
+//! constructors, parry3d's side of the queries and its pictures.
 //!
 //! Signed distances are exact Euclidean distances: parry's projection with `solid = false`
 //! for convex shapes; for meshes parry's projection on the (consistently outward-oriented,
@@ -15,48 +16,24 @@ use parry3d_f64::shape::{
     Ball, Capsule, ConvexPolyhedron, Cuboid, SharedShape, TriMesh, TriMeshFlags,
 };
 
-use super::TrueShape;
+use super::Surface;
 use super::la;
-use super::quadric::Ellipsoid;
-use super::shapes::{Patch, Plane, Solid, param_grid};
+use super::shapes::{Patch, Plane, Solid as _, param_grid};
+use super::solid::{Dim, Faceted, Kind, Round, Shape, Space, positive};
 use super::surface::{ClosedSurface, closed_surface, crease_points, surface_props};
 
 /// A spatial true shape in the world frame. Build one with the constructors, which validate
 /// their input and explain what is wrong in a one-line `Err`.
-#[derive(Clone, Debug)]
-pub struct Solid3 {
-    kind: Kind,
-    /// The parry shape and its pose, for convex shapes parry handles.
-    parry: Option<(Pose, SharedShape)>,
-}
+pub type Solid3 = Shape<3>;
 
+/// parry3d's side of a spatial shape.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)] // one per shape, never in bulk
-enum Kind {
-    Ball {
-        center: [f64; 3],
-        radius: f64,
-    },
-    Capsule {
-        center: [f64; 3],
-        rot: [[f64; 3]; 3],
-        half_height: f64,
-        radius: f64,
-    },
-    /// Cuboids, convex hulls and meshes: a closed, outward-oriented triangle surface.
-    Faceted {
-        tris: Vec<[[f64; 3]; 3]>,
-        planes: Vec<Plane<3>>,
-        vertices: Vec<[f64; 3]>,
-        /// Points along the creases (edges between non-coplanar faces), where the radial
-        /// function has ridges: the fit samples them exactly.
-        creases: Vec<[f64; 3]>,
-        centroid: [f64; 3],
-        convex: bool,
-        /// The mesh, for non-convex ones (convex ones use `parry`).
-        mesh: Option<TriMesh>,
-    },
-    Ellipsoid(Ellipsoid<3>),
+pub enum Parry3 {
+    /// A convex parry shape and its pose.
+    Convex(Pose, SharedShape),
+    /// A closed, outward-oriented triangle mesh, signed by parry's pseudo-normal test.
+    Mesh(TriMesh),
 }
 
 fn v3(p: &[f64; 3]) -> Vector {
@@ -68,27 +45,25 @@ fn pose(center: &[f64; 3], rot: &[[f64; 3]; 3]) -> Pose {
     Pose::from_parts(v3(center), Rotation::from_xyzw(q[1], q[2], q[3], q[0]))
 }
 
-fn positive(name: &str, v: f64) -> Result<(), String> {
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(format!("{name} must be > 0 (got {v})"))
+/// A closed triangle surface as a faceted shape.
+fn faceted(
+    tris: Vec<[[f64; 3]; 3]>,
+    planes: Vec<Plane<3>>,
+    vertices: Vec<[f64; 3]>,
+    centroid: [f64; 3],
+    convex: bool,
+) -> Faceted<3> {
+    Faceted {
+        creases: crease_points(&tris),
+        facets: tris,
+        planes,
+        vertices,
+        centroid,
+        convex,
     }
 }
 
-impl Solid3 {
-    /// A ball, `radius > 0`.
-    pub fn ball(center: [f64; 3], radius: f64) -> Result<Self, String> {
-        positive("radius", radius)?;
-        Ok(Solid3 {
-            kind: Kind::Ball { center, radius },
-            parry: Some((
-                pose(&center, &la::identity()),
-                SharedShape::new(Ball::new(radius)),
-            )),
-        })
-    }
-
+impl Shape<3> {
     /// A box with half side lengths `half` (> 0) along the columns of `rot`.
     pub fn cuboid(center: [f64; 3], half: [f64; 3], rot: [[f64; 3]; 3]) -> Result<Self, String> {
         for (k, h) in half.iter().enumerate() {
@@ -126,17 +101,9 @@ impl Solid3 {
             .map(|m| corner([0, 1, 2].map(|b| if m >> b & 1 == 1 { 1.0 } else { -1.0 })))
             .collect();
         let (planes, _, _) = surface_props(&tris);
-        Ok(Solid3 {
-            kind: Kind::Faceted {
-                creases: crease_points(&tris),
-                tris,
-                planes,
-                vertices,
-                centroid: center,
-                convex: true,
-                mesh: None,
-            },
-            parry: Some((
+        Ok(Shape {
+            kind: Kind::Faceted(faceted(tris, planes, vertices, center, true)),
+            parry: Some(Parry3::Convex(
                 pose(&center, &rot),
                 SharedShape::new(Cuboid::new(v3(&half))),
             )),
@@ -151,40 +118,11 @@ impl Solid3 {
         radius: f64,
         rot: [[f64; 3]; 3],
     ) -> Result<Self, String> {
-        positive("radius", radius)?;
-        if half_height < 0.0 {
-            return Err(format!("half_height must be >= 0 (got {half_height})"));
-        }
-        Ok(Solid3 {
-            kind: Kind::Capsule {
-                center,
-                rot,
-                half_height,
-                radius,
-            },
-            parry: Some((
+        Shape::capsule_with(center, half_height, radius, rot, || {
+            Parry3::Convex(
                 pose(&center, &rot),
                 SharedShape::new(Capsule::new_y(half_height, radius)),
-            )),
-        })
-    }
-
-    /// An ellipsoid with semi-axes (> 0) along the columns of `rot`.
-    pub fn ellipsoid(
-        center: [f64; 3],
-        semi_axes: [f64; 3],
-        rot: [[f64; 3]; 3],
-    ) -> Result<Self, String> {
-        for (k, e) in semi_axes.iter().enumerate() {
-            positive(&format!("semi_axes[{k}]"), *e)?;
-        }
-        Ok(Solid3 {
-            kind: Kind::Ellipsoid(Ellipsoid {
-                center,
-                rot,
-                semi_axes,
-            }),
-            parry: None,
+            )
         })
     }
 
@@ -248,17 +186,9 @@ impl Solid3 {
             .ok()
             .flatten()
             .ok_or_else(|| "degenerate: parry rejects the convex hull".to_string())?;
-        Ok(Solid3 {
-            kind: Kind::Faceted {
-                creases: crease_points(&tris),
-                tris,
-                planes,
-                vertices: verts3,
-                centroid,
-                convex: true,
-                mesh: None,
-            },
-            parry: Some((Pose::IDENTITY, SharedShape::new(hull))),
+        Ok(Shape {
+            kind: Kind::Faceted(faceted(tris, planes, verts3, centroid, true)),
+            parry: Some(Parry3::Convex(Pose::IDENTITY, SharedShape::new(hull))),
         })
     }
 
@@ -279,178 +209,60 @@ impl Solid3 {
             std::panic::catch_unwind(move || TriMesh::with_flags(pv, idx, TriMeshFlags::ORIENTED))
                 .map_err(|_| "parry rejects the mesh".to_string())?
                 .map_err(|e| format!("parry rejects the mesh: {e:?}"))?;
-        Ok(Solid3 {
-            kind: Kind::Faceted {
-                creases: crease_points(&tris),
-                tris,
-                planes,
-                vertices: verts,
-                centroid,
-                convex,
-                mesh: Some(mesh),
-            },
-            parry: None,
+        Ok(Shape {
+            kind: Kind::Faceted(faceted(tris, planes, verts, centroid, convex)),
+            parry: Some(Parry3::Mesh(mesh)),
         })
-    }
-
-    /// The matrix of `β = (q − c)ᵀA(q − c) − 1` for an ellipsoid, `None` for other shapes.
-    pub fn quadric(&self) -> Option<([f64; 3], [[f64; 3]; 3])> {
-        match &self.kind {
-            Kind::Ellipsoid(e) => Some((e.center, e.matrix())),
-            _ => None,
-        }
     }
 }
 
-impl TrueShape<3> for Solid3 {
-    /// Faceted shapes give their own triangles; curved ones a latitude–longitude grid of
-    /// 24 × 48 boundary points cast from the centroid (they are convex).
-    fn surface(&self) -> Option<super::Surface> {
-        if let Kind::Faceted { tris, .. } = &self.kind {
-            let vertices: Vec<[f64; 3]> = tris.iter().flatten().copied().collect();
-            let triangles = (0..tris.len() as u32)
-                .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
-                .collect();
-            return Some(super::Surface {
-                vertices,
-                triangles,
-            });
-        }
-        let c = self.centroid();
-        let (lo, hi) = self.aabb();
-        let reach = la::norm(&la::sub(&hi, &lo)) * 2.0;
-        let (nt, np) = (24usize, 48usize);
-        let mut vertices = Vec::with_capacity((nt + 1) * np);
-        for i in 0..=nt {
-            let th = std::f64::consts::PI * i as f64 / nt as f64;
-            for j in 0..np {
-                let ph = std::f64::consts::TAU * j as f64 / np as f64;
-                let u = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
-                let t = self.ray_boundary(&c, &u, reach)?;
-                vertices.push(la::add(&c, &la::scale(&u, t)));
-            }
-        }
-        let mut triangles = Vec::with_capacity(2 * nt * np);
-        let at = |i: usize, j: usize| (i * np + j % np) as u32;
-        for i in 0..nt {
-            for j in 0..np {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        Some(super::Surface {
-            vertices,
-            triangles,
-        })
+impl Space<3> for Dim<3> {
+    type Parry = Parry3;
+
+    fn ball(center: &[f64; 3], radius: f64) -> Parry3 {
+        Parry3::Convex(
+            pose(center, &la::identity()),
+            SharedShape::new(Ball::new(radius)),
+        )
     }
 
-    fn signed_distance(&self, q: &[f64; 3]) -> f64 {
-        if !q.iter().all(|v| v.is_finite()) {
-            return f64::NAN;
-        }
-        match &self.kind {
-            Kind::Ellipsoid(e) => e.signed_distance(q),
-            Kind::Faceted { mesh: Some(m), .. } => {
+    fn signed_distance(p: &Parry3, q: &[f64; 3]) -> f64 {
+        match p {
+            Parry3::Convex(pose, shape) => shape.distance_to_point(pose, v3(q), false),
+            Parry3::Mesh(m) => {
                 let proj = m.project_local_point(v3(q), false);
                 let d = (proj.point - v3(q)).length();
                 if proj.is_inside { -d } else { d }
             }
-            _ => {
-                let Some((pose, shape)) = self.parry.as_ref() else {
-                    return f64::NAN; // unreachable: the other kinds carry a parry shape
-                };
-                shape.distance_to_point(pose, v3(q), false)
-            }
         }
     }
-}
 
-impl Solid<3> for Solid3 {
-    fn ray_boundary(&self, origin: &[f64; 3], dir: &[f64; 3], max_t: f64) -> Option<f64> {
+    fn ray_boundary(p: &Parry3, origin: &[f64; 3], dir: &[f64; 3], max_t: f64) -> Option<f64> {
         let ray = Ray::new(v3(origin), v3(dir));
-        match &self.kind {
-            Kind::Ellipsoid(e) => e.ray_params(origin, dir).into_iter().find(|&t| t <= max_t),
-            Kind::Faceted { mesh: Some(m), .. } => m.cast_local_ray(&ray, max_t, false),
-            _ => {
-                let (pose, shape) = self.parry.as_ref()?;
-                shape.cast_ray(pose, &ray, max_t, false)
-            }
+        match p {
+            Parry3::Convex(pose, shape) => shape.cast_ray(pose, &ray, max_t, false),
+            Parry3::Mesh(m) => m.cast_local_ray(&ray, max_t, false),
         }
     }
 
-    fn aabb(&self) -> ([f64; 3], [f64; 3]) {
-        let from_points = |pts: &[[f64; 3]], pad: f64| {
-            let mut lo = [f64::INFINITY; 3];
-            let mut hi = [f64::NEG_INFINITY; 3];
-            for p in pts {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(p[k] - pad);
-                    hi[k] = hi[k].max(p[k] + pad);
-                }
-            }
-            (lo, hi)
+    fn distance(a: &Parry3, b: &Parry3) -> Option<f64> {
+        let (Parry3::Convex(p1, s1), Parry3::Convex(p2, s2)) = (a, b) else {
+            return None;
         };
-        match &self.kind {
-            Kind::Ball { center, radius } => from_points(&[*center], *radius),
-            Kind::Capsule {
-                center,
-                rot,
-                half_height,
-                radius,
-            } => {
-                let a = la::add(center, &la::mat_vec(rot, &[0.0, *half_height, 0.0]));
-                let b = la::sub(center, &la::mat_vec(rot, &[0.0, *half_height, 0.0]));
-                from_points(&[a, b], *radius)
-            }
-            Kind::Faceted { vertices, .. } => from_points(vertices, 0.0),
-            Kind::Ellipsoid(e) => {
-                let ext: [f64; 3] = std::array::from_fn(|i| {
-                    (0..3)
-                        .map(|k| (e.rot[i][k] * e.semi_axes[k]).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                });
-                (la::sub(&e.center, &ext), la::add(&e.center, &ext))
-            }
-        }
+        parry3d_f64::query::distance(p1, &*s1.0, p2, &*s2.0)
+            .ok()
+            .map(|d| d.distance)
     }
 
-    fn is_convex(&self) -> bool {
-        match &self.kind {
-            Kind::Faceted { convex, .. } => *convex,
-            _ => true,
-        }
-    }
-
-    fn centroid(&self) -> [f64; 3] {
-        match &self.kind {
-            Kind::Ball { center, .. } | Kind::Capsule { center, .. } => *center,
-            Kind::Ellipsoid(e) => e.center,
-            Kind::Faceted { centroid, .. } => *centroid,
-        }
-    }
-
-    fn face_planes(&self) -> Option<Vec<Plane<3>>> {
-        match &self.kind {
-            Kind::Faceted { planes, .. } => Some(planes.clone()),
-            _ => None,
-        }
-    }
-
-    fn corners(&self) -> Vec<[f64; 3]> {
-        match &self.kind {
-            Kind::Faceted {
-                vertices, creases, ..
-            } => vertices.iter().chain(creases).copied().collect(),
-            _ => vec![],
-        }
-    }
-
-    fn boundary_patches(&self) -> Vec<Patch<3>> {
+    /// Balls and ellipsoids: one piece, `s = (θ, φ)`. Capsules: the cylinder (piece 0,
+    /// `s = (φ, y)`) and the two caps (pieces 1 and 2, `s = (θ, φ)` about the local y axis).
+    fn round_patches(r: &Round<3>) -> Vec<Patch<3>> {
         use std::f64::consts::{FRAC_PI_2, PI, TAU};
-        match &self.kind {
-            Kind::Ball { .. } | Kind::Ellipsoid(_) => param_grid(0, [0.0, 0.0], [PI, TAU], 8, 16),
-            Kind::Capsule { half_height, .. } => {
+        match r {
+            Round::Ball { .. } | Round::Ellipsoid(_) => {
+                param_grid(0, [0.0, 0.0], [PI, TAU], 8, 16)
+            }
+            Round::Capsule { half_height, .. } => {
                 let mut out = param_grid(1, [0.0, 0.0], [FRAC_PI_2, TAU], 4, 16);
                 out.extend(param_grid(2, [FRAC_PI_2, 0.0], [PI, TAU], 4, 16));
                 if *half_height > 0.0 {
@@ -464,20 +276,19 @@ impl Solid<3> for Solid3 {
                 }
                 out
             }
-            Kind::Faceted { tris, .. } => tris.iter().map(|t| Patch::Flat(*t)).collect(),
         }
     }
 
-    fn param_point(&self, map: u8, s: [f64; 2]) -> [f64; 3] {
+    fn round_point(r: &Round<3>, map: u8, s: [f64; 2]) -> [f64; 3] {
         let (st, ct) = s[0].sin_cos();
         let (sp, cp) = s[1].sin_cos();
-        match &self.kind {
-            Kind::Ball { center, radius } => la::axpy(center, *radius, &[st * cp, st * sp, ct]),
-            Kind::Ellipsoid(e) => {
+        match r {
+            Round::Ball { center, radius } => la::axpy(center, *radius, &[st * cp, st * sp, ct]),
+            Round::Ellipsoid(e) => {
                 let a = e.semi_axes;
                 e.to_world(&[a[0] * st * cp, a[1] * st * sp, a[2] * ct])
             }
-            Kind::Capsule {
+            Round::Capsule {
                 center,
                 rot,
                 half_height,
@@ -500,40 +311,72 @@ impl Solid<3> for Solid3 {
                 };
                 la::add(center, &la::mat_vec(rot, &local))
             }
-            Kind::Faceted { .. } => [f64::NAN; 3],
         }
     }
 
-    fn param_lipschitz(&self, map: u8) -> [f64; 2] {
-        match &self.kind {
-            Kind::Ball { radius, .. } => [*radius, *radius],
-            Kind::Ellipsoid(e) => {
+    fn round_lipschitz(r: &Round<3>, map: u8) -> [f64; 2] {
+        match r {
+            Round::Ball { radius, .. } => [*radius, *radius],
+            Round::Ellipsoid(e) => {
                 let m = e.semi_axes.iter().cloned().fold(0.0, f64::max);
                 [m, m]
             }
-            Kind::Capsule { radius, .. } => {
+            Round::Capsule { radius, .. } => {
                 if map == 0 {
                     [*radius, 1.0]
                 } else {
                     [*radius, *radius]
                 }
             }
-            Kind::Faceted { .. } => [0.0, 0.0],
         }
     }
 
-    fn exact_distance(&self, other: &Self) -> Option<f64> {
-        let (p1, s1) = self.parry.as_ref()?;
-        let (p2, s2) = other.parry.as_ref()?;
-        parry3d_f64::query::distance(p1, &*s1.0, p2, &*s2.0)
-            .ok()
-            .map(|d| d.distance)
+    /// Faceted shapes give their own triangles; curved ones a latitude–longitude grid of
+    /// 24 × 48 boundary points cast from the centroid (they are convex).
+    fn surface(shape: &Solid3) -> Option<Surface> {
+        if let Kind::Faceted(f) = &shape.kind {
+            let vertices: Vec<[f64; 3]> = f.facets.iter().flatten().copied().collect();
+            let triangles = (0..f.facets.len() as u32)
+                .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+                .collect();
+            return Some(Surface {
+                vertices,
+                triangles,
+            });
+        }
+        let c = shape.centroid();
+        let (lo, hi) = shape.aabb();
+        let reach = la::norm(&la::sub(&hi, &lo)) * 2.0;
+        let (nt, np) = (24usize, 48usize);
+        let mut vertices = Vec::with_capacity((nt + 1) * np);
+        for i in 0..=nt {
+            let th = std::f64::consts::PI * i as f64 / nt as f64;
+            for j in 0..np {
+                let ph = std::f64::consts::TAU * j as f64 / np as f64;
+                let u = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
+                let t = shape.ray_boundary(&c, &u, reach)?;
+                vertices.push(la::add(&c, &la::scale(&u, t)));
+            }
+        }
+        let mut triangles = Vec::with_capacity(2 * nt * np);
+        let at = |i: usize, j: usize| (i * np + j % np) as u32;
+        for i in 0..nt {
+            for j in 0..np {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        Some(Surface {
+            vertices,
+            triangles,
+        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::TrueShape;
 
     fn octahedron(r: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         let v = vec![

@@ -11,6 +11,7 @@ use crate::geometry::la;
 use crate::geometry::shape2d::Solid2;
 use crate::geometry::shape3d::Solid3;
 use crate::geometry::shapes::Solid;
+use crate::geometry::solid::{Dim, Shape, Space};
 
 /// The exact implicit description of a shape, when there is one.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,11 +60,143 @@ pub struct Built<const D: usize, S> {
     pub cuboid: Option<BoxPose<D>>,
 }
 
-/// Shapes of one dimension that world files can describe.
+/// Shapes of one dimension that world files can describe. [`Build::build`] is written once
+/// for both dimensions; each gives its rotations, its constructors, and the shapes only it
+/// has (polygons; polyhedra and meshes).
 pub trait Build<const D: usize>: Solid<D> + Sized {
+    /// A rotation as the dimension's constructors take it: an angle in 2-D, a matrix in 3-D.
+    type Rotation: Copy;
+    /// A shape's rotation from its `angle`, `rpy` and `quat` ([`angle2`], [`rot3`]).
+    fn rotation(
+        angle: Option<f64>,
+        rpy: &Option<Vec<f64>>,
+        quat: &Option<Vec<f64>>,
+    ) -> Result<Self::Rotation, String>;
+    /// The rotated axes (rows).
+    fn axes(r: Self::Rotation) -> [[f64; D]; D];
+    /// A ball.
+    fn ball(center: [f64; D], radius: f64) -> Result<Self, String>;
+    /// A box.
+    fn cuboid(center: [f64; D], half: [f64; D], r: Self::Rotation) -> Result<Self, String>;
+    /// A capsule.
+    fn capsule(
+        center: [f64; D],
+        half_height: f64,
+        radius: f64,
+        r: Self::Rotation,
+    ) -> Result<Self, String>;
+    /// An ellipse or ellipsoid, and its matrix `A`.
+    fn quadric(
+        center: [f64; D],
+        semi_axes: [f64; D],
+        r: Self::Rotation,
+    ) -> Result<(Self, [[f64; D]; D]), String>;
+    /// The shapes [`Build::build`] leaves to the dimension: its own, and the refusal of the
+    /// other dimension's.
+    fn own(spec: &ShapeSpec, dir: &Path) -> Result<Built<D, Self>, String>;
+
     /// Validate and build one shape; `dir` is the world file's folder (for mesh files).
     /// The error is a one-line reason (the caller adds file and object).
-    fn build(spec: &ShapeSpec, dir: &Path) -> Result<Built<D, Self>, String>;
+    fn build(spec: &ShapeSpec, dir: &Path) -> Result<Built<D, Self>, String> {
+        let plain = |solid: Self| Built {
+            solid,
+            center: None,
+            exact: None,
+            cuboid: None,
+        };
+        match spec {
+            ShapeSpec::Ball(b) => {
+                let center = vecn::<D>("center", &b.center)?;
+                let radius = num("radius", b.radius)?;
+                Ok(Built {
+                    exact: Some(Exact::Ball { center, radius }),
+                    ..plain(Self::ball(center, radius)?)
+                })
+            }
+            ShapeSpec::Cuboid(c) => {
+                let center = vecn::<D>("center", &c.center)?;
+                let half = vecn::<D>("half_extents", &c.half_extents)?;
+                let r = Self::rotation(c.angle, &c.rpy, &c.quat)?;
+                Ok(Built {
+                    cuboid: Some(BoxPose {
+                        center,
+                        axes: Self::axes(r),
+                        half,
+                    }),
+                    ..plain(Self::cuboid(center, half, r)?)
+                })
+            }
+            ShapeSpec::Capsule(c) => {
+                let center = vecn::<D>("center", &c.center)?;
+                let r = Self::rotation(c.angle, &c.rpy, &c.quat)?;
+                let solid = Self::capsule(
+                    center,
+                    num("half_height", c.half_height)?,
+                    num("radius", c.radius)?,
+                    r,
+                )?;
+                Ok(plain(solid))
+            }
+            ShapeSpec::Ellipse(e) if D == 2 => quadric(e),
+            ShapeSpec::Ellipsoid(e) if D == 3 => quadric(e),
+            _ => Self::own(spec, dir),
+        }
+    }
+}
+
+/// An ellipse or ellipsoid with its exact implicit function.
+fn quadric<const D: usize, S: Build<D>>(e: &EllipsoidSpec) -> Result<Built<D, S>, String> {
+    let center = vecn::<D>("center", &e.center)?;
+    let semi_axes = vecn::<D>("semi_axes", &e.semi_axes)?;
+    let r = S::rotation(e.angle, &e.rpy, &e.quat)?;
+    let (solid, a) = S::quadric(center, semi_axes, r)?;
+    Ok(Built {
+        solid,
+        center: None,
+        exact: Some(Exact::Quadric {
+            center,
+            a,
+            semi_axes,
+        }),
+        cuboid: None,
+    })
+}
+
+/// The points of a polygon or polyhedron, and its star centre if the file gives one.
+fn points<const D: usize>(
+    field: &str,
+    points: &[Vec<f64>],
+    center: &Option<Vec<f64>>,
+) -> Result<(Vec<[f64; D]>, Option<[f64; D]>), String> {
+    let points = points
+        .iter()
+        .enumerate()
+        .map(|(i, v)| vecn::<D>(&format!("{field}[{i}]"), v))
+        .collect::<Result<Vec<_>, _>>()?;
+    let center = center
+        .as_ref()
+        .map(|c| vecn::<D>("center", c))
+        .transpose()?;
+    Ok((points, center))
+}
+
+/// The rows of `m`'s transpose: the columns of a rotation, its axes.
+fn columns<const D: usize>(m: [[f64; D]; D]) -> [[f64; D]; D] {
+    std::array::from_fn(|i| std::array::from_fn(|k| m[k][i]))
+}
+
+/// The quadric's matrix of a shape built as one.
+fn with_matrix<const D: usize>(
+    solid: Shape<D>,
+    what: &str,
+) -> Result<(Shape<D>, [[f64; D]; D]), String>
+where
+    Dim<D>: Space<D>,
+{
+    match solid.quadric() {
+        Some((_, a)) => Ok((solid, a)),
+        None => Err(format!("internal: an {what} without its quadric")),
+    }
 }
 
 /// The largest magnitude of any number in a world file (coordinates, sizes): beyond it,
@@ -149,62 +282,44 @@ fn dim_only(shape: &str, dim: usize, alt: &str) -> String {
 }
 
 impl Build<2> for Solid2 {
-    fn build(spec: &ShapeSpec, _dir: &Path) -> Result<Built<2, Self>, String> {
+    type Rotation = f64;
+
+    fn rotation(
+        angle: Option<f64>,
+        rpy: &Option<Vec<f64>>,
+        quat: &Option<Vec<f64>>,
+    ) -> Result<f64, String> {
+        angle2(angle, rpy, quat)
+    }
+
+    fn axes(angle: f64) -> [[f64; 2]; 2] {
+        columns(la::rot2(angle))
+    }
+
+    fn ball(center: [f64; 2], radius: f64) -> Result<Self, String> {
+        Solid2::ball(center, radius)
+    }
+
+    fn cuboid(center: [f64; 2], half: [f64; 2], angle: f64) -> Result<Self, String> {
+        Solid2::cuboid(center, half, angle)
+    }
+
+    fn capsule(center: [f64; 2], half_height: f64, radius: f64, angle: f64) -> Result<Self, String> {
+        Solid2::capsule(center, half_height, radius, angle)
+    }
+
+    fn quadric(
+        center: [f64; 2],
+        semi_axes: [f64; 2],
+        angle: f64,
+    ) -> Result<(Self, [[f64; 2]; 2]), String> {
+        with_matrix(Solid2::ellipse(center, semi_axes, angle)?, "ellipse")
+    }
+
+    fn own(spec: &ShapeSpec, _dir: &Path) -> Result<Built<2, Self>, String> {
         match spec {
-            ShapeSpec::Ball(b) => {
-                let center = vecn::<2>("center", &b.center)?;
-                let radius = num("radius", b.radius)?;
-                Ok(Built {
-                    solid: Solid2::ball(center, radius)?,
-                    center: None,
-                    exact: Some(Exact::Ball { center, radius }),
-                    cuboid: None,
-                })
-            }
-            ShapeSpec::Cuboid(c) => {
-                let center = vecn::<2>("center", &c.center)?;
-                let half = vecn::<2>("half_extents", &c.half_extents)?;
-                let angle = angle2(c.angle, &c.rpy, &c.quat)?;
-                let (c, sn) = (angle.cos(), angle.sin());
-                Ok(Built {
-                    solid: Solid2::cuboid(center, half, angle)?,
-                    center: None,
-                    exact: None,
-                    cuboid: Some(BoxPose {
-                        center,
-                        axes: [[c, sn], [-sn, c]],
-                        half,
-                    }),
-                })
-            }
-            ShapeSpec::Capsule(c) => {
-                let center = vecn::<2>("center", &c.center)?;
-                let angle = angle2(c.angle, &c.rpy, &c.quat)?;
-                let solid = Solid2::capsule(
-                    center,
-                    num("half_height", c.half_height)?,
-                    num("radius", c.radius)?,
-                    angle,
-                )?;
-                Ok(Built {
-                    solid,
-                    center: None,
-                    exact: None,
-                    cuboid: None,
-                })
-            }
             ShapeSpec::Polygon(p) => {
-                let vertices = p
-                    .vertices
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| vecn::<2>(&format!("vertices[{i}]"), v))
-                    .collect::<Result<Vec<_>, _>>()?;
-                let center = p
-                    .center
-                    .as_ref()
-                    .map(|c| vecn::<2>("center", c))
-                    .transpose()?;
+                let (vertices, center) = points::<2>("vertices", &p.vertices, &p.center)?;
                 Ok(Built {
                     solid: Solid2::polygon(vertices)?,
                     center,
@@ -212,107 +327,58 @@ impl Build<2> for Solid2 {
                     cuboid: None,
                 })
             }
-            ShapeSpec::Ellipse(e) => ellipse(e),
             ShapeSpec::Ellipsoid(_) => Err(dim_only("ellipsoid", 3, "; use \"ellipse\" in 2-D")),
             ShapeSpec::Polyhedron(_) => Err(dim_only("polyhedron", 3, "; use \"polygon\" in 2-D")),
             ShapeSpec::Mesh(_) => Err(dim_only("mesh", 3, "; use \"polygon\" in 2-D")),
+            other => Err(format!("internal: shape \"{}\" not built", other.keyword())),
         }
     }
 }
 
-fn ellipse(e: &EllipsoidSpec) -> Result<Built<2, Solid2>, String> {
-    let center = vecn::<2>("center", &e.center)?;
-    let semi_axes = vecn::<2>("semi_axes", &e.semi_axes)?;
-    let angle = angle2(e.angle, &e.rpy, &e.quat)?;
-    let solid = Solid2::ellipse(center, semi_axes, angle)?;
-    let Some((_, a)) = solid.quadric() else {
-        return Err("internal: an ellipse without its quadric".into());
-    };
-    Ok(Built {
-        solid,
-        center: None,
-        exact: Some(Exact::Quadric {
-            center,
-            a,
-            semi_axes,
-        }),
-        cuboid: None,
-    })
-}
-
 impl Build<3> for Solid3 {
-    fn build(spec: &ShapeSpec, dir: &Path) -> Result<Built<3, Self>, String> {
+    type Rotation = [[f64; 3]; 3];
+
+    fn rotation(
+        angle: Option<f64>,
+        rpy: &Option<Vec<f64>>,
+        quat: &Option<Vec<f64>>,
+    ) -> Result<[[f64; 3]; 3], String> {
+        rot3(angle, rpy, quat)
+    }
+
+    fn axes(rot: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+        columns(rot)
+    }
+
+    fn ball(center: [f64; 3], radius: f64) -> Result<Self, String> {
+        Solid3::ball(center, radius)
+    }
+
+    fn cuboid(center: [f64; 3], half: [f64; 3], rot: [[f64; 3]; 3]) -> Result<Self, String> {
+        Solid3::cuboid(center, half, rot)
+    }
+
+    fn capsule(
+        center: [f64; 3],
+        half_height: f64,
+        radius: f64,
+        rot: [[f64; 3]; 3],
+    ) -> Result<Self, String> {
+        Solid3::capsule(center, half_height, radius, rot)
+    }
+
+    fn quadric(
+        center: [f64; 3],
+        semi_axes: [f64; 3],
+        rot: [[f64; 3]; 3],
+    ) -> Result<(Self, [[f64; 3]; 3]), String> {
+        with_matrix(Solid3::ellipsoid(center, semi_axes, rot)?, "ellipsoid")
+    }
+
+    fn own(spec: &ShapeSpec, dir: &Path) -> Result<Built<3, Self>, String> {
         match spec {
-            ShapeSpec::Ball(b) => {
-                let center = vecn::<3>("center", &b.center)?;
-                let radius = num("radius", b.radius)?;
-                Ok(Built {
-                    solid: Solid3::ball(center, radius)?,
-                    center: None,
-                    exact: Some(Exact::Ball { center, radius }),
-                    cuboid: None,
-                })
-            }
-            ShapeSpec::Cuboid(c) => {
-                let center = vecn::<3>("center", &c.center)?;
-                let half = vecn::<3>("half_extents", &c.half_extents)?;
-                let rot = rot3(c.angle, &c.rpy, &c.quat)?;
-                let axes: [[f64; 3]; 3] =
-                    std::array::from_fn(|i| std::array::from_fn(|k| rot[k][i]));
-                Ok(Built {
-                    solid: Solid3::cuboid(center, half, rot)?,
-                    center: None,
-                    exact: None,
-                    cuboid: Some(BoxPose { center, axes, half }),
-                })
-            }
-            ShapeSpec::Capsule(c) => {
-                let center = vecn::<3>("center", &c.center)?;
-                let rot = rot3(c.angle, &c.rpy, &c.quat)?;
-                let solid = Solid3::capsule(
-                    center,
-                    num("half_height", c.half_height)?,
-                    num("radius", c.radius)?,
-                    rot,
-                )?;
-                Ok(Built {
-                    solid,
-                    center: None,
-                    exact: None,
-                    cuboid: None,
-                })
-            }
-            ShapeSpec::Ellipsoid(e) => {
-                let center = vecn::<3>("center", &e.center)?;
-                let semi_axes = vecn::<3>("semi_axes", &e.semi_axes)?;
-                let rot = rot3(e.angle, &e.rpy, &e.quat)?;
-                let solid = Solid3::ellipsoid(center, semi_axes, rot)?;
-                let Some((_, a)) = solid.quadric() else {
-                    return Err("internal: an ellipsoid without its quadric".into());
-                };
-                Ok(Built {
-                    solid,
-                    center: None,
-                    exact: Some(Exact::Quadric {
-                        center,
-                        a,
-                        semi_axes,
-                    }),
-                    cuboid: None,
-                })
-            }
             ShapeSpec::Polyhedron(p) => {
-                let points = p
-                    .points
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| vecn::<3>(&format!("points[{i}]"), v))
-                    .collect::<Result<Vec<_>, _>>()?;
-                let center = p
-                    .center
-                    .as_ref()
-                    .map(|c| vecn::<3>("center", c))
-                    .transpose()?;
+                let (points, center) = points::<3>("points", &p.points, &p.center)?;
                 Ok(Built {
                     solid: Solid3::polyhedron(&points)?,
                     center,
@@ -327,6 +393,7 @@ impl Build<3> for Solid3 {
                 "; use \"polyhedron\" or \"mesh\" in 3-D",
             )),
             ShapeSpec::Ellipse(_) => Err(dim_only("ellipse", 2, "; use \"ellipsoid\" in 3-D")),
+            other => Err(format!("internal: shape \"{}\" not built", other.keyword())),
         }
     }
 }

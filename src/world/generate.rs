@@ -13,6 +13,8 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
 use super::builder::{WorldBuilder, shape};
+use super::file::{MeshSpec, Scale, ShapeSpec};
+use crate::linalg::dist;
 
 /// Random sphere worlds: `obstacles` disks with radii in `radius` inside a disk workspace of
 /// radius `workspace_radius` about the origin.
@@ -101,46 +103,47 @@ fn in_disk(rng: &mut StdRng, r: f64) -> [f64; 2] {
     [rho * t.cos(), rho * t.sin()]
 }
 
-/// Place circles of the given radii, then a destination; `None` when the disk is too full.
-fn place(
+/// What did not fit.
+enum Full {
+    /// An obstacle.
+    Obstacles,
+    /// The destination.
+    Destination,
+}
+
+/// Place balls of the given radii, with centres drawn by `sample` (uniform in the ball of
+/// the given radius about the origin), then a destination.
+fn place<const D: usize>(
     rng: &mut StdRng,
     radii: &[f64],
     clearance: f64,
     r_ws: f64,
-) -> Option<(Vec<[f64; 2]>, [f64; 2])> {
-    let mut centers: Vec<[f64; 2]> = Vec::new();
+    sample: fn(&mut StdRng, f64) -> [f64; D],
+) -> Result<(Vec<[f64; D]>, [f64; D]), Full> {
+    let mut centers: Vec<[f64; D]> = Vec::new();
     for &r in radii {
-        let mut ok = false;
-        for _ in 0..ATTEMPTS {
-            let c = in_disk(rng, r_ws - r - clearance);
-            if centers
+        let c = (0..ATTEMPTS)
+            .map(|_| sample(rng, r_ws - r - clearance))
+            .find(|c| {
+                centers
+                    .iter()
+                    .zip(radii)
+                    .all(|(o, ro)| dist(o, c) >= r + ro + clearance)
+            })
+            .ok_or(Full::Obstacles)?;
+        centers.push(c);
+    }
+    let dest = (0..ATTEMPTS)
+        .map(|_| sample(rng, r_ws - clearance))
+        .find(|d| {
+            centers
                 .iter()
                 .zip(radii)
-                .all(|(o, ro)| dist(o, &c) >= r + ro + clearance)
-            {
-                centers.push(c);
-                ok = true;
-                break;
-            }
-        }
-        if !ok {
-            return None;
-        }
-    }
-    for _ in 0..ATTEMPTS {
-        let d = in_disk(rng, r_ws - clearance);
-        if centers
-            .iter()
-            .zip(radii)
-            .all(|(o, ro)| dist(o, &d) >= ro + clearance)
-        {
-            return Some((centers, d));
-        }
-    }
-    None
+                .all(|(o, ro)| dist(o, d) >= ro + clearance)
+        })
+        .ok_or(Full::Destination)?;
+    Ok((centers, dest))
 }
-
-use crate::linalg::dist;
 
 /// Round to 1e-4 (short, readable world files; the file reproduces the world exactly).
 fn r4(x: f64) -> f64 {
@@ -160,7 +163,8 @@ pub fn sphere_world(name: &str, p: &SphereParams, seed: u64) -> Result<WorldBuil
     let radii: Vec<f64> = (0..p.obstacles)
         .map(|_| r4(rng.random_range(p.radius.0..=p.radius.1)))
         .collect();
-    let Some((centers, dest)) = place(&mut rng, &radii, p.clearance, p.workspace_radius) else {
+    let Ok((centers, dest)) = place(&mut rng, &radii, p.clearance, p.workspace_radius, in_disk)
+    else {
         return Err(format!(
             "{} disks of radius up to {} with clearance {} do not fit in a disk of radius {}",
             p.obstacles, p.radius.1, p.clearance, p.workspace_radius
@@ -176,8 +180,19 @@ pub fn sphere_world(name: &str, p: &SphereParams, seed: u64) -> Result<WorldBuil
     Ok(b)
 }
 
-/// A random star world named `name`; obstacle `i` is of kind `STAR_KINDS[i % 4]`.
-pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<2>, String> {
+/// A random star world of either dimension. The checks, the sizes, the placement (`sample`
+/// draws the centres), the workspace ball and the destination are common; obstacle `i` is of
+/// kind `kinds[i % 4]`, and `shape` draws its rotation and makes it from its kind, rounded
+/// centre, bounding radius and aspect ratio. `full` says what did not fit.
+fn star<const D: usize>(
+    name: &str,
+    p: &StarParams,
+    seed: u64,
+    kinds: &[&str; 4],
+    sample: fn(&mut StdRng, f64) -> [f64; D],
+    full: impl Fn(Full) -> String,
+    mut shape: impl FnMut(&mut StdRng, &str, [f64; D], f64, f64) -> ShapeSpec,
+) -> Result<WorldBuilder<D>, String> {
     check(
         p.obstacles,
         p.size.0,
@@ -192,30 +207,40 @@ pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<
     let sizes: Vec<f64> = (0..p.obstacles)
         .map(|_| rng.random_range(p.size.0..=p.size.1))
         .collect();
-    let Some((centers, dest)) = place(&mut rng, &sizes, p.clearance, p.workspace_radius) else {
-        return Err(format!(
-            "{} shapes of size up to {} with clearance {} do not fit in a disk of radius {}",
-            p.obstacles, p.size.1, p.clearance, p.workspace_radius
-        ));
-    };
-    let mut b = WorldBuilder::<2>::new(name)
-        .workspace(shape::ball(&[0.0, 0.0], p.workspace_radius))
+    let (centers, dest) =
+        place(&mut rng, &sizes, p.clearance, p.workspace_radius, sample).map_err(full)?;
+    let mut b = WorldBuilder::<D>::new(name)
+        .workspace(shape::ball(&[0.0; D], p.workspace_radius))
         .destination(dest.map(r4));
     for (i, (c, s)) in centers.iter().zip(&sizes).enumerate() {
-        let kind = STAR_KINDS[i % STAR_KINDS.len()];
+        let kind = kinds[i % kinds.len()];
         let aspect = rng.random_range(1.0..=p.aspect_max);
+        let spec = shape(&mut rng, kind, c.map(r4), *s, aspect);
+        b = b.obstacle(&format!("{kind}_{i}"), spec);
+    }
+    Ok(b)
+}
+
+/// A random star world named `name`; obstacle `i` is of kind `STAR_KINDS[i % 4]`.
+pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<2>, String> {
+    let full = |_| {
+        format!(
+            "{} shapes of size up to {} with clearance {} do not fit in a disk of radius {}",
+            p.obstacles, p.size.1, p.clearance, p.workspace_radius
+        )
+    };
+    star(name, p, seed, &STAR_KINDS, in_disk, full, |rng, kind, c, s, aspect| {
         let angle = r4(rng.random_range(0.0..std::f64::consts::PI));
-        let c = c.map(r4);
         // The shape's own axes: `a` along x, `a / aspect` along y, inside the circle of
         // radius `s` about `c`, then rotated by `angle`.
         let (ca, sa) = (angle.cos(), angle.sin());
         let place = |x: f64, y: f64| [r4(c[0] + ca * x - sa * y), r4(c[1] + sa * x + ca * y)];
-        let spec = match kind {
+        match kind {
             "box" => {
                 let a = s / (1.0 + 1.0 / (aspect * aspect)).sqrt();
                 shape::cuboid2(&c, &[r4(a), r4(a / aspect)], angle)
             }
-            "ellipse" => shape::ellipse(&c, &[r4(*s), r4(s / aspect)], angle),
+            "ellipse" => shape::ellipse(&c, &[r4(s), r4(s / aspect)], angle),
             "convex_polygon" => {
                 // Points of an ellipse in angular order are convex.
                 let m = rng.random_range(5..=8usize);
@@ -237,16 +262,14 @@ pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<
                 let v: Vec<[f64; 2]> = (0..2 * m)
                     .map(|k| {
                         let t = step * k as f64;
-                        let r = if k % 2 == 0 { *s } else { inner * s };
+                        let r = if k % 2 == 0 { s } else { inner * s };
                         place(r * t.cos(), r / aspect * t.sin())
                     })
                     .collect();
                 shape::polygon(&v, Some(c))
             }
-        };
-        b = b.obstacle(&format!("{kind}_{i}"), spec);
-    }
-    Ok(b)
+        }
+    })
 }
 
 /// Random spatial star worlds: `obstacles` shapes of bounding radius in `size`, aspect ratio
@@ -287,10 +310,6 @@ impl Default for Star3Params {
 /// `polyhedron` when no mesh folder is given).
 pub const STAR3_KINDS: [&str; 4] = ["box", "ellipsoid", "capsule", "mesh"];
 
-fn dist3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 /// A point uniform in the ball of radius `r` about the origin.
 fn in_ball(rng: &mut StdRng, r: f64) -> [f64; 3] {
     loop {
@@ -304,109 +323,79 @@ fn in_ball(rng: &mut StdRng, r: f64) -> [f64; 3] {
 
 /// A random spatial star world named `name`; obstacle `i` is of kind `STAR3_KINDS[i % 4]`.
 pub fn star3_world(name: &str, p: &Star3Params, seed: u64) -> Result<WorldBuilder<3>, String> {
-    check(
-        p.obstacles,
-        p.size.0,
-        p.size.1,
-        p.clearance,
-        p.workspace_radius,
-    )?;
-    if !(p.aspect_max >= 1.0 && p.aspect_max.is_finite()) {
-        return Err(format!("aspect_max must be >= 1 (got {})", p.aspect_max));
-    }
-    let mut rng = StdRng::seed_from_u64(seed);
-    let sizes: Vec<f64> = (0..p.obstacles)
-        .map(|_| rng.random_range(p.size.0..=p.size.1))
-        .collect();
-    let r_ws = p.workspace_radius;
-    let mut centers: Vec<[f64; 3]> = Vec::new();
-    for &s in &sizes {
-        let c = (0..ATTEMPTS)
-            .map(|_| in_ball(&mut rng, r_ws - s - p.clearance))
-            .find(|c| {
-                centers
-                    .iter()
-                    .zip(&sizes)
-                    .all(|(o, so)| dist3(o, c) >= s + so + p.clearance)
-            })
-            .ok_or_else(|| {
-                format!(
-                    "{} shapes of size up to {} with clearance {} do not fit in a ball of radius {r_ws}",
-                    p.obstacles, p.size.1, p.clearance
-                )
-            })?;
-        centers.push(c);
-    }
-    let dest = (0..ATTEMPTS)
-        .map(|_| in_ball(&mut rng, r_ws - p.clearance))
-        .find(|d| {
-            centers
-                .iter()
-                .zip(&sizes)
-                .all(|(o, so)| dist3(o, d) >= so + p.clearance)
-        })
-        .ok_or("no room for the destination")?;
-    let mut b = WorldBuilder::<3>::new(name)
-        .workspace(shape::ball(&[0.0, 0.0, 0.0], r_ws))
-        .destination(dest.map(r4));
-    if let Some(d) = &p.mesh_dir {
-        b = b.path(d.join(format!("{name}.toml")));
-    }
-    for (i, (c, s)) in centers.iter().zip(&sizes).enumerate() {
-        let kind = STAR3_KINDS[i % STAR3_KINDS.len()];
-        let aspect = rng.random_range(1.0..=p.aspect_max);
-        let rpy = [
-            r4(rng.random_range(-3.0..3.0)),
-            r4(rng.random_range(-1.5..1.5)),
-            r4(rng.random_range(-3.0..3.0)),
-        ];
-        let c = c.map(r4);
-        let spec = match kind {
-            "box" => {
-                // Half extents a, a/aspect, a/√aspect: the bounding radius is s.
-                let f = (1.0 + 1.0 / (aspect * aspect) + 1.0 / aspect).sqrt();
-                let a = s / f;
-                shape::cuboid3(&c, &[r4(a), r4(a / aspect), r4(a / aspect.sqrt())], rpy)
-            }
-            "ellipsoid" => {
-                shape::ellipsoid(&c, &[r4(*s), r4(s / aspect), r4(s / aspect.sqrt())], rpy)
-            }
-            "capsule" => {
-                let radius = s / (1.0 + aspect.max(1.5));
-                shape::capsule3(&c, r4(s - radius), r4(radius), rpy)
-            }
-            _ => match &p.mesh_dir {
-                Some(_) => {
+    let common = StarParams {
+        obstacles: p.obstacles,
+        size: p.size,
+        aspect_max: p.aspect_max,
+        clearance: p.clearance,
+        workspace_radius: p.workspace_radius,
+    };
+    let full = |f| match f {
+        Full::Obstacles => format!(
+            "{} shapes of size up to {} with clearance {} do not fit in a ball of radius {}",
+            p.obstacles, p.size.1, p.clearance, p.workspace_radius
+        ),
+        Full::Destination => "no room for the destination".to_string(),
+    };
+    let b = star(
+        name,
+        &common,
+        seed,
+        &STAR3_KINDS,
+        in_ball,
+        full,
+        |rng, kind, c, s, aspect| {
+            let rpy = [
+                r4(rng.random_range(-3.0..3.0)),
+                r4(rng.random_range(-1.5..1.5)),
+                r4(rng.random_range(-3.0..3.0)),
+            ];
+            match kind {
+                "box" => {
+                    // Half extents a, a/aspect, a/√aspect: the bounding radius is s.
+                    let f = (1.0 + 1.0 / (aspect * aspect) + 1.0 / aspect).sqrt();
+                    let a = s / f;
+                    shape::cuboid3(&c, &[r4(a), r4(a / aspect), r4(a / aspect.sqrt())], rpy)
+                }
+                "ellipsoid" => {
+                    shape::ellipsoid(&c, &[r4(s), r4(s / aspect), r4(s / aspect.sqrt())], rpy)
+                }
+                "capsule" => {
+                    let radius = s / (1.0 + aspect.max(1.5));
+                    shape::capsule3(&c, r4(s - radius), r4(radius), rpy)
+                }
+                _ => match &p.mesh_dir {
                     // spiky_cube.obj reaches 1 from its centre.
-                    let scale = r4(*s);
-                    super::file::ShapeSpec::Mesh(super::file::MeshSpec {
+                    Some(_) => ShapeSpec::Mesh(MeshSpec {
                         file: "spiky_cube.obj".into(),
-                        scale: Some(super::file::Scale::Uniform(scale)),
+                        scale: Some(Scale::Uniform(r4(s))),
                         center: Some(c.to_vec()),
                         translation: Some(c.to_vec()),
                         rpy: Some(rpy.to_vec()),
                         quat: None,
-                    })
-                }
-                None => {
-                    let pts: Vec<[f64; 3]> = (0..12)
-                        .map(|_| {
-                            let mut u: [f64; 3] =
-                                std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-                            let n = u.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-6);
-                            u = u.map(|x| x / n);
-                            [
-                                r4(c[0] + s * u[0]),
-                                r4(c[1] + s / aspect * u[1]),
-                                r4(c[2] + s * u[2] / aspect.sqrt()),
-                            ]
-                        })
-                        .collect();
-                    shape::polyhedron(&pts, None)
-                }
-            },
-        };
-        b = b.obstacle(&format!("{kind}_{i}"), spec);
-    }
-    Ok(b)
+                    }),
+                    None => {
+                        let pts: Vec<[f64; 3]> = (0..12)
+                            .map(|_| {
+                                let mut u: [f64; 3] =
+                                    std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                                let n = u.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-6);
+                                u = u.map(|x| x / n);
+                                [
+                                    r4(c[0] + s * u[0]),
+                                    r4(c[1] + s / aspect * u[1]),
+                                    r4(c[2] + s * u[2] / aspect.sqrt()),
+                                ]
+                            })
+                            .collect();
+                        shape::polyhedron(&pts, None)
+                    }
+                },
+            }
+        },
+    )?;
+    Ok(match &p.mesh_dir {
+        Some(d) => b.path(d.join(format!("{name}.toml"))),
+        None => b,
+    })
 }
