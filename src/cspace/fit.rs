@@ -37,7 +37,9 @@ pub(super) fn trig_star<const D: usize>(
         .expect("non-empty component");
     let req = envelope(pts, center, pad);
     let f = fit(&req, center, degrees);
-    let rays: Vec<[f64; D]> = (0..BINS).map(|b| on_circle(bin_angle(b as f64 + 0.5))).collect();
+    let rays: Vec<[f64; D]> = (0..BINS)
+        .map(|b| on_circle(bin_angle(b as f64 + 0.5)))
+        .collect();
     Star {
         center,
         implicit: f.implicit,

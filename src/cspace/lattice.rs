@@ -57,9 +57,7 @@ impl<const D: usize> Lattice<D> {
 /// The `2·D` axis neighbours, `−e_0, +e_0, −e_1, …`.
 pub(super) fn axis_neighbours<const D: usize>() -> Vec<[isize; D]> {
     (0..D)
-        .flat_map(|a| {
-            [-1, 1].map(|s| std::array::from_fn(|b| if b == a { s } else { 0 }))
-        })
+        .flat_map(|a| [-1, 1].map(|s| std::array::from_fn(|b| if b == a { s } else { 0 })))
         .collect()
 }
 

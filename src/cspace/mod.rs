@@ -3,8 +3,8 @@
 //! C-obstacles, and turned into a [`World<2>`] or [`World<3>`] in joint space that the
 //! star-world tuner ([`crate::certify::tune`]) certifies like any other world. One
 //! [`build`] serves both joint counts; the stars differ (trigonometric polynomials for two
-//! joints, [`fit`]; spherical harmonics for three, [`three`], which also says what else
-//! differs in 3-D).
+//! joints, `src/cspace/fit.rs`; spherical harmonics for three, `src/cspace/three.rs`, whose
+//! documentation also says what else differs in 3-D).
 //!
 //! Contract of [`build`] for two joints:
 //!
@@ -222,7 +222,7 @@ fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
 }
 
 /// Sample, fit and check the C-space star world of an arm with `D` joints (2 or 3) toward
-/// `goal` (see the module documentation, and [`three`] for three joints).
+/// `goal` (see the module documentation; for three joints, `src/cspace/three.rs`).
 pub fn build<const D: usize>(
     scene: Scene,
     goal: [f64; D],
@@ -375,7 +375,7 @@ pub fn build<const D: usize>(
             fit_error: star.lsq_error,
             margin: star.raise,
             truth,
-            spec: serde_json::json!({ "center": center, "sources": names, "nodes": members.len() }),
+            spec: serde_json::json!({ "center": center.to_vec(), "sources": names, "nodes": members.len() }),
             parent: None,
             junction: None,
         });
@@ -400,7 +400,7 @@ pub fn build<const D: usize>(
             center: c0,
             radius: r0,
         }),
-        spec: serde_json::json!({ "center": c0, "radius": r0 }),
+        spec: serde_json::json!({ "center": c0.to_vec(), "radius": r0 }),
         parent: None,
         junction: None,
     };

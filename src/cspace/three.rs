@@ -84,9 +84,8 @@ pub(super) fn harmonic_star<const D: usize>(
     let coarse = &dirs.coarse;
     // Candidates: evenly spread deep nodes, plus the deep node nearest the deep nodes'
     // centroid (the middle of an elongated component).
-    let mean: [f64; D] = std::array::from_fn(|a| {
-        deep.iter().map(|&i| pts[i][a]).sum::<f64>() / deep.len() as f64
-    });
+    let mean: [f64; D] =
+        std::array::from_fn(|a| deep.iter().map(|&i| pts[i][a]).sum::<f64>() / deep.len() as f64);
     let middle = *deep
         .iter()
         .min_by(|&&i, &&j| dist(&pts[i], &mean).total_cmp(&dist(&pts[j], &mean)))

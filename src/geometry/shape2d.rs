@@ -188,8 +188,7 @@ impl Shape<2> {
         let parry = match convex_hull {
             Some(p) => Parry2::Convex(Pose::IDENTITY, SharedShape::new(p)),
             None => {
-                let idx: Vec<[u32; 2]> =
-                    (0..n as u32).map(|i| [i, (i + 1) % n as u32]).collect();
+                let idx: Vec<[u32; 2]> = (0..n as u32).map(|i| [i, (i + 1) % n as u32]).collect();
                 Parry2::Polyline(Polyline::new(pts, Some(idx)), vertices.clone())
             }
         };

@@ -259,9 +259,7 @@ impl Space<3> for Dim<3> {
     fn round_patches(r: &Round<3>) -> Vec<Patch<3>> {
         use std::f64::consts::{FRAC_PI_2, PI, TAU};
         match r {
-            Round::Ball { .. } | Round::Ellipsoid(_) => {
-                param_grid(0, [0.0, 0.0], [PI, TAU], 8, 16)
-            }
+            Round::Ball { .. } | Round::Ellipsoid(_) => param_grid(0, [0.0, 0.0], [PI, TAU], 8, 16),
             Round::Capsule { half_height, .. } => {
                 let mut out = param_grid(1, [0.0, 0.0], [FRAC_PI_2, TAU], 4, 16);
                 out.extend(param_grid(2, [FRAC_PI_2, 0.0], [PI, TAU], 4, 16));

@@ -29,8 +29,7 @@ pub trait Space<const D: usize>: 'static {
     /// Signed Euclidean distance from `q` (finite) to the boundary, negative inside.
     fn signed_distance(p: &Self::Parry, q: &[f64; D]) -> f64;
     /// [`Solid::ray_boundary`].
-    fn ray_boundary(p: &Self::Parry, origin: &[f64; D], dir: &[f64; D], max_t: f64)
-    -> Option<f64>;
+    fn ray_boundary(p: &Self::Parry, origin: &[f64; D], dir: &[f64; D], max_t: f64) -> Option<f64>;
     /// The distance between two convex parry shapes (0 when they intersect); `None` when
     /// either is not one.
     fn distance(a: &Self::Parry, b: &Self::Parry) -> Option<f64>;

@@ -162,12 +162,15 @@ fn quadric<const D: usize, S: Build<D>>(e: &EllipsoidSpec) -> Result<Built<D, S>
     })
 }
 
+/// Points, and a star centre if the file gives one.
+type Points<const D: usize> = (Vec<[f64; D]>, Option<[f64; D]>);
+
 /// The points of a polygon or polyhedron, and its star centre if the file gives one.
 fn points<const D: usize>(
     field: &str,
     points: &[Vec<f64>],
     center: &Option<Vec<f64>>,
-) -> Result<(Vec<[f64; D]>, Option<[f64; D]>), String> {
+) -> Result<Points<D>, String> {
     let points = points
         .iter()
         .enumerate()
@@ -304,7 +307,12 @@ impl Build<2> for Solid2 {
         Solid2::cuboid(center, half, angle)
     }
 
-    fn capsule(center: [f64; 2], half_height: f64, radius: f64, angle: f64) -> Result<Self, String> {
+    fn capsule(
+        center: [f64; 2],
+        half_height: f64,
+        radius: f64,
+        angle: f64,
+    ) -> Result<Self, String> {
         Solid2::capsule(center, half_height, radius, angle)
     }
 

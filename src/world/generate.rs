@@ -229,47 +229,55 @@ pub fn star_world(name: &str, p: &StarParams, seed: u64) -> Result<WorldBuilder<
             p.obstacles, p.size.1, p.clearance, p.workspace_radius
         )
     };
-    star(name, p, seed, &STAR_KINDS, in_disk, full, |rng, kind, c, s, aspect| {
-        let angle = r4(rng.random_range(0.0..std::f64::consts::PI));
-        // The shape's own axes: `a` along x, `a / aspect` along y, inside the circle of
-        // radius `s` about `c`, then rotated by `angle`.
-        let (ca, sa) = (angle.cos(), angle.sin());
-        let place = |x: f64, y: f64| [r4(c[0] + ca * x - sa * y), r4(c[1] + sa * x + ca * y)];
-        match kind {
-            "box" => {
-                let a = s / (1.0 + 1.0 / (aspect * aspect)).sqrt();
-                shape::cuboid2(&c, &[r4(a), r4(a / aspect)], angle)
+    star(
+        name,
+        p,
+        seed,
+        &STAR_KINDS,
+        in_disk,
+        full,
+        |rng, kind, c, s, aspect| {
+            let angle = r4(rng.random_range(0.0..std::f64::consts::PI));
+            // The shape's own axes: `a` along x, `a / aspect` along y, inside the circle of
+            // radius `s` about `c`, then rotated by `angle`.
+            let (ca, sa) = (angle.cos(), angle.sin());
+            let place = |x: f64, y: f64| [r4(c[0] + ca * x - sa * y), r4(c[1] + sa * x + ca * y)];
+            match kind {
+                "box" => {
+                    let a = s / (1.0 + 1.0 / (aspect * aspect)).sqrt();
+                    shape::cuboid2(&c, &[r4(a), r4(a / aspect)], angle)
+                }
+                "ellipse" => shape::ellipse(&c, &[r4(s), r4(s / aspect)], angle),
+                "convex_polygon" => {
+                    // Points of an ellipse in angular order are convex.
+                    let m = rng.random_range(5..=8usize);
+                    let step = std::f64::consts::TAU / m as f64;
+                    let v: Vec<[f64; 2]> = (0..m)
+                        .map(|k| {
+                            let t = step * (k as f64 + rng.random_range(-0.3..0.3));
+                            place(s * t.cos(), s / aspect * t.sin())
+                        })
+                        .collect();
+                    shape::polygon(&v, None)
+                }
+                _ => {
+                    // Alternating outer and inner radii: star-shaped about the centre, and a
+                    // linear image of a star-shaped set is star-shaped about the image centre.
+                    let m = rng.random_range(4..=6usize);
+                    let inner = rng.random_range(0.5..0.7);
+                    let step = std::f64::consts::PI / m as f64;
+                    let v: Vec<[f64; 2]> = (0..2 * m)
+                        .map(|k| {
+                            let t = step * k as f64;
+                            let r = if k % 2 == 0 { s } else { inner * s };
+                            place(r * t.cos(), r / aspect * t.sin())
+                        })
+                        .collect();
+                    shape::polygon(&v, Some(c))
+                }
             }
-            "ellipse" => shape::ellipse(&c, &[r4(s), r4(s / aspect)], angle),
-            "convex_polygon" => {
-                // Points of an ellipse in angular order are convex.
-                let m = rng.random_range(5..=8usize);
-                let step = std::f64::consts::TAU / m as f64;
-                let v: Vec<[f64; 2]> = (0..m)
-                    .map(|k| {
-                        let t = step * (k as f64 + rng.random_range(-0.3..0.3));
-                        place(s * t.cos(), s / aspect * t.sin())
-                    })
-                    .collect();
-                shape::polygon(&v, None)
-            }
-            _ => {
-                // Alternating outer and inner radii: star-shaped about the centre, and a
-                // linear image of a star-shaped set is star-shaped about the image centre.
-                let m = rng.random_range(4..=6usize);
-                let inner = rng.random_range(0.5..0.7);
-                let step = std::f64::consts::PI / m as f64;
-                let v: Vec<[f64; 2]> = (0..2 * m)
-                    .map(|k| {
-                        let t = step * k as f64;
-                        let r = if k % 2 == 0 { s } else { inner * s };
-                        place(r * t.cos(), r / aspect * t.sin())
-                    })
-                    .collect();
-                shape::polygon(&v, Some(c))
-            }
-        }
-    })
+        },
+    )
 }
 
 /// Random spatial star worlds: `obstacles` shapes of bounding radius in `size`, aspect ratio
