@@ -71,6 +71,14 @@ pub struct BusConfig {
     pub config_file: Option<PathBuf>,
 }
 
+/// A TCP port on loopback that is free now (the system picks it; it is released at once, so
+/// a session listening on it soon after normally gets it).
+pub fn free_port() -> std::io::Result<u16> {
+    std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()
+        .map(|a| a.port())
+}
+
 /// A bus failure (opening a session, declaring a key).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]

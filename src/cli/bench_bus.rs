@@ -56,13 +56,6 @@ impl Drop for Serve {
     }
 }
 
-fn free_port() -> Result<u16, CliError> {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .map_err(|e| CliError::usage(format!("no free port: {e}")))
-}
-
 /// Stop a serve with SIGTERM (it flushes its Rerun recording), killing it after 30 s.
 pub(super) fn stop(mut s: Serve) {
     let _ = Command::new("kill")
@@ -80,7 +73,9 @@ pub(super) fn spawn_serve(
     cache: &Path,
     extra: &[&str],
 ) -> Result<Serve, CliError> {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let port =
+        natmo::bus::free_port().map_err(|e| CliError::usage(format!("no free port: {e}")))?;
+    let endpoint = format!("tcp/127.0.0.1:{port}");
     let exe = std::env::current_exe().map_err(|e| CliError::usage(e.to_string()))?;
     let t0 = Instant::now();
     let mut child = Command::new(exe)

@@ -360,7 +360,7 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     let endpoint = a
         .listen
         .clone()
-        .unwrap_or_else(|| format!("tcp/127.0.0.1:{}", free_port()));
+        .unwrap_or_else(|| format!("tcp/127.0.0.1:{}", natmo::bus::free_port().unwrap_or(7447)));
     let cfg = BusConfig {
         mode: Some(Mode::Peer),
         listen: vec![endpoint.clone()],
@@ -607,11 +607,4 @@ fn print_scenarios(
             p.display()
         );
     }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .unwrap_or(7447)
 }

@@ -2,7 +2,7 @@
 //! trigonometric fit. Written for `[f64; D]` so that [`super::build`] serves both joint
 //! counts with one body; only `D = 2` reaches them (three joints: [`super::three`]).
 
-use super::lattice::{Lattice, border_and_deep, star_rays};
+use super::lattice::{Component, border_and_deep, star_rays};
 use super::{Star, dist};
 use crate::geometry::Implicit;
 use crate::linalg::{nan_max, nan_min};
@@ -10,22 +10,15 @@ use crate::linalg::{nan_max, nan_min};
 /// Angular bins of the envelope.
 pub(super) const BINS: usize = 1440;
 
-/// The star of component `id` (its `members` at `pts`): the centre, the fit of the degree in
-/// `degrees` enclosing the least area, and the star check on the bins' rays.
+/// The star of component `c`: the centre, the fit of the degree in `degrees` enclosing the
+/// least area, and the star check on the bins' rays.
 ///
 /// The centre: among the component's nodes at least half as deep as the deepest (depth:
 /// distance to the component's border nodes), at most 64 of them spread evenly, the one whose
 /// fitted star (degree 8) encloses the least area.
-pub(super) fn trig_star<const D: usize>(
-    lat: &Lattice<D>,
-    comp: &[usize],
-    id: usize,
-    members: &[usize],
-    pts: &[[f64; D]],
-    pad: f64,
-    degrees: &[usize],
-) -> Star<D> {
-    let (_, deep) = border_and_deep(lat, comp, id, members, pts, dist);
+pub(super) fn trig_star<const D: usize>(c: &Component<D>, pad: f64, degrees: &[usize]) -> Star<D> {
+    let pts = c.pts;
+    let (_, deep) = border_and_deep(c, dist);
     let step = deep.len().div_ceil(64).max(1);
     let area = |c: &[f64; D]| fit(&envelope(pts, *c, pad), *c, &[8]).area;
     let center = deep
@@ -47,7 +40,7 @@ pub(super) fn trig_star<const D: usize>(
         degree: f.degree,
         lsq_error: f.lsq_error,
         raise: f.raise,
-        star_rays: star_rays(lat, comp, id, center, &rays, &req),
+        star_rays: star_rays(c, center, &rays, &req),
     }
 }
 

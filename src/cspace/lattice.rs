@@ -116,26 +116,42 @@ pub(super) fn components<const D: usize>(
     (comp, comps)
 }
 
-/// The border of component `id` (its nodes missing an axis neighbour in it) and its deep
-/// nodes: those at least half as far from the border as the deepest, as indices into `pts`
-/// (the members' points). `dist` measures the depth.
+/// One component of labelled nodes, as its star's fit sees it.
+pub(super) struct Component<'a, const D: usize> {
+    pub lat: &'a Lattice<D>,
+    /// Every node's component ([`components`]).
+    pub comp: &'a [usize],
+    /// This one's.
+    pub id: usize,
+    /// Its nodes.
+    pub members: &'a [usize],
+    /// Their points.
+    pub pts: &'a [[f64; D]],
+}
+
+/// The border of component `c` (its nodes missing an axis neighbour in it) and its deep
+/// nodes: those at least half as far from the border as the deepest, as indices into
+/// `c.pts`. `dist` measures the depth.
 pub(super) fn border_and_deep<const D: usize>(
-    lat: &Lattice<D>,
-    comp: &[usize],
-    id: usize,
-    members: &[usize],
-    pts: &[[f64; D]],
+    c: &Component<D>,
     dist: fn(&[f64; D], &[f64; D]) -> f64,
 ) -> (Vec<[f64; D]>, Vec<usize>) {
+    let Component {
+        lat,
+        comp,
+        id,
+        members,
+        pts,
+    } = *c;
     let axes = axis_neighbours::<D>();
     let border: Vec<[f64; D]> = members
         .iter()
         .zip(pts)
         .filter(|(k, _)| {
-            let c = lat.coords(**k);
+            let at = lat.coords(**k);
             !axes
                 .iter()
-                .all(|d| lat.step(c, d).is_some_and(|kk| comp[kk] == id))
+                .all(|d| lat.step(at, d).is_some_and(|kk| comp[kk] == id))
         })
         .map(|(_, p)| *p)
         .collect();
@@ -155,19 +171,18 @@ pub(super) fn border_and_deep<const D: usize>(
     (border, deep)
 }
 
-/// The fraction of `dirs` whose ray from `c` (up to `req`, per direction) meets component
-/// `id` in one interval from the centre: nearest-node lookups every half spacing, where a
+/// The fraction of `dirs` whose ray from `center` (up to `req`, per direction) meets
+/// component `c` in one interval from the centre: nearest-node lookups every half spacing, where a
 /// re-entry after more than two spacings outside breaks the interval (shorter gaps are
 /// lattice flicker along a grazing ray). 1 when the sampled component is star-shaped about
 /// the centre.
 pub(super) fn star_rays<const D: usize>(
-    lat: &Lattice<D>,
-    comp: &[usize],
-    id: usize,
-    c: [f64; D],
+    c: &Component<D>,
+    center: [f64; D],
     dirs: &[[f64; D]],
     req: &[f64],
 ) -> f64 {
+    let (lat, comp, id) = (c.lat, c.comp, c.id);
     let single = dirs
         .iter()
         .zip(req)
@@ -175,7 +190,7 @@ pub(super) fn star_rays<const D: usize>(
             let mut out_run: Option<f64> = None;
             let mut t = 0.0;
             while t <= **r {
-                let q: [f64; D] = std::array::from_fn(|a| c[a] + t * u[a]);
+                let q: [f64; D] = std::array::from_fn(|a| center[a] + t * u[a]);
                 let inside = lat.nearest(&q).is_some_and(|k| comp[k] == id);
                 match (inside, out_run) {
                     (true, Some(run)) if run > 2.0 * lat.h => return false,

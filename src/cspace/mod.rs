@@ -46,7 +46,7 @@ use rayon::prelude::*;
 use crate::geometry::{Implicit, TrueShape};
 use crate::linalg::nan_min;
 use crate::world::{Boundary, TuningSpec, World};
-use lattice::{Lattice, all_neighbours, axis_neighbours, components};
+use lattice::{Component, Lattice, all_neighbours, axis_neighbours, components};
 
 /// Options of [`build`].
 #[derive(Clone, Debug)]
@@ -344,12 +344,17 @@ pub fn build<const D: usize>(
             .map(|&j| scene.source_name(j).to_string())
             .collect();
         let name = format!("c-obstacle-{idx} ({})", names.join(", "));
+        let component = Component {
+            lat: &lat,
+            comp: &comp,
+            id,
+            members,
+            pts: &pts,
+        };
         let star = match &dirs {
-            None => fit::trig_star(&lat, &comp, id, members, &pts, pad, degrees),
-            Some(d) => {
-                three::harmonic_star(&lat, &comp, id, members, &pts, pad, margin, degrees, d)
-                    .ok_or_else(|| CSpaceError::Boundary(name.clone()))?
-            }
+            None => fit::trig_star(&component, pad, degrees),
+            Some(d) => three::harmonic_star(&component, pad, margin, degrees, d)
+                .ok_or_else(|| CSpaceError::Boundary(name.clone()))?,
         };
         let center = star.center;
         let truth: Arc<dyn TrueShape<D>> = Arc::new(ArmTruth {

@@ -24,7 +24,7 @@
 
 use rayon::prelude::*;
 
-use super::lattice::{Lattice, border_and_deep, star_rays};
+use super::lattice::{Component, border_and_deep, star_rays};
 use super::{Star, dist};
 use crate::geometry::fit::{add_constant, directions};
 use crate::geometry::lsq::Design;
@@ -63,22 +63,17 @@ fn widen(n: usize) -> f64 {
     2.0 * (4.0 * std::f64::consts::PI / n as f64).sqrt() / 3f64.sqrt()
 }
 
-/// The star of component `id` (its `members` at `pts`): the centre, the fit of least volume
-/// over `degrees`, and the star check on the fit directions; `None` when no degree gives a
-/// positive star.
-#[allow(clippy::too_many_arguments)]
+/// The star of component `comp`: the centre, the fit of least volume over `degrees`, and the
+/// star check on the fit directions; `None` when no degree gives a positive star.
 pub(super) fn harmonic_star<const D: usize>(
-    lat: &Lattice<D>,
-    comp: &[usize],
-    id: usize,
-    members: &[usize],
-    pts: &[[f64; D]],
+    comp: &Component<D>,
     pad: f64,
     margin: f64,
     degrees: &[usize],
     dirs: &Dirs<D>,
 ) -> Option<Star<D>> {
-    let (border, deep) = border_and_deep(lat, comp, id, members, pts, dist);
+    let pts = comp.pts;
+    let (border, deep) = border_and_deep(comp, dist);
     let step = deep.len().div_ceil(CENTRE_CANDIDATES).max(1);
     let low = [degrees[0]];
     let coarse = &dirs.coarse;
@@ -127,7 +122,7 @@ pub(super) fn harmonic_star<const D: usize>(
         degree: f.degree,
         lsq_error: f.lsq_error,
         raise: f.raise,
-        star_rays: star_rays(lat, comp, id, center, &dirs.fit, &req_fit),
+        star_rays: star_rays(comp, center, &dirs.fit, &req_fit),
     })
 }
 

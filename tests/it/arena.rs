@@ -3,7 +3,8 @@
 //! with zero contacts on certified worlds; apf's stall in front of the gap is in the report).
 
 use std::path::Path;
-use std::process::Command;
+
+use crate::common::natmo;
 
 use natmo::arena::{median_iqr, smoothness, wilson};
 
@@ -42,31 +43,27 @@ fn smoothness_is_zero_on_a_line_and_grows_with_the_turn() {
 
 #[test]
 fn natmo_arena_writes_its_report_and_rows() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("natmo-arena-{}", std::process::id()));
     // Two worlds, 12 trials, seed 3, into `dir`.
     let arena = |dir: &Path| {
-        Command::new(env!("CARGO_BIN_EXE_natmo"))
-            .args([
-                "arena",
-                "--worlds",
-                "worlds/me570.toml",
-                "tests/data/worlds/gap.toml",
-            ])
-            .args([
-                "--trials", "12", "--seed", "3", "--a-max", "0.8", "--v-max", "0.9",
-            ])
-            // Rows are compared between runs: no trial may stop on a loaded machine's clock.
-            .args(["--time-limit", "60"])
-            .arg("--out")
-            .arg(dir)
-            .current_dir(root)
-            .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
-            .output()
-            .unwrap()
+        natmo([
+            "arena",
+            "--worlds",
+            "worlds/me570.toml",
+            "tests/data/worlds/gap.toml",
+        ])
+        .args([
+            "--trials", "12", "--seed", "3", "--a-max", "0.8", "--v-max", "0.9",
+        ])
+        // Rows are compared between runs: no trial may stop on a loaded machine's clock.
+        .args(["--time-limit", "60"])
+        .arg("--out")
+        .arg(dir)
+        .cached()
+        .run()
+        .expect(0)
     };
-    let o = arena(&out);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    arena(&out);
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -116,8 +113,7 @@ fn natmo_arena_writes_its_report_and_rows() {
         "{report}"
     );
     // The same seed, the same rows (planning times aside).
-    let again = arena(&out.join("again"));
-    assert!(again.status.success());
+    arena(&out.join("again"));
     let csv2 = std::fs::read_to_string(out.join("again/results.csv")).unwrap();
     let strip = |s: &str| -> Vec<String> {
         s.lines()
@@ -131,20 +127,14 @@ fn natmo_arena_writes_its_report_and_rows() {
     };
     assert_eq!(strip(&csv), strip(&csv2));
     // Bad flags: one line, exit 2.
-    let bad = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "arena",
-            "--worlds",
-            "worlds/me570.toml",
-            "--planners",
-            "prm2",
-        ])
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&bad.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let err = natmo([
+        "arena",
+        "--worlds",
+        "worlds/me570.toml",
+        "--planners",
+        "prm2",
+    ])
+    .error(2);
     assert!(err.contains("prm2"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
 }

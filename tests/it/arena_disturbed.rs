@@ -5,7 +5,6 @@
 //! says whether it still arrived; the same seed gives the same rows; bad values exit 2.
 
 use std::path::Path;
-use std::process::Command;
 
 use natmo::planner::disturb::{Impulses, replan_error, track_disturbed};
 use natmo::planner::execute::track;
@@ -13,6 +12,8 @@ use natmo::planner::{Problem, Termination, by_name, dist};
 use natmo::sim::point_mass::{Kick, Leg, Motion};
 use natmo::sim::{PointControl, PointFeedback, SimOptions};
 use natmo::world::{AnyWorld, World};
+
+use crate::common::{Run, natmo};
 
 fn world(path: &str) -> World<2> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
@@ -160,27 +161,20 @@ fn a_tracker_without_kicks_is_the_plain_tracker_and_kicked_hard_replans() {
     assert_eq!(e2.time_s, e.time_s);
 }
 
-fn arena(dir: &Path, extra: &[&str]) -> std::process::Output {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "arena",
-            "--worlds",
-            "worlds/me570.toml",
-            "tests/data/worlds/gap.toml",
-            "--seed",
-            "5",
-            // Rows are compared between runs: no trial may stop on a loaded machine's clock.
-            "--time-limit",
-            "60",
-        ])
-        .args(extra)
-        .arg("--out")
-        .arg(dir)
-        .current_dir(root)
-        .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
-        .output()
-        .unwrap()
+fn arena(dir: &Path, extra: &[&str]) -> Run {
+    natmo([
+        "arena",
+        "--worlds",
+        "worlds/me570.toml",
+        "tests/data/worlds/gap.toml",
+    ])
+    // Rows are compared between runs: no trial may stop on a loaded machine's clock.
+    .args(["--seed", "5", "--time-limit", "60"])
+    .args(extra)
+    .arg("--out")
+    .arg(dir)
+    .cached()
+    .run()
 }
 
 /// The CSV's header and rows.
@@ -238,8 +232,7 @@ fn disturbed_navfn_recovers_from_every_kick_and_rows_repeat() {
         "--disturb",
         "3",
     ];
-    let o = arena(&out, &args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    arena(&out, &args).expect(0);
     let (h, rows) = read_rows(&out);
     let n = h.len();
     // The new columns come last, the old ones keep their places.
@@ -277,8 +270,7 @@ fn disturbed_navfn_recovers_from_every_kick_and_rows_repeat() {
         assert!(report.contains(&line), "{line} not in {report}");
     }
     // The same seed, the same rows (wall times aside).
-    let again = arena(&out.join("again"), &args);
-    assert!(again.status.success());
+    arena(&out.join("again"), &args).expect(0);
     let (_, rows2) = read_rows(&out.join("again"));
     let strip = |rs: &[Vec<String>]| -> Vec<Vec<String>> {
         rs.iter()
@@ -299,7 +291,7 @@ fn disturbed_navfn_recovers_from_every_kick_and_rows_repeat() {
 #[test]
 fn path_trackers_kicked_hard_replan() {
     let out = std::env::temp_dir().join(format!("natmo-arena-hard-{}", std::process::id()));
-    let o = arena(
+    arena(
         &out,
         &[
             "--planners",
@@ -309,8 +301,8 @@ fn path_trackers_kicked_hard_replan() {
             "--disturb",
             "2,1.5",
         ],
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    )
+    .expect(0);
     let (h, rows) = read_rows(&out);
     assert_eq!(rows.len(), 2 * 6 * 3);
     let planners = ["rrt_connect", "prm", "astar"];
@@ -364,8 +356,7 @@ fn path_trackers_kicked_hard_replan() {
 #[test]
 fn undisturbed_rows_have_no_kicks_and_bad_values_exit_2() {
     let out = std::env::temp_dir().join(format!("natmo-arena-undisturbed-{}", std::process::id()));
-    let o = arena(&out, &["--planners", "navfn,astar", "--trials", "3"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    arena(&out, &["--planners", "navfn,astar", "--trials", "3"]).expect(0);
     let (header, rows) = read_rows(&out);
     let n = header.len();
     for r in &rows {
@@ -375,10 +366,7 @@ fn undisturbed_rows_have_no_kicks_and_bad_values_exit_2() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(!report.contains("Disturbed"), "{report}");
     for bad in ["0", "x", "3,-1", "3,nan", "3,0", "2,abc", "100000"] {
-        let o = arena(&out.join("bad"), &["--disturb", bad]);
-        assert_eq!(o.status.code(), Some(2), "--disturb {bad}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        let err = arena(&out.join("bad"), &["--disturb", bad]).error(2);
         assert!(err.contains("--disturb"), "{err}");
     }
     let _ = std::fs::remove_dir_all(&out);

@@ -7,90 +7,14 @@
 //! Without one the test fails: it never passes silently.
 
 use std::collections::BTreeMap;
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::path::Path;
+use std::process::Command;
+use std::time::Duration;
+
+use crate::common::{Run, natmo, python, run};
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The Python interpreter, or a failure that says how to get one.
-fn python() -> PathBuf {
-    let (p, from) = match std::env::var_os("NATMO_PYTHON") {
-        Some(p) if !p.is_empty() => (PathBuf::from(p), "NATMO_PYTHON"),
-        _ => (repo().join(".venv/bin/python"), "the repository's .venv"),
-    };
-    assert!(
-        p.is_file(),
-        "no Python interpreter at {} (from {from}): run ./scripts/test-all.sh, which creates \
-         the venv with tests/python/requirements.txt, or set NATMO_PYTHON to a Python 3.11+ \
-         that has them installed",
-        p.display()
-    );
-    p
-}
-
-struct Run {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-impl std::fmt::Display for Run {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "exit {:?}\n--- stdout\n{}\n--- stderr\n{}",
-            self.code, self.stdout, self.stderr
-        )
-    }
-}
-
-/// Run `cmd` in its own process group; kill the group and fail after `limit`.
-fn run(mut cmd: Command, what: &str, limit: Duration) -> Run {
-    cmd.stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
-    let mut child = cmd
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {what}: {e}"));
-    let pipe = |mut r: Box<dyn Read + Send>| {
-        std::thread::spawn(move || {
-            let mut s = String::new();
-            let _ = r.read_to_string(&mut s);
-            s
-        })
-    };
-    let out = pipe(Box::new(child.stdout.take().expect("piped stdout")));
-    let err = pipe(Box::new(child.stderr.take().expect("piped stderr")));
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait for the child") {
-            break Some(s);
-        }
-        if t0.elapsed() > limit {
-            let _ = Command::new("kill")
-                .args(["-KILL", "--", &format!("-{}", child.id())])
-                .status();
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let r = Run {
-        code: status.and_then(|s| s.code()),
-        stdout: out.join().unwrap_or_default(),
-        stderr: err.join().unwrap_or_default(),
-    };
-    assert!(
-        status.is_some(),
-        "{what} did not finish within {limit:?}; killed\n{r}"
-    );
-    r
 }
 
 fn py(args: &[&str], cwd: &Path, limit: Duration) -> Run {
@@ -98,7 +22,7 @@ fn py(args: &[&str], cwd: &Path, limit: Duration) -> Run {
     c.args(args)
         .current_dir(cwd)
         .env("PYTHONDONTWRITEBYTECODE", "1");
-    run(c, &format!("python {}", args.join(" ")), limit)
+    run(c, format!("python {}", args.join(" ")), limit)
 }
 
 /// What a benchmark database holds, read by Python's sqlite3 as JSON.
@@ -178,8 +102,7 @@ fn arena_ompl_logs_make_a_planner_arena_database() {
 
     let out = std::env::temp_dir().join(format!("natmo-arena-ompl-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let mut c = Command::new(env!("CARGO_BIN_EXE_natmo"));
-    c.args([
+    natmo([
         "arena",
         "--worlds",
         "worlds/me570.toml",
@@ -188,10 +111,10 @@ fn arena_ompl_logs_make_a_planner_arena_database() {
     .args(["--planners", &PLANNERS.join(",")])
     .args(["--trials", &TRIALS.to_string(), "--seed", "5", "--out"])
     .arg(&out)
-    .current_dir(repo())
-    .env("NATMO_CACHE_DIR", repo().join("target/test-cache"));
-    let a = run(c, "natmo arena", Duration::from_secs(600));
-    assert_eq!(a.code, Some(0), "natmo arena\n{a}");
+    .cached()
+    .limit(Duration::from_secs(600))
+    .run()
+    .expect(0);
 
     // results.csv: the reference for what the databases must hold.
     let csv = std::fs::read_to_string(out.join("results.csv")).expect("results.csv");

@@ -4,12 +4,11 @@
 //! when one instance is SIGKILLed in the middle.
 
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::common::cluster::{Scratch, Serve, bounded, tcp};
-use crate::common::{cache_dir, free_port, root};
+use crate::common::{Run, free_port, natmo, root, wait_until};
 use natmo::bus::{Client, ClientError};
 use natmo::service::arena::ArenaReply;
 
@@ -27,23 +26,9 @@ fn worlds() -> Scratch {
     s
 }
 
-/// `natmo arena ARGS` in the repository, bounded; returns (exit code, stderr).
-fn arena(args: &[String], limit: Duration) -> (i32, String) {
-    let args = args.to_vec();
-    bounded("natmo arena", limit, move || {
-        let out = Command::new(env!("CARGO_BIN_EXE_natmo"))
-            .arg("arena")
-            .args(&args)
-            .env("NATMO_CACHE_DIR", cache_dir())
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .output()
-            .expect("run natmo arena");
-        (
-            out.status.code().unwrap_or(-1),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    })
+/// `natmo arena ARGS` in the repository, bounded.
+fn arena(args: &[String], limit: Duration) -> Run {
+    natmo(["arena"]).args(args).cached().limit(limit).run()
 }
 
 /// `results.csv` without its wall-clock columns: one vector of cells per row.
@@ -135,15 +120,10 @@ fn cluster(w: &Scratch, empty: &Scratch) -> (u16, Serve, Serve, Serve) {
 /// Wait until both peers' liveliness tokens are seen through the router.
 fn wait_alive(port: u16, n: usize) {
     let c = Client::connect(&tcp(port)).expect("connect");
-    let t0 = Instant::now();
-    loop {
+    wait_until(&format!("{n} alive"), Duration::from_secs(20), || {
         let alive = c.alive().unwrap_or_default();
-        if alive.len() >= n {
-            return;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(20), "alive: {alive:?}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
+        (alive.len() >= n, alive)
+    });
 }
 
 #[test]
@@ -161,13 +141,13 @@ fn remote_arena_equals_the_local_one_and_survives_a_killed_replica() {
         .to_string();
     let planners = "navfn,apf,rrt_connect,astar,prm";
     let (l, r) = (out.path().join("local"), out.path().join("remote"));
-    let (code, err) = arena(&args(&gap, planners, 8, &l, None), Duration::from_secs(300));
-    assert_eq!(code, 0, "local arena: {err}");
-    let (code, err) = arena(
+    arena(&args(&gap, planners, 8, &l, None), Duration::from_secs(300)).expect(0);
+    let err = arena(
         &args(&gap, planners, 8, &r, Some(port)),
         Duration::from_secs(300),
-    );
-    assert_eq!(code, 0, "remote arena: {err}");
+    )
+    .expect(0)
+    .stderr;
     assert_same(&l, &r);
     // Both instances took trials.
     let per = err
@@ -191,11 +171,11 @@ fn remote_arena_equals_the_local_one_and_survives_a_killed_replica() {
         .display()
         .to_string();
     let (l, r) = (out.path().join("local2"), out.path().join("remote2"));
-    let (code, err) = arena(
+    arena(
         &args(&circles, "navfn,rrt_connect", 16, &l, None),
         Duration::from_secs(600),
-    );
-    assert_eq!(code, 0, "local arena: {err}");
+    )
+    .expect(0);
     let remote_args = args(&circles, "navfn,rrt_connect", 16, &r, Some(port));
     let answered = |s: &Serve| s.log().matches("natmo/arena/").count();
     let before = answered(&b);
@@ -214,8 +194,7 @@ fn remote_arena_equals_the_local_one_and_survives_a_killed_replica() {
         std::thread::sleep(Duration::from_millis(20));
     }
     b.kill();
-    let (code, err) = running.join().expect("the arena thread");
-    assert_eq!(code, 0, "remote arena with a killed replica: {err}");
+    let err = running.join().expect("the arena thread").expect(0).stderr;
     assert!(
         err.contains(&format!("instance {} lost", b.instance)),
         "no trial of peer-b was re-sent (did the arena finish before the kill?): {err}"

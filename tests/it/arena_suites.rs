@@ -5,11 +5,12 @@
 //! report says so.
 
 use std::path::Path;
-use std::process::Command;
 
 use natmo::world::builder::{WorldBuilder, shape};
 use natmo::world::generate::{STAR_KINDS, SphereParams, StarParams, sphere_world, star_world};
 use natmo::world::{AnyWorld, parse};
+
+use crate::common::Run;
 
 fn base(name: &str) -> WorldBuilder<2> {
     WorldBuilder::<2>::new(name)
@@ -172,13 +173,9 @@ fn generated_worlds_are_deterministic_and_parse_back() {
     );
 }
 
-fn natmo(root: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args(args)
-        .current_dir(root)
-        .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
-        .output()
-        .unwrap()
+/// `natmo ARGS` with the tests' certificate cache.
+fn natmo(args: &[&str]) -> Run {
+    crate::common::natmo(args).cached().run()
 }
 
 /// Rows of results.csv as (world, planner, status, contact).
@@ -209,21 +206,18 @@ fn navfn_solves_every_suite_world_and_apf_stalls_on_the_traps() {
     // generated: every world certifies (the report's worlds table says so), navfn solves
     // every trial without contact, and the written world files re-run with natmo check.
     let gen_out = out.join("generated");
-    let o = natmo(
-        root,
-        &[
-            "arena",
-            "--suite",
-            "generated",
-            "--planners",
-            "navfn,apf,prm",
-            "--trials",
-            trials,
-            "--out",
-            gen_out.to_str().unwrap(),
-        ],
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = natmo(&[
+        "arena",
+        "--suite",
+        "generated",
+        "--planners",
+        "navfn,apf,prm",
+        "--trials",
+        trials,
+        "--out",
+        gen_out.to_str().unwrap(),
+    ]);
+    o.expect(0);
     let suite = natmo::arena::suites::generated().unwrap();
     let report = std::fs::read_to_string(gen_out.join("report.md")).unwrap();
     let r = rows(&gen_out);
@@ -244,8 +238,7 @@ fn navfn_solves_every_suite_world_and_apf_stalls_on_the_traps() {
                 + "\n",
             b.to_toml()
         );
-        let check = natmo(root, &["check", file.to_str().unwrap()]);
-        assert!(check.status.success(), "natmo check {}", file.display());
+        natmo(&["check", file.to_str().unwrap()]).expect(0);
         let nav: Vec<_> = r.iter().filter(|x| x.0 == name && x.1 == "navfn").collect();
         assert_eq!(nav.len(), 10, "{name}");
         for x in nav {
@@ -258,21 +251,18 @@ fn navfn_solves_every_suite_world_and_apf_stalls_on_the_traps() {
     // traps: every world certifies, navfn solves all, apf stalls somewhere, and the report's
     // stall sentence names the world.
     let trap_out = out.join("traps");
-    let o = natmo(
-        root,
-        &[
-            "arena",
-            "--suite",
-            "traps",
-            "--planners",
-            "navfn,apf",
-            "--trials",
-            trials,
-            "--out",
-            trap_out.to_str().unwrap(),
-        ],
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = natmo(&[
+        "arena",
+        "--suite",
+        "traps",
+        "--planners",
+        "navfn,apf",
+        "--trials",
+        trials,
+        "--out",
+        trap_out.to_str().unwrap(),
+    ]);
+    o.expect(0);
     let report = std::fs::read_to_string(trap_out.join("report.md")).unwrap();
     let r = rows(&trap_out);
     let traps: Vec<String> = std::fs::read_dir(root.join("suites/traps"))
@@ -280,8 +270,7 @@ fn navfn_solves_every_suite_world_and_apf_stalls_on_the_traps() {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .map(|p| {
-            let check = natmo(root, &["check", p.to_str().unwrap()]);
-            assert!(check.status.success(), "natmo check {}", p.display());
+            natmo(&["check", p.to_str().unwrap()]).expect(0);
             natmo::world::load(&p).unwrap().name().to_string()
         })
         .collect();
@@ -307,10 +296,7 @@ fn navfn_solves_every_suite_world_and_apf_stalls_on_the_traps() {
     assert!(report.contains("### Stalls"), "{report}");
 
     // An unknown suite: one line, exit 2.
-    let bad = natmo(root, &["arena", "--suite", "nope"]);
-    assert_eq!(bad.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&bad.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let err = natmo(&["arena", "--suite", "nope"]).error(2);
     assert!(err.contains("nope") && err.contains("traps"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -334,24 +320,20 @@ fn columns(out: &Path, names: &[&str]) -> Vec<Vec<String>> {
 
 #[test]
 fn the_arms_suite_runs_every_planner_in_joint_space() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("natmo-arms-{}", std::process::id()));
     let planners = ["navfn", "apf", "rrt_connect", "astar", "prm"];
-    let o = natmo(
-        root,
-        &[
-            "arena",
-            "--suite",
-            "arms",
-            "--trials",
-            "3",
-            "--time-limit",
-            "2",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = natmo(&[
+        "arena",
+        "--suite",
+        "arms",
+        "--trials",
+        "3",
+        "--time-limit",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    o.expect(0);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     // Both arm worlds certified and ran, named after their arms.
     for (w, urdf) in [

@@ -2,17 +2,8 @@
 //! docs/interface.md, exit codes 0/1/2, one-line errors naming the file and field, no panics.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-use serde_json::Value;
-
-fn natmo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use crate::common::natmo;
 
 fn tmp(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("natmo-attitude-cli-{}", std::process::id()));
@@ -22,13 +13,9 @@ fn tmp(name: &str, text: &str) -> PathBuf {
     p
 }
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 #[test]
 fn census_json_has_the_contract_fields() {
-    let o = natmo(&[
+    let o = natmo([
         "attitude",
         "census",
         "--samples",
@@ -36,9 +23,9 @@ fn census_json_has_the_contract_fields() {
         "--seed",
         "3",
         "--json",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    ])
+    .run();
+    let r = o.json();
     let cs = r["controllers"].as_array().unwrap();
     let names: Vec<&str> = cs.iter().map(|c| c["name"].as_str().unwrap()).collect();
     assert_eq!(
@@ -71,7 +58,7 @@ fn census_json_has_the_contract_fields() {
 
 #[test]
 fn census_table_and_controller_selection() {
-    let o = natmo(&[
+    let o = natmo([
         "attitude",
         "census",
         "--satellite",
@@ -84,9 +71,9 @@ fn census_table_and_controller_selection() {
         "modified_trace,lee,quaternion_hybrid",
         "--reference",
         "spin",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout);
+    ])
+    .run();
+    let text = o.expect(0).stdout;
     assert!(
         text.contains("satellite mst2011") && text.contains("quaternion_hybrid"),
         "{text}"
@@ -100,7 +87,7 @@ fn census_table_and_controller_selection() {
 #[test]
 fn census_exits_1_and_lists_the_starts_the_paper_law_misses() {
     // 1 s is far too short for the slow MST body: the property fails, honestly reported.
-    let o = natmo(&[
+    let o = natmo([
         "attitude",
         "census",
         "--satellite",
@@ -111,9 +98,9 @@ fn census_exits_1_and_lists_the_starts_the_paper_law_misses() {
         "1",
         "--controllers",
         "modified_trace",
-    ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    let e = stderr(&o);
+    ])
+    .run();
+    let e = o.expect(1).stderr;
     assert!(
         e.contains("modified_trace: 5 of 5 starts did not reach the identity"),
         "{e}"
@@ -123,9 +110,8 @@ fn census_exits_1_and_lists_the_starts_the_paper_law_misses() {
 
 #[test]
 fn compare_replays_the_published_cases_for_every_controller() {
-    let o = natmo(&["attitude", "compare", "--json"]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = natmo(["attitude", "compare", "--json"]).run();
+    let r = o.json();
     let cases = r["cases"].as_array().unwrap();
     let names: Vec<&str> = cases.iter().map(|c| c["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["mst2011", "mst2011_noise", "lee2010"]);
@@ -138,17 +124,16 @@ fn compare_replays_the_published_cases_for_every_controller() {
     for run in lee["runs"].as_array().unwrap() {
         assert_eq!(run["ended_at"], "identity", "{}", run["controller"]);
     }
-    let text = natmo(&["attitude", "compare", "--case", "lee2010"]);
-    assert_eq!(text.status.code(), Some(0));
-    assert!(String::from_utf8_lossy(&text.stdout).contains("Lee 2010 case II"));
+    let text = natmo(["attitude", "compare", "--case", "lee2010"])
+        .run()
+        .expect(0)
+        .stdout;
+    assert!(text.contains("Lee 2010 case II"));
 }
 
 fn bad(args: &[&str], needles: &[&str]) {
-    let o = natmo(args);
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+    let e = natmo(args).error(2);
     assert!(!e.contains("panicked"), "{e}");
-    assert_eq!(e.trim_end().lines().count(), 1, "not one line: {e}");
     for n in needles {
         assert!(e.contains(n), "{n:?} not in {e}");
     }
@@ -236,7 +221,7 @@ fn bad_input_exits_2_with_one_line() {
         &["--controllers", "hybrid is unavailable"],
     );
     // By default hybrid is left out, with a note, and the rest runs.
-    let o = natmo(&[
+    let o = natmo([
         "attitude",
         "census",
         "--satellite",
@@ -246,13 +231,10 @@ fn bad_input_exits_2_with_one_line() {
         "--json",
         "--duration",
         "60",
-    ]);
-    assert!(
-        stderr(&o).contains("hybrid is unavailable"),
-        "{}",
-        stderr(&o)
-    );
-    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    ])
+    .run();
+    assert!(o.stderr.contains("hybrid is unavailable"), "{}", o.stderr);
+    let r = o.stdout_json();
     assert_eq!(r["controllers"].as_array().unwrap().len(), 5);
     bad(
         &["attitude", "census", "--controllers", "pid"],
@@ -272,7 +254,7 @@ fn bad_input_exits_2_with_one_line() {
 #[test]
 fn a_slow_satellite_converges_everywhere_with_the_default_horizon() {
     let sat = "tests/data/slow.satellite.toml";
-    let o = natmo(&[
+    let o = natmo([
         "attitude",
         "census",
         "--satellite",
@@ -282,9 +264,9 @@ fn a_slow_satellite_converges_everywhere_with_the_default_horizon() {
         "--controllers",
         "modified_trace",
         "--json",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    ])
+    .run();
+    let v = o.json();
     let tau = v["slowest_time_constant_s"].as_f64().unwrap();
     let horizon = v["duration_s"].as_f64().unwrap();
     assert!(tau > 5.0, "a slow satellite: tau = {tau}");
@@ -294,7 +276,7 @@ fn a_slow_satellite_converges_everywhere_with_the_default_horizon() {
     assert_eq!(c["ended_at"]["identity"], 400);
 
     // The old fixed 20 s leaves most runs unsettled; natmo says which horizon covers them.
-    let o = natmo(&[
+    let o = natmo([
         "attitude",
         "census",
         "--satellite",
@@ -305,14 +287,15 @@ fn a_slow_satellite_converges_everywhere_with_the_default_horizon() {
         "modified_trace",
         "--duration",
         "20",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let out = String::from_utf8_lossy(&o.stdout);
+    ])
+    .run();
+    let o = o.expect(1);
+    let out = &o.stdout;
     assert!(
         out.lines().next().unwrap().contains("20 s at dt"),
         "the header prints the horizon: {out}"
     );
-    let err = stderr(&o);
+    let err = &o.stderr;
     let line = err
         .lines()
         .find(|l| l.contains("ended unsettled after 20 s"))
@@ -325,7 +308,7 @@ fn a_slow_satellite_converges_everywhere_with_the_default_horizon() {
         .unwrap_or_else(|| panic!("{line}"));
     assert!(d > 20.0 && d <= horizon.max(160.0), "{line}");
     // ... and it does cover them.
-    let o = natmo(&[
+    let o = natmo([
         "attitude",
         "census",
         "--satellite",
@@ -336,6 +319,7 @@ fn a_slow_satellite_converges_everywhere_with_the_default_horizon() {
         "modified_trace",
         "--duration",
         &d.to_string(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    ])
+    .run();
+    o.expect(0);
 }

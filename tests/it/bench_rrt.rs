@@ -3,41 +3,16 @@
 //! bad input is a one-line error and exit 2.
 
 use std::path::Path;
-use std::process::Command;
 
-use serde_json::Value;
-
-fn natmo() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_natmo"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+use crate::common::natmo;
 
 #[test]
 fn bench_rrt_prints_plausible_json_without_ompl() {
-    let out = natmo()
-        .args([
-            "bench",
-            "rrt",
-            "--reps",
-            "4",
-            "--queries",
-            "3",
-            "--warmup",
-            "1",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(text.trim().lines().count(), 1, "--json is one line");
-    let v: Value = serde_json::from_str(&text).unwrap();
+    let out = natmo(["bench", "rrt", "--reps", "4", "--queries", "3"])
+        .args(["--warmup", "1", "--json"])
+        .run();
+    let v = out.json();
+    assert_eq!(out.stdout.trim().lines().count(), 1, "--json is one line");
     assert_eq!(v["bench"], "rrt");
     assert_eq!(v["world"]["circles"], 70);
     // OMPL's bounds for its circle world: the disks' bounding box.
@@ -120,10 +95,7 @@ fn bench_rrt_bad_input_is_one_line_and_exit_2() {
         (vec!["--reps", "0"], "--reps"),
         (vec!["--ompl", "no/such/program"], "--ompl"),
     ] {
-        let out = natmo().args(["bench", "rrt"]).args(&args).output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        let err = natmo(["bench", "rrt"]).args(&args).error(2);
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }

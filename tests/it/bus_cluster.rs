@@ -13,7 +13,7 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use crate::common::cluster::{Scratch, Serve, bounded, query, tcp};
-use crate::common::{free_port, root};
+use crate::common::{free_port, root, wait_until};
 use natmo::bus::{Client, ClientError};
 
 /// The per-query timeout of the clients of these tests.
@@ -46,27 +46,6 @@ fn alive(c: &Client) -> Vec<String> {
     bounded("liveliness", Duration::from_secs(10), move || {
         c.alive().unwrap_or_else(|e| panic!("liveliness: {e}"))
     })
-}
-
-/// Poll `f` every 100 ms until it is true, failing after `limit` with `what` and the last
-/// value seen.
-fn wait_until<T: std::fmt::Debug>(
-    what: &str,
-    limit: Duration,
-    mut f: impl FnMut() -> (bool, T),
-) -> T {
-    let t0 = Instant::now();
-    loop {
-        let (ok, v) = f();
-        if ok {
-            return v;
-        }
-        assert!(
-            t0.elapsed() < limit,
-            "{what}: not within {limit:?} (last: {v:?})"
-        );
-        thread::sleep(Duration::from_millis(100));
-    }
 }
 
 fn sorted(mut v: Vec<String>) -> Vec<String> {

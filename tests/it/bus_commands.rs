@@ -3,12 +3,12 @@
 //! examples run as documented.
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use crate::common::{cache_dir, free_port, root};
+use crate::common::{Run, cache_dir, free_port, natmo, root, run, wait_until};
 
 /// A child process, killed on drop.
 struct Proc(Child);
@@ -50,10 +50,6 @@ fn start(exe: &std::path::Path, args: &[&str], ready: &str) -> (Proc, String) {
     (Proc(child), line)
 }
 
-fn natmo() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_natmo"))
-}
-
 /// `cargo test` builds the examples next to the test binaries' folder.
 fn example(name: &str) -> PathBuf {
     let deps = std::env::current_exe().unwrap();
@@ -65,70 +61,45 @@ fn example(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn query(args: &[&str]) -> std::process::Output {
-    let mut c = Command::new(natmo());
-    c.arg("query").args(args).current_dir(root());
-    // Bounded: a query times out by itself (--timeout); the process too.
-    let mut child = c
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(30),
-            "natmo query hung: {args:?}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+/// `natmo query ARGS`. Bounded: a query times out by itself (--timeout); the process too.
+fn query(args: &[&str]) -> Run {
+    natmo(["query"])
+        .args(args)
+        .limit(Duration::from_secs(30))
+        .run()
 }
 
 fn wait_exit(p: &mut Proc, secs: u64) -> Option<i32> {
-    let t0 = Instant::now();
-    loop {
-        if let Some(s) = p.0.try_wait().unwrap() {
-            return s.code();
+    wait_until("the exit", Duration::from_secs(secs), || {
+        match p.0.try_wait().unwrap() {
+            Some(s) => (true, s.code()),
+            None => (false, None),
         }
-        assert!(
-            t0.elapsed() < Duration::from_secs(secs),
-            "did not exit within {secs} s"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    })
 }
 
 #[test]
 fn serve_answers_query_and_exits_0_on_sigterm_and_sigint() {
     for signal in ["-TERM", "-INT"] {
         let ep = format!("tcp/127.0.0.1:{}", free_port());
-        let (mut serve, line) = start(&natmo(), &["serve", "--listen", &ep], "natmo: serving on");
+        let natmo = Path::new(env!("CARGO_BIN_EXE_natmo"));
+        let (mut serve, line) = start(natmo, &["serve", "--listen", &ep], "natmo: serving on");
         assert!(line.contains(&ep), "{line}");
-        let o = query(&["natmo/info", "--connect", &ep, "--timeout", "5"]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let info = query(&["natmo/info", "--connect", &ep, "--timeout", "5"]).json();
         assert_eq!(info["worlds"].as_array().unwrap().len(), 7);
-        let o = query(&["natmo/nav/me570", r#"{"q": [-7, 1]}"#, "--connect", &ep]);
-        assert!(o.status.success());
-        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let r = query(&["natmo/nav/me570", r#"{"q": [-7, 1]}"#, "--connect", &ep]).json();
         assert!(r["phi"].as_f64().unwrap() > 0.0);
         // An error reply: exit 2, one line on stderr naming the field, nothing on stdout.
         let o = query(&["natmo/nav/me570", r#"{"q": [3.75, 0]}"#, "--connect", &ep]);
-        assert_eq!(o.status.code(), Some(2));
+        let err = o.error(2);
         assert!(o.stdout.is_empty());
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
         assert!(
             err.contains("east_rock") && err.contains("bad_request"),
             "{err}"
         );
         // --all prints every reply.
-        let o = query(&["natmo/info", "--all", "--connect", &ep]);
-        assert!(o.status.success());
-        assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 1);
+        let o = query(&["natmo/info", "--all", "--connect", &ep]).expect(0);
+        assert_eq!(o.stdout.lines().count(), 1);
         // Stop it.
         let pid = serve.0.id().to_string();
         let k = Command::new("kill").args([signal, &pid]).status().unwrap();
@@ -141,15 +112,7 @@ fn serve_answers_query_and_exits_0_on_sigterm_and_sigint() {
     }
     // Nothing listening: exit 2, one line.
     let ep = format!("tcp/127.0.0.1:{}", free_port());
-    let o = query(&["natmo/info", "--connect", &ep, "--timeout", "2"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert_eq!(
-        String::from_utf8_lossy(&o.stderr)
-            .trim_end()
-            .lines()
-            .count(),
-        1
-    );
+    query(&["natmo/info", "--connect", &ep, "--timeout", "2"]).error(2);
 }
 
 #[test]
@@ -159,14 +122,7 @@ fn serve_refuses_bad_flags_with_one_line() {
         (vec!["serve", "--config", "no/such.json5"], "no/such.json5"),
         (vec!["serve", "--mode", "boss"], "--mode"),
     ] {
-        let o = Command::new(natmo())
-            .args(&args)
-            .current_dir(root())
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        let err = natmo(&args).error(2);
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
@@ -191,8 +147,7 @@ fn serve_checks_endpoints_and_flags_before_loading_any_world() {
         (vec!["--census-starts", "0"], "--census-starts"),
     ] {
         let cache = crate::common::cluster::Scratch::new("cold-cache");
-        let o = Command::new(natmo())
-            .arg("serve")
+        let err = natmo(["serve"])
             .args(&args)
             .arg("--worlds")
             .arg(worlds.path())
@@ -201,13 +156,7 @@ fn serve_checks_endpoints_and_flags_before_loading_any_world() {
             .arg("--cache")
             .arg(cache.path())
             .env("NATMO_LOG", "natmo=info")
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+            .error(2);
         assert!(
             err.starts_with("error: ") && err.contains(needle),
             "{args:?}: {err}"
@@ -217,27 +166,21 @@ fn serve_checks_endpoints_and_flags_before_loading_any_world() {
     }
     // natmo demo's in-process service likewise.
     let cache = crate::common::cluster::Scratch::new("cold-cache");
-    let o = Command::new(natmo())
-        .args([
-            "demo",
-            "--listen",
-            "bogus://x",
-            "--rerun",
-            "off",
-            "--worlds",
-        ])
-        .arg(worlds.path())
-        .arg("--robots")
-        .arg(robots.path())
-        .env("NATMO_CACHE_DIR", cache.path())
-        .env("NATMO_LOG", "natmo=info")
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "demo: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "demo: {err}");
+    let o = natmo([
+        "demo",
+        "--listen",
+        "bogus://x",
+        "--rerun",
+        "off",
+        "--worlds",
+    ])
+    .arg(worlds.path())
+    .arg("--robots")
+    .arg(robots.path())
+    .env("NATMO_CACHE_DIR", cache.path())
+    .env("NATMO_LOG", "natmo=info")
+    .run();
+    let err = o.error(2);
     assert!(err.contains("bogus"), "demo: {err}");
     assert!(o.stdout.is_empty(), "demo printed its table: {err}");
     let written = std::fs::read_dir(cache.path()).map_or(0, |d| d.count());
@@ -255,22 +198,11 @@ fn the_rust_examples_run_as_documented() {
         serve.display()
     );
     let (_serve, _) = start(&serve, &["--listen", &ep], "serving on");
-    let mut nav = Command::new(example("natmo_nav"))
-        .args(["--connect", &ep, "--world", "star_boxes"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = nav.try_wait().unwrap() {
-            break s;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(120), "natmo_nav hung");
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let out = nav.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(status.success(), "{text}");
+    let mut nav = Command::new(example("natmo_nav"));
+    nav.args(["--connect", &ep, "--world", "star_boxes"]);
+    let text = run(nav, "natmo_nav", Duration::from_secs(120))
+        .expect(0)
+        .stdout;
     assert!(
         text.lines().last().unwrap().starts_with("reached true"),
         "{text}"

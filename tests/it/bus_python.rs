@@ -9,48 +9,21 @@
 //! `tests/python/requirements.txt` and `./clients/python` installed (`./scripts/test-all.sh`
 //! creates the venv). Without one the test fails: it never passes silently.
 
-use std::io::{BufRead, BufReader, Read};
-use std::path::{Path, PathBuf};
+use std::io::{BufRead, BufReader};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
+use crate::common::{Run, cache_dir, free_port, python, run};
+
 /// How long the service may take to certify (or read from the cache) the bundled worlds.
 const SERVE_TIMEOUT: Duration = Duration::from_secs(120);
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The Python interpreter, or a failure that says how to get one.
-fn python() -> PathBuf {
-    let (p, from) = match std::env::var_os("NATMO_PYTHON") {
-        Some(p) if !p.is_empty() => (PathBuf::from(p), "NATMO_PYTHON"),
-        _ => (repo().join(".venv/bin/python"), "the repository's .venv"),
-    };
-    assert!(
-        p.is_file(),
-        "no Python interpreter at {} (from {from}): run ./scripts/test-all.sh, which creates \
-         the venv with tests/python/requirements.txt and ./clients/python, or set NATMO_PYTHON \
-         to a Python 3.11+ that has them installed",
-        p.display()
-    );
-    p
-}
-
-/// The certificate cache shared by the tests: `<target>/test-cache`.
-fn cache_dir() -> PathBuf {
-    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let dir = tmp.parent().unwrap_or(tmp).join("test-cache");
-    std::fs::create_dir_all(&dir).expect("create the test cache folder");
-    dir
-}
-
-fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1:0");
-    l.local_addr().expect("local address").port()
 }
 
 /// A running `natmo serve` (or `natmo router`), killed when dropped (also when a test
@@ -151,54 +124,6 @@ impl Drop for Server {
 }
 
 /// What a child process did.
-struct Run {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-    elapsed: Duration,
-}
-
-impl Run {
-    /// The last line of stdout as JSON.
-    fn json(&self, what: &str) -> serde_json::Value {
-        let line = self.stdout.lines().rev().find(|l| !l.trim().is_empty());
-        let line = line.unwrap_or_else(|| panic!("{what}: printed nothing on stdout\n{self}"));
-        serde_json::from_str(line)
-            .unwrap_or_else(|e| panic!("{what}: last stdout line is not JSON ({e})\n{self}"))
-    }
-}
-
-impl std::fmt::Display for Run {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "exit {:?} after {:.2} s\n--- stdout ---\n{}\n--- stderr ---\n{}",
-            self.code,
-            self.elapsed.as_secs_f64(),
-            self.stdout,
-            self.stderr
-        )
-    }
-}
-
-/// Read a pipe to its end on a thread of its own.
-fn drain(r: impl Read + Send + 'static) -> mpsc::Receiver<String> {
-    let (tx, rx) = mpsc::channel();
-    thread::spawn(move || {
-        let mut s = String::new();
-        let _ = BufReader::new(r).read_to_string(&mut s);
-        let _ = tx.send(s);
-    });
-    rx
-}
-
-/// What a pipe carried; a pipe still held open (by a process the child left behind) is not
-/// waited for.
-fn collect(rx: &mpsc::Receiver<String>) -> String {
-    rx.recv_timeout(Duration::from_secs(5))
-        .unwrap_or_else(|_| "<the pipe was not closed; output lost>".to_string())
-}
-
 /// Run `python script args...` from the repository root (`script` relative to it, or a
 /// flag such as `-c`); kill it and fail after `limit`.
 fn run_python(script: &str, args: &[&str], limit: Duration) -> Run {
@@ -212,43 +137,8 @@ fn run_python(script: &str, args: &[&str], limit: Duration) -> Run {
         .current_dir(repo())
         .env("MUJOCO_GL", "disable")
         .env("PYTHONDONTWRITEBYTECODE", "1")
-        .env("PYTHONUNBUFFERED", "1")
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    // A process group of its own, so that a timeout kills whatever the script started too.
-    std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
-    let t0 = Instant::now();
-    let mut child = cmd
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot run {} {script}: {e}", python().display()));
-    let out = drain(child.stdout.take().expect("stdout is piped"));
-    let err = drain(child.stderr.take().expect("stderr is piped"));
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait for the child") {
-            break Some(s);
-        }
-        if t0.elapsed() > limit {
-            let _ = Command::new("kill")
-                .args(["-KILL", "--", &format!("-{}", child.id())])
-                .status();
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        thread::sleep(Duration::from_millis(20));
-    };
-    let run = Run {
-        code: status.and_then(|s| s.code()),
-        stdout: collect(&out),
-        stderr: collect(&err),
-        elapsed: t0.elapsed(),
-    };
-    assert!(
-        status.is_some(),
-        "{script} did not finish within {limit:?}; killed\n{run}"
-    );
-    run
+        .env("PYTHONUNBUFFERED", "1");
+    run(cmd, format!("python {script}"), limit)
 }
 
 /// The interpreter has the installed client package and what tests/python/requirements.txt
@@ -300,7 +190,7 @@ fn python_client_package_protocol_and_retry() {
         server.log(),
         router.log()
     );
-    let v = run.json("check_package.py");
+    let v = run.last_line_json();
     assert!(v["passed"].as_u64().unwrap_or(0) >= 8, "{run}");
     assert_eq!(v["failed"], serde_json::json!([]), "{run}");
     if let Some(notes) = v["notes"].as_array() {
@@ -334,7 +224,7 @@ fn python_client_and_examples_against_natmo_serve() {
         "check_client.py failed\n{check}\n--- natmo serve ---\n{}",
         server.log()
     );
-    let v = check.json("check_client.py");
+    let v = check.last_line_json();
     assert!(v["passed"].as_u64().unwrap_or(0) > 10, "{check}");
     if let Some(notes) = v["notes"].as_array() {
         for n in notes {
@@ -349,7 +239,7 @@ fn python_client_and_examples_against_natmo_serve() {
         Duration::from_secs(60),
     );
     eprintln!("point_robot.py: {:.2} s", point.elapsed.as_secs_f64());
-    let v = point.json("point_robot.py");
+    let v = point.last_line_json();
     assert_eq!(point.code, Some(0), "point_robot.py did not reach\n{point}");
     assert_eq!(v["reached"], true, "{point}");
     assert_eq!(v["world"], "star_boxes");
@@ -376,7 +266,7 @@ fn python_client_and_examples_against_natmo_serve() {
         Duration::from_secs(90),
     );
     eprintln!("mujoco_arm.py: {:.2} s", arm.elapsed.as_secs_f64());
-    let v = arm.json("mujoco_arm.py");
+    let v = arm.last_line_json();
     assert_eq!(arm.code, Some(0), "mujoco_arm.py did not settle\n{arm}");
     assert_eq!(v["reached"], true, "{arm}");
     assert!(
@@ -413,7 +303,7 @@ fn python_client_and_examples_against_natmo_serve() {
         Duration::from_secs(60),
     );
     assert_eq!(tracks.code, Some(0), "{tracks}");
-    let t = tracks.json("client_tracks.py");
+    let t = tracks.last_line_json();
     let robot = &t["/clients/point-robot/star_boxes"];
     let last: Vec<f64> = robot["last"]
         .as_array()

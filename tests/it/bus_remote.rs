@@ -2,9 +2,7 @@
 //! service on loopback at every stage — the same trajectory as in process, to 1e-12 (in fact
 //! to the last bit: the service computes the same expression and JSON carries `f64` exactly).
 
-use std::process::Command;
-
-use crate::common::{blocking, bundled_catalog, client, root, serve, within};
+use crate::common::{blocking, bundled_catalog, client, natmo, serve, within};
 use natmo::attitude::Start;
 use natmo::attitude::track::{LocalAttitude, track};
 use natmo::bus::{RemoteArm, RemoteAttitude, RemoteNav};
@@ -171,22 +169,8 @@ async fn an_arm_and_a_satellite_follow_the_same_trajectory() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_command_line_simulators_agree_with_and_without_remote() {
     let (server, endpoint) = serve(bundled_catalog(false)).await;
-    let cache = crate::common::cache_dir();
     blocking(600, move || {
-        let run = |args: &[&str]| -> serde_json::Value {
-            let o = Command::new(env!("CARGO_BIN_EXE_natmo"))
-                .args(args)
-                .current_dir(root())
-                .env("NATMO_CACHE_DIR", &cache)
-                .output()
-                .unwrap();
-            assert!(
-                o.status.success(),
-                "{args:?}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-            serde_json::from_slice(&o.stdout).unwrap()
-        };
+        let run = |args: &[&str]| natmo(args).cached().json();
         let cases: Vec<Vec<&str>> = vec![
             vec![
                 "sim",

@@ -1,14 +1,8 @@
 //! The command line as other programs use it: exit codes, one-line errors, JSON shapes.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
-fn natmo() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_natmo"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+use crate::common::natmo;
 
 fn world(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -26,18 +20,7 @@ fn tmp(name: &str, text: &str) -> PathBuf {
 
 #[test]
 fn check_json_reports_the_contract_fields() {
-    let out = natmo()
-        .args(["check", "--json"])
-        .arg(world("me570.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = natmo(["check", "--json"]).arg(world("me570.toml")).json();
     for key in [
         "world",
         "certified",
@@ -74,9 +57,11 @@ fn a_spurious_minimum_exits_1() {
     // k fixed too small for this world: the census finds the extra minimum and says so.
     let text = std::fs::read_to_string(world("me570.toml")).unwrap() + "\n[tuning]\nk = 1\n";
     let p = tmp("me570_k1.toml", &text);
-    let out = natmo().args(["check", "--json"]).arg(&p).output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = natmo(["check", "--json"])
+        .arg(&p)
+        .run()
+        .expect(1)
+        .stdout_json();
     assert_eq!(r["certified"], false);
     let v = r["violations"].as_array().unwrap();
     assert!(
@@ -106,34 +91,15 @@ fn bad_worlds_exit_2_with_one_line_naming_file_and_obstacle() {
     ];
     for (name, text, must) in cases {
         let p = tmp(name, text);
-        let out = natmo().arg("check").arg(&p).output().unwrap();
-        assert_eq!(out.status.code(), Some(2), "{name}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
-        assert_eq!(lines.len(), 1, "{name}: {err}");
-        assert!(
-            lines[0].contains(name) && lines[0].contains(must),
-            "{name}: {err}"
-        );
+        let err = natmo(["check"]).arg(&p).error(2);
+        assert!(err.contains(name) && err.contains(must), "{name}: {err}");
     }
-    let out = natmo()
-        .args(["check", "no/such/world.toml"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/world.toml"));
+    let err = natmo(["check", "no/such/world.toml"]).error(2);
+    assert!(err.contains("no/such/world.toml"), "{err}");
 }
 
 #[test]
 fn nav_answers_json_lines_and_names_bad_requests() {
-    let mut child = natmo()
-        .arg("nav")
-        .arg(world("me570.toml"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
     let requests = [
         r#"{"q": [-7.0, 1.0]}"#,
         r#"{"q": [-7.0, 1.0], "dq": [0.5, 0.0], "kp": 2.0, "kd": 1.0}"#,
@@ -145,15 +111,14 @@ fn nav_answers_json_lines_and_names_bad_requests() {
         r#"not json"#,
         r#"{"q": [-7.0, 1.0], "goal": [-7.5, 1.5]}"#,
     ];
-    {
-        let stdin = child.stdin.as_mut().unwrap();
-        for r in requests {
-            writeln!(stdin, "{r}").unwrap();
-        }
-    }
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    let replies: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+    let input: String = requests.iter().map(|r| format!("{r}\n")).collect();
+    let out = natmo(["nav"])
+        .arg(world("me570.toml"))
+        .stdin(input)
+        .run()
+        .expect(0);
+    let replies: Vec<serde_json::Value> = out
+        .stdout
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
@@ -209,18 +174,9 @@ fn nav_answers_json_lines_and_names_bad_requests() {
 
 #[test]
 fn sim_json_runs_reach_and_sample_every_tenth_of_a_second() {
-    let out = natmo()
-        .args(["sim", "--json", "--start", "-7.5,1.5", "--start", "1.5,7.5"])
+    let r = natmo(["sim", "--json", "--start", "-7.5,1.5", "--start", "1.5,7.5"])
         .arg(world("me570.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     let runs = r["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     for run in runs {
@@ -257,25 +213,16 @@ fn sim_json_runs_reach_and_sample_every_tenth_of_a_second() {
         assert!(d < 1e-3);
     }
     // A start inside an obstacle is bad input.
-    let out = natmo()
-        .args(["sim", "--start", "3.75,0"])
+    let err = natmo(["sim", "--start", "3.75,0"])
         .arg(world("me570.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("east_rock"));
-    let out = natmo()
-        .args(["sim", "--start", "nan,0"])
+        .error(2);
+    assert!(err.contains("east_rock"), "{err}");
+    natmo(["sim", "--start", "nan,0"])
         .arg(world("me570.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let out = natmo()
-        .args(["sim", "--tolerance", "-1"])
+        .error(2);
+    natmo(["sim", "--tolerance", "-1"])
         .arg(world("me570.toml"))
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+        .error(2);
 }
 
 #[test]
@@ -283,25 +230,13 @@ fn sim_accepts_an_arm_in_place_of_a_world() {
     let urdf = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("robots")
         .join("rr.urdf");
-    let out = natmo()
-        .args(["sim", "--json", "--no-trajectory"])
+    let r = natmo(["sim", "--json", "--no-trajectory"])
         .arg(&urdf)
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        .json();
     assert_eq!(r["runs"][0]["reached"], true, "{r}");
-    let out = natmo()
-        .args(["sim", "--start", "1,2", "--start", "3,4"])
+    natmo(["sim", "--start", "1,2", "--start", "3,4"])
         .arg(&urdf)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+        .error(2);
 }
 
 #[test]
@@ -361,10 +296,8 @@ fn command_line_errors_are_one_line_naming_the_flag_and_exit_2() {
         ),
         (vec!["chek"], "(did you mean 'check'?)"),
     ] {
-        let out = natmo().args(&args).output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        let out = natmo(&args).run();
+        let err = out.error(2);
         assert!(
             err.starts_with("error: ") && err.contains(want),
             "{args:?}: {err}"
@@ -372,7 +305,6 @@ fn command_line_errors_are_one_line_naming_the_flag_and_exit_2() {
         assert!(out.stdout.is_empty(), "{args:?}");
     }
     // --help stays as clap renders it.
-    let out = natmo().args(["sim", "--help"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    assert!(String::from_utf8_lossy(&out.stdout).lines().count() > 10);
+    let out = natmo(["sim", "--help"]).run().expect(0);
+    assert!(out.stdout.lines().count() > 10);
 }

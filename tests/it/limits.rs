@@ -3,7 +3,6 @@
 //! path within them; `[limits]` in world files and `--a-max`/`--v-max` reach the runs.
 
 use std::path::Path;
-use std::process::Command;
 use std::sync::Mutex;
 
 use natmo::certify::Tuned;
@@ -560,15 +559,7 @@ fn world_limits_and_flags_reach_natmo_sim() {
         format!("{base}\n[limits]\nacceleration = 0.5\nspeed = 0.7\n"),
     )
     .unwrap();
-    let sim = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_natmo"))
-            .arg("sim")
-            .args(args)
-            .env("NATMO_CACHE_DIR", root.join("target/test-cache"))
-            .current_dir(root)
-            .output()
-            .unwrap()
-    };
+    let sim = |args: &[&str]| crate::common::natmo(["sim"]).args(args).cached().run();
     let o = sim(&[
         good.to_str().unwrap(),
         "--starts",
@@ -576,8 +567,7 @@ fn world_limits_and_flags_reach_natmo_sim() {
         "--json",
         "--no-trajectory",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = o.json();
     assert_eq!(v["law"], "speed");
     assert_eq!(v["limits"]["acceleration"], 0.5);
     assert_eq!(v["summary"]["reached"], 4);
@@ -596,8 +586,7 @@ fn world_limits_and_flags_reach_natmo_sim() {
         "--a-max",
         "0.3",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = o.json();
     assert_eq!(v["limits"]["acceleration"], 0.3);
     assert!(v["summary"]["max_u"].as_f64().unwrap() <= 0.3 + 1e-12);
     // Another law: the energy-scheduled one is slow (exit 1 when a run is still on its way
@@ -613,33 +602,24 @@ fn world_limits_and_flags_reach_natmo_sim() {
         "--max-time",
         "20",
     ]);
-    assert!(
-        matches!(o.status.code(), Some(0 | 1)),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(matches!(o.code, Some(0 | 1)), "{}", o.stderr);
+    let v = o.stdout_json();
     assert_eq!(v["law"], "energy");
     assert!(v["summary"]["max_u"].as_f64().unwrap() <= 0.5 + 1e-12);
     assert_eq!(v["summary"]["saturated_runs"], 0);
     // Bad limits: one line naming the file and field, exit 2.
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, format!("{base}\n[limits]\nacceleration = -1.0\n")).unwrap();
-    let o = sim(&[bad.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let err = sim(&[bad.to_str().unwrap()]).error(2);
     assert!(
         err.contains("bad.toml") && err.contains("limits: acceleration"),
         "{err}"
     );
     let typo = dir.join("typo.toml");
     std::fs::write(&typo, format!("{base}\n[limits]\naccel = 1.0\n")).unwrap();
-    let o = sim(&[typo.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("accel"));
-    let o = sim(&[good.to_str().unwrap(), "--law", "bang"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--law"));
+    let err = sim(&[typo.to_str().unwrap()]).error(2);
+    assert!(err.contains("accel"), "{err}");
+    let err = sim(&[good.to_str().unwrap(), "--law", "bang"]).error(2);
+    assert!(err.contains("--law"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -14,21 +14,12 @@ use serde_json::Value;
 use crate::common;
 
 fn check(world: &Path, extra: &[&str]) -> (Option<i32>, Value) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .arg("check")
+    let out = common::natmo(["check"])
         .arg(world)
         .arg("--json")
         .args(extra)
-        .output()
-        .unwrap();
-    let v = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e}: {}",
-            world.display(),
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
-    (out.status.code(), v)
+        .run();
+    (out.code, out.stdout_json())
 }
 
 fn counts(points: &Value, dim: usize) -> Vec<usize> {

@@ -3,13 +3,13 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use natmo::bus::Client;
 use serde_json::Value;
 
 use crate::common::cluster::{Scratch, Serve, tcp};
-use crate::common::{free_port, root};
+use crate::common::{free_port, root, wait_until};
 
 fn json(c: &Client, key: &str, payload: &str) -> Result<Value, String> {
     c.request(key, payload.as_bytes())
@@ -20,19 +20,6 @@ fn json(c: &Client, key: &str, payload: &str) -> Result<Value, String> {
 fn destination(c: &Client, world: &str) -> Vec<f64> {
     let w = json(c, &format!("natmo/world/{world}"), "{}").unwrap();
     serde_json::from_value(w["destination"].clone()).unwrap()
-}
-
-/// Poll `f` every 100 ms until it holds, failing after `secs`.
-fn eventually(what: &str, secs: u64, s: &Serve, mut f: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    while !f() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(secs),
-            "{what}: not within {secs} s; natmo serve said:\n{}",
-            s.log()
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
 }
 
 #[test]
@@ -86,55 +73,81 @@ fn edits_are_served_once_certified_and_broken_edits_keep_the_previous_version() 
         original.replace("destination = [7.25, 0.0]", "destination = [8.25, 0.0]"),
     )
     .unwrap();
-    eventually("the edited destination served", 60, &s, || {
-        destination(&c, "me570") == vec![8.25, 0.0]
-    });
+    wait_until(
+        "the edited destination served",
+        Duration::from_secs(60),
+        || (destination(&c, "me570") == vec![8.25, 0.0], s.said()),
+    );
     // The line follows the swap (and a reader thread carries it): wait for it too.
-    eventually("the reload said on stderr", 30, &s, || {
-        s.log().contains("natmo: reloaded")
+    wait_until("the reload said on stderr", Duration::from_secs(30), || {
+        (s.log().contains("natmo: reloaded"), s.said())
     });
 
     // 2. Garbage in place of the file: the previous version stays, one line says why.
     std::fs::write(&file, "]]] this is not a world file {{{\n").unwrap();
-    eventually("the broken edit reported on natmo/info", 30, &s, || {
-        let info = json(&c, "natmo/info", "{}").unwrap();
-        info["reload_errors"]
-            .as_array()
-            .is_some_and(|a| a.iter().any(|l| l.as_str().unwrap().contains("me570.toml")))
-    });
+    wait_until(
+        "the broken edit reported on natmo/info",
+        Duration::from_secs(30),
+        || {
+            let info = json(&c, "natmo/info", "{}").unwrap();
+            let reported = info["reload_errors"]
+                .as_array()
+                .is_some_and(|a| a.iter().any(|l| l.as_str().unwrap().contains("me570.toml")));
+            (reported, s.said())
+        },
+    );
     let info = json(&c, "natmo/info", "{}").unwrap();
     let line = info["reload_errors"][0].as_str().unwrap();
     assert!(
         !line.contains('\n') && line.contains("stays served"),
         "{line}"
     );
-    eventually("the broken edit said on stderr", 30, &s, || {
-        s.log()
-            .lines()
-            .any(|l| l.starts_with("natmo: ") && l.contains("me570.toml") && l.contains("TOML"))
-    });
+    wait_until(
+        "the broken edit said on stderr",
+        Duration::from_secs(30),
+        || {
+            (
+                s.log().lines().any(|l| {
+                    l.starts_with("natmo: ") && l.contains("me570.toml") && l.contains("TOML")
+                }),
+                s.said(),
+            )
+        },
+    );
     assert_eq!(destination(&c, "me570"), vec![8.25, 0.0]);
 
     // 3. A valid file that does not certify (k fixed far too low): also kept out.
     std::fs::write(&file, format!("{original}\n[tuning]\nk = 1\n")).unwrap();
-    eventually("the uncertified edit reported", 60, &s, || {
-        let info = json(&c, "natmo/info", "{}").unwrap();
-        info["reload_errors"].as_array().is_some_and(|a| {
-            a.iter()
-                .any(|l| l.as_str().unwrap().contains("not certified"))
-        })
-    });
+    wait_until(
+        "the uncertified edit reported",
+        Duration::from_secs(60),
+        || {
+            let info = json(&c, "natmo/info", "{}").unwrap();
+            let reported = info["reload_errors"].as_array().is_some_and(|a| {
+                a.iter()
+                    .any(|l| l.as_str().unwrap().contains("not certified"))
+            });
+            (reported, s.said())
+        },
+    );
     assert_eq!(destination(&c, "me570"), vec![8.25, 0.0]);
 
     // 4. Fixed: served, and the error is gone.
     std::fs::write(&file, &original).unwrap();
-    eventually("the fixed file served", 60, &s, || {
-        destination(&c, "me570") == vec![7.25, 0.0]
+    wait_until("the fixed file served", Duration::from_secs(60), || {
+        (destination(&c, "me570") == vec![7.25, 0.0], s.said())
     });
     // The error is cleared just after the swap.
-    eventually("the error cleared from natmo/info", 30, &s, || {
-        json(&c, "natmo/info", "{}").unwrap()["reload_errors"] == serde_json::json!([])
-    });
+    wait_until(
+        "the error cleared from natmo/info",
+        Duration::from_secs(30),
+        || {
+            (
+                json(&c, "natmo/info", "{}").unwrap()["reload_errors"] == serde_json::json!([]),
+                s.said(),
+            )
+        },
+    );
 
     // 5. New files: a world and a satellite, served under their names.
     std::fs::write(
@@ -149,15 +162,22 @@ fn edits_are_served_once_certified_and_broken_edits_keep_the_previous_version() 
             .replace("name = \"mst2011\"", "name = \"spare\""),
     )
     .unwrap();
-    eventually("the new world and satellite answered", 60, &s, || {
-        json(&c, "natmo/nav/second", r#"{"q":[-7.5,1.5]}"#).is_ok()
-            && json(
-                &c,
-                "natmo/attitude/spare",
-                r#"{"R":[[1,0,0],[0,1,0],[0,0,1]],"omega":[0,0,0.1]}"#,
+    wait_until(
+        "the new world and satellite answered",
+        Duration::from_secs(60),
+        || {
+            (
+                json(&c, "natmo/nav/second", r#"{"q":[-7.5,1.5]}"#).is_ok()
+                    && json(
+                        &c,
+                        "natmo/attitude/spare",
+                        r#"{"R":[[1,0,0],[0,1,0],[0,0,1]],"omega":[0,0,0.1]}"#,
+                    )
+                    .is_ok(),
+                s.said(),
             )
-            .is_ok()
-    });
+        },
+    );
 
     stop.store(true, Ordering::Relaxed);
     steer.join().unwrap();

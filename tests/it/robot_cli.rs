@@ -1,41 +1,26 @@
 //! `natmo robot` and `natmo arm-sim`: JSON shapes, exit codes and one-line errors.
 
 use std::path::Path;
-use std::process::Command;
 
-fn natmo(args: &[&str]) -> (i32, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use crate::common::natmo;
 
 #[test]
 fn robot_json_has_the_contract_fields() {
-    let (c, out, err) = natmo(&["robot", "robots/rr.urdf", "--q", "0.3,-0.5", "--json"]);
-    assert_eq!(c, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = natmo(["robot", "robots/rr.urdf", "--q", "0.3,-0.5", "--json"]).json();
     for k in ["joints", "links", "ee", "jacobian", "gravity"] {
         assert!(v.get(k).is_some(), "{k}");
     }
     assert_eq!(v["jacobian"].as_array().unwrap().len(), 6);
     assert!(v["joints"][0]["lower"].is_null());
-    let (c, out, _) = natmo(&[
+    let v = natmo([
         "robot",
         "robots/rr.urdf",
         "--target",
         "0.9,0.7,0",
         "--census",
         "--json",
-    ]);
-    assert_eq!(c, 0);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    ])
+    .json();
     assert_eq!(v["critical_points"].as_array().unwrap().len(), 6);
     for k in ["tau", "phi", "grad", "ee"] {
         assert!(v["arm"].get(k).is_some(), "{k}");
@@ -47,18 +32,13 @@ fn ur5_meshes_resolve_through_package_path() {
     let erd = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/urdf/example-robot-data");
     let urdf = erd.join("robots/ur_description/urdf/ur5_robot.urdf");
     let pp = format!("example-robot-data={}", erd.display());
-    let (c, _, err) = natmo(&[
-        "robot",
-        urdf.to_str().unwrap(),
-        "--ee",
-        "tool0",
-        "--package-path",
-        &pp,
-        "--json",
-    ]);
-    assert_eq!(c, 0, "{err}");
-    let (c, _, err) = natmo(&["robot", "robots/ur5.urdf", "--json"]);
-    assert_eq!(c, 0, "{err}");
+    natmo(["robot", urdf.to_str().unwrap(), "--ee", "tool0"])
+        .args(["--package-path", &pp, "--json"])
+        .run()
+        .expect(0);
+    natmo(["robot", "robots/ur5.urdf", "--json"])
+        .run()
+        .expect(0);
 }
 
 #[test]
@@ -70,9 +50,8 @@ fn urdfs_with_several_leaves_print_fk_without_ee_and_name_the_link() {
             "j2n6s300_link_finger_tip_1",
         ),
     ] {
-        let (c, out, err) = natmo(&["robot", urdf, "--json"]);
-        assert_eq!(c, 0, "{urdf}: {err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let r = natmo(["robot", urdf, "--json"]).run();
+        let (v, err) = (r.json(), &r.stderr);
         assert_eq!(v["ee"], want, "{urdf}");
         assert!(
             v["links"].as_object().unwrap().len() > 8,
@@ -83,29 +62,28 @@ fn urdfs_with_several_leaves_print_fk_without_ee_and_name_the_link() {
             "{urdf}: the choice is said on stderr: {err}"
         );
         // --ee still overrides.
-        let (c, out, _) = natmo(&["robot", urdf, "--ee", "tool0", "--json"]);
+        let r = natmo(["robot", urdf, "--ee", "tool0", "--json"]).run();
         if urdf.contains("ur3") {
-            assert_eq!(c, 0);
-            let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-            assert_eq!(v["ee"], "tool0");
+            assert_eq!(r.json()["ee"], "tool0");
         } else {
-            assert_eq!(c, 2, "no such link");
+            r.expect(2); // no such link
         }
     }
 }
 
 #[test]
 fn a_census_with_an_unreachable_target_exits_1_and_names_the_limits() {
-    let (c, out, _) = natmo(&[
+    let v = natmo([
         "robot",
         "tests/data/urdf/natmo/rr_limited.urdf",
         "--target",
         "-0.9,0.7,0",
         "--census",
         "--json",
-    ]);
-    assert_eq!(c, 1);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    ])
+    .run()
+    .expect(1)
+    .stdout_json();
     assert_eq!(v["census"]["reachable_within_limits"], false);
     assert!(
         !v["census"]["boundary_minimum"]["limits"]
@@ -117,9 +95,7 @@ fn a_census_with_an_unreachable_target_exits_1_and_names_the_limits() {
 
 #[test]
 fn arm_sim_reaches() {
-    let (c, out, err) = natmo(&["arm-sim", "robots/rr.urdf", "--json", "--no-trajectory"]);
-    assert_eq!(c, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = natmo(["arm-sim", "robots/rr.urdf", "--json", "--no-trajectory"]).json();
     assert_eq!(v["runs"][0]["reached"], true);
 }
 
@@ -181,19 +157,13 @@ fn bad_urdfs_exit_2_with_one_line_naming_the_element() {
     for (i, (text, want)) in BAD.iter().enumerate() {
         let p = dir.join(format!("bad{i}.urdf"));
         std::fs::write(&p, text).unwrap();
-        let (c, _, err) = natmo(&["robot", p.to_str().unwrap()]);
-        assert_eq!(c, 2, "case {i}: {err}");
-        let line = err.trim();
-        assert_eq!(line.lines().count(), 1, "case {i}: {err}");
+        let line = natmo(["robot"]).arg(&p).error(2);
         assert!(line.contains(want), "case {i}: {line}");
-        assert!(!err.contains("panicked"));
+        assert!(!line.contains("panicked"));
     }
-    let (c, _, err) = natmo(&["robot", "robots/rr.urdf", "--q", "1,nan"]);
-    assert_eq!(c, 2, "{err}");
-    let (c, _, _) = natmo(&["robot", "robots/rr.urdf", "--q", "1"]);
-    assert_eq!(c, 2);
-    let (c, _, _) = natmo(&["robot", "robots/rr.urdf", "--ee", "nope"]);
-    assert_eq!(c, 2);
+    natmo(["robot", "robots/rr.urdf", "--q", "1,nan"]).error(2);
+    natmo(["robot", "robots/rr.urdf", "--q", "1"]).error(2);
+    natmo(["robot", "robots/rr.urdf", "--ee", "nope"]).error(2);
 }
 
 const IIWA: &str =
@@ -210,16 +180,16 @@ fn an_arm_without_arm_toml_gets_gains_that_settle_within_the_default_time() {
             .exists()
     );
     for target in ["0.5,0.2,0.6", "0.4,-0.3,0.5", "0.2,0.5,0.2"] {
-        let (c, out, err) = natmo(&[
+        let r = natmo([
             "arm-sim",
             IIWA,
             "--target",
             target,
             "--json",
             "--no-trajectory",
-        ]);
-        assert_eq!(c, 0, "{target}: {err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        ])
+        .run();
+        let (v, err) = (r.json(), &r.stderr);
         let run = &v["runs"][0];
         assert_eq!(run["reached"], true, "{target}: {run}");
         assert!(run["time_s"].as_f64().unwrap() < 10.0, "{target}: {run}");
@@ -243,21 +213,18 @@ fn an_arm_without_arm_toml_gets_gains_that_settle_within_the_default_time() {
         );
     }
     // Given gains, no choice is made or printed.
-    let (c, out, err) = natmo(&[
+    let r = natmo([
         "arm-sim",
         IIWA,
         "--target",
         "0.5,0.2,0.6",
         "--json",
         "--no-trajectory",
-        "--kp",
-        "500",
-        "--kd",
-        "4",
-    ]);
-    assert_eq!(c, 0, "{err}");
-    assert!(!err.contains("default gains"), "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    ])
+    .args(["--kp", "500", "--kd", "4"])
+    .run();
+    let v = r.json();
+    assert!(!r.stderr.contains("default gains"), "{}", r.stderr);
     assert_eq!(
         (v["kp"].as_f64(), v["kd"].as_f64()),
         (Some(500.0), Some(4.0))
@@ -276,10 +243,9 @@ fn bundled_arms_keep_their_arm_toml_gains() {
         ("panda", 400.0, 10.0),
     ] {
         let urdf = format!("robots/{name}.urdf");
-        let (c, out, err) = natmo(&["arm-sim", &urdf, "--json", "--no-trajectory"]);
-        assert_eq!(c, 0, "{name}: {err}");
-        assert!(!err.contains("default gains"), "{name}: {err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let r = natmo(["arm-sim", &urdf, "--json", "--no-trajectory"]).run();
+        let v = r.json();
+        assert!(!r.stderr.contains("default gains"), "{name}: {}", r.stderr);
         assert_eq!(
             (v["kp"].as_f64(), v["kd"].as_f64()),
             (Some(kp), Some(kd)),

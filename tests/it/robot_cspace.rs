@@ -15,6 +15,8 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 
+use crate::common::natmo;
+
 fn scene(obstacles: &str) -> Scene {
     let arm = load(Path::new("robots/rr.urdf"), &LoadOptions::default()).unwrap();
     Scene::new(arm, cspace::parse_obstacles(obstacles).unwrap()).unwrap()
@@ -183,47 +185,26 @@ fn goal_in_collision_and_three_joint_arm_are_refused() {
 
 #[test]
 fn cli_runs_the_bundled_example() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "cspace",
-            "robots/rr.urdf",
-            "--obstacles",
-            "robots/rr.cspace.toml",
-            "--goal",
-            "0,1.5",
-            "--starts",
-            "20",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = natmo([
+        "cspace",
+        "robots/rr.urdf",
+        "--obstacles",
+        "robots/rr.cspace.toml",
+    ])
+    .args(["--goal", "0,1.5", "--starts", "20", "--json"])
+    .json();
     assert_eq!(v["reached"], 20);
     assert_eq!(v["collided"], 0);
     assert_eq!(v["c_obstacles"].as_array().unwrap().len(), 2);
-    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "cspace",
-            "robots/rr.urdf",
-            "--obstacles",
-            "robots/rr.cspace.toml",
-            "--goal",
-            "1,0",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
-    let msg = String::from_utf8_lossy(&bad.stderr);
-    assert!(
-        msg.lines().count() == 1 && msg.contains("inside C-obstacle"),
-        "{msg}"
-    );
+    let msg = natmo([
+        "cspace",
+        "robots/rr.urdf",
+        "--obstacles",
+        "robots/rr.cspace.toml",
+    ])
+    .args(["--goal", "1,0"])
+    .error(2);
+    assert!(msg.contains("inside C-obstacle"), "{msg}");
 }
 
 #[test]
@@ -384,27 +365,10 @@ fn planar3_inseparable_c_obstacles_are_refused() {
 
 #[test]
 fn cli_runs_the_three_joint_example() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "cspace",
-            "robots/planar3.urdf",
-            "--obstacles",
-            "robots/planar3.cspace.toml",
-            "--goal",
-            "1.6,0,0",
-            "--starts",
-            "20",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = natmo(["cspace", "robots/planar3.urdf"])
+        .args(["--obstacles", "robots/planar3.cspace.toml"])
+        .args(["--goal", "1.6,0,0", "--starts", "20", "--json"])
+        .json();
     assert_eq!(v["reached"], 20);
     assert_eq!(v["collided"], 0);
     assert_eq!(v["goal"].as_array().unwrap().len(), 3);

@@ -10,8 +10,8 @@ use rcgen::{
     KeyUsagePurpose,
 };
 
-use crate::common::cluster::{Run, Scratch, Serve, query, tcp};
-use crate::common::{free_port, root};
+use crate::common::cluster::{Scratch, Serve, query, tcp};
+use crate::common::{Run, free_port, root};
 
 const NAV: &str = r#"{"q":[-7.5,1.5]}"#;
 

@@ -6,10 +6,8 @@
 //! not a speed benchmark: the factor is generous because the machine is shared and noisy.
 //! (The 16-client, 10-minute run is the benchmark.)
 
-use std::process::Command;
-
 use crate::common::cluster::Scratch;
-use crate::common::{cache_dir, root};
+use crate::common::{cache_dir, natmo, root};
 
 /// The most the service's RSS may grow from the first window to the last, MB. Measured on a
 /// loaded 2-core machine: 0.01 to 0.4 MB over such runs at about 24 MB (`natmo bench soak
@@ -28,32 +26,23 @@ fn a_short_soak_loses_and_mismatches_nothing() {
     for f in ["rr.urdf", "rr.arm.toml", "mst2011.satellite.toml"] {
         std::fs::copy(root().join("robots").join(f), robots.path().join(f)).unwrap();
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args([
-            "bench",
-            "soak",
-            "--clients",
-            "4",
-            "--seconds",
-            "6",
-            "--window",
-            "2",
-        ])
-        .args(["--json", "--worlds"])
-        .arg(worlds.path())
-        .arg("--robots")
-        .arg(robots.path())
-        .arg("--cache")
-        .arg(cache_dir())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}\n{stdout}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let v = natmo([
+        "bench",
+        "soak",
+        "--clients",
+        "4",
+        "--seconds",
+        "6",
+        "--window",
+        "2",
+    ])
+    .args(["--json", "--worlds"])
+    .arg(worlds.path())
+    .arg("--robots")
+    .arg(robots.path())
+    .arg("--cache")
+    .arg(cache_dir())
+    .json();
     assert_eq!(v["lost"], 0, "{v}");
     assert_eq!(v["mismatched"], 0, "{v}");
     assert_eq!(v["errors"], 0, "{v}");

@@ -4,36 +4,21 @@
 //! on `arena` and `demo`, `-v`/`-q`, `natmo completions SHELL`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
 use crate::common::cluster::{Scratch, Serve, query, tcp};
-use crate::common::{free_port, root};
+use crate::common::{Run, free_port, root};
 
-fn natmo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .current_dir(root())
-        .env("NATMO_CACHE_DIR", crate::common::cache_dir())
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
+/// `natmo ARGS` with the tests' certificate cache.
+fn natmo(args: &[&str]) -> Run {
+    crate::common::natmo(args).cached().run()
 }
 
 /// Exit 2 with one line on stderr that starts with `error: ` and contains every `want`.
 fn refused(args: &[&str], want: &[&str]) -> String {
     let o = natmo(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    let err = o.error(2);
     assert!(err.starts_with("error: "), "{args:?}: {err}");
     for w in want {
         assert!(err.contains(w), "{args:?}: want {w:?} in {err}");
@@ -90,8 +75,8 @@ fn offers(line: &str, long: &str) -> bool {
 #[test]
 fn every_old_spelling_is_a_visible_alias_of_its_new_name() {
     let o = natmo(&["completions", "fish"]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let fish = stdout(&o);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let fish = o.stdout;
     for (path, name, old) in ALIASES {
         let lines = fish_lines(&fish, path);
         assert!(
@@ -118,7 +103,7 @@ fn every_old_spelling_is_a_visible_alias_of_its_new_name() {
     }
     // --help shows the alias too.
     let o = natmo(&["sim", "--help"]);
-    let help = stdout(&o);
+    let help = o.stdout;
     assert!(help.contains("--connect <ENDPOINT>"), "{help}");
     assert!(help.contains("[aliases: --remote]"), "{help}");
     assert!(help.contains("[aliases: --max-time]"), "{help}");
@@ -128,12 +113,12 @@ fn every_old_spelling_is_a_visible_alias_of_its_new_name() {
 fn completions_are_written_for_every_shell_and_an_unknown_shell_is_refused() {
     for shell in ["bash", "zsh", "fish", "powershell", "elvish"] {
         let o = natmo(&["completions", shell]);
-        assert_eq!(o.status.code(), Some(0), "{shell}: {}", stderr(&o));
-        let text = stdout(&o);
+        assert_eq!(o.code, Some(0), "{shell}: {}", o.stderr);
+        let text = o.stdout;
         for word in ["natmo", "arena", "attitude", "census", "completions", "connect"] {
             assert!(text.contains(word), "{shell}: no {word:?}");
         }
-        assert!(o.stderr.is_empty(), "{shell}: {}", stderr(&o));
+        assert!(o.stderr.is_empty(), "{shell}: {}", o.stderr);
     }
     refused(&["completions", "tcsh"], &["tcsh", "bash"]);
     refused(&["completions"], &["<SHELL>"]);
@@ -153,8 +138,7 @@ fn the_census_counts_its_starts_by_either_name() {
             "5",
             "--json",
         ]);
-        assert_eq!(o.status.code(), Some(0), "{flag}: {}", stderr(&o));
-        serde_json::from_slice::<Value>(&o.stdout).unwrap()
+        o.json()
     };
     let new = run("--starts");
     assert_eq!(new["samples"], 12, "{new}");
@@ -186,8 +170,8 @@ fn a_simulation_s_duration_by_either_name() {
             "--no-trajectory",
         ]);
         // 1.5 s is too short to reach the goal: exit 1, the runs on stdout.
-        assert_eq!(o.status.code(), Some(1), "{flag}: {}", stderr(&o));
-        serde_json::from_slice::<Value>(&o.stdout).unwrap()
+        assert_eq!(o.code, Some(1), "{flag}: {}", o.stderr);
+        o.stdout_json()
     };
     let new = run("--duration");
     let runs = new["runs"].as_array().unwrap();
@@ -230,14 +214,12 @@ fn a_service_of_a_folder_and_a_file_answers_connect_and_remote_alike() {
     );
     let endpoint = tcp(port);
     let info = query(root(), &["natmo/info", "--connect", &endpoint]);
-    assert_eq!(info.code, Some(0), "{info:?}");
-    let info: Value = serde_json::from_str(&info.stdout).unwrap();
+    let info = info.json();
     assert_eq!(info["worlds"], serde_json::json!(["me570"]), "{info}");
 
     let json = |args: &[&str]| -> Value {
         let o = natmo(args);
-        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
-        serde_json::from_slice(&o.stdout).unwrap()
+        o.json()
     };
     let cases: [&[&str]; 2] = [
         &[
@@ -270,8 +252,8 @@ fn a_service_of_a_folder_and_a_file_answers_connect_and_remote_alike() {
     let dead = tcp(free_port());
     for flag in ["--connect", "--remote"] {
         let o = natmo(&["attitude", "run", "--duration", "1", flag, &dead]);
-        let err = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{flag}: {err}");
+        let err = o.stderr;
+        assert_eq!(o.code, Some(2), "{flag}: {err}");
         assert!(err.contains(flag), "{flag}: {err}");
     }
     drop(serve);
@@ -348,9 +330,9 @@ fn arena_takes_a_folder_and_a_file_and_prints_its_tables_as_json() {
         &out_arg,
         "--json",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
     // stdout is the JSON alone.
-    let v: Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", stdout(&o)));
+    let v = o.stdout_json();
     let files: Vec<String> = v["worlds"]
         .as_array()
         .unwrap()
@@ -399,8 +381,8 @@ fn the_demo_prints_its_summary_as_json() {
         "off",
         "--json",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let v: Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", stdout(&o)));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let v = o.stdout_json();
     let worlds = v["worlds"].as_array().unwrap();
     assert_eq!(worlds.len(), 1, "{v}");
     assert_eq!(worlds[0]["world"], "me570");
@@ -437,38 +419,34 @@ fn quiet_and_verbose_set_what_reaches_stderr() {
     // `natmo: wrote ...` lines, one per dashboard; none under -q, before or after the
     // subcommand.
     let o = natmo(&["dashboards", "--out", &out]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stderr(&o).lines().count() > 2, "{}", stderr(&o));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(o.stderr.lines().count() > 2, "{}", o.stderr);
     for args in [
         ["-q", "dashboards", "--out", &out],
         ["dashboards", "--quiet", "--out", &out],
     ] {
         let o = natmo(&args);
-        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
-        assert!(o.stderr.is_empty(), "{args:?}: {}", stderr(&o));
+        assert_eq!(o.code, Some(0), "{args:?}: {}", o.stderr);
+        assert!(o.stderr.is_empty(), "{args:?}: {}", o.stderr);
     }
     // -v logs the tuning at info level; by default only warnings are logged.
     let world = dir.path().join("small.toml");
     std::fs::write(&world, SMALL).unwrap();
     let world = world.display().to_string();
-    let info = |o: &Output| stderr(o).lines().filter(|l| l.contains(" INFO ")).count();
-    let o = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args(["check", &world, "--sampled", "--json"])
+    let info = |o: &Run| o.stderr.lines().filter(|l| l.contains(" INFO ")).count();
+    let o = crate::common::natmo(["check", &world, "--sampled", "--json"])
         .env_remove("NATMO_LOG")
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert_eq!(info(&o), 0, "{}", stderr(&o));
-    let plain: Value = serde_json::from_slice(&o.stdout).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args(["-v", "check", &world, "--sampled", "--json"])
+        .run();
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert_eq!(info(&o), 0, "{}", o.stderr);
+    let plain: Value = o.stdout_json();
+    let o = crate::common::natmo(["-v", "check", &world, "--sampled", "--json"])
         .env_remove("NATMO_LOG")
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(info(&o) > 0, "{}", stderr(&o));
+        .run();
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(info(&o) > 0, "{}", o.stderr);
     // Verbosity changes stderr, never the result.
-    let verbose: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let verbose: Value = o.stdout_json();
     assert_eq!(plain["k"], verbose["k"]);
     assert_eq!(plain["critical_points"], verbose["critical_points"]);
     refused(&["-q", "-v", "dashboards"], &["--quiet", "--verbose"]);
@@ -477,8 +455,8 @@ fn quiet_and_verbose_set_what_reaches_stderr() {
 #[test]
 fn arena_s_planner_help_lists_every_planner_and_law() {
     let o = natmo(&["arena", "--help"]);
-    assert_eq!(o.status.code(), Some(0));
-    let help = stdout(&o);
+    assert_eq!(o.code, Some(0));
+    let help = o.stdout;
     let start = help.find("--planners").unwrap();
     let end = help[start..].find("\n  -").map_or(help.len(), |i| start + i);
     // clap wraps the help: compare it as one line.

@@ -247,17 +247,7 @@ fn normalized_switches_certify_at_a_small_lambda_and_are_named() {
     let check = |name: &str, extra: &str| -> serde_json::Value {
         let f = dir.join(format!("{name}.toml"));
         std::fs::write(&f, format!("{text}\n{extra}")).unwrap();
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
-            .args(["check", f.to_str().unwrap(), "--json"])
-            .output()
-            .unwrap();
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
+        crate::common::natmo(["check", f.to_str().unwrap(), "--json"]).json()
     };
     let normalized = check("normalized", "[tuning]\ntransform = \"normalized\"\n");
     let paper = check("paper", "[tuning]\ntransform = \"analytic\"\n");

@@ -4,44 +4,10 @@
 //! scene with sensible values. `natmo arena --rerun FILE.rrd` the same way, against its
 //! results.csv (`tests/python/check_arena_rrd.py`).
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The venv's interpreter (the test command creates it); a missing one fails the test.
-fn python() -> PathBuf {
-    let p = std::env::var_os("NATMO_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join(".venv/bin/python"));
-    assert!(
-        p.exists(),
-        "{} is missing: ./scripts/test-all.sh creates the venv with the pinned clients",
-        p.display()
-    );
-    p
-}
-
-/// Run a command to completion within `secs`, killing it otherwise.
-fn run(mut c: Command, secs: u64) -> std::process::Output {
-    let mut child = c
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > Duration::from_secs(secs) {
-            let _ = child.kill();
-            panic!("{c:?} did not finish within {secs} s");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    child.wait_with_output().unwrap()
-}
+use crate::common::{natmo, python, root, run};
 
 #[test]
 fn the_demo_recording_reads_back_with_rerun_tools() {
@@ -51,14 +17,13 @@ fn the_demo_recording_reads_back_with_rerun_tools() {
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("demo.rrd");
     crate::common::warm_bundled_cache();
-    let mut demo = Command::new(env!("CARGO_BIN_EXE_natmo"));
-    demo.args(["demo", "--starts", "3", "--rerun"])
+    let o = natmo(["demo", "--starts", "3", "--rerun"])
         .arg(format!("save={}", rrd.display()))
-        .current_dir(root())
-        .env("NATMO_CACHE_DIR", root().join("target/test-cache"));
-    let o = run(demo, 600);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("rerun "));
+        .cached()
+        .limit(Duration::from_secs(600))
+        .run()
+        .expect(0);
+    assert!(o.stdout.contains("rerun "), "{o}");
     // rerun rrd verify: the recording and every committed dashboard.
     let mut verify = Command::new(bin.join("rerun"));
     verify
@@ -68,25 +33,15 @@ fn the_demo_recording_reads_back_with_rerun_tools() {
     for k in natmo::viz::rr::dashboards::KINDS {
         verify.arg(root().join(format!("dashboards/{k}.rbl")));
     }
-    let o = run(verify, 120);
-    assert!(
-        o.status.success(),
-        "rerun rrd verify: {}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    run(verify, "rerun rrd verify", Duration::from_secs(120)).expect(0);
     // The scenes and their values.
     let mut check = Command::new(&py);
     check
         .arg(root().join("tests/python/check_rrd.py"))
         .arg(&rrd);
-    let o = run(check, 300);
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{out}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let out = run(check, "check_rrd.py", Duration::from_secs(300))
+        .expect(0)
+        .stdout;
     assert!(out.contains(" 0 problems"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -98,52 +53,36 @@ fn the_arena_recording_reads_back_with_rerun_tools() {
     let dir = std::env::temp_dir().join(format!("natmo-arena-rrd-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("arena.rrd");
-    let natmo = || {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_natmo"));
-        c.current_dir(root())
-            .env("NATMO_CACHE_DIR", root().join("target/test-cache"));
-        c
-    };
     // A planar and a 3-D world, three planners, three trials; a bare FILE.rrd is save=FILE.
-    let mut arena = natmo();
-    arena
-        .args([
-            "arena",
-            "--worlds",
-            "worlds/me570.toml",
-            "worlds/spatial.toml",
-        ])
-        .args(["--planners", "navfn,apf,rrt_connect", "--trials", "3"])
-        .args(["--time-limit", "2", "--out"])
-        .arg(&dir)
-        .arg("--rerun")
-        .arg(&rrd);
-    let o = run(arena, 600);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    natmo([
+        "arena",
+        "--worlds",
+        "worlds/me570.toml",
+        "worlds/spatial.toml",
+    ])
+    .args(["--planners", "navfn,apf,rrt_connect", "--trials", "3"])
+    .args(["--time-limit", "2", "--out"])
+    .arg(&dir)
+    .arg("--rerun")
+    .arg(&rrd)
+    .cached()
+    .limit(Duration::from_secs(600))
+    .run()
+    .expect(0);
     let mut verify = Command::new(bin.join("rerun"));
     verify
         .args(["rrd", "verify"])
         .arg(&rrd)
         .env("RERUN_ANALYTICS", "off");
-    let o = run(verify, 120);
-    assert!(
-        o.status.success(),
-        "rerun rrd verify: {}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    run(verify, "rerun rrd verify", Duration::from_secs(120)).expect(0);
     let mut check = Command::new(&py);
     check
         .arg(root().join("tests/python/check_arena_rrd.py"))
         .arg(&rrd)
         .arg(dir.join("results.csv"));
-    let o = run(check, 300);
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{out}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let out = run(check, "check_arena_rrd.py", Duration::from_secs(300))
+        .expect(0)
+        .stdout;
     assert!(out.contains(" 0 problems"), "{out}");
     for w in ["me570", "spatial"] {
         for p in ["navfn", "apf", "rrt_connect"] {
@@ -152,18 +91,16 @@ fn the_arena_recording_reads_back_with_rerun_tools() {
         }
     }
     // A bad sink: one line naming the flag, exit 2, before any work.
-    let mut bad = natmo();
-    bad.args([
+    let err = natmo([
         "arena",
         "--worlds",
         "worlds/me570.toml",
         "--rerun",
         "nowhere",
-    ]);
-    let o = run(bad, 60);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    ])
+    .cached()
+    .limit(Duration::from_secs(60))
+    .error(2);
     assert!(err.contains("--rerun nowhere"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

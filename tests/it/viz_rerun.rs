@@ -297,12 +297,10 @@ fn every_scene_logs_its_entities_and_the_layout_matches_the_snapshot() {
 fn the_committed_dashboards_are_what_natmo_dashboards_writes() {
     let dir = std::env::temp_dir().join(format!("natmo-dashboards-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .args(["dashboards", "--out"])
+    crate::common::natmo(["dashboards", "--out"])
         .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .run()
+        .expect(0);
     for kind in natmo::viz::rr::dashboards::KINDS {
         let got = std::fs::read_to_string(dir.join(format!("{kind}.json"))).unwrap();
         let committed = std::fs::read_to_string(root().join(format!("dashboards/{kind}.json")))

@@ -1,7 +1,7 @@
 //! Several `natmo serve` processes on loopback: scratch folders, a guard per child that
 //! SIGKILLs it when dropped (showing its stderr when the test panics), bounded waits.
 
-use std::io::{BufRead, BufReader, Read};
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
-use super::{cache_dir, free_port, root};
+use super::{Run, cache_dir, free_port, natmo, root};
 
 /// How long a `natmo serve` may take to say it serves (a cold certificate cache tunes the
 /// worlds first; a warm one takes well under a second).
@@ -196,6 +196,11 @@ impl Serve {
         self.log.lock().map(|l| l.join("\n")).unwrap_or_default()
     }
 
+    /// The log as a value for [`wait_until`](super::wait_until) to show, read only then.
+    pub fn said(&self) -> Said<'_> {
+        Said(self)
+    }
+
     /// SIGKILL (what `Child::kill` sends on Unix), then reap.
     pub fn kill(&mut self) {
         let _ = self.child.kill();
@@ -217,58 +222,25 @@ impl Drop for Serve {
     }
 }
 
+/// What a [`Serve`] has said on stderr ([`Serve::said`]).
+pub struct Said<'a>(&'a Serve);
+
+impl std::fmt::Debug for Said<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "natmo serve said:\n{}", self.0.log())
+    }
+}
+
 /// How long a `natmo query` may run before the test kills it.
 pub const QUERY_TIMEOUT: Duration = Duration::from_secs(20);
 
-/// What a `natmo query` did.
-#[derive(Debug)]
-pub struct Run {
-    pub code: Option<i32>,
-    pub stdout: String,
-    pub stderr: String,
-}
-
 /// `natmo query ARGS` in `cwd`, killed after [`QUERY_TIMEOUT`].
 pub fn query(cwd: &Path, args: &[&str]) -> Run {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_natmo"))
-        .arg("query")
+    natmo(["query"])
         .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn natmo query");
-    let drain = |r: Box<dyn Read + Send>| {
-        let (tx, rx) = mpsc::channel();
-        thread::spawn(move || {
-            let mut s = String::new();
-            let _ = BufReader::new(r).read_to_string(&mut s);
-            let _ = tx.send(s);
-        });
-        rx
-    };
-    let out = drain(Box::new(child.stdout.take().unwrap()));
-    let err = drain(Box::new(child.stderr.take().unwrap()));
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("wait for natmo query") {
-            break Some(s);
-        }
-        if t0.elapsed() > QUERY_TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        thread::sleep(Duration::from_millis(20));
-    };
-    let run = Run {
-        code: status.and_then(|s| s.code()),
-        stdout: out.recv_timeout(Duration::from_secs(5)).unwrap_or_default(),
-        stderr: err.recv_timeout(Duration::from_secs(5)).unwrap_or_default(),
-    };
-    assert!(status.is_some(), "natmo query {args:?} hung: {run:?}");
-    run
+        .cwd(cwd)
+        .limit(QUERY_TIMEOUT)
+        .run()
 }
 
 /// Run `f` on a thread of its own, failing the test after `limit`.

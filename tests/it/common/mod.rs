@@ -1,13 +1,16 @@
-//! Helpers shared by the bus tests: a real service on loopback, real clients, timeouts on
-//! every step.
+//! Helpers shared by the tests: running the `natmo` binary ([`natmo`]), a real service on
+//! loopback, real clients, timeouts on every step.
 #![allow(dead_code)]
 
 pub mod cluster;
+pub mod run;
+
+pub use run::{Run, natmo, python, run};
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use natmo::bus::{BusConfig, Client, Mode, Server};
 use natmo::certify::cache::CertCache;
@@ -25,13 +28,30 @@ pub fn cache_dir() -> PathBuf {
     root().join("target").join("test-cache")
 }
 
-/// A free TCP port on loopback.
+/// A free TCP port on loopback ([`natmo::bus::free_port`]).
 pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
+    natmo::bus::free_port().expect("a free port on 127.0.0.1")
+}
+
+/// Poll `f` every 100 ms until it says `true`, and return the value it gave with it; fail
+/// after `limit` with `what` and the last value.
+pub fn wait_until<T: std::fmt::Debug>(
+    what: &str,
+    limit: Duration,
+    mut f: impl FnMut() -> (bool, T),
+) -> T {
+    let t0 = Instant::now();
+    loop {
+        let (ok, v) = f();
+        if ok {
+            return v;
+        }
+        assert!(
+            t0.elapsed() < limit,
+            "{what}: not within {limit:?} (last: {v:?})"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
 }
 
 /// `tune(w, &TuningOptions::default(), ..)` through the test cache, keyed by the world's full
