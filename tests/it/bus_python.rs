@@ -123,7 +123,6 @@ impl Drop for Server {
     }
 }
 
-/// What a child process did.
 /// Run `python script args...` from the repository root (`script` relative to it, or a
 /// flag such as `-c`); kill it and fail after `limit`.
 fn run_python(script: &str, args: &[&str], limit: Duration) -> Run {
