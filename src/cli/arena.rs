@@ -88,7 +88,9 @@ pub fn planners_help() -> String {
         "Planners, comma-separated: {}; `navfn:LAW` runs the navigation function under \
          another law: {}",
         NAMES.join(", "),
-        natmo::sim::limited::Law::ALL.map(natmo::sim::limited::Law::name).join(", ")
+        natmo::sim::limited::Law::ALL
+            .map(natmo::sim::limited::Law::name)
+            .join(", ")
     )
 }
 

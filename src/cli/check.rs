@@ -58,11 +58,7 @@ fn check_world<const D: usize>(w: &World<D>, a: &CheckArgs) -> Result<(Value, bo
         tracing::info!("{}: {line}", w.name);
     });
     pb.finish_and_clear();
-    let kind = if w.is_sphere_world() {
-        "world"
-    } else {
-        "star_world"
-    };
+    let kind = natmo::viz::rr::dashboards::world_kind(!w.is_sphere_world(), D);
     if let Some(rec) = a.rerun.open(kind)? {
         natmo::viz::rr::world::log_world(&rec, "", w, &tuned, &Default::default());
         super::close_recording(Some(rec));

@@ -15,9 +15,9 @@ use serde_json::json;
 
 use super::{CliError, TuneArgs};
 use natmo::certify::tune;
-use natmo::nav::NavigationFunction;
 use natmo::cspace::Scene as ArmScene;
 use natmo::cspace::{self, CSpaceOptions};
+use natmo::nav::NavigationFunction;
 use natmo::robot::{LoadOptions, load};
 use natmo::sim::arm::ArmSimOptions;
 
@@ -82,7 +82,7 @@ impl<const D: usize> natmo::sim::arm::ArmObserver for CSpaceLog<'_, D> {
             self.last = s.t;
             let _ = self.rec.log(
                 "cspace/runs/0/robot",
-                &rerun::Points3D::new([p]).with_radii([0.04]),
+                &natmo::viz::rr::points(D == 2, [p]).with_radius(0.04),
             );
         }
     }
@@ -215,9 +215,12 @@ fn finish<const D: usize>(
         .collect();
     let sim_s = t.elapsed().as_secs_f64();
     if let Some(start) = starts.first()
-        && let Some(rec) = a.rerun.open("cspace")?
+        && let Some(rec) = a.rerun.open(if D == 2 { "cspace" } else { "cspace_3d" })?
     {
         natmo::viz::rr::world::log_world(&rec, "cspace/", &cs.world, &tuned, &Default::default());
+        if D == 2 {
+            natmo::viz::rr::north_up(&rec, "cspace/runs");
+        }
         let target = None;
         let mut l = CSpaceLog::<D> {
             arm: natmo::viz::rr::arm::ArmLogger::new(&rec, "", &cs.scene.arm, target),
@@ -233,7 +236,7 @@ fn finish<const D: usize>(
         cspace::drive_scene_observed(&cs.scene, &tuned, *start, &fine, &mut l);
         let _ = rec.log_static(
             "cspace/runs/0/path",
-            &rerun::LineStrips3D::new([l.path.clone()]),
+            &natmo::viz::rr::strips(D == 2, [l.path.clone()]),
         );
         l.arm.finish();
         super::close_recording(Some(rec));

@@ -455,11 +455,14 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
     let bp = natmo::viz::rr::dashboards::demo(
         &point_worlds
             .iter()
-            .map(|w| {
-                let star = catalog
-                    .world(w)
-                    .is_some_and(|s| s.report().transform.is_some());
-                (w.to_string(), star)
+            .filter_map(|w| {
+                let svc = catalog.world(w)?;
+                let r = svc.report();
+                Some(natmo::viz::rr::dashboards::DemoWorld {
+                    name: w.to_string(),
+                    star: r.transform.is_some(),
+                    dim: r.dim,
+                })
             })
             .collect::<Vec<_>>(),
         &arms.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
@@ -551,7 +554,13 @@ pub fn run(a: DemoArgs) -> Result<ExitCode, CliError> {
         });
         println!("{out}");
     } else {
-        print_scenarios(&rows, served.served, served.failed, wall_s, saved.as_deref());
+        print_scenarios(
+            &rows,
+            served.served,
+            served.failed,
+            wall_s,
+            saved.as_deref(),
+        );
     }
     Ok(if ok {
         ExitCode::SUCCESS

@@ -279,11 +279,7 @@ fn sim_world<const D: usize>(
         limits,
         ..SimOptions::default()
     };
-    let kind = if w.is_sphere_world() {
-        "world"
-    } else {
-        "star_world"
-    };
+    let kind = natmo::viz::rr::dashboards::world_kind(!w.is_sphere_world(), D);
     let rec = a.rerun.open(kind)?;
     let (runs, meta) = if let Some(endpoint) = &a.connect {
         // The plant here, the control from the service.

@@ -2,7 +2,10 @@
 //! `rerun-sdk==0.36.3`: `rerun rrd verify` passes on the recording and on the committed
 //! dashboards, and `tests/python/check_rrd.py` (rerun.experimental.RrdReader) finds every
 //! scene with sensible values. `natmo arena --rerun FILE.rrd` the same way, against its
-//! results.csv (`tests/python/check_arena_rrd.py`).
+//! results.csv (`tests/python/check_arena_rrd.py`). The committed dashboards: blueprints
+//! alone, as their `.json` describes them (`tests/python/check_rbl.py`); and, opt-in with
+//! `NATMO_VIEWER_TEST=1`, shown in Rerun's web viewer with a recording of their kind, every
+//! view with data (`scripts/dashboard-shots.sh`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -166,4 +169,63 @@ fn the_arena_recording_reads_back_with_rerun_tools() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("--rerun nowhere"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The committed dashboards read back with Rerun's own tools (`tests/python/check_rbl.py`):
+/// each `.rbl` holds its blueprint alone (no recording store), for application
+/// `natmo-{kind}`, with the tree of named containers and views its `.json` describes.
+#[test]
+fn the_committed_dashboards_are_blueprints_alone_as_described() {
+    let py = python();
+    let bin = py.parent().unwrap();
+    let mut check = Command::new(&py);
+    check
+        .arg(root().join("tests/python/check_rbl.py"))
+        .arg(bin.join("rerun"))
+        .arg(root().join("dashboards"))
+        .env("RERUN_ANALYTICS", "off");
+    let o = run(check, 300);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let n = natmo::viz::rr::dashboards::KINDS.len();
+    assert!(
+        out.contains(&format!("{n} dashboards, 0 problems")),
+        "{out}"
+    );
+}
+
+/// Opt-in (`NATMO_VIEWER_TEST=1`; it needs node, npm and Debian's chromium, and takes
+/// minutes): a recording of every scene kind, its own blueprint dropped, opened with the
+/// committed `.rbl` in Rerun's web viewer in headless Chromium; every view on screen shows
+/// data (`scripts/dashboard-shots.sh`, which leaves its screenshots in
+/// `target/dashboard-shots/`).
+#[test]
+fn the_dashboards_show_data_in_the_web_viewer() {
+    if std::env::var("NATMO_VIEWER_TEST").as_deref() != Ok("1") {
+        eprintln!("not run: NATMO_VIEWER_TEST=1 runs the viewer test");
+        return;
+    }
+    let out = root().join("target/dashboard-shots");
+    let mut shots = Command::new("bash");
+    shots
+        .arg(root().join("scripts/dashboard-shots.sh"))
+        .arg(&out)
+        .env("NATMO_BIN", env!("CARGO_BIN_EXE_natmo"))
+        .env("NATMO_PYTHON", python());
+    let o = run(shots, 3600);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let n = natmo::viz::rr::dashboards::KINDS.len();
+    assert!(
+        text.contains(&format!("{n} dashboards, 0 problems")),
+        "{text}"
+    );
 }

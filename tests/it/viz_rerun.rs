@@ -1,7 +1,11 @@
 //! Rerun recordings into memory, read back: which entities each scene logs, with which
 //! archetypes and how many rows, against a committed snapshot of the entity-path layout
 //! (`tests/snapshots/rerun_entities.txt`; `NATMO_UPDATE_SNAPSHOTS=1` rewrites it), and the
-//! dashboards' committed `.json` descriptions against what `natmo dashboards` writes.
+//! dashboards' committed `.json` descriptions against what `natmo dashboards` writes; the
+//! dashboards' structure: named containers, planar worlds in 2-D views, blueprint files that
+//! hold the blueprint alone (the committed files themselves are read back with Rerun's reader
+//! in `viz_python.rs`, and shown in the web viewer by the opt-in `NATMO_VIEWER_TEST=1` test
+//! there).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -171,16 +175,27 @@ fn every_scene_logs_its_entities_and_the_layout_matches_the_snapshot() {
     let l = layout(storage.take());
 
     // Worlds: every boundary as true shape and envelope, the destination, every critical
-    // point, φ as image and height field, the gradient field, the certificate.
+    // point, φ as image and height field, the gradient field, the certificate. A planar
+    // world in 2-D archetypes (its dashboard's views are top-down 2-D ones), its subtrees
+    // turned north up; a 3-D world in 3-D ones, z up.
     for o in &me570.obstacles {
         let p = format!("/me570/world/obstacles/{}", o.name);
-        assert!(has(&l, &format!("{p}/true"), "LineStrips3D"), "{p}");
-        assert!(has(&l, &format!("{p}/envelope"), "LineStrips3D"), "{p}");
+        assert!(has(&l, &format!("{p}/true"), "LineStrips2D"), "{p}");
+        assert!(has(&l, &format!("{p}/envelope"), "LineStrips2D"), "{p}");
     }
-    assert!(has(&l, "/me570/world/workspace/true", "LineStrips3D"));
-    assert!(has(&l, "/me570/world/destination", "Points3D"));
-    assert!(has(&l, "/me570/world/critical_points", "Points3D"));
-    assert!(has(&l, "/me570/world/gradient", "Arrows3D"));
+    assert!(has(&l, "/me570/world/workspace/true", "LineStrips2D"));
+    assert!(has(&l, "/me570/world/destination", "Points2D"));
+    assert!(has(&l, "/me570/world/critical_points", "Points2D"));
+    assert!(has(&l, "/me570/world/gradient", "Arrows2D"));
+    for p in ["/me570/world", "/me570/runs", "/star_ellipses/model"] {
+        assert!(has(&l, p, "Transform3D"), "{p}: north up");
+    }
+    assert!(has(&l, "/spatial/world", "ViewCoordinates"));
+    assert!(
+        !l.keys()
+            .any(|k| k.starts_with("/me570/world/") && l[k].0.iter().any(|a| a.ends_with("3D"))),
+        "a planar world logs no 3-D archetype"
+    );
     assert!(has(&l, "/me570/phi3d/height", "Mesh3D"));
     assert!(has(&l, "/me570/images/phi", "Image"));
     assert!(has(&l, "/me570/world/report", "TextDocument"));
@@ -188,7 +203,8 @@ fn every_scene_logs_its_entities_and_the_layout_matches_the_snapshot() {
     // Runs: a point over time, a path, five series each.
     for i in 0..3 {
         assert!(rows(&l, &format!("/me570/runs/{i}/robot")) > 20, "run {i}");
-        assert!(has(&l, &format!("/me570/runs/{i}/path"), "LineStrips3D"));
+        assert!(has(&l, &format!("/me570/runs/{i}/path"), "LineStrips2D"));
+        assert!(has(&l, &format!("/me570/runs/{i}/robot"), "Points2D"));
         for q in [
             "phi/run",
             "energy/run",
@@ -205,16 +221,16 @@ fn every_scene_logs_its_entities_and_the_layout_matches_the_snapshot() {
         assert!(has(
             &l,
             &format!("/star_ellipses/model/balls/ball-{i}"),
-            "LineStrips3D"
+            "LineStrips2D"
         ));
     }
-    assert!(has(&l, "/star_ellipses/model/critical_points", "Points3D"));
+    assert!(has(&l, "/star_ellipses/model/critical_points", "Points2D"));
     for i in 0..2 {
         assert!(rows(&l, &format!("/star_ellipses/model/runs/{i}/robot")) > 20);
         assert!(has(
             &l,
             &format!("/star_ellipses/model/runs/{i}/path"),
-            "LineStrips3D"
+            "LineStrips2D"
         ));
     }
     // 3-D: obstacles as meshes, φ on 16 slices.
@@ -226,6 +242,8 @@ fn every_scene_logs_its_entities_and_the_layout_matches_the_snapshot() {
             .collect::<Vec<_>>()
     );
     assert_eq!(rows(&l, "/spatial/world/phi/slice"), 16);
+    assert!(has(&l, "/spatial/runs/0/path", "LineStrips3D"));
+    assert!(has(&l, "/spatial/model/balls/ball-0", "LineStrips3D"));
     assert_eq!(t3.nav.destination().len(), 3);
     // The arm: every link's geometry, its pose over time, the target and path, the series.
     for link in ["link1", "link2"] {
@@ -316,4 +334,171 @@ fn the_committed_dashboards_are_what_natmo_dashboards_writes() {
         assert!(dir.join(format!("{kind}.rbl")).exists());
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every dashboard, the arena's too: its containers and views have readable names, no two
+/// containers of one dashboard the same name; a planar world's views (world, model, C-space)
+/// are top-down 2-D views, a 3-D world's 3-D ones.
+#[test]
+fn every_dashboard_names_its_containers_and_shows_planar_worlds_in_2d() {
+    use natmo::viz::rr::dashboards::{self, KINDS, Layout, ViewClass, kind_dim, spatial};
+    let mut all: Vec<_> = KINDS
+        .iter()
+        .map(|k| dashboards::dashboard(k).unwrap())
+        .collect();
+    all.push(natmo::viz::rr::arena::dashboard(
+        &[("me570".into(), 2), ("spatial".into(), 3)],
+        &["navfn".into(), "rrt_connect".into()],
+    ));
+    for d in &all {
+        let mut containers = BTreeSet::new();
+        for n in d.layout.nodes() {
+            let letters = n.name().chars().filter(|c| c.is_alphabetic()).count();
+            assert!(letters >= 3, "{}: a node named {:?}", d.kind, n.name());
+            if !matches!(n, Layout::View { .. }) {
+                assert!(
+                    containers.insert(n.name().to_string()),
+                    "{}: two containers named {:?}",
+                    d.kind,
+                    n.name()
+                );
+            }
+        }
+        assert!(!containers.is_empty(), "{}: no container", d.kind);
+    }
+    // The views of a world's own scene: its world and runs, its model, its C-space.
+    let scene_views = |l: &Layout| -> Vec<(ViewClass, String)> {
+        l.nodes()
+            .into_iter()
+            .filter_map(|n| match n {
+                Layout::View {
+                    class,
+                    name,
+                    origin,
+                    contents,
+                } if contents
+                    .iter()
+                    .any(|c| c.ends_with("world/**") || c.ends_with("model/**"))
+                    || origin.ends_with("/model") =>
+                {
+                    Some((*class, name.clone()))
+                }
+                _ => None,
+            })
+            .collect()
+    };
+    let check = |what: &str, l: &Layout, dim: usize, star: bool| {
+        let v = scene_views(l);
+        assert_eq!(v.len(), if star { 2 } else { 1 }, "{what}: {v:?}");
+        for (class, name) in v {
+            assert_eq!(
+                class,
+                spatial(dim),
+                "{what}: view {name:?} of a {dim}-D world"
+            );
+        }
+    };
+    for kind in KINDS {
+        if let Some(dim) = kind_dim(kind) {
+            let d = dashboards::dashboard(kind).unwrap();
+            check(kind, &d.layout, dim, kind.starts_with("star_world"));
+        }
+    }
+    let demo = dashboards::dashboard("demo").unwrap();
+    for (world, dim, star) in [
+        ("me570", 2, false),
+        ("star_boxes", 2, true),
+        ("office", 2, true),
+        ("spatial", 3, true),
+    ] {
+        let tab = demo
+            .layout
+            .items()
+            .iter()
+            .find(|t| t.name() == world)
+            .unwrap_or_else(|| panic!("demo: no tab {world}"));
+        check(&format!("demo {world}"), tab, dim, star);
+    }
+    // The arena's worlds.
+    let arena = all.last().unwrap();
+    let classes: Vec<ViewClass> = arena
+        .layout
+        .nodes()
+        .into_iter()
+        .filter_map(|n| match n {
+            Layout::View { class, .. } if *class != ViewClass::Text => Some(*class),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(classes, [ViewClass::Spatial2d, ViewClass::Spatial3d]);
+}
+
+/// What `natmo dashboards` writes into a `.rbl`: the blueprint store's messages alone (its
+/// store info first, its activation last, no recording and no scene data), one named
+/// container per container of the layout and one view per view.
+#[test]
+fn the_blueprint_files_hold_the_blueprint_alone_with_every_container_named() {
+    use natmo::viz::rr::dashboards::{self, KINDS, Layout};
+    let blueprint_paths = [
+        "/container/",
+        "/view/",
+        "/viewport",
+        "/time_panel",
+        "/blueprint_panel",
+        "/selection_panel",
+    ];
+    for kind in KINDS {
+        let d = dashboards::dashboard(kind).unwrap();
+        let msgs = dashboards::blueprint_messages(&d).unwrap();
+        assert!(
+            matches!(msgs.first(), Some(LogMsg::SetStoreInfo(_))),
+            "{kind}: the store info first"
+        );
+        assert!(
+            matches!(msgs.last(), Some(LogMsg::BlueprintActivationCommand(_))),
+            "{kind}: the activation last"
+        );
+        let (mut containers, mut named, mut views) = (0, 0, 0);
+        for m in &msgs {
+            assert_eq!(
+                m.store_id().kind(),
+                rerun::StoreKind::Blueprint,
+                "{kind}: a message of another store"
+            );
+            assert_eq!(
+                m.store_id().application_id().to_string(),
+                format!("natmo-{kind}")
+            );
+            let LogMsg::ArrowMsg(_, msg) = m else {
+                continue;
+            };
+            let c = Chunk::from_arrow_msg(msg).expect("a chunk");
+            let path = c.entity_path().to_string();
+            assert!(
+                blueprint_paths.iter().any(|p| path.starts_with(p)),
+                "{kind}: {path} is not a blueprint entity"
+            );
+            let comps: Vec<String> = c
+                .component_descriptors()
+                .map(|d| d.component.to_string())
+                .collect();
+            let with = |s: &str| comps.iter().any(|c| c.ends_with(s));
+            if path.starts_with("/container/") {
+                containers += 1;
+                named += usize::from(with(":display_name"));
+            }
+            if path.starts_with("/view/") && with(":class_identifier") {
+                views += 1;
+            }
+        }
+        let nodes = d.layout.nodes();
+        let want_views = nodes
+            .iter()
+            .filter(|n| matches!(n, Layout::View { .. }))
+            .count();
+        let want_containers = nodes.len() - want_views;
+        assert_eq!(containers, want_containers, "{kind}: containers");
+        assert_eq!(named, want_containers, "{kind}: named containers");
+        assert_eq!(views, want_views, "{kind}: views");
+    }
 }

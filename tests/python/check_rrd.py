@@ -1,8 +1,8 @@
 """Read a `natmo demo` recording back with Rerun's own reader (rerun-sdk==0.36.3) and check
 that every scene is there with sensible values. Usage: check_rrd.py DEMO.rrd
 
-Checks: one recording; each bundled scene's entities; every point-robot run's path ends at
-its world's destination; φ stays in [0, 1]; the satellite's attitude quaternions are unit;
+Checks: one recording; each bundled scene's entities (a planar world's in 2-D archetypes,
+a 3-D world's in 3-D ones); every point-robot run's path ends at its world's destination; φ stays in [0, 1]; the satellite's attitude quaternions are unit;
 the service logged its clients and its query rate. Exit 0 when all hold."""
 
 import math
@@ -31,17 +31,18 @@ def main(path: str) -> int:
         return [x[column] for x in rows[entity] if x.get(column) is not None]
 
     problems = []
-    worlds = ["me570", "star_boxes", "spatial"]
-    for w in worlds:
+    # Planar worlds in 2-D archetypes (for the dashboards' top-down 2-D views), 3-D in 3-D.
+    worlds = {"me570": 2, "star_boxes": 2, "spatial": 3}
+    for w, dim in worlds.items():
         for need in ["world/destination", "world/critical_points", "world/report"]:
             if f"/{w}/{need}" not in entities:
                 problems.append(f"{w}: no {need}")
-        dest = values(f"/{w}/world/destination", "Points3D:positions")[0][0]
+        dest = values(f"/{w}/world/destination", f"Points{dim}D:positions")[0][0]
         paths = sorted(e for e in entities if e.startswith(f"/{w}/runs/") and e.endswith("/path"))
         if not paths:
             problems.append(f"{w}: no runs")
         for e in paths:
-            strip = values(e, "LineStrips3D:strips")[0][0]
+            strip = values(e, f"LineStrips{dim}D:strips")[0][0]
             end = strip[-1]
             gap = math.dist(end, dest)
             if gap > 2e-3:

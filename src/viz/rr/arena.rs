@@ -6,16 +6,17 @@
 //!
 //! | path | archetype | what |
 //! | --- | --- | --- |
-//! | `arena/{world}/world/...` | as [`super::world::log_shapes_2d`] | the true shapes, the fitted envelopes, the destination (the goal of every trial) |
+//! | `arena/{world}/world/...` | as [`super::world::log_shapes`] | the true shapes, the fitted envelopes, the destination (the goal of every trial) |
 //! | `arena/{world}/starts` | `Points2D` (2-D), `Points3D` (3-D) | the trials' starts, labelled `trial {i}` |
 //! | `arena/{world}/{planner}/trial_{i}` | `LineStrips2D` (2-D), `LineStrips3D` (3-D) | trial `i`'s executed motion (its plan when nothing was executed): thick when solved, thin and faded when not |
 //! | `arena/{world}/summary` | `TextDocument` | per planner: colour, solved trials |
 //!
 //! Every planner is its own entity subtree, so the viewer's blueprint panel shows or hides
-//! each one. All static (the arena has no timeline).
+//! each one. All static (the arena has no timeline). A planar world's subtrees (`world`,
+//! `starts`, each planner's) carry the north-up `Transform3D` of [`super::north_up`].
 
-use super::world::{WorldScene, entity_name, log_shapes_2d};
-use super::{RecordingStream, dashboards, log_static};
+use super::world::{WorldScene, entity_name, log_shapes};
+use super::{RecordingStream, dashboards, log_static, north_up};
 use crate::arena::Trial;
 use crate::arena::plot::colour;
 use crate::world::World;
@@ -62,7 +63,13 @@ pub fn log_world<const D: usize>(
         grid: 160,
         ..WorldScene::default()
     };
-    let size = log_shapes_2d(rec, &format!("{root}/"), w, &scene);
+    let size = log_shapes(rec, &format!("{root}/"), w, &scene);
+    if D == 2 {
+        north_up(rec, &format!("{root}/starts"));
+        for p in planners {
+            north_up(rec, &format!("{root}/{}", entity_name(p)));
+        }
+    }
     let line =
         |solved: bool| rerun::components::Radius::new_ui_points(if solved { 2.0 } else { 1.0 });
     let mut starts: Vec<(usize, [f32; 3])> = Vec::new();
@@ -172,7 +179,7 @@ fn summary(world: &str, dim: usize, rows: &[Trial], planners: &[String]) -> Stri
 /// of its shapes and every planner's trajectories, titled with the planners' colours, above
 /// its summary; side by side for up to three worlds, tabs beyond.
 pub fn dashboard(worlds: &[(String, usize)], planners: &[String]) -> dashboards::Dashboard {
-    use dashboards::{Layout, ViewClass};
+    use dashboards::{Layout, ViewClass, column, row, tabs};
     let legend: Vec<String> = planners
         .iter()
         .enumerate()
@@ -182,14 +189,11 @@ pub fn dashboard(worlds: &[(String, usize)], planners: &[String]) -> dashboards:
         .iter()
         .map(|(w, dim)| {
             let root = world_root(w);
-            Layout::Vertical(
+            column(
+                format!("{w}: trajectories and solved counts"),
                 vec![
                     Layout::View {
-                        class: if *dim == 2 {
-                            ViewClass::Spatial2d
-                        } else {
-                            ViewClass::Spatial3d
-                        },
+                        class: dashboards::spatial(*dim),
                         name: format!("{w}: {}", legend.join(", ")),
                         origin: format!("/{root}"),
                         contents: Vec::new(),
@@ -206,9 +210,9 @@ pub fn dashboard(worlds: &[(String, usize)], planners: &[String]) -> dashboards:
         })
         .collect();
     let layout = if per_world.len() <= 3 {
-        Layout::Horizontal(per_world, Vec::new())
+        row("Planner arena", per_world, Vec::new())
     } else {
-        Layout::Tabs(per_world)
+        tabs("Planner arena", per_world)
     };
     dashboards::Dashboard {
         kind: "arena".into(),

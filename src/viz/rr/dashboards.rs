@@ -12,11 +12,14 @@ use rerun::blueprint::{
 use serde::Serialize;
 
 /// The scene kinds with a dashboard of their own.
-pub const KINDS: [&str; 7] = [
+pub const KINDS: [&str; 10] = [
     "world",
+    "world_3d",
     "star_world",
+    "star_world_3d",
     "arm",
     "cspace",
+    "cspace_3d",
     "satellite",
     "service",
     "demo",
@@ -28,7 +31,7 @@ pub const KINDS: [&str; 7] = [
 pub enum ViewClass {
     /// 3-D spatial.
     Spatial3d,
-    /// 2-D spatial (images).
+    /// 2-D spatial: planar worlds seen from above (north up), images.
     Spatial2d,
     /// Time series.
     TimeSeries,
@@ -36,16 +39,36 @@ pub enum ViewClass {
     Text,
 }
 
-/// A layout: containers of views.
+/// A layout: named containers of views. Every container has a name (the viewer shows it in
+/// the blueprint panel and on its tab).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Layout {
-    /// Side by side, with column shares.
-    Horizontal(Vec<Layout>, Vec<f32>),
-    /// Stacked, with row shares.
-    Vertical(Vec<Layout>, Vec<f32>),
-    /// Tabs.
-    Tabs(Vec<Layout>),
+    /// Side by side.
+    Horizontal {
+        /// Its name.
+        name: String,
+        /// Its columns, left to right.
+        items: Vec<Layout>,
+        /// Their shares of the width (empty: equal).
+        shares: Vec<f32>,
+    },
+    /// Stacked.
+    Vertical {
+        /// Its name.
+        name: String,
+        /// Its rows, top to bottom.
+        items: Vec<Layout>,
+        /// Their shares of the height (empty: equal).
+        shares: Vec<f32>,
+    },
+    /// Tabs (the first one shown).
+    Tabs {
+        /// Its name.
+        name: String,
+        /// Its tabs.
+        items: Vec<Layout>,
+    },
     /// A view.
     View {
         /// Its class.
@@ -59,7 +82,8 @@ pub enum Layout {
     },
 }
 
-fn view(class: ViewClass, name: impl Into<String>, origin: impl Into<String>) -> Layout {
+/// A view of everything under `origin`.
+pub fn view(class: ViewClass, name: impl Into<String>, origin: impl Into<String>) -> Layout {
     Layout::View {
         class,
         name: name.into(),
@@ -68,49 +92,115 @@ fn view(class: ViewClass, name: impl Into<String>, origin: impl Into<String>) ->
     }
 }
 
+/// Containers side by side (`shares` of the width; empty: equal).
+pub fn row(name: impl Into<String>, items: Vec<Layout>, shares: Vec<f32>) -> Layout {
+    Layout::Horizontal {
+        name: name.into(),
+        items,
+        shares,
+    }
+}
+
+/// Containers stacked (`shares` of the height; empty: equal).
+pub fn column(name: impl Into<String>, items: Vec<Layout>, shares: Vec<f32>) -> Layout {
+    Layout::Vertical {
+        name: name.into(),
+        items,
+        shares,
+    }
+}
+
+/// Tabs.
+pub fn tabs(name: impl Into<String>, items: Vec<Layout>) -> Layout {
+    Layout::Tabs {
+        name: name.into(),
+        items,
+    }
+}
+
 impl Layout {
+    /// Its name (a container's or a view's title).
+    pub fn name(&self) -> &str {
+        match self {
+            Layout::Horizontal { name, .. }
+            | Layout::Vertical { name, .. }
+            | Layout::Tabs { name, .. }
+            | Layout::View { name, .. } => name,
+        }
+    }
+
+    /// Its children (none for a view).
+    pub fn items(&self) -> &[Layout] {
+        match self {
+            Layout::Horizontal { items, .. }
+            | Layout::Vertical { items, .. }
+            | Layout::Tabs { items, .. } => items,
+            Layout::View { .. } => &[],
+        }
+    }
+
+    /// It and everything inside it, depth first.
+    pub fn nodes(&self) -> Vec<&Layout> {
+        let mut out = vec![self];
+        for i in self.items() {
+            out.extend(i.nodes());
+        }
+        out
+    }
+
     /// Rerun's container or view.
     pub fn to_rerun(&self) -> ContainerLike {
         let kids =
             |v: &[Layout]| -> Vec<ContainerLike> { v.iter().map(Layout::to_rerun).collect() };
         match self {
-            Layout::Horizontal(v, s) => {
-                let h = Horizontal::new(kids(v));
-                if s.is_empty() {
+            Layout::Horizontal {
+                name,
+                items,
+                shares,
+            } => {
+                let h = Horizontal::new(kids(items)).with_name(name.clone());
+                if shares.is_empty() {
                     h.into()
                 } else {
-                    h.with_column_shares(s.clone()).into()
+                    h.with_column_shares(shares.clone()).into()
                 }
             }
-            Layout::Vertical(v, s) => {
-                let c = Vertical::new(kids(v));
-                if s.is_empty() {
+            Layout::Vertical {
+                name,
+                items,
+                shares,
+            } => {
+                let c = Vertical::new(kids(items)).with_name(name.clone());
+                if shares.is_empty() {
                     c.into()
                 } else {
-                    c.with_row_shares(s.clone()).into()
+                    c.with_row_shares(shares.clone()).into()
                 }
             }
-            Layout::Tabs(v) => Tabs::new(kids(v)).into(),
+            Layout::Tabs { name, items } => Tabs::new(kids(items)).with_name(name.clone()).into(),
             Layout::View {
                 class,
                 name,
                 origin,
                 contents,
             } => {
-                let o = origin.clone();
-                match class {
-                    ViewClass::Spatial3d => {
-                        let mut x = Spatial3DView::new(name.clone()).with_origin(o);
-                        if !contents.is_empty() {
-                            x = x.with_contents(contents.clone());
+                let (n, o) = (name.clone(), origin.clone());
+                // Each class's builder: origin, then the contents when given.
+                macro_rules! built {
+                    ($v:expr) => {{
+                        let v = $v.with_origin(o);
+                        if contents.is_empty() {
+                            v.into()
+                        } else {
+                            v.with_contents(contents.clone()).into()
                         }
-                        x.into()
-                    }
-                    ViewClass::Spatial2d => Spatial2DView::new(name.clone()).with_origin(o).into(),
-                    ViewClass::TimeSeries => {
-                        TimeSeriesView::new(name.clone()).with_origin(o).into()
-                    }
-                    ViewClass::Text => TextDocumentView::new(name.clone()).with_origin(o).into(),
+                    }};
+                }
+                match class {
+                    ViewClass::Spatial3d => built!(Spatial3DView::new(n)),
+                    ViewClass::Spatial2d => built!(Spatial2DView::new(n)),
+                    ViewClass::TimeSeries => built!(TimeSeriesView::new(n)),
+                    ViewClass::Text => built!(TextDocumentView::new(n)),
                 }
             }
         }
@@ -140,74 +230,130 @@ impl Dashboard {
     }
 }
 
+/// A view origin for a root (`""` or `"me570/"`): `/`, `/me570`.
+fn origin(root: &str) -> String {
+    format!("/{}", root.trim_end_matches('/'))
+}
+
+/// The class of the view of a `dim`-dimensional scene: top-down 2-D for a planar one (its
+/// entities are 2-D archetypes, north up), 3-D otherwise.
+pub fn spatial(dim: usize) -> ViewClass {
+    if dim == 2 {
+        ViewClass::Spatial2d
+    } else {
+        ViewClass::Spatial3d
+    }
+}
+
 /// The time series of the runs under `root`, one view per quantity.
-fn run_plots(root: &str) -> Layout {
-    Layout::Tabs(vec![
-        view(ViewClass::TimeSeries, "φ", format!("/{root}plots/phi")),
-        view(
-            ViewClass::TimeSeries,
-            "Energy ½|q̇|² + K_p φ, under K_p",
-            format!("/{root}plots/energy"),
-        ),
-        view(
-            ViewClass::TimeSeries,
-            "Speed |q̇| (m/s)",
-            format!("/{root}plots/speed"),
-        ),
-        view(
-            ViewClass::TimeSeries,
-            "Clearance to the true obstacles (m)",
-            format!("/{root}plots/clearance"),
-        ),
-    ])
+fn run_plots(root: &str, title: &str) -> Layout {
+    tabs(
+        format!("{title}: the runs over time"),
+        vec![
+            view(ViewClass::TimeSeries, "φ", format!("/{root}plots/phi")),
+            view(
+                ViewClass::TimeSeries,
+                "Energy ½|q̇|² + K_p φ, under K_p",
+                format!("/{root}plots/energy"),
+            ),
+            view(
+                ViewClass::TimeSeries,
+                "Speed |q̇| (m/s)",
+                format!("/{root}plots/speed"),
+            ),
+            view(
+                ViewClass::TimeSeries,
+                "Clearance to the true obstacles (m)",
+                format!("/{root}plots/clearance"),
+            ),
+        ],
+    )
 }
 
-fn phi_views(root: &str) -> Layout {
-    Layout::Tabs(vec![
-        view(
-            ViewClass::Spatial2d,
-            "φ (north up)",
-            format!("/{root}images"),
-        ),
-        view(
-            ViewClass::Spatial3d,
-            "φ as a height field",
-            format!("/{root}phi3d"),
-        ),
-        view(
-            ViewClass::Text,
-            "Certificate",
-            format!("/{root}world/report"),
-        ),
-    ])
+/// φ beside a world: for a planar world as an image (north up) and as a height field, with
+/// the certificate; for a 3-D world (whose φ is on the slices of the world view) the
+/// certificate alone.
+fn phi_views(root: &str, dim: usize, title: &str) -> Layout {
+    let certificate = view(
+        ViewClass::Text,
+        "Certificate",
+        format!("/{root}world/report"),
+    );
+    if dim != 2 {
+        return certificate;
+    }
+    tabs(
+        format!("{title}: φ and the certificate"),
+        vec![
+            view(
+                ViewClass::Spatial2d,
+                "φ (north up)",
+                format!("/{root}images"),
+            ),
+            view(
+                ViewClass::Spatial3d,
+                "φ as a height field",
+                format!("/{root}phi3d"),
+            ),
+            certificate,
+        ],
+    )
 }
 
-/// The views of a world (or star world, with its model beside) under `root`.
-pub fn world_views(root: &str, star: bool, title: &str) -> Layout {
+/// The views of a `dim`-dimensional world (or star world, with its model beside) under
+/// `root`: top-down 2-D views of a planar world, 3-D views of a 3-D one.
+pub fn world_views(root: &str, star: bool, dim: usize, title: &str) -> Layout {
     let world = Layout::View {
-        class: ViewClass::Spatial3d,
-        name: format!("{title}: true shapes, envelopes, gradient field, critical points, runs"),
-        origin: format!("/{root}"),
+        class: spatial(dim),
+        name: if dim == 2 {
+            format!("{title}: true shapes, envelopes, gradient field, critical points, runs")
+        } else {
+            format!("{title}: true shapes, envelopes, φ on a slice, critical points, runs")
+        },
+        origin: origin(root),
         contents: vec![format!("/{root}world/**"), format!("/{root}runs/**")],
     };
+    let phi_share = if dim == 2 { 2.0 } else { 1.0 };
     if star {
-        let model = view(
-            ViewClass::Spatial3d,
-            "Model sphere world: the runs through h_λ",
-            format!("/{root}model"),
-        );
-        Layout::Vertical(
+        let name = "Model sphere world: the runs through h_λ";
+        let model = if dim == 2 {
+            // The model's own subtree under the world's origin: its north-up flip is on
+            // `model`, which a view with origin `model` would not apply.
+            Layout::View {
+                class: ViewClass::Spatial2d,
+                name: name.into(),
+                origin: origin(root),
+                contents: vec![format!("/{root}model/**")],
+            }
+        } else {
+            view(ViewClass::Spatial3d, name, format!("/{root}model"))
+        };
+        column(
+            title,
             vec![
-                Layout::Horizontal(vec![world, model], vec![]),
-                Layout::Horizontal(vec![run_plots(root), phi_views(root)], vec![]),
+                row(
+                    format!("{title}: the star world and its model"),
+                    vec![world, model],
+                    vec![],
+                ),
+                row(
+                    format!("{title}: the runs and φ"),
+                    vec![run_plots(root, title), phi_views(root, dim, title)],
+                    vec![3.0, phi_share],
+                ),
             ],
             vec![3.0, 2.0],
         )
     } else {
-        Layout::Vertical(
+        column(
+            title,
             vec![
-                Layout::Horizontal(vec![world, phi_views(root)], vec![3.0, 2.0]),
-                run_plots(root),
+                row(
+                    format!("{title}: the world and φ"),
+                    vec![world, phi_views(root, dim, title)],
+                    vec![3.0, phi_share],
+                ),
+                run_plots(root, title),
             ],
             vec![3.0, 2.0],
         )
@@ -216,14 +362,16 @@ pub fn world_views(root: &str, star: bool, title: &str) -> Layout {
 
 /// The views of an arm under `root`.
 pub fn arm_views(root: &str, title: &str) -> Layout {
-    Layout::Horizontal(
+    row(
+        title,
         vec![
             view(
                 ViewClass::Spatial3d,
                 format!("{title}: links posed by FK, target, end-effector path"),
                 format!("/{root}arm"),
             ),
-            Layout::Vertical(
+            column(
+                format!("{title}: joint angles and torques"),
                 vec![
                     view(
                         ViewClass::TimeSeries,
@@ -243,6 +391,24 @@ pub fn arm_views(root: &str, title: &str) -> Layout {
     )
 }
 
+/// The views of `natmo cspace`'s recording: the `dim`-dimensional C-space star world (2-D
+/// for two joints) beside the arm.
+pub fn cspace_views(dim: usize) -> Layout {
+    row(
+        "C-space",
+        vec![
+            Layout::View {
+                class: spatial(dim),
+                name: "C-space star world: star C-obstacles, φ, the run".into(),
+                origin: "/cspace".into(),
+                contents: vec!["/cspace/world/**".into(), "/cspace/runs/**".into()],
+            },
+            arm_views("", "The arm in its workspace"),
+        ],
+        vec![],
+    )
+}
+
 /// The views of a satellite under `root`.
 pub fn satellite_views(root: &str, title: &str) -> Layout {
     let ts = |name: &str, k: &str| {
@@ -252,9 +418,11 @@ pub fn satellite_views(root: &str, title: &str) -> Layout {
             format!("/{root}plots/satellite/{k}"),
         )
     };
-    Layout::Horizontal(
+    row(
+        title,
         vec![
-            Layout::Vertical(
+            column(
+                format!("{title}: attitude and census"),
                 vec![
                     view(
                         ViewClass::Spatial3d,
@@ -269,7 +437,8 @@ pub fn satellite_views(root: &str, title: &str) -> Layout {
                 ],
                 vec![],
             ),
-            Layout::Vertical(
+            column(
+                format!("{title}: φ_T, error, torque, drift"),
                 vec![
                     ts("φ_T", "phi"),
                     ts("Error angle (°)", "error_deg"),
@@ -283,16 +452,18 @@ pub fn satellite_views(root: &str, title: &str) -> Layout {
     )
 }
 
-/// The views of the service.
+/// The views of the service (3-D: its clients' worlds may be planar or not).
 pub fn service_views() -> Layout {
-    Layout::Horizontal(
+    row(
+        "Service",
         vec![
             view(
                 ViewClass::Spatial3d,
                 "Clients (reconstructed from their queries)",
                 "/clients",
             ),
-            Layout::Vertical(
+            column(
+                "Service: query rate and latency",
                 vec![
                     view(ViewClass::TimeSeries, "Queries per second", "/service/rate"),
                     view(
@@ -308,20 +479,61 @@ pub fn service_views() -> Layout {
     )
 }
 
-/// The dashboard of `natmo demo`'s recording: a tab per world (`(name, is a star world)`),
-/// per arm, the satellite and the service.
-pub fn demo(worlds: &[(String, bool)], arms: &[String], satellite: &str) -> Dashboard {
-    let mut tabs: Vec<Layout> = worlds
+/// A world of the demo's recording.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DemoWorld {
+    /// Its name (the root of its entities).
+    pub name: String,
+    /// Whether it is a star world (with a model sphere world beside).
+    pub star: bool,
+    /// Its dimension.
+    pub dim: usize,
+}
+
+impl DemoWorld {
+    fn new(name: &str, star: bool, dim: usize) -> DemoWorld {
+        DemoWorld {
+            name: name.into(),
+            star,
+            dim,
+        }
+    }
+}
+
+/// The dashboard of `natmo demo`'s recording: a tab per world, per arm, the satellite and
+/// the service.
+pub fn demo(worlds: &[DemoWorld], arms: &[String], satellite: &str) -> Dashboard {
+    let mut items: Vec<Layout> = worlds
         .iter()
-        .map(|(w, star)| world_views(&format!("{w}/"), *star, w))
+        .map(|w| world_views(&format!("{}/", w.name), w.star, w.dim, &w.name))
         .collect();
-    tabs.extend(arms.iter().map(|a| arm_views(&format!("{a}/"), a)));
-    tabs.push(satellite_views(&format!("{satellite}/"), satellite));
-    tabs.push(service_views());
+    items.extend(arms.iter().map(|a| arm_views(&format!("{a}/"), a)));
+    items.push(satellite_views(&format!("{satellite}/"), satellite));
+    items.push(service_views());
     Dashboard {
         kind: "demo".into(),
         timeline: "sim_time".into(),
-        layout: Layout::Tabs(tabs),
+        layout: tabs("natmo demo", items),
+    }
+}
+
+/// The dimension of a scene kind's world, if it has one (`world` and `world_3d`...).
+pub fn kind_dim(kind: &str) -> Option<usize> {
+    match kind {
+        "world" | "star_world" | "cspace" => Some(2),
+        "world_3d" | "star_world_3d" | "cspace_3d" => Some(3),
+        _ => None,
+    }
+}
+
+/// The scene kind of a recording of one world: `world` or `star_world`, with `_3d` for a
+/// 3-D world.
+pub fn world_kind(star: bool, dim: usize) -> &'static str {
+    match (star, dim == 2) {
+        (false, true) => "world",
+        (false, false) => "world_3d",
+        (true, true) => "star_world",
+        (true, false) => "star_world_3d",
     }
 }
 
@@ -330,28 +542,22 @@ pub fn demo(worlds: &[(String, bool)], arms: &[String], satellite: &str) -> Dash
 /// scenarios.
 pub fn dashboard(kind: &str) -> Option<Dashboard> {
     let layout = match kind {
-        "world" => world_views("", false, "World"),
-        "star_world" => world_views("", true, "Star world"),
+        "world" => world_views("", false, 2, "World"),
+        "world_3d" => world_views("", false, 3, "World (3-D)"),
+        "star_world" => world_views("", true, 2, "Star world"),
+        "star_world_3d" => world_views("", true, 3, "Star world (3-D)"),
         "arm" => arm_views("", "Arm"),
-        "cspace" => Layout::Horizontal(
-            vec![
-                view(
-                    ViewClass::Spatial3d,
-                    "C-space star world: star C-obstacles, φ, the run",
-                    "/cspace",
-                ),
-                arm_views("", "The arm in its workspace"),
-            ],
-            vec![],
-        ),
+        "cspace" => cspace_views(2),
+        "cspace_3d" => cspace_views(3),
         "satellite" => satellite_views("", "Satellite"),
         "service" => service_views(),
         "demo" => {
             return Some(demo(
                 &[
-                    ("me570".into(), false),
-                    ("star_boxes".into(), true),
-                    ("spatial".into(), true),
+                    DemoWorld::new("me570", false, 2),
+                    DemoWorld::new("star_boxes", true, 2),
+                    DemoWorld::new("office", true, 2),
+                    DemoWorld::new("spatial", true, 3),
                 ],
                 &["rr".into(), "planar3".into(), "scara".into()],
                 "lee2010",
@@ -376,22 +582,42 @@ pub fn blueprint(kind: &str) -> Option<Blueprint> {
     dashboard(kind).map(|d| d.blueprint())
 }
 
-/// Write the dashboard of `kind` to `dir/{kind}.rbl` (application `natmo-{kind}`) and its
-/// description to `dir/{kind}.json`.
-pub fn save(kind: &str, dir: &std::path::Path) -> Result<(), super::VizError> {
-    let d = dashboard(kind).ok_or_else(|| super::VizError(format!("no dashboard \"{kind}\"")))?;
-    let rbl = dir.join(format!("{kind}.rbl"));
-    let fail = |e: &dyn std::fmt::Display| super::VizError(format!("{}: {e}", rbl.display()));
-    let rec = rerun::RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(format!(
-        "natmo-{kind}"
-    )))
-    .recording_id(format!("natmo-dashboard-{kind}"))
-    .save(&rbl)
+/// The messages of a dashboard's blueprint for application `natmo-{kind}`: the blueprint
+/// store's alone (its store info, its rows, its activation), no recording.
+pub fn blueprint_messages(d: &Dashboard) -> Result<Vec<rerun::log::LogMsg>, super::VizError> {
+    let fail = |e: &dyn std::fmt::Display| super::VizError(format!("dashboard {}: {e}", d.kind));
+    let (rec, storage) = rerun::RecordingStreamBuilder::new(rerun::ApplicationId::new_or_unknown(
+        format!("natmo-{}", d.kind),
+    ))
+    .send_properties(false)
+    .memory()
     .map_err(|e| fail(&e))?;
     d.blueprint()
         .send(&rec, rerun::blueprint::BlueprintActivation::default())
         .map_err(|e| fail(&e))?;
     rec.flush_blocking().map_err(|e| fail(&e))?;
+    Ok(storage
+        .take()
+        .into_iter()
+        .filter(|m| m.store_id().kind() == rerun::StoreKind::Blueprint)
+        .collect())
+}
+
+/// Write the dashboard of `kind` to `dir/{kind}.rbl` (its blueprint alone, for application
+/// `natmo-{kind}`) and its description to `dir/{kind}.json`.
+pub fn save(kind: &str, dir: &std::path::Path) -> Result<(), super::VizError> {
+    let d = dashboard(kind).ok_or_else(|| super::VizError(format!("no dashboard \"{kind}\"")))?;
+    let rbl = dir.join(format!("{kind}.rbl"));
+    let fail = |e: &dyn std::fmt::Display| super::VizError(format!("{}: {e}", rbl.display()));
+    let msgs = blueprint_messages(&d)?;
+    let sink = rerun::sink::FileSink::new(&rbl).map_err(|e| fail(&e))?;
+    for m in msgs {
+        sink.send(m);
+    }
+    sink.flush_blocking(std::time::Duration::from_secs(30))
+        .map_err(|e| fail(&e))?;
+    // Dropping the sink writes the footer and closes the file.
+    drop(sink);
     let json = serde_json::to_string_pretty(&d).map_err(|e| fail(&e))? + "\n";
     let jp = dir.join(format!("{kind}.json"));
     std::fs::write(&jp, json).map_err(|e| super::VizError(format!("{}: {e}", jp.display())))

@@ -135,3 +135,104 @@ pub fn index_color(index: usize) -> rerun::Color {
 pub fn p3<const D: usize>(q: &[f64; D]) -> [f32; 3] {
     std::array::from_fn(|i| if i < D { q[i] as f32 } else { 0.0 })
 }
+
+/// A 2-D or a 3-D archetype: a planar world's entities are 2-D archetypes, seen from above
+/// in a 2-D view (north up, [`north_up`]); a 3-D world's are 3-D ones.
+pub enum Flat<A, B> {
+    /// A planar scene's (`z` dropped).
+    Planar(A),
+    /// A 3-D scene's.
+    Spatial(B),
+}
+
+impl<A: rerun::AsComponents, B: rerun::AsComponents> rerun::AsComponents for Flat<A, B> {
+    fn as_serialized_batches(&self) -> Vec<rerun::SerializedComponentBatch> {
+        match self {
+            Flat::Planar(a) => a.as_serialized_batches(),
+            Flat::Spatial(b) => b.as_serialized_batches(),
+        }
+    }
+}
+
+/// Points: `Points2D` when `flat`, else `Points3D`.
+pub type Points = Flat<rerun::Points2D, rerun::Points3D>;
+/// Line strips: `LineStrips2D` when `flat`, else `LineStrips3D`.
+pub type Strips = Flat<rerun::LineStrips2D, rerun::LineStrips3D>;
+/// Arrows: `Arrows2D` when `flat`, else `Arrows3D`.
+pub type Arrows = Flat<rerun::Arrows2D, rerun::Arrows3D>;
+
+fn xy(p: [f32; 3]) -> [f32; 2] {
+    [p[0], p[1]]
+}
+
+/// Points of a planar (`flat`) or a 3-D scene.
+pub fn points(flat: bool, p: impl IntoIterator<Item = [f32; 3]>) -> Points {
+    if flat {
+        Flat::Planar(rerun::Points2D::new(p.into_iter().map(xy)))
+    } else {
+        Flat::Spatial(rerun::Points3D::new(p))
+    }
+}
+
+/// Line strips of a planar (`flat`) or a 3-D scene.
+pub fn strips(flat: bool, s: impl IntoIterator<Item = Vec<[f32; 3]>>) -> Strips {
+    if flat {
+        Flat::Planar(rerun::LineStrips2D::new(
+            s.into_iter().map(|v| v.into_iter().map(xy).collect::<Vec<_>>()),
+        ))
+    } else {
+        Flat::Spatial(rerun::LineStrips3D::new(s))
+    }
+}
+
+/// Arrows of a planar (`flat`) or a 3-D scene, from their origins.
+pub fn arrows(flat: bool, origins: Vec<[f32; 3]>, vectors: Vec<[f32; 3]>) -> Arrows {
+    if flat {
+        Flat::Planar(
+            rerun::Arrows2D::from_vectors(vectors.into_iter().map(xy))
+                .with_origins(origins.into_iter().map(xy)),
+        )
+    } else {
+        Flat::Spatial(rerun::Arrows3D::from_vectors(vectors).with_origins(origins))
+    }
+}
+
+/// The builder methods the 2-D and 3-D archetypes share, on either.
+macro_rules! flat_builders {
+    ($($t:ty),*) => {$(
+        impl $t {
+            /// Colours.
+            pub fn with_colors(self, c: impl IntoIterator<Item = rerun::Color>) -> Self {
+                let c: Vec<rerun::Color> = c.into_iter().collect();
+                match self {
+                    Flat::Planar(a) => Flat::Planar(a.with_colors(c)),
+                    Flat::Spatial(b) => Flat::Spatial(b.with_colors(c)),
+                }
+            }
+            /// One radius for all (scene units, or UI points).
+            pub fn with_radius(self, r: impl Into<rerun::components::Radius>) -> Self {
+                let r = r.into();
+                match self {
+                    Flat::Planar(a) => Flat::Planar(a.with_radii([r])),
+                    Flat::Spatial(b) => Flat::Spatial(b.with_radii([r])),
+                }
+            }
+            /// Labels, shown or only on hover.
+            pub fn with_labels(self, l: impl IntoIterator<Item = String>, show: bool) -> Self {
+                let l: Vec<String> = l.into_iter().collect();
+                match self {
+                    Flat::Planar(a) => Flat::Planar(a.with_labels(l).with_show_labels(show)),
+                    Flat::Spatial(b) => Flat::Spatial(b.with_labels(l).with_show_labels(show)),
+                }
+            }
+        }
+    )*};
+}
+flat_builders!(Points, Strips, Arrows);
+
+/// Turn a planar scene's subtree at `path` north up: Rerun's 2-D views draw `y` downwards
+/// (image rows), so the subtree is mirrored in `y` (a static `Transform3D` of scale
+/// `(1, −1, 1)`; the logged coordinates stay the world's).
+pub fn north_up(rec: &RecordingStream, path: &str) {
+    log_static(rec, path, &rerun::Transform3D::from_scale([1.0, -1.0, 1.0]));
+}

@@ -4,15 +4,16 @@
 //!
 //! | path | archetype | timeline |
 //! | --- | --- | --- |
-//! | `runs/{i}/robot` | `Points3D` | `sim_time`, `step` |
-//! | `runs/{i}/path` | `LineStrips3D` | static, at the end |
+//! | `runs` | `Transform3D` | static, planar worlds: north up in a 2-D view ([`north_up`](super::north_up)) |
+//! | `runs/{i}/robot` | `Points2D` (planar), `Points3D` (3-D) | `sim_time`, `step` |
+//! | `runs/{i}/path` | `LineStrips2D` (planar), `LineStrips3D` (3-D) | static, at the end |
 //! | `plots/phi/run{i}`, `plots/energy/run{i}`, `plots/energy/kp{i}`, `plots/speed/run{i}`, `plots/clearance/run{i}` | `Scalars` | `sim_time`, `step` |
 //! | `model/runs/{i}/robot`, `model/runs/{i}/path` | as above | star worlds: the run pushed through `h_λ` |
 //!
 //! `energy` is `½|q̇|² + K_p φ`, which the law keeps below `kp` (the boundary value) for a
 //! start at rest. Samples are logged at most every [`RunLogger::every_s`] of simulated time.
 
-use super::{RecordingStream, log, log_static, p3};
+use super::{RecordingStream, log, log_static, north_up, p3, points, strips};
 use crate::nav::PurgingMap;
 use crate::sim::{Observer, Sample};
 
@@ -50,6 +51,9 @@ impl<'a, const D: usize> RunLogger<'a, D> {
             ("speed/run", "|q̇|"),
             ("clearance/run", "clearance"),
         ];
+        if D == 2 {
+            north_up(rec, &format!("{root}runs"));
+        }
         for (k, label) in names {
             log_static(
                 rec,
@@ -77,14 +81,13 @@ impl<'a, const D: usize> RunLogger<'a, D> {
         log_static(
             self.rec,
             &format!("{root}runs/{id}/path"),
-            &rerun::LineStrips3D::new([self.path])
-                .with_colors([rerun::Color::from_rgb(30, 150, 60)]),
+            &strips(D == 2, [self.path]).with_colors([rerun::Color::from_rgb(30, 150, 60)]),
         );
         if self.map.is_some() {
             log_static(
                 self.rec,
                 &format!("{root}model/runs/{id}/path"),
-                &rerun::LineStrips3D::new([self.model_path])
+                &strips(D == 2, [self.model_path])
                     .with_colors([rerun::Color::from_rgb(30, 150, 60)]),
             );
         }
@@ -110,16 +113,16 @@ impl<const D: usize> Observer<D> for RunLogger<'_, D> {
         log(
             rec,
             &format!("{root}runs/{id}/robot"),
-            &rerun::Points3D::new([p])
-                .with_radii([self.size])
+            &points(D == 2, [p])
+                .with_radius(self.size)
                 .with_colors([rerun::Color::from_rgb(30, 150, 60)]),
         );
         if let Some(h) = mapped {
             log(
                 rec,
                 &format!("{root}model/runs/{id}/robot"),
-                &rerun::Points3D::new([p3(&h)])
-                    .with_radii([self.size])
+                &points(D == 2, [p3(&h)])
+                    .with_radius(self.size)
                     .with_colors([rerun::Color::from_rgb(30, 150, 60)]),
             );
         }

@@ -1,22 +1,25 @@
 //! A world and its certified navigation function in Rerun.
 //!
-//! Entities (under a root: none for a recording of one world, `{name}/` in the demo's;
-//! planar worlds lie in the plane `z = 0` of the 3-D scene):
+//! Entities (under a root: none for a recording of one world, `{name}/` in the demo's). A
+//! planar world is logged with 2-D archetypes, for a top-down 2-D view, and its subtrees
+//! `world`, `runs` and `model` carry a static `Transform3D` mirroring `y`
+//! ([`north_up`](super::north_up)) so that its north is up there; a 3-D world with 3-D
+//! archetypes, `world` and `model` with `ViewCoordinates` (right-handed, `z` up):
 //!
 //! | path | archetype | what |
 //! | --- | --- | --- |
-//! | `world/workspace/true`, `world/obstacles/{name}/true` | `LineStrips3D` (2-D), `Mesh3D` (3-D obstacles) | the true shapes |
-//! | `world/workspace/envelope`, `world/obstacles/{name}/envelope` | `LineStrips3D` | the fitted star envelopes |
-//! | `world/destination` | `Points3D` | the goal |
-//! | `world/critical_points` | `Points3D` | the census's critical points, coloured by Morse index, labelled with φ |
-//! | `phi3d/height` | `Mesh3D` | 2-D: φ as a colour-mapped height field (its own view) |
-//! | `world/gradient` | `Arrows3D` | 2-D: the direction of `−∇φ` on a grid |
+//! | `world/workspace/true`, `world/obstacles/{name}/true` | `LineStrips2D` (2-D), `Mesh3D` (3-D obstacles) | the true shapes |
+//! | `world/workspace/envelope`, `world/obstacles/{name}/envelope` | `LineStrips2D` (2-D), `LineStrips3D` (3-D) | the fitted star envelopes |
+//! | `world/destination` | `Points2D` (2-D), `Points3D` (3-D) | the goal |
+//! | `world/critical_points` | `Points2D` (2-D), `Points3D` (3-D) | the census's critical points, coloured by Morse index, labelled with φ |
+//! | `phi3d/height` | `Mesh3D` | 2-D: φ as a colour-mapped height field (its own 3-D view) |
+//! | `world/gradient` | `Arrows2D` | 2-D: the direction of `−∇φ` on a grid |
 //! | `world/phi/slice` | `Mesh3D` | 3-D: φ on a horizontal plane, one height per step of the `slice` timeline |
 //! | `world/report` | `TextDocument` | the certificate in words |
 //! | `images/phi` | `Image` | 2-D: φ as an image, north up |
-//! | `model/...` | as above | star worlds: the model sphere world `h_λ` maps onto |
+//! | `model/balls/{ball}`, `model/destination`, `model/critical_points` | as above | star worlds: the model sphere world `h_λ` maps onto |
 
-use super::{RecordingStream, colormap, index_color, log_static, p3};
+use super::{RecordingStream, arrows, colormap, index_color, log_static, north_up, p3, points, strips};
 use crate::certify::{CheckReport, Tuned};
 use crate::nav::{Nav, NavigationFunction};
 use crate::viz::svg::level_segments;
@@ -155,63 +158,20 @@ pub fn log_world<const D: usize>(
 }
 
 /// Log a world's true shapes, fitted envelopes and destination only (what a client knows
-/// without the tuned function); returns the world's size.
+/// without the tuned function), 2-D archetypes for a planar world (see the module docs);
+/// returns the world's size.
 pub fn log_shapes<const D: usize>(
     rec: &RecordingStream,
     root: &str,
     w: &World<D>,
     scene: &WorldScene,
 ) -> f64 {
-    shapes(rec, root, w, scene, false)
-}
-
-/// [`log_shapes`] for a 2-D view: a planar world's outlines as `LineStrips2D` and its
-/// destination as `Points2D` (a 3-D world as [`log_shapes`] logs it).
-pub fn log_shapes_2d<const D: usize>(
-    rec: &RecordingStream,
-    root: &str,
-    w: &World<D>,
-    scene: &WorldScene,
-) -> f64 {
-    shapes(rec, root, w, scene, D == 2)
-}
-
-/// Planar strips (`z = 0`) as a 2-D or a 3-D archetype.
-fn strips(
-    flat: bool,
-    s: Vec<Vec<[f32; 3]>>,
-    color: rerun::Color,
-    points: f32,
-) -> Box<dyn rerun::AsComponents> {
-    let radius = rerun::components::Radius::new_ui_points(points);
-    if flat {
-        Box::new(
-            rerun::LineStrips2D::new(
-                s.into_iter()
-                    .map(|v| v.into_iter().map(|p| [p[0], p[1]]).collect::<Vec<_>>()),
-            )
-            .with_colors([color])
-            .with_radii([radius]),
-        )
-    } else {
-        Box::new(
-            rerun::LineStrips3D::new(s)
-                .with_colors([color])
-                .with_radii([radius]),
-        )
-    }
-}
-
-fn shapes<const D: usize>(
-    rec: &RecordingStream,
-    root: &str,
-    w: &World<D>,
-    scene: &WorldScene,
-    flat: bool,
-) -> f64 {
+    let flat = D == 2;
     let prefix = &format!("{root}world");
     let region = crate::certify::region(w);
-    if !flat {
+    if flat {
+        north_up(rec, prefix);
+    } else {
         log_static(rec, prefix, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
     }
     let (lo, hi) = (region.lo, region.hi);
@@ -231,7 +191,9 @@ fn shapes<const D: usize>(
         log_static(
             rec,
             &format!("{base}/envelope"),
-            &*strips(flat, env, rerun::Color::from_rgb(60, 110, 200), 1.0),
+            &strips(flat, env)
+                .with_colors([rerun::Color::from_rgb(60, 110, 200)])
+                .with_radius(rerun::components::Radius::new_ui_points(1.0)),
         );
         if D == 2 {
             let truth = &b.truth;
@@ -257,12 +219,9 @@ fn shapes<const D: usize>(
             log_static(
                 rec,
                 &format!("{base}/true"),
-                &*strips(
-                    flat,
-                    outline(&f, olo, ohi, n.max(16)),
-                    rerun::Color::from_rgb(30, 30, 30),
-                    1.5,
-                ),
+                &strips(flat, outline(&f, olo, ohi, n.max(16)))
+                    .with_colors([rerun::Color::from_rgb(30, 30, 30)])
+                    .with_radius(rerun::components::Radius::new_ui_points(1.5)),
             );
         } else if k > 0
             && let Some(s) = b.truth.surface()
@@ -278,26 +237,14 @@ fn shapes<const D: usize>(
         }
     }
     let (blue, r) = (rerun::Color::from_rgb(20, 60, 230), (0.012 * size) as f32);
-    let d = p3(&w.destination);
-    if flat {
-        log_static(
-            rec,
-            &format!("{prefix}/destination"),
-            &rerun::Points2D::new([[d[0], d[1]]])
-                .with_colors([blue])
-                .with_radii([r])
-                .with_labels(["destination"]),
-        );
-    } else {
-        log_static(
-            rec,
-            &format!("{prefix}/destination"),
-            &rerun::Points3D::new([d])
-                .with_colors([blue])
-                .with_radii([r])
-                .with_labels(["destination"]),
-        );
-    }
+    log_static(
+        rec,
+        &format!("{prefix}/destination"),
+        &points(flat, [p3(&w.destination)])
+            .with_colors([blue])
+            .with_radius(r)
+            .with_labels(["destination".to_string()], true),
+    );
     size
 }
 
@@ -326,17 +273,19 @@ fn log_critical_points<const D: usize>(
     log_static(
         rec,
         &format!("{prefix}/critical_points"),
-        &rerun::Points3D::new(cps.iter().map(|p| p3(&p.q)))
+        &points(D == 2, cps.iter().map(|p| p3(&p.q)))
             .with_colors(cps.iter().map(|p| index_color(p.index)))
-            .with_radii([(0.01 * size) as f32])
-            .with_show_labels(false)
-            .with_labels(cps.iter().map(|p| {
-                if p.destination {
-                    "minimum (destination)".to_string()
-                } else {
-                    format!("index {}, φ = {:.4}", p.index, p.phi)
-                }
-            })),
+            .with_radius((0.01 * size) as f32)
+            .with_labels(
+                cps.iter().map(|p| {
+                    if p.destination {
+                        "minimum (destination)".to_string()
+                    } else {
+                        format!("index {}, φ = {:.4}", p.index, p.phi)
+                    }
+                }),
+                false,
+            ),
     );
 }
 
@@ -486,10 +435,9 @@ fn log_field_2d<const D: usize>(
     log_static(
         rec,
         &format!("{prefix}/gradient"),
-        &rerun::Arrows3D::from_vectors(vecs)
-            .with_origins(origins)
+        &arrows(true, origins, vecs)
             .with_colors(acolors)
-            .with_radii([(0.002 * size) as f32]),
+            .with_radius((0.002 * size) as f32),
     );
 }
 
@@ -558,7 +506,12 @@ fn log_model<const D: usize>(
 ) {
     let m = &s.model;
     let model = &format!("{root}model");
-    log_static(rec, model, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
+    let flat = D == 2;
+    if flat {
+        north_up(rec, model);
+    } else {
+        log_static(rec, model, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
+    }
     let balls = std::iter::once((
         m.workspace_center,
         m.workspace_radius,
@@ -572,19 +525,19 @@ fn log_model<const D: usize>(
             .map(|(i, (c, r))| (*c, *r, format!("ball-{i}"))),
     );
     for (c, r, name) in balls {
-        let strips = envelope_strips(c, &|_| r);
+        let ring = envelope_strips(c, &|_| r);
         log_static(
             rec,
             &format!("{model}/balls/{name}"),
-            &rerun::LineStrips3D::new(strips).with_colors([rerun::Color::from_rgb(60, 60, 60)]),
+            &strips(flat, ring).with_colors([rerun::Color::from_rgb(60, 60, 60)]),
         );
     }
     log_static(
         rec,
         &format!("{model}/destination"),
-        &rerun::Points3D::new([p3(&m.destination)])
+        &points(flat, [p3(&m.destination)])
             .with_colors([rerun::Color::from_rgb(20, 60, 230)])
-            .with_radii([(0.012 * size) as f32]),
+            .with_radius((0.012 * size) as f32),
     );
     if let Some(mc) = &t.model_census {
         log_critical_points(rec, model, &mc.critical_points, size);
