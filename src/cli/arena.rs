@@ -88,9 +88,7 @@ pub fn planners_help() -> String {
         "Planners, comma-separated: {}; `navfn:LAW` runs the navigation function under \
          another law: {}",
         NAMES.join(", "),
-        natmo::sim::limited::Law::ALL
-            .map(natmo::sim::limited::Law::name)
-            .join(", ")
+        natmo::sim::limited::Law::ALL.map(natmo::sim::limited::Law::name).join(", ")
     )
 }
 

@@ -215,7 +215,10 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), CliError> {
 
 fn run_census(a: CensusArgs) -> Result<ExitCode, CliError> {
     check((1..=10_000_000).contains(&a.starts), || {
-        format!("--starts: must be between 1 and 10000000, got {}", a.starts)
+        format!(
+            "--starts: must be between 1 and 10000000, got {}",
+            a.starts
+        )
     })?;
     check(a.noise.is_finite() && (0.0..1.0).contains(&a.noise), || {
         format!("--noise: must be a number in [0, 1), got {}", a.noise)

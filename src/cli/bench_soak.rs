@@ -193,8 +193,7 @@ fn mix(c: &Client) -> Result<Vec<Ask>, CliError> {
 /// Run `natmo bench soak`.
 pub fn run(a: SoakArgs) -> Result<std::process::ExitCode, CliError> {
     let ok = |x: f64| x.is_finite() && x > 0.0;
-    if a.clients == 0 || !ok(a.duration) || !ok(a.window) || !ok(a.timeout) || a.window > a.duration
-    {
+    if a.clients == 0 || !ok(a.duration) || !ok(a.window) || !ok(a.timeout) || a.window > a.duration {
         return Err(CliError::usage(
             "--clients: at least 1; --duration, --window, --timeout: numbers > 0, --window at most --duration",
         ));

@@ -155,7 +155,8 @@ fn a_tracker_without_kicks_is_the_plain_tracker_and_kicked_hard_replans() {
     assert!(e.reached && !e.contact, "{e:?}");
     assert_eq!(rec.recoveries, 1);
     // The same through the planner-generic executor, with the seed of the trial.
-    let (e2, rec2) = natmo::planner::execute::execute_disturbed(&*rrt, &p, &plan, &kicks, stop, 4);
+    let (e2, rec2) =
+        natmo::planner::execute::execute_disturbed(&*rrt, &p, &plan, &kicks, stop, 4);
     assert_eq!((e2.reached, rec2.replans), (e.reached, rec.replans));
     assert_eq!(e2.time_s, e.time_s);
 }

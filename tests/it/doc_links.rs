@@ -11,16 +11,11 @@ fn root() -> &'static Path {
 
 /// The Markdown files checked: the top-level ones and everything under `docs/`.
 fn files() -> Vec<PathBuf> {
-    let mut out: Vec<PathBuf> = [
-        "README.md",
-        "CONTRIBUTING.md",
-        "CHANGELOG.md",
-        "SECURITY.md",
-    ]
-    .iter()
-    .map(|f| root().join(f))
-    .filter(|p| p.is_file())
-    .collect();
+    let mut out: Vec<PathBuf> = ["README.md", "CONTRIBUTING.md", "CHANGELOG.md", "SECURITY.md"]
+        .iter()
+        .map(|f| root().join(f))
+        .filter(|p| p.is_file())
+        .collect();
     let mut stack = vec![root().join("docs")];
     while let Some(dir) = stack.pop() {
         let Ok(rd) = std::fs::read_dir(&dir) else {
@@ -215,17 +210,11 @@ fn heading_ids_follow_github() {
         slug(" Over several services (`--remote ENDPOINT`)"),
         "over-several-services---remote-endpoint"
     );
-    assert_eq!(
-        slug(" Satellite attitude on SO(3)"),
-        "satellite-attitude-on-so3"
-    );
+    assert_eq!(slug(" Satellite attitude on SO(3)"), "satellite-attitude-on-so3");
     let ids = anchors("# A\n## B b\n```\n# not a heading\n```\n## B b\n");
     assert_eq!(
         ids,
-        ["a", "b-b", "b-b-1"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        ["a", "b-b", "b-b-1"].iter().map(|s| s.to_string()).collect()
     );
     assert_eq!(
         targets("see [x](a.md#b) and `[y](not.md)` and <img src=\"i.png\"> [z](f(1).md)"),

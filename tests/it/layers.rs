@@ -89,11 +89,7 @@ fn imports(src: &Path) -> Vec<(String, String, String)> {
             if p.extension().is_none_or(|x| x != "rs") {
                 continue;
             }
-            let rel = p
-                .strip_prefix(src)
-                .unwrap()
-                .to_string_lossy()
-                .replace('\\', "/");
+            let rel = p.strip_prefix(src).unwrap().to_string_lossy().replace('\\', "/");
             let top = rel.split('/').next().unwrap().trim_end_matches(".rs");
             // The binary's command line is above every layer; lib.rs only declares modules.
             if matches!(top, "lib" | "main" | "cli") {
@@ -126,19 +122,13 @@ fn every_module_imports_only_its_own_layer_or_lower_ones_without_cycles() {
             modules.insert(name);
         }
     }
-    let unplaced: Vec<_> = modules
-        .iter()
-        .filter(|m| !layers.contains_key(*m))
-        .collect();
+    let unplaced: Vec<_> = modules.iter().filter(|m| !layers.contains_key(*m)).collect();
     assert!(
         unplaced.is_empty(),
         "modules missing from the layer table of docs/architecture.md: {unplaced:?}"
     );
     let stale: Vec<_> = layers.keys().filter(|m| !modules.contains(*m)).collect();
-    assert!(
-        stale.is_empty(),
-        "layer table names modules that do not exist: {stale:?}"
-    );
+    assert!(stale.is_empty(), "layer table names modules that do not exist: {stale:?}");
     let mut upward = Vec::new();
     let mut same: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for (from, file, to) in imports(&src) {
@@ -146,20 +136,14 @@ fn every_module_imports_only_its_own_layer_or_lower_ones_without_cycles() {
             continue;
         };
         if lt > lf {
-            upward.push(format!(
-                "src/{file}: {from} (layer {lf}) imports {to} (layer {lt})"
-            ));
+            upward.push(format!("src/{file}: {from} (layer {lf}) imports {to} (layer {lt})"));
         } else if lt == lf {
             same.entry(from).or_default().insert(to);
         }
     }
     upward.sort();
     upward.dedup();
-    assert!(
-        upward.is_empty(),
-        "imports of a higher layer:\n{}",
-        upward.join("\n")
-    );
+    assert!(upward.is_empty(), "imports of a higher layer:\n{}", upward.join("\n"));
     // No cycle among the modules of one layer (depth-first search for a back edge).
     fn visit(
         m: &str,
@@ -192,7 +176,9 @@ fn every_module_imports_only_its_own_layer_or_lower_ones_without_cycles() {
 fn the_layer_check_sees_the_imports() {
     let found = imports(&common::root().join("src"));
     assert!(
-        found.iter().any(|(f, _, t)| f == "certify" && t == "nav"),
+        found
+            .iter()
+            .any(|(f, _, t)| f == "certify" && t == "nav"),
         "certify's use of nav was not found"
     );
     assert!(code_only("let a = \"crate::x\"; // crate::y\n crate::z").contains("crate::z"));

@@ -7,11 +7,11 @@ use std::process::Command;
 use std::sync::Mutex;
 
 use natmo::certify::Tuned;
-use natmo::control::limited::{Binding, GradientBound, Law, Limited, NO_BOUND};
 use natmo::nav::NavigationFunction;
 use natmo::planner::Problem;
 use natmo::planner::execute::{Tracker, track};
 use natmo::sim::governor::Governor;
+use natmo::control::limited::{Binding, GradientBound, Law, Limited, NO_BOUND};
 use natmo::sim::{
     PointControl, PointFeedback, Sample, SimOptions, random_free_starts, simulate_observed,
 };

@@ -7,8 +7,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use natmo::certify::{TuningOptions, tune};
-use natmo::cspace::{self, CSpaceError, CSpaceOptions, Scene};
 use natmo::nav::NavigationFunction;
+use natmo::cspace::{self, CSpaceError, CSpaceOptions, Scene};
 use natmo::robot::{LoadOptions, load};
 use natmo::sim::arm::ArmSimOptions;
 use rand::rngs::StdRng;
