@@ -458,6 +458,11 @@ fn the_blueprint_files_hold_the_blueprint_alone_with_every_container_named() {
             matches!(msgs.last(), Some(LogMsg::BlueprintActivationCommand(_))),
             "{kind}: the activation last"
         );
+        let infos = msgs
+            .iter()
+            .filter(|m| matches!(m, LogMsg::SetStoreInfo(_)))
+            .count();
+        assert_eq!(infos, 1, "{kind}: one store, announced once");
         let (mut containers, mut named, mut views) = (0, 0, 0);
         for m in &msgs {
             assert_eq!(

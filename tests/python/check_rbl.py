@@ -94,9 +94,9 @@ def main(rerun: str, folder: str) -> int:
         if printed.returncode != 0:
             problems.append(f"{rbl}: rerun rrd print: {printed.stderr.strip()}")
             continue
-        stores = re.findall(r"StoreId\(\s*(\w+),\s*\"([^\"]*)\"", printed.stdout)
-        if stores != [("Blueprint", f"natmo-{kind}")]:
-            problems.append(f"{rbl}: stores {stores}, not one blueprint of natmo-{kind}")
+        infos = re.findall(r"StoreInfo \{\s*store_id: StoreId\(\s*(\w+),\s*\"([^\"]*)\"", printed.stdout)
+        if infos != [("Blueprint", f"natmo-{kind}")]:
+            problems.append(f"{rbl}: store infos {infos}, not the one of a blueprint of natmo-{kind}")
         r = RrdReader(rbl)
         if r.recordings():
             problems.append(f"{rbl}: holds a recording")

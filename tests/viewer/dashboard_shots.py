@@ -131,9 +131,12 @@ class Natmo:
                 if serve.poll() is not None or time.time() - t0 > 600:
                     raise RuntimeError(f"natmo serve did not start: {(self.out / 'service-serve.log').read_text()}")
                 time.sleep(0.2)
+            # The client package from the tree when the venv lacks it (test-all.sh installs it).
+            path = os.pathsep.join(filter(None, [str(ROOT / "clients/python/src"), self.env.get("PYTHONPATH")]))
             client = subprocess.run([sys.executable, "examples/python/point_robot.py", "--connect", endpoint,
                                      "--world", "me570", "--name", "viewer-test", "--json"], cwd=ROOT,
-                                    env=self.env, capture_output=True, text=True, timeout=300)
+                                    env={**self.env, "PYTHONPATH": path}, capture_output=True, text=True,
+                                    timeout=300)
             if client.returncode != 0:
                 raise RuntimeError(f"point_robot.py: exit {client.returncode}: {client.stderr.strip()[-2000:]}")
             time.sleep(1.0)
@@ -257,7 +260,7 @@ def main() -> int:
                 try:
                     png = a.out / f"{name}.png"
                     subprocess.run(["node", str(ROOT / "tests/viewer/shot.js"), a.chromium, f"{WIDTH}x{HEIGHT}",
-                                    str(a.min_ms), str(a.max_ms), url, str(png)], check=True, timeout=300,
+                                    str(a.min_ms), str(a.max_ms), url, str(png)], check=True, timeout=900,
                                    env={**os.environ, "NODE_PATH": a.node_modules})
                     shots.append(Image.open(png).convert("RGB"))
                 finally:

@@ -10,13 +10,16 @@
 const fs = require("fs");
 const { chromium } = require("playwright-core");
 
+// Software WebGL on a busy machine can take long over one frame: generous timeouts.
+const SHOT = { timeout: 180000 };
+
 async function settle(page, minMs, maxMs) {
   await page.waitForTimeout(minMs);
-  let last = await page.screenshot();
+  let last = await page.screenshot(SHOT);
   const t0 = Date.now();
   while (Date.now() - t0 < maxMs - minMs) {
     await page.waitForTimeout(2000);
-    const next = await page.screenshot();
+    const next = await page.screenshot(SHOT);
     if (next.equals(last)) {
       return { shot: next, settled: true };
     }
@@ -50,7 +53,7 @@ async function main() {
     for (let i = 0; i < pairs.length; i += 2) {
       const [url, out] = [pairs[i], pairs[i + 1]];
       const page = await browser.newPage({ viewport: { width, height } });
-      await page.goto(url);
+      await page.goto(url, { timeout: 180000 });
       const { shot, settled } = await settle(page, minMs, maxMs);
       fs.writeFileSync(out, shot);
       console.log(`${out}: ${settled ? "settled" : "still changing after " + maxMs + " ms"}`);

@@ -596,10 +596,20 @@ pub fn blueprint_messages(d: &Dashboard) -> Result<Vec<rerun::log::LogMsg>, supe
         .send(&rec, rerun::blueprint::BlueprintActivation::default())
         .map_err(|e| fail(&e))?;
     rec.flush_blocking().map_err(|e| fail(&e))?;
+    // The memory sink holds the recording's store info too, and the blueprint's twice (the
+    // SDK announces a store where it opens it and again as it sends it): one of each store
+    // kept, the blueprint's.
+    let mut announced = false;
     Ok(storage
         .take()
         .into_iter()
         .filter(|m| m.store_id().kind() == rerun::StoreKind::Blueprint)
+        .filter(|m| {
+            let info = matches!(m, rerun::log::LogMsg::SetStoreInfo(_));
+            let keep = !(info && announced);
+            announced |= info;
+            keep
+        })
         .collect())
 }
 

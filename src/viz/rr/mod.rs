@@ -178,7 +178,8 @@ pub fn points(flat: bool, p: impl IntoIterator<Item = [f32; 3]>) -> Points {
 pub fn strips(flat: bool, s: impl IntoIterator<Item = Vec<[f32; 3]>>) -> Strips {
     if flat {
         Flat::Planar(rerun::LineStrips2D::new(
-            s.into_iter().map(|v| v.into_iter().map(xy).collect::<Vec<_>>()),
+            s.into_iter()
+                .map(|v| v.into_iter().map(xy).collect::<Vec<_>>()),
         ))
     } else {
         Flat::Spatial(rerun::LineStrips3D::new(s))

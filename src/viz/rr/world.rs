@@ -19,7 +19,9 @@
 //! | `images/phi` | `Image` | 2-D: φ as an image, north up |
 //! | `model/balls/{ball}`, `model/destination`, `model/critical_points` | as above | star worlds: the model sphere world `h_λ` maps onto |
 
-use super::{RecordingStream, arrows, colormap, index_color, log_static, north_up, p3, points, strips};
+use super::{
+    RecordingStream, arrows, colormap, index_color, log_static, north_up, p3, points, strips,
+};
 use crate::certify::{CheckReport, Tuned};
 use crate::nav::{Nav, NavigationFunction};
 use crate::viz::svg::level_segments;
