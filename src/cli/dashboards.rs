@@ -1,5 +1,6 @@
 //! `natmo dashboards --out DIR`: one Rerun blueprint per kind of scene, as `.rbl` files
-//! with a JSON description of each (`rerun natmo-demo.rrd dashboards/demo.rbl`).
+//! (the blueprint alone, for the kind's application `natmo-{kind}`) with a JSON description
+//! of each (`rerun natmo-demo.rrd dashboards/demo.rbl`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -4,7 +4,7 @@ data. The opt-in viewer test (NATMO_VIEWER_TEST=1 in tests/it/viz_python.rs); ru
 scripts/dashboard-shots.sh, which finds or installs what it needs.
 
 Usage: dashboard_shots.py --natmo BIN --rerun RERUN --chromium EXE --node-modules DIR
-       --out DIR [KIND ...]
+       --out DIR [--dashboards DIR] [KIND ...]
 
 For each kind (default: every dashboards/*.json):
 1. natmo records a scene of that kind (its application is natmo-{kind});
@@ -229,12 +229,14 @@ def main() -> int:
     ap.add_argument("--chromium", required=True)
     ap.add_argument("--node-modules", required=True)
     ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--dashboards", type=Path, default=ROOT / "dashboards",
+                    help="the folder of the .rbl and .json files (default: the committed ones)")
     ap.add_argument("--min-ms", type=int, default=12000, help="time each page gets before the first shot")
     ap.add_argument("--max-ms", type=int, default=60000, help="time after which a changing page is shot")
     ap.add_argument("kinds", nargs="*")
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
-    kinds = a.kinds or sorted(p.stem for p in (ROOT / "dashboards").glob("*.json"))
+    kinds = a.kinds or sorted(p.stem for p in a.dashboards.glob("*.json"))
     natmo = Natmo(a.natmo, a.out)
     lines, problems = [], []
 
@@ -244,8 +246,8 @@ def main() -> int:
 
     for kind in kinds:
         t0 = time.time()
-        layout = json.loads((ROOT / f"dashboards/{kind}.json").read_text())["layout"]
-        rbl = ROOT / f"dashboards/{kind}.rbl"
+        layout = json.loads((a.dashboards / f"{kind}.json").read_text())["layout"]
+        rbl = a.dashboards / f"{kind}.rbl"
         try:
             recorded = natmo.record(kind)
             data = a.out / f"{kind}.rrd"

@@ -1,9 +1,14 @@
 //! One Rerun layout per kind of scene, sent with every recording and written by
-//! `natmo dashboards --out dashboards/` as `.rbl` files (so that `rerun natmo-demo.rrd
-//! dashboards/demo.rbl` opens a recording in that layout) with a JSON description of each
-//! beside it (`.json`: the tree of containers and views with their names, origins and
-//! contents — what the `.rbl` holds, in a form that compares: Rerun gives every view a random
-//! id, so two `.rbl` files of the same layout differ byte for byte).
+//! `natmo dashboards --out dashboards/` as `.rbl` files with a JSON description of each beside
+//! it (`.json`: the tree of named containers and views with their classes, names, origins and
+//! contents — what the `.rbl` holds, in a form that compares: Rerun gives every container and
+//! view a random id, so two `.rbl` files of the same layout differ byte for byte).
+//!
+//! A `.rbl` holds the blueprint store alone, of application `natmo-{kind}`, the application of
+//! that kind's recordings, to which Rerun applies it (`rerun natmo-demo.rrd
+//! dashboards/demo.rbl`). Every container has a name. A planar world (logged in 2-D
+//! archetypes, north up: [`super::north_up`]) is shown in top-down 2-D views, a 3-D world in
+//! 3-D views; so the world kinds come in two, `world` and `world_3d` ([`world_kind`]).
 
 use rerun::blueprint::{
     Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,

@@ -4,7 +4,7 @@
 //!
 //! | path | archetype | timeline |
 //! | --- | --- | --- |
-//! | `runs` | `Transform3D` | static, planar worlds: north up in a 2-D view ([`north_up`](super::north_up)) |
+//! | `runs` | `Transform3D` | static, planar worlds: north up in a 2-D view ([`north_up`]) |
 //! | `runs/{i}/robot` | `Points2D` (planar), `Points3D` (3-D) | `sim_time`, `step` |
 //! | `runs/{i}/path` | `LineStrips2D` (planar), `LineStrips3D` (3-D) | static, at the end |
 //! | `plots/phi/run{i}`, `plots/energy/run{i}`, `plots/energy/kp{i}`, `plots/speed/run{i}`, `plots/clearance/run{i}` | `Scalars` | `sim_time`, `step` |

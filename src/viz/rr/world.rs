@@ -3,7 +3,7 @@
 //! Entities (under a root: none for a recording of one world, `{name}/` in the demo's). A
 //! planar world is logged with 2-D archetypes, for a top-down 2-D view, and its subtrees
 //! `world`, `runs` and `model` carry a static `Transform3D` mirroring `y`
-//! ([`north_up`](super::north_up)) so that its north is up there; a 3-D world with 3-D
+//! ([`north_up`]) so that its north is up there; a 3-D world with 3-D
 //! archetypes, `world` and `model` with `ViewCoordinates` (right-handed, `z` up):
 //!
 //! | path | archetype | what |
