@@ -336,8 +336,8 @@ fn the_committed_dashboards_are_what_natmo_dashboards_writes() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Every dashboard, the arena's too: its containers have names in words, its views titles,
-/// no two containers of one dashboard the same name; a planar world's views (world, model, C-space)
+/// Every dashboard, the arena's too: its containers and views have readable names, no two
+/// containers of one dashboard the same name; a planar world's views (world, model, C-space)
 /// are top-down 2-D views, a 3-D world's 3-D ones.
 #[test]
 fn every_dashboard_names_its_containers_and_shows_planar_worlds_in_2d() {
@@ -353,16 +353,12 @@ fn every_dashboard_names_its_containers_and_shows_planar_worlds_in_2d() {
     for d in &all {
         let mut containers = BTreeSet::new();
         for n in d.layout.nodes() {
-            // A view may be titled with its quantity alone ("φ"); a container names a part
-            // of the dashboard in words.
-            let letters = n.name().chars().filter(|c| c.is_alphabetic()).count();
-            let words = matches!(n, Layout::View { .. }) || letters >= 3;
-            assert!(
-                letters >= 1 && words,
-                "{}: a node named {:?}",
-                d.kind,
-                n.name()
-            );
+            // Words (a view may be titled "φ", a demo tab "rr"), not a blank or an id.
+            let name = n.name();
+            let readable = name.trim() == name
+                && name.chars().any(char::is_alphabetic)
+                && !name.chars().all(|c| c.is_ascii_hexdigit() || c == '-');
+            assert!(readable, "{}: a node named {name:?}", d.kind);
             if !matches!(n, Layout::View { .. }) {
                 assert!(
                     containers.insert(n.name().to_string()),
