@@ -211,6 +211,21 @@ fn star_worlds_whose_map_is_not_provable_prove_their_model_world_and_stay_sample
     }
 }
 
+/// `natmo check` of a file with no `[tuning]` line: exit 0, compact switches (the default),
+/// a proved certificate. Returns the report.
+fn proved_by_default(f: &Path, name: &str) -> Value {
+    assert!(!std::fs::read_to_string(f).unwrap().contains("[tuning]"));
+    let (code, r) = check(f, &[]);
+    assert_eq!(code, Some(0), "{name}: {:?}", r["violations"]);
+    assert_eq!(r["transform"], "compact", "{name}");
+    assert_eq!(
+        r["certificate"], "proved",
+        "{name}: {:?}",
+        r["proof"]["unproved"]
+    );
+    r
+}
+
 /// With compact switches (the default) a star world is proved whole: the model world's
 /// function, and the star-to-sphere map a diffeomorphism (ray slopes along every direction of
 /// every switched boundary, disjoint collars, the destination outside them). The proved lower
@@ -218,16 +233,7 @@ fn star_worlds_whose_map_is_not_provable_prove_their_model_world_and_stay_sample
 #[test]
 fn compact_star_worlds_are_proved_whole() {
     for name in ["star_ellipses", "star_boxes"] {
-        let f = common::root().join(format!("worlds/{name}.toml"));
-        assert!(!std::fs::read_to_string(&f).unwrap().contains("[tuning]"));
-        let (code, r) = check(&f, &[]);
-        assert_eq!(code, Some(0), "{name}: {:?}", r["violations"]);
-        assert_eq!(r["transform"], "compact", "{name}");
-        assert_eq!(
-            r["certificate"], "proved",
-            "{name}: {:?}",
-            r["proof"]["unproved"]
-        );
+        let r = proved_by_default(&common::root().join(format!("worlds/{name}.toml")), name);
         let p = &r["proof"];
         assert_eq!(p["subject"], "star_world");
         assert_eq!(p["map"]["violations"].as_array().unwrap().len(), 0);
@@ -254,16 +260,7 @@ fn compact_star_worlds_are_proved_whole() {
 fn hard_star_worlds_are_proved_by_default() {
     for name in ["hard_mixed", "six_ellipses"] {
         let f = common::root().join(format!("tests/data/worlds/{name}.toml"));
-        let text = std::fs::read_to_string(&f).unwrap();
-        assert!(!text.contains("[tuning]"));
-        let (code, r) = check(&f, &[]);
-        assert_eq!(code, Some(0), "{name}: {:?}", r["violations"]);
-        assert_eq!(r["transform"], "compact", "{name}");
-        assert_eq!(
-            r["certificate"], "proved",
-            "{name}: {:?}",
-            r["proof"]["unproved"]
-        );
+        let r = proved_by_default(&f, name);
         assert_eq!(r["proof"]["subject"], "star_world", "{name}");
     }
     let f = common::root().join("tests/data/worlds/six_ellipses.toml");
